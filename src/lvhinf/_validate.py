@@ -1,0 +1,130 @@
+"""Shared input checks: one place decides what a well-formed argument is.
+
+Each check names the argument it rejects and what it expected, so that the
+message is useful where the call was written, not deep inside LAPACK.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from lvhinf.errors import InputError
+
+__all__ = ["as_matrix", "as_positive_float", "as_fraction", "readonly", "same_rows"]
+
+
+def readonly(array: np.ndarray) -> np.ndarray:
+    """Return ``array`` flagged read-only (results must not be mutated)."""
+    array.setflags(write=False)
+    return array
+
+
+def as_matrix(
+    value: object,
+    name: str,
+    *,
+    rows: int | None = None,
+    cols: int | None = None,
+) -> np.ndarray:
+    """Convert ``value`` to a finite real float64 matrix, checking its shape.
+
+    Parameters
+    ----------
+    value : array_like
+        A 2-D real array. A Python or NumPy scalar is accepted as 1x1.
+    name : str
+        The argument's name, used in error messages.
+    rows, cols : int, optional
+        The expected number of rows and columns.
+
+    Returns
+    -------
+    ndarray
+        A read-only C-contiguous float64 copy.
+
+    Raises
+    ------
+    InputError
+        Not numeric, complex, not 2-D, wrong number of rows or columns, or
+        containing NaN or inf (the first offending entry is named).
+    """
+    try:
+        array = np.array(value, dtype=None, copy=True)
+    except (TypeError, ValueError) as exc:  # ragged nested lists
+        raise InputError(f"{name} is not a rectangular numeric array: {exc}") from None
+    if array.dtype == object or not (
+        np.issubdtype(array.dtype, np.number) or array.dtype == bool
+    ):
+        raise InputError(
+            f"{name} must be a real numeric array; got dtype {array.dtype}"
+        )
+    if np.iscomplexobj(array):
+        raise InputError(f"{name} must be real; got a complex array")
+    if array.ndim == 0:
+        array = array.reshape(1, 1)
+    if array.ndim != 2:
+        hint = ""
+        if array.ndim == 1:
+            hint = (
+                f"; for a single column pass {name}.reshape(-1, 1), "
+                f"for a single row {name}.reshape(1, -1)"
+            )
+        raise InputError(
+            f"{name} must be a 2-D array; got {array.ndim}-D shape {array.shape}{hint}"
+        )
+    if rows is not None and array.shape[0] != rows:
+        raise InputError(
+            f"{name} has the wrong number of rows; expected {rows} instead of "
+            f"{array.shape[0]} (shape {array.shape})"
+        )
+    if cols is not None and array.shape[1] != cols:
+        raise InputError(
+            f"{name} has the wrong number of columns; expected {cols} instead of "
+            f"{array.shape[1]} (shape {array.shape})"
+        )
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    bad = ~np.isfinite(array)
+    if bad.any():
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        raise InputError(
+            f"{name} has a non-finite entry {array[i, j]} at row {i}, column {j} "
+            f"({int(bad.sum())} non-finite entries in all)"
+        )
+    return readonly(array)
+
+
+def as_positive_float(value: object, name: str, *, allow_inf: bool = False) -> float:
+    """Return ``value`` as a float > 0, or raise :class:`InputError`."""
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a positive number; got {value!r}") from None
+    if math.isnan(number) or number <= 0.0 or (math.isinf(number) and not allow_inf):
+        raise InputError(f"{name} must be a positive finite number; got {value!r}")
+    return number
+
+
+def as_fraction(value: object, name: str, *, low: float = 0.0, high: float = 1.0) -> float:
+    """Return ``value`` as a float in the open interval (low, high)."""
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number; got {value!r}") from None
+    if not (low < number < high):
+        raise InputError(f"{name} must lie strictly between {low} and {high}; got {value!r}")
+    return number
+
+
+def same_rows(pairs: Sequence[tuple[str, np.ndarray]], what: str) -> int:
+    """Check that the named matrices share their number of rows; return it."""
+    first_name, first = pairs[0]
+    for name, array in pairs[1:]:
+        if array.shape[0] != first.shape[0]:
+            raise InputError(
+                f"{name} has the wrong number of rows; expected {first.shape[0]} "
+                f"({what}, from {first_name}) instead of {array.shape[0]}"
+            )
+    return first.shape[0]

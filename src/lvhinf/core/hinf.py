@@ -1,0 +1,351 @@
+"""H∞ state-feedback synthesis with optimal-γ search and certification.
+
+Pipeline (each step below is a function or a commented block):
+
+1. validate shapes and values, check the assumptions (D12 full column rank,
+   (A, B2) stabilisable, no imaginary-axis zeros from u to z);
+2. fixed γ: solve and check the Riccati equation (``riccati.hinf_care``);
+   ``gamma=None``: bracket the optimum (upper end from the LQR controller's
+   closed-loop norm, lower end σ̄(D11) or a descent by decades) and bisect
+   geometrically, ``γ = sqrt(γ_lo γ_hi)``, the iteration count fixed up front;
+3. build ``K`` from the saddle point (paper Eq. 3 in the special case);
+4. certify: the closed-loop ‖T_zw‖∞ of ``u = -K x``, computed by the
+   independent level-set algorithm of ``norms.hinf_norm_peak``, must not exceed
+   the γ reported; otherwise nothing is returned.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from lvhinf._validate import as_matrix, as_positive_float, readonly
+from lvhinf.core import assumptions
+from lvhinf.core.norms import NormResult, hinf_norm_peak
+from lvhinf.core.riccati import RiccatiSolution, hinf_care, lqr_care
+from lvhinf.errors import InfeasibleError, InputError, NumericalError
+
+__all__ = ["StateFeedbackResult", "hinf_state_feedback", "closed_loop_state_feedback", "DEFAULT_BACKOFF"]
+
+#: After the search, K is computed at ``γ_opt (1 + DEFAULT_BACKOFF)``. At the
+#: optimum itself X (and so K) can be unbounded; 1 % above it the gains stay
+#: moderate while the performance given up is 1 % of γ.
+DEFAULT_BACKOFF = 1e-2
+
+
+@dataclass(frozen=True)
+class StateFeedbackResult:
+    """Result of :func:`hinf_state_feedback`.
+
+    Attributes
+    ----------
+    K : (nu, nx) ndarray
+        Gain of the control law ``u = -K x``.
+    gamma : float
+        The level the controller was designed for and certified at: the
+        closed-loop ``‖T_zw‖∞`` of ``u = -K x`` is ≤ ``gamma``.
+    X : (nx, nx) ndarray
+        The Riccati solution at ``gamma`` (symmetric, ⪰ 0).
+    gamma_lower : float
+        Largest γ at which the existence test failed (0 if none was tried).
+        With a search, the optimum γ* lies in ``[gamma_lower, gamma_opt]``.
+    gamma_opt : float
+        Smallest γ shown feasible: the optimum to ``rtol`` after a search, the
+        given γ otherwise.
+    closed_loop_norm : NormResult
+        The certificate: ``closed_loop_norm.upper ≤ gamma``.
+    closed_loop_poles : ndarray
+        Eigenvalues of ``A - B2 K``.
+    riccati : RiccatiSolution
+        The checked Riccati solution behind ``X`` and ``K`` (residual,
+        conditioning, worst-case disturbance gain ``L``, w = -L x).
+    iterations : int
+        Riccati solves used by the search (0 for a fixed γ).
+    backoff : float
+        ``gamma / gamma_opt - 1`` (0 for a fixed γ).
+    """
+
+    K: np.ndarray
+    gamma: float
+    X: np.ndarray
+    gamma_lower: float
+    gamma_opt: float
+    closed_loop_norm: NormResult
+    closed_loop_poles: np.ndarray
+    riccati: RiccatiSolution
+    iterations: int
+    backoff: float
+
+
+@dataclass(frozen=True)
+class _Plant:
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    D12: np.ndarray
+    D11: np.ndarray
+
+
+def _validated_plant(A, B1, B2, C1, D12, D11) -> _Plant:
+    A = as_matrix(A, "A")
+    nx = A.shape[0]
+    if A.shape[1] != nx:
+        raise InputError(f"A must be square; got shape {A.shape}")
+    if nx == 0:
+        raise InputError("A is empty: the plant has no states")
+    B1 = as_matrix(B1, "B1", rows=nx)
+    B2 = as_matrix(B2, "B2", rows=nx)
+    C1 = as_matrix(C1, "C1", cols=nx)
+    nz = C1.shape[0]
+    D12 = as_matrix(D12, "D12", rows=nz, cols=B2.shape[1])
+    if D11 is None:
+        D11 = readonly(np.zeros((nz, B1.shape[1])))
+    else:
+        D11 = as_matrix(D11, "D11", rows=nz, cols=B1.shape[1])
+    for name, size in (("B1", B1.shape[1]), ("B2", B2.shape[1]), ("C1", nz)):
+        if size == 0:
+            what = {"B1": "columns (no disturbance)", "B2": "columns (no control)", "C1": "rows (no performance output)"}
+            raise InputError(f"{name} has no {what[name]}: the H∞ problem is empty")
+    return _Plant(A, B1, B2, C1, D12, D11)
+
+
+def _check_assumptions(p: _Plant) -> None:
+    assumptions.check_full_column_rank(
+        p.D12,
+        "D12",
+        "the control is not penalised in every direction",
+        "add a control weight (a row of D12 for each input)",
+    )
+    assumptions.check_stabilizable(p.A, p.B2, "B2")
+    assumptions.check_no_imaginary_axis_zeros(p.A, p.B2, p.C1, p.D12)
+
+
+def closed_loop_state_feedback(A, B1, B2, C1, D12, D11, K):
+    """State-space matrices of T_zw under ``u = -K x``: (A - B2K, B1, C1 - D12K, D11)."""
+    return A - B2 @ K, B1, C1 - D12 @ K, D11
+
+
+def _try(p: _Plant, gamma: float) -> RiccatiSolution | None:
+    """Feasibility test at γ: the checked solution, or None if infeasible."""
+    try:
+        return hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
+    except (InfeasibleError, NumericalError):
+        # Near γ* the existence conditions fail by a hair and the numerical
+        # checks fail with them; neither is a usable controller.
+        return None
+
+
+def _certify(p: _Plant, sol: RiccatiSolution) -> NormResult:
+    Acl, Bcl, Ccl, Dcl = closed_loop_state_feedback(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, sol.K)
+    return hinf_norm_peak(Acl, Bcl, Ccl, Dcl)
+
+
+def _result(p, sol, norm, *, gamma_lower, gamma_opt, iterations):
+    poles = np.linalg.eigvals(p.A - p.B2 @ sol.K)
+    return StateFeedbackResult(
+        K=sol.K,
+        gamma=sol.gamma,
+        X=sol.X,
+        gamma_lower=float(gamma_lower),
+        gamma_opt=float(gamma_opt),
+        closed_loop_norm=norm,
+        closed_loop_poles=readonly(poles),
+        riccati=sol,
+        iterations=iterations,
+        backoff=sol.gamma / gamma_opt - 1.0 if gamma_opt > 0.0 else 0.0,
+    )
+
+
+def _negligible_gain(p: _Plant, lqr: RiccatiSolution) -> float:
+    """A closed-loop norm below this is round-off of u cancelling z.
+
+    Reference: the norm from w to the uncancelled part C1 x of z in the same
+    loop; a T_zw 1e-10 times smaller than that is cancellation to round-off.
+    """
+    Acl = p.A - p.B2 @ lqr.K
+    reference = hinf_norm_peak(Acl, p.B1, p.C1).upper
+    d11 = float(np.linalg.norm(p.D11, 2)) if p.D11.size else 0.0
+    return 1e-10 * (reference + d11)
+
+
+def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution, int]:
+    """Bracket and bisect γ*: returns (gamma_lower, gamma_opt, solution, solves)."""
+    solves = 0
+    # Upper end: the LQR controller reaches its own closed-loop norm, and the
+    # Riccati condition is necessary and sufficient, so any γ above it is
+    # feasible. This bracket comes from the problem, not from a fixed 1e100.
+    lqr = lqr_care(p.A, p.B2, p.C1, p.D12)
+    lqr_norm = _certify(p, lqr).upper
+    if lqr_norm <= _negligible_gain(p, lqr):
+        # u can cancel z altogether (C1 lies in the range of D12, D11 = 0):
+        # γ* = 0 and the LQR controller attains it to round-off.
+        return 0.0, lqr_norm, None, solves
+    hi = lqr_norm * (1.0 + 1e-3)
+    best = None
+    for _ in range(30):
+        best = _try(p, hi)
+        solves += 1
+        if best is not None:
+            break
+        hi *= 2.0
+    if best is None:
+        raise NumericalError(
+            "hinf_state_feedback: no γ up to "
+            f"{hi:.3g} passed the Riccati checks although the LQR controller reaches "
+            f"{lqr_norm:.6g}; the problem is too ill-conditioned for the Riccati method"
+        )
+    # Lower end: γ ≤ σ̄(D11) is infeasible. Without D11, descend by decades.
+    lo = float(np.linalg.norm(p.D11, 2)) if p.D11.size else 0.0
+    if lo <= 0.0:
+        gamma = hi
+        for _ in range(16):
+            gamma /= 10.0
+            sol = _try(p, gamma)
+            solves += 1
+            if sol is None:
+                lo = gamma
+                break
+            hi, best = gamma, sol
+        if lo <= 0.0:
+            # γ* is below 1e-16 of the LQR level: T_zw can be made ~ 0.
+            return 0.0, hi, best, solves
+    # Geometric bisection; the count is known up front.
+    count = max(0, math.ceil(math.log2(math.log(hi / lo) / math.log1p(rtol))))
+    for _ in range(count):
+        gamma = math.sqrt(lo * hi)
+        sol = _try(p, gamma)
+        solves += 1
+        if sol is None:
+            lo = gamma
+        else:
+            hi, best = gamma, sol
+    return lo, hi, best, solves
+
+
+def hinf_state_feedback(
+    A,
+    B1,
+    B2,
+    C1,
+    D12,
+    D11=None,
+    *,
+    gamma: float | None = None,
+    rtol: float = 1e-4,
+    backoff: float = DEFAULT_BACKOFF,
+) -> StateFeedbackResult:
+    """H∞ state feedback ``u = -K x`` with ``‖T_zw‖∞ ≤ γ``, certified.
+
+    Plant: ``ẋ = A x + B1 w + B2 u``, ``z = C1 x + D11 w + D12 u``; the
+    controller sees the whole state x.
+
+    Parameters
+    ----------
+    A : (nx, nx) array_like
+    B1 : (nx, nw) array_like
+        Disturbance input matrix.
+    B2 : (nx, nu) array_like
+        Control input matrix.
+    C1 : (nz, nx) array_like
+    D12 : (nz, nu) array_like
+        Must have full column rank (every control direction is weighted).
+    D11 : (nz, nw) array_like, optional
+        Direct feedthrough from w to z; zero when omitted.
+    gamma : float, optional
+        Performance level. When omitted, the optimal γ* is searched.
+    rtol : float
+        Relative width of the final bracket ``[gamma_lower, gamma_opt]`` of the
+        search.
+    backoff : float
+        After a search the controller is designed at ``gamma_opt (1 + backoff)``
+        so that its gains stay bounded (at γ* itself they can be infinite).
+        Pass 0 for the controller at ``gamma_opt``.
+
+    Returns
+    -------
+    StateFeedbackResult
+        ``K``, the certified ``gamma``, ``X``, ``gamma_lower`` and more.
+
+    Raises
+    ------
+    InputError
+        Shapes that do not fit, NaN or inf entries, γ not positive.
+    AssumptionError
+        D12 rank-deficient, (A, B2) not stabilisable, or an invariant zero of
+        (A, B2, C1, D12) on the imaginary axis.
+    InfeasibleError
+        The given γ is infeasible; ``.bracket`` holds the optimum's bracket
+        (found by a quick search) and ``.gamma_feasible`` its upper end.
+    NumericalError
+        A solution failed its checks, or its controller failed certification.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lvhinf import hinf_state_feedback, hinf_norm
+    >>> A = np.array([[0.0, 1.0], [2.0, -1.0]])      # an unstable plant
+    >>> B1 = np.array([[0.0], [1.0]]); B2 = np.array([[0.0], [1.0]])
+    >>> C1 = np.array([[1.0, 0.0], [0.0, 0.0]]); D12 = np.array([[0.0], [1.0]])
+    >>> res = hinf_state_feedback(A, B1, B2, C1, D12)
+    >>> bool(res.gamma_lower <= res.gamma_opt <= res.gamma)
+    True
+    >>> T = (A - B2 @ res.K, B1, C1 - D12 @ res.K)
+    >>> bool(hinf_norm(*T) <= res.gamma)
+    True
+    """
+    p = _validated_plant(A, B1, B2, C1, D12, D11)
+    rtol = as_positive_float(rtol, "rtol")
+    if not 0.0 <= float(backoff) < 1.0:
+        raise InputError(f"backoff must lie in [0, 1); got {backoff!r}")
+    _check_assumptions(p)
+
+    if gamma is not None:
+        gamma = as_positive_float(gamma, "gamma")
+        try:
+            sol = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma, estimate_condition=True)
+        except (InfeasibleError, NumericalError) as exc:
+            lo, hi, _, _ = _search(p, 1e-3)
+            raise InfeasibleError(
+                f"gamma = {gamma:.6g} is infeasible for state feedback ({exc}); "
+                f"the optimum lies in [{lo:.6g}, {hi:.6g}]",
+                gamma=gamma,
+                gamma_feasible=hi,
+                gamma_lower=max(lo, gamma) if gamma < hi else lo,
+                reason=getattr(exc, "reason", "the Riccati solution failed its checks"),
+            ) from None
+        norm = _certify(p, sol)
+        if not norm.upper <= gamma:
+            raise NumericalError(
+                f"certification failed: the controller designed at gamma = {gamma:.6g} "
+                f"gives a closed-loop H∞ norm of {norm.value:.6g} (independent "
+                "level-set computation)"
+            )
+        return _result(p, sol, norm, gamma_lower=0.0, gamma_opt=gamma, iterations=0)
+
+    lo, hi, sol, solves = _search(p, rtol)
+    if sol is None:
+        lqr = lqr_care(p.A, p.B2, p.C1, p.D12, estimate_condition=True)
+        norm = _certify(p, lqr)
+        lqr = replace(lqr, gamma=norm.upper)
+        return _result(p, lqr, norm, gamma_lower=0.0, gamma_opt=norm.upper, iterations=solves)
+    # Back off from the optimum so K stays bounded; if the designed controller
+    # fails its certificate (ill-conditioning right at γ*), back off further.
+    for factor in (backoff, 10.0 * backoff, 100.0 * backoff):
+        design = _try(p, hi * (1.0 + factor)) if factor > 0.0 else sol
+        solves += 1
+        if design is None:
+            continue
+        design = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, design.gamma, estimate_condition=True)
+        norm = _certify(p, design)
+        if norm.upper <= design.gamma:
+            return _result(p, design, norm, gamma_lower=lo, gamma_opt=hi, iterations=solves)
+        if factor == 0.0:
+            break
+    raise NumericalError(
+        f"certification failed: no controller designed between gamma = {hi:.6g} and "
+        f"{hi * (1.0 + 100.0 * backoff):.6g} reaches its own gamma by the independent "
+        "closed-loop norm computation"
+    )

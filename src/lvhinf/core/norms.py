@@ -1,0 +1,280 @@
+"""System norms of continuous-time LTI systems ``G(s) = C (sI - A)^-1 B + D``.
+
+The H∞ norm is the certificate behind every γ the toolkit reports, so it is
+computed here by a method that shares nothing with the Riccati solvers: the
+level-set (Hamiltonian) algorithm of Boyd & Balakrishnan with the quadratically
+convergent midpoint update of Bruinsma & Steinbuch.
+
+References
+----------
+S. Boyd, V. Balakrishnan, "A regularity result for the singular values of a
+transfer matrix and a quadratically convergent algorithm for computing its
+L∞-norm", Systems & Control Letters 15 (1990) 1-7, doi:10.1016/0167-6911(90)90037-U.
+
+N. A. Bruinsma, M. Steinbuch, "A fast algorithm to compute the H∞-norm of a
+transfer function matrix", Systems & Control Letters 14 (1990) 287-293,
+doi:10.1016/0167-6911(90)90049-Z.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from lvhinf._validate import as_matrix, as_positive_float
+from lvhinf.errors import InputError, NumericalError
+
+__all__ = [
+    "NormResult",
+    "hinf_norm",
+    "hinf_norm_peak",
+    "h2_norm",
+    "is_hurwitz",
+    "sigma_max",
+    "stability_margin",
+]
+
+_EPS = np.finfo(float).eps
+
+# A Hamiltonian eigenvalue counts as imaginary when its real part is below this
+# fraction of its modulus. Deliberately loose: a missed crossing would give a
+# wrong (too small) norm, while a spurious one only costs an extra evaluation
+# (see the soundness note in ``hinf_norm_peak``).
+_AXIS_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class NormResult:
+    """The H∞ norm of a stable system with what proves it.
+
+    Attributes
+    ----------
+    value : float
+        ``σ̄(G(jω))`` at ``peak_frequency``: a norm value that is attained, so
+        a lower bound of the norm (``inf`` for an unstable system).
+    upper : float
+        A level ``γ ≥ value`` at which the Hamiltonian test showed
+        ``σ̄(G(jω)) < γ`` for all ω: an upper bound, used for certificates.
+    peak_frequency : float
+        Where ``value`` is attained, rad/s (``inf``: the peak is ``σ̄(D)`` at
+        infinite frequency; ``nan`` for an unstable system).
+    iterations : int
+        Level-set iterations used.
+    """
+
+    value: float
+    upper: float
+    peak_frequency: float
+    iterations: int
+
+
+def _check_system(A, B, C, D):
+    A = as_matrix(A, "A")
+    n = A.shape[0]
+    if A.shape[1] != n:
+        raise InputError(f"A must be square; got shape {A.shape}")
+    B = as_matrix(B, "B", rows=n)
+    C = as_matrix(C, "C", cols=n)
+    if D is None:
+        D = np.zeros((C.shape[0], B.shape[1]))
+    else:
+        D = as_matrix(D, "D", rows=C.shape[0], cols=B.shape[1])
+    return A, B, C, D
+
+
+def stability_margin(A: np.ndarray) -> float:
+    """Return ``-max Re λ(A)`` (positive when A is Hurwitz); ``inf`` for n = 0."""
+    if A.shape[0] == 0:
+        return math.inf
+    return float(-np.max(np.linalg.eigvals(A).real))
+
+
+def is_hurwitz(A: np.ndarray) -> bool:
+    """True when every eigenvalue of A has a real part below ``-100 eps ||A||``.
+
+    The small margin keeps a pole that is zero in exact arithmetic, computed as
+    ``-1e-17``, from being called stable.
+    """
+    A = np.asarray(A, dtype=float)
+    if A.shape[0] == 0:
+        return True
+    scale = max(1.0, float(np.linalg.norm(A, 1)))
+    return stability_margin(A) > 100.0 * _EPS * scale
+
+
+def sigma_max(A, B, C, D, omega: float) -> float:
+    """Largest singular value of ``G(jω) = C (jωI - A)^-1 B + D``."""
+    n = A.shape[0]
+    if n == 0 or B.shape[1] == 0 or C.shape[0] == 0:
+        return float(np.linalg.norm(D, 2)) if D.size else 0.0
+    G = C @ np.linalg.solve(1j * omega * np.eye(n) - A, B) + D
+    return float(np.linalg.svd(G, compute_uv=False)[0])
+
+
+def _hamiltonian(A, B, C, D, gamma):
+    """Hamiltonian whose imaginary eigenvalues jω are where σ(G(jω)) = γ."""
+    m, p = B.shape[1], C.shape[0]
+    R = D.T @ D - gamma**2 * np.eye(m)
+    S = D @ D.T - gamma**2 * np.eye(p)
+    Ri_Dt_C = np.linalg.solve(R, D.T @ C)
+    Ri_Bt = np.linalg.solve(R, B.T)
+    top = np.hstack([A - B @ Ri_Dt_C, -gamma * B @ Ri_Bt])
+    bottom = np.hstack([gamma * C.T @ np.linalg.solve(S, C), -A.T + C.T @ D @ Ri_Bt])
+    return np.vstack([top, bottom])
+
+
+def _crossing_frequencies(H: np.ndarray) -> np.ndarray:
+    """Non-negative ω of the eigenvalues of H that may be imaginary, sorted.
+
+    An eigenvalue counts as imaginary when its real part is within its own
+    first-order error bound ``eps ||H|| / s`` (s: the reciprocal condition
+    number from the left and right eigenvectors), times a safety factor, or
+    within ``_AXIS_RTOL |λ|``. Near a tangency of σ̄ with γ the eigenvalues
+    coalesce, s -> 0 and the bound widens, which is the safe direction.
+    """
+    lam, left, right = sla.eig(H, left=True, right=True, check_finite=False)
+    overlap = np.abs(np.sum(left.conj() * right, axis=0))
+    overlap /= np.linalg.norm(left, axis=0) * np.linalg.norm(right, axis=0)
+    h_norm = float(np.linalg.norm(H))
+    bound = 10.0 * _EPS * h_norm / np.maximum(overlap, _EPS)
+    on_axis = np.abs(lam.real) <= np.maximum(bound, _AXIS_RTOL * np.abs(lam))
+    omegas = np.abs(lam[on_axis].imag)
+    return np.unique(omegas)
+
+
+def _initial_frequency(A: np.ndarray) -> float:
+    """Bruinsma-Steinbuch's first guess: the most resonant pole's frequency."""
+    poles = np.linalg.eigvals(A)
+    if np.all(np.abs(poles.imag) <= 1e-12 * np.maximum(1.0, np.abs(poles))):
+        return float(np.min(np.abs(poles)))
+    weight = np.abs(poles.imag / poles.real) / np.abs(poles)
+    return float(np.abs(poles[int(np.argmax(weight))]))
+
+
+def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
+    """H∞ norm of a stable continuous-time system, with its peak frequency.
+
+    ``‖G‖∞ = sup_ω σ̄(C (jωI - A)^-1 B + D)`` for Hurwitz A; ``inf`` otherwise.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+    B : (n, m) array_like
+    C : (p, n) array_like
+    D : (p, m) array_like, optional
+        Zero when omitted.
+    rtol : float
+        Relative gap between the returned lower and upper bounds.
+
+    Returns
+    -------
+    NormResult
+        ``value`` (attained at ``peak_frequency``) and ``upper`` bracket the
+        norm: ``value ≤ ‖G‖∞ ≤ upper ≤ value (1 + 2 rtol)``.
+
+    Raises
+    ------
+    InputError
+        Shapes that do not fit, NaN or inf entries.
+    NumericalError
+        The level-set iteration did not converge.
+
+    Notes
+    -----
+    Soundness of the upper bound does not depend on the exact location of the
+    Hamiltonian eigenvalues: every frequency where ``σ̄ = γ`` is among the
+    detected crossings (the on-axis test is loose), and each interval where
+    ``σ̄ > γ`` contains the midpoint of two consecutive detected crossings,
+    where σ̄ is evaluated exactly. If no midpoint exceeds γ, none of those
+    intervals exists and ``γ`` is an upper bound.
+    """
+    A, B, C, D = _check_system(A, B, C, D)
+    rtol = as_positive_float(rtol, "rtol")
+    n = A.shape[0]
+    d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
+    if B.shape[1] == 0 or C.shape[0] == 0:
+        return NormResult(0.0, 0.0, 0.0, 0)
+    if n == 0:
+        return NormResult(d_norm, d_norm, math.inf, 0)
+    if not is_hurwitz(A):
+        return NormResult(math.inf, math.inf, math.nan, 0)
+
+    # Lower bound from D (ω = ∞), DC and the most resonant pole.
+    best, peak = d_norm, math.inf
+    for omega in (0.0, _initial_frequency(A)):
+        value = sigma_max(A, B, C, D, omega)
+        if value > best:
+            best, peak = value, omega
+    if best == 0.0:
+        # G may still be nonzero between the probes; start from a tiny level.
+        probe = np.logspace(-6, 6, 61) * max(1.0, _initial_frequency(A))
+        values = [sigma_max(A, B, C, D, w) for w in probe]
+        k = int(np.argmax(values))
+        best, peak = values[k], float(probe[k])
+        if best == 0.0:
+            return NormResult(0.0, 0.0, 0.0, 0)
+
+    for iteration in range(1, 101):
+        gamma = (1.0 + 2.0 * rtol) * best
+        omegas = _crossing_frequencies(_hamiltonian(A, B, C, D, gamma))
+        if omegas.size == 0:
+            return NormResult(best, gamma, peak, iteration)
+        candidates = np.concatenate([[0.0], omegas]) if omegas[0] > 0 else omegas
+        mids = [
+            math.sqrt(lo * hi) if lo > 0.0 else 0.5 * hi
+            for lo, hi in zip(candidates[:-1], candidates[1:])
+        ]
+        improved = False
+        for omega in mids:
+            value = sigma_max(A, B, C, D, omega)
+            if value > best:
+                best, peak, improved = value, omega, True
+        if not improved or best < gamma:
+            # No interval with σ̄ > γ exists (see Notes): γ bounds the norm.
+            return NormResult(best, gamma, peak, iteration)
+    raise NumericalError(
+        "hinf_norm: the level-set iteration did not converge in 100 steps "
+        f"(last bounds {best:.6g} .. {gamma:.6g})"
+    )
+
+
+def hinf_norm(A, B, C, D=None) -> float:
+    """H∞ norm of ``G(s) = C (sI - A)^-1 B + D``; ``inf`` if A is not Hurwitz.
+
+    See :func:`hinf_norm_peak` for the method, the peak frequency and the
+    certified upper bound.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lvhinf import hinf_norm
+    >>> # 1/(s^2 + 0.2 s + 1) peaks at 1/(2 ζ sqrt(1 - ζ²)) with ζ = 0.1
+    >>> A = np.array([[0.0, 1.0], [-1.0, -0.2]])
+    >>> B = np.array([[0.0], [1.0]]); C = np.array([[1.0, 0.0]])
+    >>> bool(np.isclose(hinf_norm(A, B, C), 1 / (0.2 * np.sqrt(1 - 0.01))))
+    True
+    """
+    return hinf_norm_peak(A, B, C, D).value
+
+
+def h2_norm(A, B, C, D=None) -> float:
+    """H2 norm ``sqrt(trace(C P Cᵀ))`` with ``A P + P Aᵀ + B Bᵀ = 0``.
+
+    ``inf`` when A is not Hurwitz or D is nonzero (the impulse response then
+    has infinite energy).
+    """
+    A, B, C, D = _check_system(A, B, C, D)
+    if D.size and np.any(D != 0.0):
+        return math.inf
+    if A.shape[0] == 0 or B.shape[1] == 0 or C.shape[0] == 0:
+        return 0.0
+    if not is_hurwitz(A):
+        return math.inf
+    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    value = float(np.trace(C @ P @ C.T))
+    if value < -1e-9 * max(1.0, float(np.linalg.norm(C @ C.T))) * float(np.linalg.norm(P)):
+        raise NumericalError(f"h2_norm: the Gramian trace is negative ({value:.3g})")
+    return math.sqrt(max(value, 0.0))

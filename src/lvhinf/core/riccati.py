@@ -1,0 +1,348 @@
+"""Algebraic Riccati equations of H∞ and LQR state feedback, with checks.
+
+For the plant ``ẋ = A x + B1 w + B2 u``, ``z = C1 x + D11 w + D12 u`` and the
+cost ``‖z‖² - γ² ‖w‖²`` the H∞ state-feedback Riccati equation is
+
+    Aᵀ X + X A + C1ᵀ C1 - (X B + S) R⁻¹ (Bᵀ X + Sᵀ) = 0,                (*)
+
+    B = [B1  B2],   S = C1ᵀ [D11  D12],
+    R = [D11ᵀD11 - γ² I   D11ᵀD12]
+        [D12ᵀD11          D12ᵀD12].
+
+The paper's Eq. 4 is the special case ``D11 = 0``, ``D12ᵀ [C1 D12] = [0 I]``:
+then ``R = diag(-γ² I, I)``, ``S = 0`` and (*) reads
+``XA + AᵀX - X (B2 B2ᵀ - γ⁻² B1 B1ᵀ) X + C1ᵀ C1 = 0``. The saddle point of the
+game is ``[w; u] = -R⁻¹ (Bᵀ X + Sᵀ) x``; its u rows are the state-feedback gain
+(``u = -K x``, paper Eq. 3: ``K = B2ᵀ X``), its w rows the worst disturbance.
+
+A γ-suboptimal static state feedback exists iff γ > σ̄(D11) (u = -Kx cannot
+touch the feedthrough), (*) has a stabilising solution (the closed loop with
+the worst disturbance, ``A - B R⁻¹ (BᵀX + Sᵀ)``, is Hurwitz) and ``X ⪰ 0``
+(Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, ch. 16-17).
+The LQR equation is the limit γ → ∞ (drop the w block).
+
+The equation is solved by SciPy's ``solve_continuous_are`` (ordered QZ of the
+extended Hamiltonian pencil, which takes the indefinite R and the cross term
+directly). Each solution is then checked here: relative residual, symmetry,
+sign definiteness and closed-loop stability. A check that fails is an
+existence failure (:class:`InfeasibleError`) when it is one of the conditions
+above, and a :class:`NumericalError` otherwise; nothing unchecked is returned.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from lvhinf._validate import readonly
+from lvhinf.core.norms import is_hurwitz, stability_margin
+from lvhinf.errors import InfeasibleError, NumericalError
+
+__all__ = [
+    "RiccatiSolution",
+    "hinf_care",
+    "lqr_care",
+    "riccati_residual",
+    "RESIDUAL_TOL",
+    "PSD_TOL",
+]
+
+_EPS = np.finfo(float).eps
+#: Largest accepted relative residual ‖(*)‖_F / (sum of the terms' norms).
+RESIDUAL_TOL = 1e-8
+#: X ⪰ 0 is accepted when λmin(X) ≥ -PSD_TOL ‖X‖₂.
+PSD_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class RiccatiSolution:
+    """A checked stabilising solution of the H∞ (or LQR) Riccati equation.
+
+    Attributes
+    ----------
+    X : (n, n) ndarray
+        Symmetric, ⪰ 0.
+    K : (nu, n) ndarray
+        State-feedback gain, ``u = -K x``.
+    L : (nw, n) ndarray
+        Worst-case disturbance gain, ``w = -L x`` (empty for LQR).
+    gamma : float
+        Level the equation was solved for (``inf`` for LQR).
+    residual : float
+        Relative Frobenius residual of the equation.
+    asymmetry : float
+        ``‖X - Xᵀ‖_F / ‖X‖_F`` of the solver's output before symmetrisation.
+    min_eig : float
+        ``λmin(X) / ‖X‖₂`` (≥ -PSD_TOL).
+    closed_loop_poles : ndarray
+        Eigenvalues of ``A - B R⁻¹(BᵀX + Sᵀ)`` (with the worst disturbance).
+    stability_margin : float
+        ``-max Re`` of those poles (> 0).
+    cond : float
+        Estimated relative condition number of X (``nan`` when not estimated):
+        ``‖L⁻¹‖ (‖Q‖ + ‖X‖² ‖B R⁻¹ Bᵀ‖) / ‖X‖`` with L the closed-loop
+        Lyapunov operator; relative perturbations of the data of size ε move
+        X by about ``cond · ε``.
+    """
+
+    X: np.ndarray
+    K: np.ndarray
+    L: np.ndarray
+    gamma: float
+    residual: float
+    asymmetry: float
+    min_eig: float
+    closed_loop_poles: np.ndarray
+    stability_margin: float
+    cond: float
+
+
+def riccati_residual(A, B, Q, R, S, X) -> float:
+    """Relative residual of ``AᵀX + XA + Q - (XB + S) R⁻¹ (BᵀX + Sᵀ) = 0``."""
+    XA = X @ A
+    N = X @ B + S
+    quad = N @ np.linalg.solve(R, N.T)
+    res = XA.T + XA + Q - quad
+    scale = 2.0 * np.linalg.norm(XA) + np.linalg.norm(Q) + np.linalg.norm(quad)
+    return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
+
+
+def _lyapunov_inverse_norm(Acl: np.ndarray, iterations: int = 4) -> float:
+    """Power-iteration estimate of ‖L⁻¹‖₂ for L(Z) = Aclᵀ Z + Z Acl."""
+    n = Acl.shape[0]
+    rng = np.random.default_rng(12345)  # fixed: the estimate must be reproducible
+    Z = rng.standard_normal((n, n))
+    Z = Z + Z.T
+    Z /= np.linalg.norm(Z)
+    estimate = 0.0
+    for _ in range(iterations):
+        W = sla.solve_continuous_lyapunov(Acl.T, Z)  # L(W) = Z
+        V = sla.solve_continuous_lyapunov(Acl, W)  # L*(V) = W
+        norm_v = float(np.linalg.norm(V))
+        if not math.isfinite(norm_v) or norm_v == 0.0:
+            return math.inf
+        estimate = math.sqrt(norm_v)
+        Z = V / norm_v
+    return estimate
+
+
+def _schur_care(A, G, Q):
+    """Stable invariant subspace of ``[[A, -G], [-Q, -Aᵀ]]`` by ordered real Schur.
+
+    Laub's method, as a fallback free of SciPy's symmetry heuristic: the checks
+    that follow judge the result by its residual, not by how it was found.
+    """
+    n = A.shape[0]
+    H = np.block([[A, -G], [-Q, -A.T]])
+    _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    if sdim != n:
+        raise np.linalg.LinAlgError(
+            f"the Hamiltonian has {sdim} stable eigenvalues instead of {n}"
+        )
+    U1, U2 = Z[:n, :n], Z[n:, :n]
+    if 1.0 / np.linalg.cond(U1) < _EPS:
+        raise np.linalg.LinAlgError("the stable subspace is not a graph (U1 singular)")
+    return np.linalg.solve(U1.T, U2.T).T
+
+
+def _care_attempts(A, B, Q, R, S):
+    """Yield candidate solutions of the general CARE from SciPy's solver.
+
+    First with the cross term eliminated (``Ã = A - B R⁻¹ Sᵀ``,
+    ``Q̃ = Q - S R⁻¹ Sᵀ``), then with SciPy's extended pencil taking S
+    directly, then by an ordered Schur form of the Hamiltonian, then unbalanced. The variants are algebraically identical; they
+    differ in round-off, and plants with repeated defective eigenvalues (e.g.
+    COMPleib IH) defeat one but not another.
+    """
+    Ri_St = np.linalg.solve(R, S.T)
+    A_t = A - B @ Ri_St
+    Q_t = Q - S @ Ri_St
+    Q_t = 0.5 * (Q_t + Q_t.T)
+    variants = (
+        lambda: sla.solve_continuous_are(A_t, B, Q_t, R),
+        lambda: sla.solve_continuous_are(A, B, Q, R, s=S),
+        lambda: _schur_care(A_t, B @ np.linalg.solve(R, B.T), Q_t),
+        lambda: sla.solve_continuous_are(A_t, B, Q_t, R, balanced=False),
+    )
+    for solve in variants:
+        try:
+            with np.errstate(all="ignore"):
+                X = solve()
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            yield None, str(exc)
+            continue
+        if np.all(np.isfinite(X)):
+            yield X, ""
+        else:
+            yield None, "the stable subspace of the Hamiltonian is not a graph"
+
+
+def _solve_checked(A, B, Q, R, S, *, gamma, what, estimate_condition):
+    """Solve the general CARE, run every check; return (X, F) and the checks.
+
+    ``F = R⁻¹ (BᵀX + Sᵀ)`` is the saddle-point gain, ``[w; u] = -F x``.
+    """
+    X = None
+    residual = math.inf
+    failures = []
+    for X_raw, message in _care_attempts(A, B, Q, R, S):
+        if X_raw is None:
+            failures.append(message)
+            continue
+        X_sym = 0.5 * (X_raw + X_raw.T)
+        res = riccati_residual(A, B, Q, R, S, X_sym)
+        if res <= RESIDUAL_TOL:
+            X, residual = X_sym, res
+            x_norm = float(np.linalg.norm(X_raw))
+            asymmetry = float(np.linalg.norm(X_raw - X_raw.T) / max(x_norm, np.finfo(float).tiny))
+            break
+        residual = min(residual, res)
+        failures.append(f"relative residual {res:.3g}")
+    if X is None:
+        if math.isfinite(residual):
+            raise NumericalError(
+                f"{what}: the Riccati solution fails its residual check (best relative "
+                f"residual {residual:.3g} > {RESIDUAL_TOL:g}); the problem is too "
+                "ill-conditioned at this level"
+            )
+        raise InfeasibleError(
+            f"{what}: no stabilising Riccati solution ({'; '.join(dict.fromkeys(failures))})",
+            gamma=gamma,
+            gamma_lower=gamma,
+            reason="no stabilising solution: the Hamiltonian has eigenvalues on "
+            "or near the imaginary axis, or its stable subspace is not a graph",
+        )
+
+    F = np.linalg.solve(R, B.T @ X + S.T)
+    Acl = A - B @ F
+    poles = np.linalg.eigvals(Acl)
+    if not is_hurwitz(Acl):
+        raise InfeasibleError(
+            f"{what}: the Riccati solution is not stabilising (closed-loop pole "
+            f"with real part {-stability_margin(Acl):.3g})",
+            gamma=gamma,
+            gamma_lower=gamma,
+            reason="the Hamiltonian has eigenvalues on the imaginary axis",
+        )
+    eig_x = np.linalg.eigvalsh(X)
+    x2 = float(np.max(np.abs(eig_x)))
+    G = B @ np.linalg.solve(R, B.T)
+    q2 = float(np.linalg.norm(Q, 2))
+    # X is "zero" below the round-off of its natural scale ‖Q‖ / rate, the rate
+    # being ‖A‖ or sqrt(‖Q‖ ‖G‖) (the two ways the equation balances).
+    rate = max(float(np.linalg.norm(A, 2)), math.sqrt(q2 * float(np.linalg.norm(G, 2))))
+    floor = 1e6 * _EPS * q2 / max(rate, np.finfo(float).tiny)
+    min_eig = float(eig_x[0] / x2) if x2 > 0.0 else 0.0
+    if eig_x[0] < -(PSD_TOL * x2 + floor):
+        raise InfeasibleError(
+            f"{what}: the stabilising solution X is not positive semidefinite "
+            f"(λmin(X)/‖X‖ = {min_eig:.3g})",
+            gamma=gamma,
+            gamma_lower=gamma,
+            reason="X is not positive semidefinite",
+        )
+    if asymmetry > 1e-6:
+        raise NumericalError(f"{what}: the solver returned an asymmetric X ({asymmetry:.3g})")
+    cond = math.nan
+    if estimate_condition and x2 > 0.0:
+        with np.errstate(over="ignore"):
+            cond = _lyapunov_inverse_norm(Acl) * (q2 + x2**2 * float(np.linalg.norm(G, 2))) / x2
+    checks = dict(
+        residual=residual,
+        asymmetry=asymmetry,
+        min_eig=min_eig,
+        closed_loop_poles=readonly(poles),
+        stability_margin=stability_margin(Acl),
+        cond=cond,
+    )
+    return X, F, checks
+
+
+def _normalised_control(B2, D12):
+    """``U`` with ``D12ᵀD12 = UᵀU``: ũ = U u has an identity weight."""
+    return np.linalg.cholesky(D12.T @ D12).T
+
+
+def hinf_care(A, B1, B2, C1, D12, D11, gamma: float, *, estimate_condition: bool = False):
+    """Solve and check the H∞ state-feedback Riccati equation (*) at level γ.
+
+    Inputs are assumed validated (finite float arrays of consistent shapes,
+    D12 of full column rank); the public entry point
+    :func:`lvhinf.hinf_state_feedback` does that.
+
+    Returns
+    -------
+    RiccatiSolution
+
+    Raises
+    ------
+    InfeasibleError
+        γ ≤ σ̄(D11), no stabilising solution, or X not ⪰ 0: no static state
+        feedback reaches γ.
+    NumericalError
+        A solution was found but fails the residual or symmetry check.
+    """
+    nw = B1.shape[1]
+    d11_norm = float(np.linalg.norm(D11, 2)) if D11.size else 0.0
+    if not gamma > d11_norm * (1.0 + 1e-12):
+        raise InfeasibleError(
+            f"gamma = {gamma:.6g} is not above σ̄(D11) = {d11_norm:.6g}: a state "
+            "feedback cannot change the direct feedthrough from w to z",
+            gamma=gamma,
+            gamma_lower=max(gamma, d11_norm),
+            reason="gamma <= sigma_max(D11)",
+        )
+    # Solve in scaled variables w = γ w̃, ũ = U u: X is the same, but R stays
+    # well conditioned for any γ (its w block is D11ᵀD11/γ² - I, u block I).
+    U = _normalised_control(B2, D12)
+    B2s = np.linalg.solve(U.T, B2.T).T
+    D12s = np.linalg.solve(U.T, D12.T).T
+    B = np.hstack([B1 / gamma, B2s])
+    D1 = np.hstack([D11 / gamma, D12s])
+    R = D1.T @ D1
+    R[:nw, :nw] -= np.eye(nw)
+    X, F, checks = _solve_checked(
+        A,
+        B,
+        C1.T @ C1,
+        R,
+        C1.T @ D1,
+        gamma=gamma,
+        what=f"H∞ Riccati equation at gamma = {gamma:.6g}",
+        estimate_condition=estimate_condition,
+    )
+    K = np.linalg.solve(U, F[nw:])
+    L = gamma * F[:nw]
+    return RiccatiSolution(X=readonly(X), K=readonly(K), L=readonly(L), gamma=float(gamma), **checks)
+
+
+def lqr_care(A, B2, C1, D12, *, estimate_condition: bool = False) -> RiccatiSolution:
+    """Solve and check the LQR equation, the γ → ∞ limit of (*).
+
+    ``AᵀX + XA + C1ᵀC1 - (XB2 + C1ᵀD12)(D12ᵀD12)⁻¹(B2ᵀX + D12ᵀC1) = 0``.
+    """
+    U = _normalised_control(B2, D12)
+    B2s = np.linalg.solve(U.T, B2.T).T
+    D12s = np.linalg.solve(U.T, D12.T).T
+    try:
+        X, F, checks = _solve_checked(
+            A,
+            B2s,
+            C1.T @ C1,
+            np.eye(B2.shape[1]),
+            C1.T @ D12s,
+            gamma=math.inf,
+            what="LQR Riccati equation",
+            estimate_condition=estimate_condition,
+        )
+    except InfeasibleError as exc:
+        # Under the checked assumptions the LQR solution always exists, so a
+        # failure here is numerical, not an infeasible γ.
+        raise NumericalError(f"{exc} (the assumptions were checked, so this is numerical)") from None
+    K = np.linalg.solve(U, F)
+    return RiccatiSolution(
+        X=readonly(X), K=readonly(K), L=readonly(np.zeros((0, A.shape[0]))), gamma=math.inf, **checks
+    )
