@@ -7,13 +7,11 @@ message is useful where the call was written, not deep inside LAPACK.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-
 import numpy as np
 
 from lvhinf.errors import InputError
 
-__all__ = ["as_matrix", "as_positive_float", "as_fraction", "readonly", "same_rows"]
+__all__ = ["as_matrix", "as_positive_float", "readonly"]
 
 
 def readonly(array: np.ndarray) -> np.ndarray:
@@ -105,26 +103,3 @@ def as_positive_float(value: object, name: str, *, allow_inf: bool = False) -> f
     if math.isnan(number) or number <= 0.0 or (math.isinf(number) and not allow_inf):
         raise InputError(f"{name} must be a positive finite number; got {value!r}")
     return number
-
-
-def as_fraction(value: object, name: str, *, low: float = 0.0, high: float = 1.0) -> float:
-    """Return ``value`` as a float in the open interval (low, high)."""
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number; got {value!r}") from None
-    if not (low < number < high):
-        raise InputError(f"{name} must lie strictly between {low} and {high}; got {value!r}")
-    return number
-
-
-def same_rows(pairs: Sequence[tuple[str, np.ndarray]], what: str) -> int:
-    """Check that the named matrices share their number of rows; return it."""
-    first_name, first = pairs[0]
-    for name, array in pairs[1:]:
-        if array.shape[0] != first.shape[0]:
-            raise InputError(
-                f"{name} has the wrong number of rows; expected {first.shape[0]} "
-                f"({what}, from {first_name}) instead of {array.shape[0]}"
-            )
-    return first.shape[0]

@@ -22,23 +22,11 @@ __all__ = [
     "check_no_imaginary_axis_zeros",
 ]
 
-# Relative singular-value threshold for the rank and PBH tests, applied to the
-# balanced matrices. Loose enough that round-off on a well-posed plant never
+# Relative singular-value threshold for the rank and PBH tests. Loose enough that round-off on a well-posed plant never
 # triggers it, tight enough that a mode lost in round-off is reported.
 _RANK_RTOL = 1e-10
 # An eigenvalue within this relative distance of the imaginary axis is "on" it.
 _AXIS_RTOL = 1e-9
-
-
-def _balanced(A: np.ndarray, B: np.ndarray, C: np.ndarray | None = None):
-    """Diagonal similarity that balances A; B and C transformed alike."""
-    if A.shape[0] == 0:
-        return A, B, C
-    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
-    Ab = A * scale[None, :] / scale[:, None]
-    Bb = B / scale[:, None]
-    Cb = None if C is None else C * scale[None, :]
-    return Ab, Bb, Cb
 
 
 def _rank(M: np.ndarray) -> int:
@@ -74,27 +62,59 @@ def check_full_row_rank(D: np.ndarray, name: str, role: str, fix: str) -> None:
         )
 
 
-def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, unstable_only: bool):
-    """Eigenvalues λ of A with rank [A - λI, B] < n (PBH), on balanced data."""
+def _balance(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal similarity T⁻¹AT, T⁻¹B that balances A (LAPACK xGEBAL)."""
+    _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
+    return A * scale[None, :] / scale[:, None], B / scale[:, None]
+
+
+def _pbh_lost_modes(A: np.ndarray, B: np.ndarray, modes: np.ndarray) -> list[complex]:
+    """Modes λ among ``modes`` with σmin([A - λI, B]) below the rank threshold."""
+    n = A.shape[0]
+    scale = max(np.linalg.norm(np.hstack([A, B]), 2), np.finfo(float).tiny)
+    lost = []
+    for lam in modes:
+        M = np.hstack([A - lam * np.eye(n), B.astype(complex)])
+        if np.linalg.svd(M, compute_uv=False)[-1] <= _RANK_RTOL * scale * n:
+            lost.append(complex(lam))
+    return lost
+
+
+def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select) -> list[complex]:
+    """Eigenvalues λ of A (those ``select`` keeps) with rank [A - λI, B] < n.
+
+    Controllability is invariant under a change of state coordinates, but the
+    numerical PBH test is not: balancing rescues weakly coupled aircraft
+    models (COMPleib AC10) and ruins chains of integrators (TF1), where it
+    scales states by 1e10. A mode is declared lost only if the test finds it
+    lost both in the given and in the balanced coordinates.
+    """
     n = A.shape[0]
     if n == 0:
         return []
-    Ab, Bb, _ = _balanced(A, B)
-    scale = max(np.linalg.norm(np.hstack([Ab, Bb]), 2), np.finfo(float).tiny)
-    modes = []
-    for lam in np.linalg.eigvals(Ab):
-        if unstable_only and lam.real < -_AXIS_RTOL * max(1.0, abs(lam)):
-            continue
-        M = np.hstack([Ab - lam * np.eye(n), Bb.astype(complex)])
-        smin = np.linalg.svd(M, compute_uv=False)[-1]
-        if smin <= _RANK_RTOL * scale * n:
-            modes.append(complex(lam))
-    return modes
+    eigs = np.linalg.eigvals(A)
+    modes = eigs[[bool(select(lam)) for lam in eigs]]
+    if modes.size == 0:
+        return []
+    lost = _pbh_lost_modes(A, B, modes)
+    if not lost:
+        return []
+    Ab, Bb = _balance(A, B)
+    lost_balanced = _pbh_lost_modes(Ab, Bb, np.array(lost))
+    return lost_balanced
+
+
+def _on_or_right_of_axis(lam: complex) -> bool:
+    return lam.real >= -_AXIS_RTOL * max(1.0, abs(lam))
+
+
+def _on_axis(lam: complex) -> bool:
+    return abs(lam.real) <= _AXIS_RTOL * max(1.0, abs(lam))
 
 
 def check_stabilizable(A: np.ndarray, B: np.ndarray, name_b: str = "B2") -> None:
     """Raise unless every mode of A with Re λ ≥ 0 is controllable from B."""
-    modes = _uncontrollable_modes(A, B, unstable_only=True)
+    modes = _uncontrollable_modes(A, B, select=_on_or_right_of_axis)
     if modes:
         listed = ", ".join(_fmt_eig(m) for m in modes)
         raise AssumptionError(
@@ -106,7 +126,7 @@ def check_stabilizable(A: np.ndarray, B: np.ndarray, name_b: str = "B2") -> None
 
 def check_detectable(A: np.ndarray, C: np.ndarray, name_c: str = "C2") -> None:
     """Raise unless every mode of A with Re λ ≥ 0 is observable from C."""
-    modes = _uncontrollable_modes(A.T, C.T, unstable_only=True)
+    modes = _uncontrollable_modes(A.T, C.T, select=_on_or_right_of_axis)
     if modes:
         listed = ", ".join(_fmt_eig(m) for m in modes)
         raise AssumptionError(
@@ -130,16 +150,7 @@ def imaginary_axis_zeros(A, B, C, D) -> list[complex]:
     D_pinv = np.linalg.pinv(D)
     A_t = A - B @ (D_pinv @ C)
     C_t = C - D @ (D_pinv @ C)
-    Ab, Cbt, _ = _balanced(A_t.T, C_t.T)
-    scale = max(np.linalg.norm(np.hstack([Ab, Cbt]), 2), np.finfo(float).tiny)
-    zeros = []
-    for lam in np.linalg.eigvals(Ab):
-        if abs(lam.real) > _AXIS_RTOL * max(1.0, abs(lam)):
-            continue
-        M = np.hstack([Ab - lam * np.eye(n), Cbt.astype(complex)])
-        if np.linalg.svd(M, compute_uv=False)[-1] <= _RANK_RTOL * scale * n:
-            zeros.append(complex(lam))
-    return zeros
+    return _uncontrollable_modes(A_t.T, C_t.T, select=_on_axis)
 
 
 def check_no_imaginary_axis_zeros(A, B, C, D, *, names=("B2", "C1", "D12")) -> None:

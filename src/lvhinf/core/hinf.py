@@ -128,14 +128,27 @@ def closed_loop_state_feedback(A, B1, B2, C1, D12, D11, K):
     return A - B2 @ K, B1, C1 - D12 @ K, D11
 
 
-def _try(p: _Plant, gamma: float) -> RiccatiSolution | None:
-    """Feasibility test at γ: the checked solution, or None if infeasible."""
+def _try(p: _Plant, gamma: float, slack: float = 0.0) -> tuple[RiccatiSolution, NormResult] | None:
+    """Feasibility test at γ: the checked solution and its certificate, or None.
+
+    Feasible means the Riccati solution passes its checks *and* its controller
+    reaches ``γ (1 + slack)`` by the independent norm computation, so that the
+    bracket the search reports is backed by a controller, not only by the
+    Riccati solver. (Just above γ* the central controller's norm approaches γ
+    and round-off in K can lift it a hair above; ``slack`` absorbs that.)
+    """
     try:
-        return hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
+        sol = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
     except (InfeasibleError, NumericalError):
         # Near γ* the existence conditions fail by a hair and the numerical
         # checks fail with them; neither is a usable controller.
         return None
+    norm = _certify(p, sol)
+    if not norm.upper <= gamma * (1.0 + slack):
+        # E.g. an uncontrollable mode on the edge of the axis fixes ‖T_zw‖ at a
+        # value the Riccati solver does not see (COMPleib AC14: γ* = 100).
+        return None
+    return sol, norm
 
 
 def _certify(p: _Plant, sol: RiccatiSolution) -> NormResult:
@@ -171,8 +184,13 @@ def _negligible_gain(p: _Plant, lqr: RiccatiSolution) -> float:
     return 1e-10 * (reference + d11)
 
 
-def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution, int]:
-    """Bracket and bisect γ*: returns (gamma_lower, gamma_opt, solution, solves)."""
+def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution | None, int]:
+    """Bracket and bisect γ*: returns (gamma_lower, gamma_opt, solution, solves).
+
+    ``gamma_opt`` is the certified closed-loop norm of the controller at the
+    smallest feasible level found, so a controller reaching it exists;
+    ``gamma_lower`` is the largest level whose feasibility test failed.
+    """
     solves = 0
     # Upper end: the LQR controller reaches its own closed-loop norm, and the
     # Riccati condition is necessary and sufficient, so any γ above it is
@@ -183,10 +201,11 @@ def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution, int]
         # u can cancel z altogether (C1 lies in the range of D12, D11 = 0):
         # γ* = 0 and the LQR controller attains it to round-off.
         return 0.0, lqr_norm, None, solves
+    slack = 0.5 * rtol
     hi = lqr_norm * (1.0 + 1e-3)
     best = None
     for _ in range(30):
-        best = _try(p, hi)
+        best = _try(p, hi, slack)
         solves += 1
         if best is not None:
             break
@@ -203,26 +222,27 @@ def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution, int]
         gamma = hi
         for _ in range(16):
             gamma /= 10.0
-            sol = _try(p, gamma)
+            trial = _try(p, gamma, slack)
             solves += 1
-            if sol is None:
+            if trial is None:
                 lo = gamma
                 break
-            hi, best = gamma, sol
+            hi, best = gamma, trial
         if lo <= 0.0:
             # γ* is below 1e-16 of the LQR level: T_zw can be made ~ 0.
-            return 0.0, hi, best, solves
-    # Geometric bisection; the count is known up front.
-    count = max(0, math.ceil(math.log2(math.log(hi / lo) / math.log1p(rtol))))
+            return 0.0, max(hi, best[1].upper), best[0], solves
+    # Geometric bisection to hi/lo ≤ 1 + rtol/2; the count is known up front.
+    # With the certificate's slack of rtol/2, gamma_opt/gamma_lower ≤ 1 + rtol.
+    count = max(0, math.ceil(math.log2(math.log(hi / lo) / math.log1p(0.5 * rtol))))
     for _ in range(count):
         gamma = math.sqrt(lo * hi)
-        sol = _try(p, gamma)
+        trial = _try(p, gamma, slack)
         solves += 1
-        if sol is None:
+        if trial is None:
             lo = gamma
         else:
-            hi, best = gamma, sol
-    return lo, hi, best, solves
+            hi, best = gamma, trial
+    return lo, max(hi, best[1].upper), best[0], solves
 
 
 def hinf_state_feedback(
@@ -333,19 +353,21 @@ def hinf_state_feedback(
         return _result(p, lqr, norm, gamma_lower=0.0, gamma_opt=norm.upper, iterations=solves)
     # Back off from the optimum so K stays bounded; if the designed controller
     # fails its certificate (ill-conditioning right at γ*), back off further.
-    for factor in (backoff, 10.0 * backoff, 100.0 * backoff):
-        design = _try(p, hi * (1.0 + factor)) if factor > 0.0 else sol
-        solves += 1
-        if design is None:
+    factors = (backoff, 10.0 * backoff, 100.0 * backoff) if backoff > 0.0 else (0.0, 1e-4, 1e-3)
+    for factor in factors:
+        try:
+            design = hinf_care(
+                p.A, p.B1, p.B2, p.C1, p.D12, p.D11, hi * (1.0 + factor), estimate_condition=True
+            )
+        except (InfeasibleError, NumericalError):
             continue
-        design = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, design.gamma, estimate_condition=True)
+        finally:
+            solves += 1
         norm = _certify(p, design)
         if norm.upper <= design.gamma:
             return _result(p, design, norm, gamma_lower=lo, gamma_opt=hi, iterations=solves)
-        if factor == 0.0:
-            break
     raise NumericalError(
         f"certification failed: no controller designed between gamma = {hi:.6g} and "
-        f"{hi * (1.0 + 100.0 * backoff):.6g} reaches its own gamma by the independent "
+        f"{hi * (1.0 + factors[-1]):.6g} reaches its own gamma by the independent "
         "closed-loop norm computation"
     )

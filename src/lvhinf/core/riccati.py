@@ -32,6 +32,7 @@ above, and a :class:`NumericalError` otherwise; nothing unchecked is returned.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,6 +107,7 @@ def riccati_residual(A, B, Q, R, S, X) -> float:
     N = X @ B + S
     quad = N @ np.linalg.solve(R, N.T)
     res = XA.T + XA + Q - quad
+    # Relative to the size of the terms, so the measure is a backward error.
     scale = 2.0 * np.linalg.norm(XA) + np.linalg.norm(Q) + np.linalg.norm(quad)
     return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
 
@@ -119,14 +121,63 @@ def _lyapunov_inverse_norm(Acl: np.ndarray, iterations: int = 4) -> float:
     Z /= np.linalg.norm(Z)
     estimate = 0.0
     for _ in range(iterations):
-        W = sla.solve_continuous_lyapunov(Acl.T, Z)  # L(W) = Z
-        V = sla.solve_continuous_lyapunov(Acl, W)  # L*(V) = W
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # near-singular L: large estimate
+            W = sla.solve_continuous_lyapunov(Acl.T, Z)  # L(W) = Z
+            V = sla.solve_continuous_lyapunov(Acl, W)  # L*(V) = W
         norm_v = float(np.linalg.norm(V))
         if not math.isfinite(norm_v) or norm_v == 0.0:
             return math.inf
         estimate = math.sqrt(norm_v)
         Z = V / norm_v
     return estimate
+
+
+def _residual_matrix(A, B, Q, R, S, X):
+    XA = X @ A
+    N = X @ B + S
+    return XA.T + XA + Q - N @ np.linalg.solve(R, N.T)
+
+
+def _newton_refine(A, B, Q, R, S, X, steps: int = 3):
+    """Up to ``steps`` Newton steps ``Aclᵀ Δ + Δ Acl = -Res(X)``, kept while they help.
+
+    Badly scaled plants (the paper mixes 1827 and 0.0003) leave the QZ
+    solution with a residual far above round-off; one Newton step on the
+    closed-loop Lyapunov equation usually restores it.
+    """
+    best = riccati_residual(A, B, Q, R, S, X)
+    for _ in range(steps):
+        if best <= 1e-14:
+            break
+        F = np.linalg.solve(R, B.T @ X + S.T)
+        Acl = A - B @ F
+        if not is_hurwitz(Acl):
+            break
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # SciPy's near-singular note
+            delta = sla.solve_continuous_lyapunov(Acl.T, -_residual_matrix(A, B, Q, R, S, X))
+        candidate = X + 0.5 * (delta + delta.T)
+        if not np.all(np.isfinite(candidate)):
+            break
+        res = riccati_residual(A, B, Q, R, S, candidate)
+        if not res < 0.5 * best:
+            break
+        X, best = candidate, res
+    return X, best
+
+
+def _imaginary_axis_eigenvalues(A, B, Q, R, S) -> np.ndarray:
+    """ω ≥ 0 of Hamiltonian eigenvalues within their error bound of the axis."""
+    Ri_St = np.linalg.solve(R, S.T)
+    A_t = A - B @ Ri_St
+    H = np.block([[A_t, -B @ np.linalg.solve(R, B.T)], [-(Q - S @ Ri_St), -A_t.T]])
+    lam, left, right = sla.eig(H, left=True, right=True)
+    overlap = np.abs(np.sum(left.conj() * right, axis=0))
+    overlap /= np.linalg.norm(left, axis=0) * np.linalg.norm(right, axis=0)
+    bound = 10.0 * _EPS * float(np.linalg.norm(H)) / np.maximum(overlap, _EPS)
+    on_axis = np.abs(lam.real) <= np.maximum(bound, 1e-9 * np.abs(lam))
+    return np.unique(np.abs(lam[on_axis].imag))
 
 
 def _schur_care(A, G, Q):
@@ -192,8 +243,7 @@ def _solve_checked(A, B, Q, R, S, *, gamma, what, estimate_condition):
         if X_raw is None:
             failures.append(message)
             continue
-        X_sym = 0.5 * (X_raw + X_raw.T)
-        res = riccati_residual(A, B, Q, R, S, X_sym)
+        X_sym, res = _newton_refine(A, B, Q, R, S, 0.5 * (X_raw + X_raw.T))
         if res <= RESIDUAL_TOL:
             X, residual = X_sym, res
             x_norm = float(np.linalg.norm(X_raw))
@@ -202,6 +252,15 @@ def _solve_checked(A, B, Q, R, S, *, gamma, what, estimate_condition):
         residual = min(residual, res)
         failures.append(f"relative residual {res:.3g}")
     if X is None:
+        on_axis = _imaginary_axis_eigenvalues(A, B, Q, R, S)
+        if on_axis.size:
+            raise InfeasibleError(
+                f"{what}: the Hamiltonian has eigenvalues on the imaginary axis at "
+                f"ω = {', '.join(f'{w:.4g}' for w in on_axis[:4])} rad/s: no stabilising solution",
+                gamma=gamma,
+                gamma_lower=gamma,
+                reason="the Hamiltonian has eigenvalues on the imaginary axis",
+            )
         if math.isfinite(residual):
             raise NumericalError(
                 f"{what}: the Riccati solution fails its residual check (best relative "
@@ -315,7 +374,7 @@ def hinf_care(A, B1, B2, C1, D12, D11, gamma: float, *, estimate_condition: bool
         estimate_condition=estimate_condition,
     )
     K = np.linalg.solve(U, F[nw:])
-    L = gamma * F[:nw]
+    L = F[:nw] / gamma  # w̃ = γ w = -F_w x
     return RiccatiSolution(X=readonly(X), K=readonly(K), L=readonly(L), gamma=float(gamma), **checks)
 
 

@@ -1,0 +1,1 @@
+"""Command-line interface: parse, call the library, print or write files."""

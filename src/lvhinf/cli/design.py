@@ -1,0 +1,102 @@
+"""``lvhinf design``: an H∞ pitch-autopilot design at one flight time."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from lvhinf.control.design import DEFAULT_WEIGHTS, PitchDesign, design_pitch_autopilot
+from lvhinf.vehicle.body import STATE_NAMES
+from lvhinf.vehicle.paper import paper_coefficients
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "design",
+        help="H∞ state-feedback design at one flight time",
+        description="Design u = -K x̂ on the paper's Eq. 11 plant at a flight time, "
+        "certify its gamma and print X, K, the closed-loop poles and ‖T_zw‖∞.",
+    )
+    p.add_argument("--time", type=float, required=True, metavar="T", help="flight time, s")
+    level = p.add_mutually_exclusive_group(required=True)
+    level.add_argument("--gamma", type=float, metavar="G", help="performance level γ")
+    level.add_argument("--gamma-opt", action="store_true", help="search the optimal γ")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def run(args: argparse.Namespace) -> tuple[dict, str]:
+    coefficients = paper_coefficients(args.time)
+    design = design_pitch_autopilot(
+        coefficients, time_s=args.time, gamma=None if args.gamma_opt else args.gamma
+    )
+    return to_json(design, coefficients), to_text(design)
+
+
+def _matrix(M) -> list:
+    return np.asarray(M, dtype=float).tolist()
+
+
+def to_json(design: PitchDesign, coefficients) -> dict:
+    r = design.result
+    return {
+        "time_s": design.time_s,
+        "coefficients": dict(coefficients),
+        "gamma": r.gamma,
+        "gamma_requested": design.gamma_requested,
+        "gamma_opt": r.gamma_opt,
+        "gamma_lower": r.gamma_lower,
+        "X": _matrix(r.X),
+        "K": _matrix(r.K),
+        "control_law": "u = -K x, x = [int_e, e, vz]",
+        "closed_loop_hinf_norm": r.closed_loop_norm.value,
+        "closed_loop_hinf_norm_upper": r.closed_loop_norm.upper,
+        "peak_frequency_rad_s": r.closed_loop_norm.peak_frequency,
+        "closed_loop_poles": [[p.real, p.imag] for p in r.closed_loop_poles],
+        "riccati": {
+            "residual": r.riccati.residual,
+            "min_eig_rel": r.riccati.min_eig,
+            "cond_estimate": r.riccati.cond,
+        },
+        "weights": design.weights.as_dict(),
+    }
+
+
+def _fmt_matrix(M, indent: str = "    ") -> str:
+    rows = np.atleast_2d(np.asarray(M, dtype=float))
+    return "\n".join(indent + "  ".join(f"{v:12.6g}" for v in row) for row in rows)
+
+
+def to_text(design: PitchDesign) -> str:
+    r = design.result
+    w = design.weights
+    lines = [f"H∞ state-feedback pitch autopilot at t = {design.time_s:g} s (x = [{', '.join(STATE_NAMES)}])"]
+    if design.gamma_requested is None:
+        lines.append(
+            f"optimal gamma in [{r.gamma_lower:.6g}, {r.gamma_opt:.6g}]; controller designed "
+            f"{100 * r.backoff:.2g} % above it"
+        )
+    lines += [
+        f"gamma (certified)      {r.gamma:.6g}",
+        f"closed-loop ‖T_zw‖∞    {r.closed_loop_norm.value:.6g}  at {r.closed_loop_norm.peak_frequency:.4g} rad/s"
+        "  (independent level-set computation)",
+        "X =",
+        _fmt_matrix(r.X),
+        "K =  (u = -K x)",
+        _fmt_matrix(r.K),
+        "closed-loop poles:",
+        "    " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.closed_loop_poles),
+        f"Riccati check: relative residual {r.riccati.residual:.2g}, "
+        f"condition estimate {r.riccati.cond:.2g}",
+        f"weights: int_e {w.int_e:g}, e {w.e:g}, vz {w.vz:g}, u {w.u:g}"
+        + (
+            "  (provisional: the paper does not state its weights; these are the "
+            "documented defaults of lvhinf.control.design)"
+            if w.provisional
+            else ""
+        ),
+    ]
+    return "\n".join(lines)
+
+
+__all__ = ["add_parser", "run", "DEFAULT_WEIGHTS"]

@@ -1,0 +1,58 @@
+"""``lvhinf`` console script: one sub-command per module in this package."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from lvhinf import __version__
+from lvhinf.cli import design
+from lvhinf.errors import InfeasibleError, InputError, LvhinfError
+
+# Exit codes: 2 is argparse's own for a bad command line; input errors share it.
+EXIT_ERROR = 1
+EXIT_INPUT = 2
+EXIT_INFEASIBLE = 3
+
+_COMMANDS = {"design": design}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lvhinf",
+        description="Robust H∞ autopilot design, analysis and simulation for launch vehicles.",
+    )
+    parser.add_argument("--version", action="version", version=f"lvhinf {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, module in _COMMANDS.items():
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        payload, text = _COMMANDS[args.command].run(args)
+    except LvhinfError as exc:
+        code = EXIT_INFEASIBLE if isinstance(exc, InfeasibleError) else (
+            EXIT_INPUT if isinstance(exc, (InputError, ValueError)) else EXIT_ERROR
+        )
+        if getattr(args, "json", False):
+            error = {"error": {"type": type(exc).__name__, "message": str(exc)}}
+            if isinstance(exc, InfeasibleError):
+                error["error"]["bracket"] = list(exc.bracket)
+            print(json.dumps(error))
+        print(f"lvhinf {args.command}: error: {exc}", file=sys.stderr)
+        return code
+    if args.json:
+        print(json.dumps(payload))
+    else:
+        print(text)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

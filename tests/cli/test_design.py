@@ -1,0 +1,85 @@
+"""``lvhinf design``: text and JSON output, exit codes, and the certificate."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lvhinf import hinf_norm
+from lvhinf.cli.main import EXIT_INFEASIBLE, EXIT_INPUT, main
+from lvhinf.vehicle import paper_coefficients, tracking_error_plant
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_design_text_names_every_quantity(capsys):
+    code, out, _ = run(capsys, "design", "--time", "60", "--gamma", "20")
+    assert code == 0
+    for needle in ("gamma (certified)", "X =", "K =", "closed-loop poles", "‖T_zw‖∞", "provisional"):
+        assert needle in out
+
+
+def test_design_json_is_consistent_and_certified(capsys):
+    code, out, _ = run(capsys, "design", "--time", "100", "--gamma", "7.8", "--json")
+    assert code == 0
+    data = json.loads(out)
+    for key in ("time_s", "gamma", "X", "K", "closed_loop_poles", "closed_loop_hinf_norm", "weights"):
+        assert key in data
+    assert data["gamma"] == 7.8 and data["time_s"] == 100.0
+    X, K = np.array(data["X"]), np.array(data["K"])
+    plant = tracking_error_plant(paper_coefficients(100.0))
+    assert np.allclose(K, plant.B.T @ X, rtol=1e-10, atol=1e-14)  # Eq. 3
+    # Recompute the closed-loop norm from the printed numbers alone.
+    w = data["weights"]
+    C1 = np.vstack([np.diag([w["int_e"], w["e"], w["vz"]]), np.zeros((1, 3))])
+    D12 = np.array([[0.0], [0.0], [0.0], [w["u"]]])
+    norm = hinf_norm(plant.A - plant.B @ K, plant.Bw, C1 - D12 @ K)
+    assert norm == pytest.approx(data["closed_loop_hinf_norm"], rel=1e-6)
+    assert norm <= data["gamma"]
+
+
+def test_gamma_opt_reports_the_bracket(capsys):
+    code, out, _ = run(capsys, "design", "--time", "60", "--gamma-opt", "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert data["gamma_lower"] <= data["gamma_opt"] <= data["gamma"]
+    assert data["gamma_opt"] / data["gamma_lower"] - 1 <= 1.01e-4
+
+
+def test_infeasible_gamma_exits_3_with_the_bracket(capsys):
+    code, out, err = run(capsys, "design", "--time", "100", "--gamma", "0.1", "--json")
+    assert code == EXIT_INFEASIBLE
+    error = json.loads(out)["error"]
+    assert error["type"] == "InfeasibleError"
+    lo, hi = error["bracket"]
+    assert 0.1 < lo <= hi
+    assert "optimum lies in" in err
+
+
+def test_unknown_time_exits_2_and_names_the_known_ones(capsys):
+    code, _, err = run(capsys, "design", "--time", "70", "--gamma", "5")
+    assert code == EXIT_INPUT
+    assert "60 s, 100 s" in err
+
+
+def test_gamma_and_gamma_opt_are_exclusive(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["design", "--time", "60", "--gamma", "5", "--gamma-opt"])
+    assert info.value.code == 2
+
+
+def test_module_entry_point_runs():
+    proc = subprocess.run(
+        [sys.executable, "-m", "lvhinf", "design", "--time", "60", "--gamma", "20", "--json"],
+        capture_output=True, text=True, check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["gamma"] == 20.0

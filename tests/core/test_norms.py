@@ -1,0 +1,148 @@
+"""hinf_norm / h2_norm against closed forms, SLICOT AB13DD and python-control."""
+
+from __future__ import annotations
+
+import doctest
+import math
+
+import numpy as np
+import pytest
+import scipy.optimize as so
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lvhinf import InputError, h2_norm, hinf_norm, hinf_norm_peak
+from lvhinf.core import norms
+from lvhinf.core.norms import sigma_max
+
+slycot = pytest.importorskip("slycot")
+control = pytest.importorskip("control")
+
+
+def random_stable(seed: int, n: int, m: int, p: int, *, scale_spread: float = 0.0):
+    """A random stable system; ``scale_spread`` decades of state scaling."""
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 2.0)) * np.eye(n)
+    B = rng.standard_normal((n, m))
+    C = rng.standard_normal((p, n))
+    D = rng.standard_normal((p, m)) if rng.random() < 0.5 else np.zeros((p, m))
+    if scale_spread:
+        T = np.diag(10.0 ** rng.uniform(-scale_spread, scale_spread, n))
+        A, B, C = T @ A @ np.linalg.inv(T), T @ B, C @ np.linalg.inv(T)
+    return A, B, C, D
+
+
+def ab13dd(A, B, C, D):
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    value, freq = slycot.ab13dd("C", "I", "N", "D", n, m, p, A, np.eye(n), B, C, D, 1e-10)
+    return float(value), float(freq)
+
+
+# --- closed forms ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("zeta", [0.01, 0.1, 0.5, 0.7])
+def test_second_order_resonance_peak(zeta):
+    # 1/(s² + 2ζs + 1): peak 1/(2ζ sqrt(1-ζ²)) at ω = sqrt(1 - 2ζ²) (ζ < 1/√2).
+    A = np.array([[0.0, 1.0], [-1.0, -2 * zeta]])
+    B = np.array([[0.0], [1.0]])
+    C = np.array([[1.0, 0.0]])
+    r = hinf_norm_peak(A, B, C)
+    exact = 1.0 / (2 * zeta * math.sqrt(1 - zeta**2))
+    assert r.value == pytest.approx(exact, rel=1e-9)
+    assert r.value <= exact * (1 + 1e-12) <= r.upper * (1 + 1e-12)
+    # The value is exact to 1e-9; a flat peak (ζ = 0.7) pins ω only to ~sqrt(1e-9).
+    assert r.peak_frequency == pytest.approx(math.sqrt(1 - 2 * zeta**2), rel=1e-3)
+
+
+def test_first_order_peaks_at_dc_and_pure_feedthrough_at_infinity():
+    A = np.array([[-3.0]])
+    assert hinf_norm(A, [[2.0]], [[1.5]]) == pytest.approx(1.0, rel=1e-12)
+    # (s - 1)/(s + 1) + 0 = all-pass of gain 1; with D = 2: 2 + ... peaks at ω = 0 or ∞
+    r = hinf_norm_peak([[-1.0]], [[1.0]], [[-2.0]], [[1.0]])  # (s - 1)/(s + 1): |G| = 1
+    assert r.value == pytest.approx(1.0, rel=1e-9)
+    r = hinf_norm_peak(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((3, 0)), np.ones((3, 2)))
+    assert r.value == pytest.approx(math.sqrt(6.0))
+
+
+def test_unstable_and_marginal_systems_have_infinite_norm():
+    assert hinf_norm([[0.5]], [[1.0]], [[1.0]]) == math.inf
+    assert hinf_norm([[0.0, 1.0], [-1.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]]) == math.inf
+    assert h2_norm([[0.1]], [[1.0]], [[1.0]]) == math.inf
+
+
+def test_h2_norm_closed_form_and_feedthrough():
+    # ‖1/(s + a)‖₂ = 1/sqrt(2a)
+    assert h2_norm([[-2.0]], [[1.0]], [[1.0]]) == pytest.approx(0.5, rel=1e-12)
+    assert h2_norm([[-2.0]], [[1.0]], [[1.0]], [[0.1]]) == math.inf
+
+
+def test_norm_input_errors_name_the_argument():
+    with pytest.raises(InputError, match="B has the wrong number of rows; expected 2 instead of 3"):
+        hinf_norm(np.eye(2) * -1, np.ones((3, 1)), np.ones((1, 2)))
+    with pytest.raises(InputError, match="A has a non-finite entry nan at row 0, column 1"):
+        hinf_norm([[-1.0, np.nan], [0.0, -1.0]], np.ones((2, 1)), np.ones((1, 2)))
+    with pytest.raises(InputError, match="A must be square"):
+        hinf_norm(np.ones((2, 3)), np.ones((2, 1)), np.ones((1, 3)))
+
+
+# --- independent references --------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_against_slycot_ab13dd_and_local_maximisation(seed):
+    rng = np.random.default_rng(1000 + seed)
+    n, m, p = int(rng.integers(1, 13)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    A, B, C, D = random_stable(seed, n, m, p, scale_spread=3.0 if seed % 3 == 0 else 0.0)
+    r = hinf_norm_peak(A, B, C, D)
+    ref, ref_freq = ab13dd(A, B, C, D)
+    # AB13DD's value is itself accurate to its tolerance; it can sit a little
+    # above the true peak (seen up to 5e-6 relative), never below.
+    assert r.value == pytest.approx(ref, rel=1e-5)
+    # The attained value is a true lower bound: polishing the peak with a
+    # scalar optimiser (independent of both algorithms) cannot beat r.upper.
+    omega0 = r.peak_frequency if math.isfinite(r.peak_frequency) else 1e6
+    res = so.minimize_scalar(
+        lambda w: -sigma_max(A, B, C, D, w),
+        bounds=(0.8 * omega0, 1.2 * omega0 + 1e-3),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
+    polished = max(-res.fun, sigma_max(A, B, C, D, ref_freq) if math.isfinite(ref_freq) else 0.0)
+    assert polished <= r.upper * (1 + 1e-12)
+    assert r.value <= polished * (1 + 1e-12) or r.peak_frequency == math.inf
+
+
+def test_against_python_control_norm():
+    # python-control's own (SciPy, bisection) implementation: D = 0 only.
+    for seed in range(10):
+        A, B, C, _ = random_stable(seed, 6, 2, 2)
+        sys = control.ss(A, B, C, np.zeros((2, 2)))
+        ref = control.norm(sys, "inf", tol=1e-10, method="scipy")
+        assert hinf_norm(A, B, C) == pytest.approx(ref, rel=1e-6)
+        A, B, C, _ = random_stable(seed + 50, 6, 2, 2)
+        ref = control.norm(control.ss(A, B, C, np.zeros((2, 2))), 2)
+        assert h2_norm(A, B, C) == pytest.approx(ref, rel=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(min_value=0, max_value=2**31 - 1),
+    st.integers(min_value=1, max_value=8),
+    st.floats(min_value=0.0, max_value=4.0),
+)
+def test_upper_bound_is_never_below_a_dense_sweep(seed, n, spread):
+    """Property: no frequency in a dense log sweep exceeds the certified upper bound."""
+    A, B, C, D = random_stable(seed, n, 2, 2, scale_spread=spread)
+    r = hinf_norm_peak(A, B, C, D)
+    poles = np.abs(np.linalg.eigvals(A))
+    grid = np.concatenate([[0.0], np.logspace(np.log10(poles.min()) - 3, np.log10(poles.max()) + 3, 2000)])
+    sweep = max(sigma_max(A, B, C, D, w) for w in grid)
+    assert sweep <= r.upper * (1 + 1e-12)
+    assert r.value >= sweep * (1 - 1e-12) or r.value >= sweep - 1e-12 * r.upper
+
+
+def test_docstring_examples_run():
+    failures, tried = doctest.testmod(norms)
+    assert tried > 0 and failures == 0
