@@ -26,7 +26,7 @@ slycot = pytest.importorskip("slycot")
 # decentralised, reactor and academic problems, D11 = 0 and D11 != 0 (AC4),
 # an uncontrollable mode fixing γ* = 100 (AC14), and each kind of violation.
 FAST = ["AC4", "AC14", "AC15", "AC17", "DIS2", "DIS4", "HE1", "NN2", "NN4", "NN13", "REA1", "EB1"]
-FAST_ASSUMPTION = ["AC1", "NN11", "REA4", "TF1", "NN16"]
+FAST_ASSUMPTION = ["AC1", "NN11", "REA4", "TMD", "NN16"]
 LMI_EXEMPT: set[str] = set()  # problems where Clarabel fails or is inaccurate are skipped by status
 
 
