@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from conftest import compleib_names, compleib_problem, state_feedback_args
+from reference_data import compleib_names, compleib_problem, state_feedback_args
 from lvhinf import AssumptionError, hinf_state_feedback
 
 slycot = pytest.importorskip("slycot")

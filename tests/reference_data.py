@@ -1,4 +1,4 @@
-"""Shared test fixtures: where the shared reference data lives, and loaders."""
+"""Test helpers: where the shared reference data lives, and its loaders."""
 
 from __future__ import annotations
 
