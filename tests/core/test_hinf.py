@@ -159,6 +159,8 @@ def test_input_errors_name_the_argument():
         hinf_state_feedback(A, B1, B2, C1, D12, gamma=-1.0)
     with pytest.raises(InputError, match="backoff must lie in"):
         hinf_state_feedback(A, B1, B2, C1, D12, backoff=2.0)
+    with pytest.raises(InputError, match="backoff must be a number"):
+        hinf_state_feedback(A, B1, B2, C1, D12, backoff="much")
     with pytest.raises(InputError, match="must be real; got a complex array"):
         hinf_state_feedback(A + 1j, B1, B2, C1, D12)
     with pytest.raises(InputError, match="B1 has no columns"):

@@ -318,7 +318,11 @@ def hinf_state_feedback(
     """
     p = _validated_plant(A, B1, B2, C1, D12, D11)
     rtol = as_positive_float(rtol, "rtol")
-    if not 0.0 <= float(backoff) < 1.0:
+    try:
+        backoff = float(backoff)
+    except (TypeError, ValueError):
+        raise InputError(f"backoff must be a number in [0, 1); got {backoff!r}") from None
+    if not 0.0 <= backoff < 1.0:
         raise InputError(f"backoff must lie in [0, 1); got {backoff!r}")
     _check_assumptions(p)
 
@@ -327,7 +331,10 @@ def hinf_state_feedback(
         try:
             sol = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma, estimate_condition=True)
         except (InfeasibleError, NumericalError) as exc:
-            lo, hi, _, _ = _search(p, 1e-3)
+            try:
+                lo, hi, _, _ = _search(p, 1e-3)
+            except NumericalError:
+                lo, hi = gamma, math.inf  # the bracket is unknown beyond γ itself
             raise InfeasibleError(
                 f"gamma = {gamma:.6g} is infeasible for state feedback ({exc}); "
                 f"the optimum lies in [{lo:.6g}, {hi:.6g}]",
