@@ -42,24 +42,22 @@ def _fmt_eig(lam: complex) -> str:
     return f"{lam.real:.6g}{lam.imag:+.6g}j"
 
 
+def _check_rank(D: np.ndarray, name: str, needed: int, role: str, fix: str) -> None:
+    rank = _rank(D)
+    if rank < needed:
+        raise AssumptionError(
+            f"{name} ({D.shape[0]}x{D.shape[1]}) has rank {rank} < {needed}: {role}; {fix}"
+        )
+
+
 def check_full_column_rank(D: np.ndarray, name: str, role: str, fix: str) -> None:
     """Raise unless ``D`` has full column rank."""
-    rank = _rank(D)
-    if rank < D.shape[1]:
-        raise AssumptionError(
-            f"{name} ({D.shape[0]}x{D.shape[1]}) has rank {rank} < {D.shape[1]}: "
-            f"{role}; {fix}"
-        )
+    _check_rank(D, name, D.shape[1], role, fix)
 
 
 def check_full_row_rank(D: np.ndarray, name: str, role: str, fix: str) -> None:
     """Raise unless ``D`` has full row rank."""
-    rank = _rank(D)
-    if rank < D.shape[0]:
-        raise AssumptionError(
-            f"{name} ({D.shape[0]}x{D.shape[1]}) has rank {rank} < {D.shape[0]}: "
-            f"{role}; {fix}"
-        )
+    _check_rank(D, name, D.shape[0], role, fix)
 
 
 def _balance(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
