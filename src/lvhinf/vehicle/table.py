@@ -1,0 +1,223 @@
+"""Time tables of vehicle coefficients: one grid, named columns, interpolation.
+
+A user's vehicle arrives as a table of coefficients against flight time. This
+module holds the one mechanism all such tables share (strictly increasing time
+grid, named columns with units, linear or shape-preserving cubic interpolation,
+no extrapolation) and the two table kinds the toolkit knows:
+
+* :class:`CoefficientTable`: the paper's body-axis coefficients (Eq. 6),
+  pitch required, yaw and roll optional;
+* :class:`DriftTable`: Greensite's drift-form coefficients (see
+  :mod:`lvhinf.vehicle.greensite`).
+
+File formats (CSV with a header naming each column and its unit, and JSON)
+are read by :mod:`lvhinf.vehicle.io`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import ClassVar
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from lvhinf._validate import readonly
+from lvhinf.errors import InputError
+
+__all__ = ["TimeTable", "CoefficientTable", "DriftTable", "INTERPOLATIONS", "PITCH", "YAW", "ROLL"]
+
+INTERPOLATIONS = ("linear", "pchip")
+
+#: Pitch-channel coefficients of paper Eq. 6 and their SI units.
+PITCH = {
+    "Zv": "1/s",
+    "Zq": "m/s",
+    "Ztheta": "m/s^2",
+    "Zdelta": "m/s^2",
+    "Mv": "1/(m s)",
+    "Mq": "1/s",
+    "Mdelta": "1/s^2",
+}
+#: Yaw-channel coefficients (Eq. 6 rows 3-4) and the pitch ones they default
+#: to for an axisymmetric vehicle. Zv and Ztheta are shared by both channels.
+YAW = {"Zr": "m/s", "Zdelta_r": "m/s^2", "Mvy": "1/(m s)", "Mr": "1/s", "Mdelta_r": "1/s^2"}
+YAW_DEFAULTS = {"Zr": "Zq", "Zdelta_r": "Zdelta", "Mvy": "Mv", "Mr": "Mq", "Mdelta_r": "Mdelta"}
+#: Roll channel (Eq. 6 row 5): no axisymmetric default.
+ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
+
+
+@dataclass(frozen=True)
+class TimeTable:
+    """Columns of values on a strictly increasing time grid (s).
+
+    ``at(t)`` interpolates every column; times outside the grid are an error,
+    not an extrapolation. At a grid time the stored value is returned exactly.
+    """
+
+    time: np.ndarray
+    columns: Mapping[str, np.ndarray]
+    units: Mapping[str, str]
+    interpolation: str = "linear"
+    source: str = ""
+    _interpolants: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    REQUIRED: ClassVar[Mapping[str, str]] = {}
+    OPTIONAL: ClassVar[Mapping[str, str]] = {}
+    KIND: ClassVar[str] = "table"
+
+    def __post_init__(self) -> None:
+        time = np.array(self.time, dtype=float)
+        where = f"{self.KIND}{' ' + self.source if self.source else ''}"
+        if time.ndim != 1:
+            raise InputError(f"{where}: time must be 1-D; got shape {time.shape}")
+        if time.size < 2:
+            raise InputError(f"{where}: needs at least 2 time rows; got {time.size}")
+        if not np.all(np.isfinite(time)):
+            k = int(np.argmax(~np.isfinite(time)))
+            raise InputError(f"{where}: time row {k} is not finite ({time[k]})")
+        steps = np.diff(time)
+        if np.any(steps <= 0.0):
+            k = int(np.argmax(steps <= 0.0))
+            what = "repeats" if steps[k] == 0.0 else "decreases"
+            raise InputError(
+                f"{where}: time {what} at rows {k} and {k + 1} ({time[k]:g} s then {time[k + 1]:g} s); "
+                "the grid must be strictly increasing"
+            )
+        if self.interpolation not in INTERPOLATIONS:
+            raise InputError(f"{where}: interpolation must be one of {INTERPOLATIONS}; got {self.interpolation!r}")
+        known = {**self.REQUIRED, **self.OPTIONAL}
+        unknown = sorted(set(self.columns) - set(known))
+        if unknown:
+            raise InputError(f"{where}: unknown column(s) {unknown}; known: {sorted(known)}")
+        missing = [name for name in self.REQUIRED if name not in self.columns]
+        if missing:
+            raise InputError(f"{where}: missing required column(s) {missing}")
+        cols = {}
+        for name, values in self.columns.items():
+            values = np.array(values, dtype=float)
+            if values.shape != time.shape:
+                raise InputError(
+                    f"{where}: column {name} has {values.size} values for {time.size} times"
+                )
+            bad = ~np.isfinite(values)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise InputError(f"{where}: column {name} row {k} (t = {time[k]:g} s) is not finite ({values[k]})")
+            cols[name] = readonly(values)
+        units = {name: self.units.get(name, known[name]) for name in cols}
+        for name, unit in units.items():
+            if unit != known[name]:
+                raise InputError(
+                    f"{where}: column {name} is in {unit!r}; expected {known[name]!r} (SI, no conversion is done)"
+                )
+        object.__setattr__(self, "time", readonly(time))
+        object.__setattr__(self, "columns", MappingProxyType(cols))
+        object.__setattr__(self, "units", MappingProxyType(units))
+
+    # -- evaluation ------------------------------------------------------
+
+    @property
+    def span(self) -> tuple[float, float]:
+        return float(self.time[0]), float(self.time[-1])
+
+    def _check_times(self, t: np.ndarray) -> None:
+        lo, hi = self.span
+        tol = 1e-9 * max(1.0, abs(hi))
+        outside = (t < lo - tol) | (t > hi + tol) | ~np.isfinite(t)
+        if np.any(outside):
+            bad = float(t[outside][0])
+            raise InputError(
+                f"{self.KIND}: time {bad!r} s is outside the table's grid [{lo:g}, {hi:g}] s "
+                "(no extrapolation)"
+            )
+
+    def _interpolant(self, name: str):
+        if name not in self._interpolants:
+            self._interpolants[name] = PchipInterpolator(self.time, self.columns[name], extrapolate=False)
+        return self._interpolants[name]
+
+    def values(self, name: str, t) -> np.ndarray:
+        """Column ``name`` at the times ``t`` (array_like), exact on grid times."""
+        if name not in self.columns:
+            raise InputError(f"{self.KIND}: no column {name!r}; have {sorted(self.columns)}")
+        t = np.asarray(t, dtype=float)
+        self._check_times(t.ravel())
+        tc = np.clip(t, *self.span)
+        if self.interpolation == "linear":
+            out = np.interp(tc, self.time, self.columns[name])
+        else:
+            out = self._interpolant(name)(tc)
+        # Grid times return the stored value bit for bit.
+        k = np.searchsorted(self.time, tc)
+        k = np.clip(k, 0, self.time.size - 1)
+        on_grid = self.time[k] == tc
+        return np.where(on_grid, self.columns[name][k], out)
+
+    def at(self, t: float) -> Mapping[str, float]:
+        """Every column at time ``t`` (s), as a read-only mapping."""
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise InputError(f"{self.KIND}: time must be a number; got {t!r}") from None
+        return MappingProxyType({name: float(self.values(name, t)) for name in self.columns})
+
+    def with_interpolation(self, interpolation: str):
+        """The same data with another interpolation."""
+        return type(self)(self.time, dict(self.columns), dict(self.units), interpolation, self.source)
+
+    def __len__(self) -> int:
+        return int(self.time.size)
+
+
+@dataclass(frozen=True)
+class CoefficientTable(TimeTable):
+    """Body-axis coefficients of paper Eq. 6 against flight time.
+
+    Pitch columns Zv, Zq, Ztheta, Zdelta, Mv, Mq, Mdelta are required. Yaw
+    columns default to the pitch ones (axisymmetric vehicle); roll columns
+    (Mp, Mdelta_a) are optional and have no default.
+    """
+
+    REQUIRED: ClassVar[Mapping[str, str]] = PITCH
+    OPTIONAL: ClassVar[Mapping[str, str]] = {**YAW, **ROLL}
+    KIND: ClassVar[str] = "coefficient table"
+
+    def at(self, t: float) -> Mapping[str, float]:
+        values = dict(super().at(t))
+        for yaw, pitch in YAW_DEFAULTS.items():
+            values.setdefault(yaw, values[pitch])
+        return MappingProxyType(values)
+
+
+#: Greensite drift-form quantities and their units (see the data set's README).
+DRIFT = {
+    "V": "m/s",
+    "A6": "1/s^2",
+    "K1": "1/s^2",
+    "a1": "1/s",
+    "a3": "m/s^2",
+    "a4": "m/s^2",
+}
+DRIFT_OPTIONAL = {
+    "omega": "rad/s",
+    "sigma_ins": "-",
+    "phi_ins": "-",
+    "phi_tvc": "-",
+    "Q": "Pa",
+    "Tc": "N",
+    "Alt": "m",
+    "-phi_tvc*Tc": "-",
+    "Mach": "-",
+}
+
+
+@dataclass(frozen=True)
+class DriftTable(TimeTable):
+    """Greensite drift-form coefficients (V, A6, K1, a1, a3, a4, ...) against time."""
+
+    REQUIRED: ClassVar[Mapping[str, str]] = DRIFT
+    OPTIONAL: ClassVar[Mapping[str, str]] = DRIFT_OPTIONAL
+    KIND: ClassVar[str] = "drift table"
