@@ -30,8 +30,8 @@ Calibration (:func:`calibrate`), reported by :func:`calibration_summary`:
 * at the two design points, in closed form: the gimballed thrust fraction κ
   (Zδ), the radius of gyration k (Mδ), a correction factor of C_Nα (Zv), an
   offset of x_cp (Mv) and a factor of C_mq (Mq). Between 60 s and 100 s they
-  are linear in time (κ, k²) or in Mach (aerodynamic corrections), constant
-  outside;
+  blend smoothly in time (κ, k²) or in Mach (aerodynamic corrections) and are
+  constant outside;
 * Zθ: the paper prints Zθ = -6.4939 at both times, which no turning
   trajectory gives (θ changes by 14° in between). ``gravity="paper"`` (the
   default) keeps the paper's value, i.e. gravity projected at a fixed
@@ -194,8 +194,11 @@ def _fly(data: VehicleData, cal: Calibration, program: PitchProgram, t_grid: np.
 
 
 def _knotted(knots, values, x):
-    """Linear between the two knots, constant outside."""
-    return np.interp(x, np.asarray(knots, float), np.asarray(values, float))
+    """Smooth-step (3s² - 2s³) blend between the two knots, constant outside:
+    exact at the knots and C¹, so the corrections add no kinks."""
+    (x0, x1), (v0, v1) = knots, values
+    s = np.clip((np.asarray(x, float) - x0) / (x1 - x0), 0.0, 1.0)
+    return v0 + (v1 - v0) * (3 * s**2 - 2 * s**3)
 
 
 def _flight(data: VehicleData, cal: Calibration, program: PitchProgram, t: np.ndarray, gravity: str):

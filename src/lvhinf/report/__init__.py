@@ -1,0 +1,1 @@
+"""Figures and reports: take results, write files."""

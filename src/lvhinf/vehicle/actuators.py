@@ -1,0 +1,86 @@
+"""Actuator and sensor: the thrust-vector servo (paper Eq. 7) with its rate
+and position limits, and the rate gyro (paper Eq. 8).
+
+Servo: δ/δc = 1/(τ s + 1), τ = 0.1 s, |δ̇| ≤ 25 deg/s, optionally |δ| ≤ δmax.
+The limited servo is the nonlinear first-order system
+
+    δ̇ = sat_r((δc - δ)/τ),   and δ̇ = 0 where |δ| = δmax and δ̇ points outwards,
+
+so the rate limit holds exactly at every instant (not only after
+discretisation), and for small signals it is the linear lag.
+
+Rate gyro: (80π)² / (s² + 40π s + (80π)²): ωn = 80π rad/s, ζ = 0.25.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lvhinf.errors import InputError
+
+__all__ = ["Servo", "RateGyro", "PAPER_SERVO", "PAPER_GYRO"]
+
+
+@dataclass(frozen=True)
+class Servo:
+    """Thrust-vector servo; angles in rad inside, degrees only in field names."""
+
+    time_constant_s: float = 0.1
+    rate_limit_deg_s: float | None = 25.0
+    position_limit_deg: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.time_constant_s) and self.time_constant_s > 0):
+            raise InputError(f"servo: time_constant_s must be > 0; got {self.time_constant_s!r}")
+        for name in ("rate_limit_deg_s", "position_limit_deg"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise InputError(f"servo: {name} must be a positive number or None; got {value!r}")
+
+    @property
+    def rate_limit(self) -> float:
+        """rad/s (inf when unlimited)."""
+        return math.inf if self.rate_limit_deg_s is None else math.radians(self.rate_limit_deg_s)
+
+    @property
+    def position_limit(self) -> float:
+        """rad (inf when unlimited)."""
+        return math.inf if self.position_limit_deg is None else math.radians(self.position_limit_deg)
+
+    def derivative(self, delta, command):
+        """δ̇ with the limits applied (arrays broadcast: batched flights)."""
+        rate = np.clip((np.asarray(command) - np.asarray(delta)) / self.time_constant_s, -self.rate_limit, self.rate_limit)
+        lim = self.position_limit
+        if math.isfinite(lim):
+            delta = np.asarray(delta)
+            outward = ((delta >= lim) & (rate > 0)) | ((delta <= -lim) & (rate < 0))
+            rate = np.where(outward, 0.0, rate)
+        return rate
+
+    def linear(self):
+        """(A, B, C, D) of the linear part 1/(τ s + 1), for analysis."""
+        a = -1.0 / self.time_constant_s
+        return np.array([[a]]), np.array([[-a]]), np.array([[1.0]]), np.array([[0.0]])
+
+
+@dataclass(frozen=True)
+class RateGyro:
+    """Second-order rate gyro ωn² / (s² + 2ζωn s + ωn²)."""
+
+    natural_frequency_rad_s: float = 80.0 * math.pi
+    damping: float = 0.25
+
+    def state_space(self):
+        """(A, B, C, D) with state [measured rate, its derivative]."""
+        w, z = self.natural_frequency_rad_s, self.damping
+        A = np.array([[0.0, 1.0], [-w * w, -2.0 * z * w]])
+        B = np.array([[0.0], [w * w]])
+        C = np.array([[1.0, 0.0]])
+        return A, B, C, np.zeros((1, 1))
+
+
+PAPER_SERVO = Servo()
+PAPER_GYRO = RateGyro()

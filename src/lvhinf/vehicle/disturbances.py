@@ -1,0 +1,141 @@
+"""Exogenous disturbances: the paper's w = [w1, w2] (its Fig. 4) and wind.
+
+Eq. 11 takes ``Bw w`` with w1 on the vz row (m/s²) and w2 on the error row
+(rad/s²). The paper shows w only as a figure; :class:`PaperDisturbance` gives
+profiles of that kind (a slow w1 bump through the high-dynamic-pressure
+region, a w2 pulse pair), parameterised and documented, not digitised.
+
+Wind, as the launch-vehicle field models it, enters through the wind angle of
+attack αw = vw⊥/V: the aerodynamic terms see ``vz - vw⊥``, so in Eq. 11
+
+    w1 = -Zv vw⊥,    w2 = +Mv vw⊥        (:func:`wind_to_disturbance`).
+
+Wind models: a synthetic wind-speed profile against altitude (jet-stream peak),
+a discrete 1-cos gust, and Dryden turbulence (MIL-HDBK-1797 vertical
+component, seeded through a ``numpy.random.Generator``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from lvhinf.errors import InputError
+
+__all__ = [
+    "PaperDisturbance",
+    "WindProfile",
+    "Gust",
+    "dryden_turbulence",
+    "wind_to_disturbance",
+]
+
+
+def _bump(t, start, duration):
+    """1 - cos pulse of unit height on [start, start + duration]."""
+    s = np.clip((np.asarray(t, float) - start) / duration, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(2.0 * math.pi * s))
+
+
+@dataclass(frozen=True)
+class PaperDisturbance:
+    """Paper-style unmatched disturbances w1(t) (vz row) and w2(t) (error row)."""
+
+    w1_amplitude_m_s2: float = 2.0
+    w1_start_s: float = 40.0
+    w1_duration_s: float = 50.0
+    w2_amplitude_rad_s2: float = 0.01
+    w2_start_s: float = 70.0
+    w2_duration_s: float = 6.0
+    w2_gap_s: float = 30.0
+
+    def __call__(self, t) -> np.ndarray:
+        """w(t) as an array of shape (..., 2)."""
+        w1 = self.w1_amplitude_m_s2 * _bump(t, self.w1_start_s, self.w1_duration_s)
+        w2 = self.w2_amplitude_rad_s2 * (
+            _bump(t, self.w2_start_s, self.w2_duration_s)
+            - _bump(t, self.w2_start_s + self.w2_gap_s, self.w2_duration_s)
+        )
+        return np.stack([w1, w2], axis=-1)
+
+
+@dataclass(frozen=True)
+class WindProfile:
+    """Synthetic wind speed against altitude: rises to a jet-stream peak and
+    decays above it, ``v(h) = v_peak (h/h_peak) exp(1 - h/h_peak)``."""
+
+    peak_speed_m_s: float = 50.0
+    peak_altitude_m: float = 12_000.0
+
+    def __call__(self, altitude_m) -> np.ndarray:
+        h = np.maximum(np.asarray(altitude_m, float), 0.0) / self.peak_altitude_m
+        return self.peak_speed_m_s * h * np.exp(1.0 - h)
+
+
+@dataclass(frozen=True)
+class Gust:
+    """Discrete 1-cos gust of amplitude ``amplitude_m_s`` over ``duration_s``."""
+
+    amplitude_m_s: float = 10.0
+    start_s: float = 60.0
+    duration_s: float = 2.0
+
+    def __call__(self, t) -> np.ndarray:
+        return self.amplitude_m_s * _bump(t, self.start_s, self.duration_s)
+
+
+def dryden_turbulence(
+    t,
+    speed_m_s,
+    *,
+    sigma_m_s: float = 2.0,
+    scale_length_m: float = 533.0,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Dryden vertical turbulence on the time grid ``t`` (uniform step).
+
+    Filter ``σ sqrt(L/(πV)) (1 + √3 (L/V) s)/(1 + (L/V) s)²`` driven by unit
+    white noise, discretised exactly over each step with the speed V of that
+    step (the vehicle accelerates through the atmosphere). Seeded only
+    through ``rng``.
+    """
+    t = np.asarray(t, float)
+    V = np.broadcast_to(np.asarray(speed_m_s, float), t.shape)
+    if t.ndim != 1 or t.size < 2:
+        raise InputError("dryden_turbulence: t must be a 1-D grid of at least 2 times")
+    dt = np.diff(t)
+    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0.0) or dt[0] <= 0:
+        raise InputError("dryden_turbulence: t must be uniformly spaced and increasing")
+    dt = float(dt[0])
+    if not isinstance(rng, np.random.Generator):
+        raise InputError("dryden_turbulence: rng must be a numpy.random.Generator (seeded by you)")
+    x = np.zeros(2)
+    out = np.zeros(t.size)
+    for k in range(t.size):
+        v = max(float(V[k]), 1.0)
+        T = scale_length_m / v
+        # MIL-HDBK-1797 form: |H|² = σ² (L/(πV)) (1 + 3T²ω²)/(1 + T²ω²)² is the
+        # one-sided PSD; unit white noise of intensity π makes its variance σ².
+        gain = sigma_m_s * math.sqrt(scale_length_m / (math.pi * v))
+        A = np.array([[0.0, 1.0], [-1.0 / T**2, -2.0 / T]])
+        B = np.array([0.0, 1.0 / T**2])
+        C = np.array([1.0, math.sqrt(3.0) * T])
+        out[k] = gain * (C @ x)
+        if k == t.size - 1:
+            break
+        # Exact discretisation of the noise-driven filter (Van Loan).
+        Phi = sla.expm(A * dt)
+        M = sla.expm(np.block([[-A, math.pi * np.outer(B, B)], [np.zeros((2, 2)), A.T]]) * dt)
+        Qd = Phi @ M[:2, 2:]
+        w, U = np.linalg.eigh(0.5 * (Qd + Qd.T))
+        x = Phi @ x + U @ (np.sqrt(np.maximum(w, 0.0)) * rng.standard_normal(2))
+    return out
+
+
+def wind_to_disturbance(normal_wind_m_s, Zv, Mv) -> np.ndarray:
+    """Eq. 11's w = [-Zv vw⊥, Mv vw⊥] (shape (..., 2)) for a normal wind vw⊥."""
+    vw = np.asarray(normal_wind_m_s, float)
+    return np.stack([-np.asarray(Zv) * vw, np.asarray(Mv) * vw], axis=-1)

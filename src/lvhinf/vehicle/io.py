@@ -1,0 +1,206 @@
+"""Reading and writing coefficient tables: CSV (header names the column and its
+unit), JSON, and the row-per-quantity layout of the Greensite data set.
+
+Every rejection names the file, and where it applies the line and the column;
+nothing is dropped silently.
+
+CSV layout (``#`` lines are comments; the first other line is the header)::
+
+    # source: my vehicle, nominal trajectory
+    time [s],Zv [1/s],Zq [m/s],Ztheta [m/s^2],Zdelta [m/s^2],Mv [1/(m s)],Mq [1/s],Mdelta [1/s^2]
+    0,0,0,-6.49,-3.1,0,0,-1.9
+    ...
+
+A unit in brackets is optional; when given it must be the SI unit the column
+is defined in (no conversion is done).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf.errors import InputError
+from lvhinf.vehicle.table import CoefficientTable, DriftTable, TimeTable
+
+__all__ = ["read_table", "write_csv", "write_json", "read_greensite"]
+
+_HEADER = re.compile(r"^\s*(?P<name>[^\[\]]+?)\s*(\[(?P<unit>[^\]]*)\])?\s*$")
+
+
+def _number(text: str, where: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{where}: {text.strip()!r} is not a number") from None
+    if not math.isfinite(value):
+        raise InputError(f"{where}: {text.strip()!r} is not finite")
+    return value
+
+
+def _table_errors(path: Path, build):
+    """Re-raise a table's own validation error with the file named."""
+    try:
+        return build()
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
+def read_table(path, kind: type[TimeTable] = CoefficientTable, *, interpolation: str = "pchip") -> TimeTable:
+    """Read a CSV or JSON table (chosen by the file ending)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    if path.suffix.lower() == ".json":
+        return _read_json(path, kind, interpolation)
+    return _read_csv(path, kind, interpolation)
+
+
+def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
+    known = {**kind.REQUIRED, **kind.OPTIONAL}
+    source = ""
+    header = None
+    rows: list[tuple[int, list[str]]] = []
+    with path.open(newline="", encoding="utf-8") as handle:
+        for lineno, line in enumerate(csv.reader(handle), start=1):
+            if not line or not "".join(line).strip():
+                continue
+            if line[0].lstrip().startswith("#"):
+                text = ",".join(line).lstrip("# ").strip()
+                if text.lower().startswith("source:"):
+                    source = text.split(":", 1)[1].strip()
+                continue
+            if header is None:
+                header = (lineno, line)
+            else:
+                rows.append((lineno, line))
+    if header is None:
+        raise InputError(f"{path}: no header row (expected 'time [s],Zv [1/s],...')")
+    hline, cells = header
+    names, units = [], {}
+    for col, cell in enumerate(cells, start=1):
+        match = _HEADER.match(cell)
+        if not match:
+            raise InputError(f"{path}: line {hline}, column {col}: cannot read header cell {cell!r}")
+        name, unit = match["name"], match["unit"]
+        if name in names:
+            raise InputError(f"{path}: line {hline}, column {col}: column {name!r} appears twice")
+        if col == 1:
+            if name != "time":
+                raise InputError(f"{path}: line {hline}, column 1: the first column must be 'time [s]', not {name!r}")
+            if unit not in (None, "s"):
+                raise InputError(f"{path}: line {hline}, column 1: time must be in s, not {unit!r}")
+        elif name not in known:
+            raise InputError(
+                f"{path}: line {hline}, column {col}: unknown column {name!r}; known: {', '.join(sorted(known))}"
+            )
+        elif unit is not None:
+            units[name] = unit.strip()
+        names.append(name)
+    if len(rows) < 2:
+        raise InputError(f"{path}: {len(rows)} data row(s); a table needs at least 2")
+    data = np.empty((len(rows), len(names)))
+    for i, (lineno, cells) in enumerate(rows):
+        if len(cells) != len(names):
+            raise InputError(
+                f"{path}: line {lineno}: {len(cells)} cells for {len(names)} columns"
+            )
+        for j, cell in enumerate(cells):
+            data[i, j] = _number(cell, f"{path}: line {lineno}, column {j + 1} ({names[j]})")
+    time = data[:, 0]
+    steps = np.diff(time)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0))
+        what = "repeats" if steps[k] == 0 else "decreases"
+        raise InputError(
+            f"{path}: line {rows[k + 1][0]}: time {what} ({time[k]:g} s then {time[k + 1]:g} s); "
+            "times must be strictly increasing"
+        )
+    columns = {name: data[:, j] for j, name in enumerate(names) if j > 0}
+    return _table_errors(path, lambda: kind(time, columns, units, interpolation, source or str(path)))
+
+
+def _read_json(path: Path, kind, interpolation: str) -> TimeTable:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    if not isinstance(doc, dict) or "time" not in doc or "columns" not in doc:
+        raise InputError(f"{path}: expected an object with 'time' and 'columns' (and optional 'units', 'source')")
+    try:
+        time = np.asarray(doc["time"], dtype=float)
+        columns = {str(k): np.asarray(v, dtype=float) for k, v in dict(doc["columns"]).items()}
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{path}: a value is not a number ({exc})") from None
+    units = dict(doc.get("units", {}))
+    return _table_errors(
+        path, lambda: kind(time, columns, units, doc.get("interpolation", interpolation), doc.get("source", str(path)))
+    )
+
+
+def write_csv(table: TimeTable, path) -> Path:
+    """Write ``table`` as CSV with a unit-bearing header; returns the path."""
+    path = Path(path)
+    names = list(table.columns)
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        handle.write(f"# source: {table.source}\n" if table.source else "")
+        writer = csv.writer(handle)
+        writer.writerow(["time [s]"] + [f"{n} [{table.units[n]}]" for n in names])
+        for i, t in enumerate(table.time):
+            writer.writerow([repr(float(t))] + [repr(float(table.columns[n][i])) for n in names])
+    return path
+
+
+def write_json(table: TimeTable, path) -> Path:
+    path = Path(path)
+    doc = {
+        "source": table.source,
+        "interpolation": table.interpolation,
+        "time": table.time.tolist(),
+        "units": dict(table.units),
+        "columns": {n: v.tolist() for n, v in table.columns.items()},
+    }
+    path.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    return path
+
+
+def read_greensite(path, *, interpolation: str = "linear") -> DriftTable:
+    """Read the Greensite data set (``GreensiteLPV_DATA.txt``): one quantity per
+    row, the row name first, the first row ``time``.
+
+    Returns a :class:`DriftTable`; ``.at(t)`` gives V, A6, K1, a1, a3, a4 and
+    the other rows. At a grid time the values are the file's values exactly.
+    The file's quirks are kept (V = 0 at t = 0, see its README): models that
+    divide by V refuse that time with a clear error instead.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    known = {**DriftTable.REQUIRED, **DriftTable.OPTIONAL}
+    rows: dict[str, tuple[int, np.ndarray]] = {}
+    for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        parts = line.split()
+        if not parts or parts[0].startswith("#"):
+            continue
+        name, cells = parts[0], parts[1:]
+        if name != "time" and name not in known:
+            raise InputError(f"{path}: line {lineno}: unknown row {name!r}; known: time, {', '.join(sorted(known))}")
+        if name in rows:
+            raise InputError(f"{path}: line {lineno}: row {name!r} appears twice (first at line {rows[name][0]})")
+        values = np.array(
+            [_number(c, f"{path}: line {lineno} ({name}), column {j + 2}") for j, c in enumerate(cells)]
+        )
+        rows[name] = (lineno, values)
+    if "time" not in rows:
+        raise InputError(f"{path}: no 'time' row")
+    time = rows.pop("time")[1]
+    for name, (lineno, values) in rows.items():
+        if values.size != time.size:
+            raise InputError(f"{path}: line {lineno} ({name}): {values.size} values for {time.size} times")
+    columns = {name: values for name, (_, values) in rows.items()}
+    return _table_errors(path, lambda: DriftTable(time, columns, {}, interpolation, str(path.name)))
