@@ -3,7 +3,7 @@ package, with an exponential extension above its 81.02 km ceiling.
 
 The trajectory integrator calls the atmosphere thousands of times, so the
 package is sampled once on a 10 m grid and interpolated (linearly in the
-logarithm of density and pressure; relative error below 1e-6 of the package's
+logarithm of density and pressure; relative error below 1e-5 of the package's
 values, checked in the tests). Above the ceiling density and pressure fall with
 a fixed scale height and the speed of sound is held; the dynamic pressure there
 is below 10 Pa, so the extension only keeps the coefficient histories defined.

@@ -114,25 +114,33 @@ def dryden_turbulence(
         raise InputError("dryden_turbulence: rng must be a numpy.random.Generator (seeded by you)")
     x = np.zeros(2)
     out = np.zeros(t.size)
+    steps: dict[float, tuple] = {}
     for k in range(t.size):
         v = max(float(V[k]), 1.0)
-        T = scale_length_m / v
-        # MIL-HDBK-1797 form: |H|² = σ² (L/(πV)) (1 + 3T²ω²)/(1 + T²ω²)² is the
-        # one-sided PSD; unit white noise of intensity π makes its variance σ².
-        gain = sigma_m_s * math.sqrt(scale_length_m / (math.pi * v))
-        A = np.array([[0.0, 1.0], [-1.0 / T**2, -2.0 / T]])
-        B = np.array([0.0, 1.0 / T**2])
-        C = np.array([1.0, math.sqrt(3.0) * T])
-        out[k] = gain * (C @ x)
-        if k == t.size - 1:
-            break
-        # Exact discretisation of the noise-driven filter (Van Loan).
-        Phi = sla.expm(A * dt)
-        M = sla.expm(np.block([[-A, math.pi * np.outer(B, B)], [np.zeros((2, 2)), A.T]]) * dt)
-        Qd = Phi @ M[:2, 2:]
-        w, U = np.linalg.eigh(0.5 * (Qd + Qd.T))
-        x = Phi @ x + U @ (np.sqrt(np.maximum(w, 0.0)) * rng.standard_normal(2))
+        if v not in steps:
+            steps[v] = _dryden_step(v, sigma_m_s, scale_length_m, dt)
+        out_row, Phi, noise_factor = steps[v]
+        out[k] = out_row @ x
+        if k < t.size - 1:
+            x = Phi @ x + noise_factor @ rng.standard_normal(2)
     return out
+
+
+def _dryden_step(v: float, sigma: float, length: float, dt: float):
+    """Output row, transition matrix and noise factor of one step at speed v."""
+    T = length / v
+    # MIL-HDBK-1797 form: |H|² = σ² (L/(πV)) (1 + 3T²ω²)/(1 + T²ω²)² is the
+    # one-sided PSD; unit white noise of intensity π makes its variance σ².
+    gain = sigma * math.sqrt(length / (math.pi * v))
+    A = np.array([[0.0, 1.0], [-1.0 / T**2, -2.0 / T]])
+    B = np.array([0.0, 1.0 / T**2])
+    C = gain * np.array([1.0, math.sqrt(3.0) * T])
+    # Exact discretisation of the noise-driven filter (Van Loan).
+    Phi = sla.expm(A * dt)
+    M = sla.expm(np.block([[-A, math.pi * np.outer(B, B)], [np.zeros((2, 2)), A.T]]) * dt)
+    Qd = Phi @ M[:2, 2:]
+    w, U = np.linalg.eigh(0.5 * (Qd + Qd.T))
+    return C, Phi, U * np.sqrt(np.maximum(w, 0.0))
 
 
 def wind_to_disturbance(normal_wind_m_s, Zv, Mv) -> np.ndarray:

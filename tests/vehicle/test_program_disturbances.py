@@ -1,0 +1,60 @@
+"""Pitch program (Fig. 3) and disturbances (Fig. 4, wind, gust, Dryden)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate as si
+
+from lvhinf import InputError
+from lvhinf.vehicle.disturbances import Gust, PaperDisturbance, WindProfile, dryden_turbulence, wind_to_disturbance
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
+
+
+def test_program_rate_integral_and_derivative_are_consistent():
+    t = np.linspace(0.0, 150.0, 300_001)
+    q = DEFAULT_PROGRAM.rate(t)
+    integral = si.cumulative_trapezoid(q, t, initial=0.0)
+    assert np.max(np.abs(integral - DEFAULT_PROGRAM.angle_change(t))) < 1e-9
+    assert np.max(np.abs(np.gradient(q, t) - DEFAULT_PROGRAM.rate_derivative(t))) < 1e-6
+    # C¹: no jump of q̇c anywhere (largest step change over 0.5 ms is tiny).
+    assert np.max(np.abs(np.diff(DEFAULT_PROGRAM.rate_derivative(t)))) < 1e-5
+
+
+def test_program_phases():
+    p = DEFAULT_PROGRAM
+    assert p.rate(5.0) == 0.0 and math.degrees(p.attitude(5.0)) == 90.0  # vertical rise
+    assert p.rate(20.0) == pytest.approx(math.radians(-0.9))  # peak of the pitch-over
+    assert 30.0 < math.degrees(p.attitude(150.0)) < 45.0  # gravity-turn-like decrease
+    with pytest.raises(InputError, match="tau_s must be a positive number"):
+        PitchProgram(tau_s=0.0)
+
+
+def test_paper_disturbance_profiles():
+    t = np.linspace(0.0, 150.0, 1501)
+    w = PaperDisturbance()(t)
+    assert w.shape == (1501, 2)
+    assert w[:, 0].max() == pytest.approx(2.0, rel=1e-3) and w[0, 0] == 0.0
+    assert abs(w[:, 1].max() + w[:, 1].min()) < 1e-12  # a +/- pulse pair
+
+
+def test_wind_gust_and_conversion():
+    assert WindProfile()(12_000.0) == pytest.approx(50.0)
+    assert WindProfile()(0.0) == 0.0
+    g = Gust(amplitude_m_s=10.0, start_s=60.0, duration_s=2.0)
+    assert g(61.0) == pytest.approx(10.0) and g(59.0) == 0.0 and g(62.5) == 0.0
+    w = wind_to_disturbance(10.0, -0.05, -0.003)
+    assert np.allclose(w, [0.5, -0.03])
+
+
+def test_dryden_is_seeded_and_has_the_requested_intensity():
+    t = np.arange(0.0, 1500.0, 0.05)
+    a = dryden_turbulence(t, 300.0, sigma_m_s=2.0, rng=np.random.default_rng(7))
+    b = dryden_turbulence(t, 300.0, sigma_m_s=2.0, rng=np.random.default_rng(7))
+    c = dryden_turbulence(t, 300.0, sigma_m_s=2.0, rng=np.random.default_rng(8))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert a.std() == pytest.approx(2.0, rel=0.1)
+    with pytest.raises(InputError, match="numpy.random.Generator"):
+        dryden_turbulence(t, 300.0, rng=7)
