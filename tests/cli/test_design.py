@@ -64,10 +64,32 @@ def test_infeasible_gamma_exits_3_with_the_bracket(capsys):
     assert "optimum lies in" in err
 
 
-def test_unknown_time_exits_2_and_names_the_known_ones(capsys):
-    code, _, err = run(capsys, "design", "--time", "70", "--gamma", "5")
+def test_other_times_use_the_reference_vehicle(capsys):
+    code, out, _ = run(capsys, "design", "--time", "75", "--gamma-opt", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["coefficients_source"] == "lvhinf reference vehicle"
+    assert data["closed_loop_hinf_norm"] <= data["gamma"]
+
+
+def test_time_outside_the_flight_exits_2(capsys):
+    code, _, err = run(capsys, "design", "--time", "200", "--gamma", "5")
     assert code == EXIT_INPUT
-    assert "60 s, 100 s" in err
+    assert "outside the table's grid [0, 150] s" in err
+
+
+def test_user_vehicle_file(tmp_path, capsys):
+    from lvhinf.vehicle.io import write_csv
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    path = write_csv(reference_vehicle(), tmp_path / "v.csv")
+    code, out, _ = run(capsys, "design", "--time", "60", "--gamma", "20", "--vehicle", str(path), "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["coefficients_source"] == str(path)
+    assert abs(data["coefficients"]["Zq"] / 608.84 - 1) < 1e-9
+    code, _, err = run(capsys, "design", "--time", "60", "--gamma", "20", "--vehicle", str(tmp_path / "none.csv"))
+    assert code == EXIT_INPUT and "no such file" in err
 
 
 def test_gamma_and_gamma_opt_are_exclusive(capsys):

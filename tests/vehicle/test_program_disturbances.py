@@ -9,7 +9,14 @@ import pytest
 import scipy.integrate as si
 
 from lvhinf import InputError
-from lvhinf.vehicle.disturbances import Gust, PaperDisturbance, WindProfile, dryden_turbulence, wind_to_disturbance
+from lvhinf.vehicle.disturbances import (
+    Gust,
+    PaperDisturbance,
+    WindProfile,
+    dryden_turbulence,
+    wind_angle,
+    wind_to_disturbance,
+)
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 
 
@@ -47,6 +54,9 @@ def test_wind_gust_and_conversion():
     assert g(61.0) == pytest.approx(10.0) and g(59.0) == 0.0 and g(62.5) == 0.0
     w = wind_to_disturbance(10.0, -0.05, -0.003)
     assert np.allclose(w, [0.5, -0.03])
+    assert wind_angle(10.0, 500.0) == pytest.approx(0.02)
+    with pytest.raises(InputError, match="speed must be positive"):
+        wind_angle(10.0, 0.0)
 
 
 def test_dryden_is_seeded_and_has_the_requested_intensity():

@@ -8,7 +8,9 @@ import numpy as np
 
 from lvhinf.control.design import DEFAULT_WEIGHTS, PitchDesign, design_pitch_autopilot
 from lvhinf.vehicle.body import STATE_NAMES
-from lvhinf.vehicle.paper import paper_coefficients
+from lvhinf.vehicle import reference_vehicle
+from lvhinf.vehicle.io import read_table
+from lvhinf.vehicle.paper import PAPER_DESIGN_POINTS, paper_coefficients
 
 
 def add_parser(sub) -> None:
@@ -19,18 +21,36 @@ def add_parser(sub) -> None:
         "certify its gamma and print X, K, the closed-loop poles and ‖T_zw‖∞.",
     )
     p.add_argument("--time", type=float, required=True, metavar="T", help="flight time, s")
+    p.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        help="coefficient table (CSV or JSON); default: the paper's Tables 1-2 at 60 s and "
+        "100 s, the reference vehicle at other times",
+    )
     level = p.add_mutually_exclusive_group(required=True)
     level.add_argument("--gamma", type=float, metavar="G", help="performance level γ")
     level.add_argument("--gamma-opt", action="store_true", help="search the optimal γ")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
+def coefficients_at(time_s: float, vehicle: str | None):
+    """(coefficients, where they come from) at ``time_s``."""
+    if vehicle is not None:
+        return read_table(vehicle).at(time_s), str(vehicle)
+    if time_s in PAPER_DESIGN_POINTS:
+        table = "Table 2" if time_s == 60.0 else "Table 1"
+        return paper_coefficients(time_s), f"paper {table}"
+    return reference_vehicle().at(time_s), "lvhinf reference vehicle"
+
+
 def run(args: argparse.Namespace) -> tuple[dict, str]:
-    coefficients = paper_coefficients(args.time)
+    coefficients, source = coefficients_at(args.time, args.vehicle)
     design = design_pitch_autopilot(
         coefficients, time_s=args.time, gamma=None if args.gamma_opt else args.gamma
     )
-    return to_json(design, coefficients), to_text(design)
+    payload = to_json(design, coefficients)
+    payload["coefficients_source"] = source
+    return payload, to_text(design) + f"\ncoefficients: {source}"
 
 
 def _matrix(M) -> list:

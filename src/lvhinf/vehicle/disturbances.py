@@ -31,6 +31,7 @@ __all__ = [
     "Gust",
     "dryden_turbulence",
     "wind_to_disturbance",
+    "wind_angle",
 ]
 
 
@@ -141,6 +142,14 @@ def _dryden_step(v: float, sigma: float, length: float, dt: float):
     Qd = Phi @ M[:2, 2:]
     w, U = np.linalg.eigh(0.5 * (Qd + Qd.T))
     return C, Phi, U * np.sqrt(np.maximum(w, 0.0))
+
+
+def wind_angle(normal_wind_m_s, speed_m_s) -> np.ndarray:
+    """Wind angle of attack αw = vw⊥ / V (rad): the drift-form model's input."""
+    V = np.asarray(speed_m_s, float)
+    if np.any(V <= 0.0):
+        raise InputError("wind_angle: the speed must be positive (αw = vw/V)")
+    return np.asarray(normal_wind_m_s, float) / V
 
 
 def wind_to_disturbance(normal_wind_m_s, Zv, Mv) -> np.ndarray:
