@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf.errors import InputError
-from lvhinf.vehicle.table import CoefficientTable, DriftTable, TimeTable
+from lvhinf.vehicle.table import CoefficientTable, DriftTable, TimeTable, non_increasing
 
 __all__ = ["read_table", "write_csv", "write_json", "read_greensite"]
 
@@ -113,10 +113,9 @@ def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
         for j, cell in enumerate(cells):
             data[i, j] = _number(cell, f"{path}: line {lineno}, column {j + 1} ({names[j]})")
     time = data[:, 0]
-    steps = np.diff(time)
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0))
-        what = "repeats" if steps[k] == 0 else "decreases"
+    fault = non_increasing(time)
+    if fault is not None:
+        k, what = fault
         raise InputError(
             f"{path}: line {rows[k + 1][0]}: time {what} ({time[k]:g} s then {time[k + 1]:g} s); "
             "times must be strictly increasing"

@@ -49,6 +49,15 @@ YAW_DEFAULTS = {"Zr": "Zq", "Zdelta_r": "Zdelta", "Mvy": "Mv", "Mr": "Mq", "Mdel
 ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
 
 
+def non_increasing(time: np.ndarray) -> tuple[int, str] | None:
+    """``(k, "repeats" | "decreases")`` for the first k with time[k+1] <= time[k]."""
+    steps = np.diff(time)
+    if not np.any(steps <= 0.0):
+        return None
+    k = int(np.argmax(steps <= 0.0))
+    return k, "repeats" if steps[k] == 0.0 else "decreases"
+
+
 @dataclass(frozen=True)
 class TimeTable:
     """Columns of values on a strictly increasing time grid (s).
@@ -78,10 +87,9 @@ class TimeTable:
         if not np.all(np.isfinite(time)):
             k = int(np.argmax(~np.isfinite(time)))
             raise InputError(f"{where}: time row {k} is not finite ({time[k]})")
-        steps = np.diff(time)
-        if np.any(steps <= 0.0):
-            k = int(np.argmax(steps <= 0.0))
-            what = "repeats" if steps[k] == 0.0 else "decreases"
+        fault = non_increasing(time)
+        if fault is not None:
+            k, what = fault
             raise InputError(
                 f"{where}: time {what} at rows {k} and {k + 1} ({time[k]:g} s then {time[k + 1]:g} s); "
                 "the grid must be strictly increasing"
