@@ -204,3 +204,25 @@ def test_general_plant_against_lmi(seed):
 def test_docstring_examples_run():
     failures, tried = doctest.testmod(hinf_module)
     assert tried > 0 and failures == 0
+
+
+# --- regressions found by an independent review -------------------------------
+
+
+def test_stiff_but_stable_plant_is_stable():
+    A = np.diag([-1e-6, -1e8])
+    assert hinf_norm(A, [[1.0], [1.0]], [[1.0, 1.0]]) == pytest.approx(1e6, rel=1e-6)
+    r = hinf_state_feedback(A, [[1.0], [1.0]], [[0.0], [1.0]], [[1.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]])
+    assert r.closed_loop_norm.upper <= r.gamma
+
+
+def test_zero_at_the_origin_hidden_in_round_off_is_found():
+    # [A - sI, B2; C1, D12] is singular at s = 0: C1 lies in the range of D12
+    # and the reduced pair (Ã, C̃) is round-off.
+    with pytest.raises(AssumptionError, match="imaginary axis at s = 0"):
+        hinf_state_feedback([[1.0]], [[1.0]], [[1.0]], [[1.0], [1.0]], [[1.0], [1.0]])
+
+
+def test_absurdly_small_gamma_is_infeasible_not_a_crash():
+    with pytest.raises(InfeasibleError):
+        hinf_state_feedback([[1.0]], [[1.0]], [[1.0]], [[1.0], [0.0]], [[0.0], [1.0]], gamma=1e-160)

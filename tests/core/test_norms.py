@@ -146,3 +146,8 @@ def test_upper_bound_is_never_below_a_dense_sweep(seed, n, spread):
 def test_docstring_examples_run():
     failures, tried = doctest.testmod(norms)
     assert tried > 0 and failures == 0
+
+
+def test_rtol_below_double_precision_is_refused():
+    with pytest.raises(InputError, match="below 1e-12"):
+        hinf_norm_peak([[-1.0]], [[1.0]], [[1.0]], rtol=1e-17)

@@ -37,6 +37,7 @@ def _rank(M: np.ndarray) -> int:
 
 
 def _fmt_eig(lam: complex) -> str:
+    lam = complex(lam.real if abs(lam.real) > 1e-12 else 0.0, lam.imag if abs(lam.imag) > 1e-12 else 0.0)
     if abs(lam.imag) <= 1e-12 * max(1.0, abs(lam)):
         return f"{lam.real:.6g}"
     return f"{lam.real:.6g}{lam.imag:+.6g}j"
@@ -66,10 +67,11 @@ def _balance(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return A * scale[None, :] / scale[:, None], B / scale[:, None]
 
 
-def _pbh_lost_modes(A: np.ndarray, B: np.ndarray, modes: np.ndarray) -> list[complex]:
-    """Modes λ among ``modes`` with σmin([A - λI, B]) below the rank threshold."""
+def _pbh_lost_modes(A: np.ndarray, B: np.ndarray, modes: np.ndarray, scale: float = 0.0) -> list[complex]:
+    """Modes λ among ``modes`` with σmin([A - λI, B]) below the rank threshold,
+    relative to ``‖[A B]‖`` or to ``scale`` (the original data) if larger."""
     n = A.shape[0]
-    scale = max(np.linalg.norm(np.hstack([A, B]), 2), np.finfo(float).tiny)
+    scale = max(np.linalg.norm(np.hstack([A, B]), 2), scale, np.finfo(float).tiny)
     lost = []
     for lam in modes:
         M = np.hstack([A - lam * np.eye(n), B.astype(complex)])
@@ -78,7 +80,7 @@ def _pbh_lost_modes(A: np.ndarray, B: np.ndarray, modes: np.ndarray) -> list[com
     return lost
 
 
-def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select) -> list[complex]:
+def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select, scale: float = 0.0) -> list[complex]:
     """Eigenvalues λ of A (those ``select`` keeps) with rank [A - λI, B] < n.
 
     Controllability is invariant under a change of state coordinates, but the
@@ -94,11 +96,11 @@ def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select) -> list[compl
     modes = eigs[[bool(select(lam)) for lam in eigs]]
     if modes.size == 0:
         return []
-    lost = _pbh_lost_modes(A, B, modes)
+    lost = _pbh_lost_modes(A, B, modes, scale)
     if not lost:
         return []
     Ab, Bb = _balance(A, B)
-    lost_balanced = _pbh_lost_modes(Ab, Bb, np.array(lost))
+    lost_balanced = _pbh_lost_modes(Ab, Bb, np.array(lost), scale)
     return lost_balanced
 
 
@@ -148,7 +150,10 @@ def imaginary_axis_zeros(A, B, C, D) -> list[complex]:
     D_pinv = np.linalg.pinv(D)
     A_t = A - B @ (D_pinv @ C)
     C_t = C - D @ (D_pinv @ C)
-    return _uncontrollable_modes(A_t.T, C_t.T, select=_on_axis)
+    # The reduced pair can be pure round-off (C1 in the range of D12), so the
+    # threshold is relative to the original data, not to the reduced pair.
+    scale = float(np.linalg.norm(np.block([[A, B], [C, D]]), 2))
+    return _uncontrollable_modes(A_t.T, C_t.T, select=_on_axis, scale=scale)
 
 
 def check_no_imaginary_axis_zeros(A, B, C, D, *, names=("B2", "C1", "D12")) -> None:

@@ -93,16 +93,19 @@ def stability_margin(A: np.ndarray) -> float:
 
 
 def is_hurwitz(A: np.ndarray) -> bool:
-    """True when every eigenvalue of A has a real part below ``-100 eps ||A||``.
+    """True when every eigenvalue λ of A has Re λ < -max(10 eps ‖A‖₁, 100 eps |λ|).
 
-    The small margin keeps a pole that is zero in exact arithmetic, computed as
-    ``-1e-17``, from being called stable.
+    The absolute floor keeps a pole that is zero in exact arithmetic, computed
+    as ``-1e-17``, from being called stable; it is the size of the round-off
+    in a computed eigenvalue, so a genuinely slow pole of a stiff system
+    (``diag(-1e-6, -1e8)``) is still stable.
     """
     A = np.asarray(A, dtype=float)
     if A.shape[0] == 0:
         return True
-    scale = max(1.0, float(np.linalg.norm(A, 1)))
-    return stability_margin(A) > 100.0 * _EPS * scale
+    lam = np.linalg.eigvals(A)
+    floor = 10.0 * _EPS * float(np.linalg.norm(A, 1))
+    return bool(np.all(lam.real < -np.maximum(floor, 100.0 * _EPS * np.abs(lam))))
 
 
 def sigma_max(A, B, C, D, omega: float) -> float:
@@ -193,6 +196,8 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
     """
     A, B, C, D = _check_system(A, B, C, D)
     rtol = as_positive_float(rtol, "rtol")
+    if rtol < 1e-12:
+        raise InputError(f"rtol = {rtol!r} is below 1e-12: the bounds cannot be separated in double precision")
     n = A.shape[0]
     d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
     if B.shape[1] == 0 or C.shape[0] == 0:

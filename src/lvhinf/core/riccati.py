@@ -359,8 +359,18 @@ def hinf_care(A, B1, B2, C1, D12, D11, gamma: float, *, estimate_condition: bool
     U = _normalised_control(B2, D12)
     B2s = np.linalg.solve(U.T, B2.T).T
     D12s = np.linalg.solve(U.T, D12.T).T
-    B = np.hstack([B1 / gamma, B2s])
-    D1 = np.hstack([D11 / gamma, D12s])
+    with np.errstate(over="ignore"):
+        B = np.hstack([B1 / gamma, B2s])
+        D1 = np.hstack([D11 / gamma, D12s])
+    # Products of B1/γ must stay finite too (the Hamiltonian holds B1 B1ᵀ/γ²).
+    big = max(float(np.linalg.norm(B1)), float(np.linalg.norm(D11)) if D11.size else 0.0)
+    if not (np.all(np.isfinite(B)) and np.all(np.isfinite(D1))) or big / gamma > 1e150:
+        raise InfeasibleError(
+            f"gamma = {gamma:.3g} is so small that B1/gamma overflows: not a usable level",
+            gamma=gamma,
+            gamma_lower=gamma,
+            reason="gamma underflows the data scale",
+        )
     R = D1.T @ D1
     R[:nw, :nw] -= np.eye(nw)
     X, F, checks = _solve_checked(
