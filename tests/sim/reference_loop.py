@@ -1,0 +1,52 @@
+"""An independent reference for the closed loop: the same equations written
+out again in plain Python and integrated by SciPy's adaptive DOP853."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.integrate as si
+
+
+def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, tau=0.1,
+                      rate_limit=math.radians(25.0), rtol=1e-10, atol=1e-12, max_step=np.inf):
+    wn, zeta = 80 * math.pi, 0.25
+
+    def servo(delta, command):
+        return min(max((command - delta) / tau, -rate_limit), rate_limit)
+
+    def rhs(t, x):
+        c = {k: float(table.values(k, t)) for k in ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")}
+        qc, qcd, iqc = float(program.rate(t)), float(program.rate_derivative(t)), float(program.angle_change(t))
+        w1, w2 = w_of_t(t)
+        int_e, e, vz, delta, qm, qmd, int_em = x
+        e_m = qc - qm if gyro else e
+        K = K_of_t(t)
+        dc = -(K[0] * int_em + K[1] * e_m + K[2] * vz)
+        return [
+            e,
+            c["Mq"] * e - c["Mv"] * vz - c["Mdelta"] * delta + qcd - c["Mq"] * qc + w2,
+            -c["Ztheta"] * int_e - c["Zq"] * e + c["Zv"] * vz + c["Zdelta"] * delta + c["Zq"] * qc + c["Ztheta"] * iqc + w1,
+            servo(delta, dc),
+            qmd if gyro else 0.0,
+            wn * wn * ((qc - e) - qm) - 2 * zeta * wn * qmd if gyro else 0.0,
+            e_m,
+        ]
+
+    x0 = [0, 0, 0, 0, float(program.rate(t0)) if gyro else 0.0, 0, 0]
+    sol = si.solve_ivp(rhs, (t0, t1), x0, method="DOP853", rtol=rtol, atol=atol, dense_output=True, max_step=max_step)
+    assert sol.success, sol.message
+    n = int(round((t1 - t0) / dt))
+    t = t0 + dt * np.arange(n + 1)
+    x = sol.sol(t)
+    e, int_e, delta = x[1], x[0], x[3]
+    ddot = np.array([rhs(tk, x[:, k])[3] for k, tk in enumerate(t)])
+    deg = 180 / math.pi
+    return {
+        "rms_rate_error_deg_s": math.sqrt(np.trapezoid(e**2, t) / (t1 - t0)) * deg,
+        "peak_rate_error_deg_s": np.max(np.abs(e)) * deg,
+        "peak_pitch_error_deg": np.max(np.abs(int_e)) * deg,
+        "peak_delta_deg": np.max(np.abs(delta)) * deg,
+        "peak_delta_rate_deg_s": np.max(np.abs(ddot)) * deg,
+    }

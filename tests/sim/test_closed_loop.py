@@ -1,0 +1,138 @@
+"""The closed-loop simulator against an independent adaptive reference, and
+its batching, dispersion and failure handling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lvhinf import InputError
+from lvhinf.control.controllers import PaperLTV, ScheduledGain, StaticGain
+from lvhinf.sim import SimulationConfig, simulate
+from lvhinf.vehicle.disturbances import PaperDisturbance
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+from lvhinf.vehicle.reference import reference_vehicle
+from reference_loop import reference_summary
+
+# Paper Eq. 12 (t = 100 s design), used through Eq. 13: K(t) = B(t)ᵀ X.
+X_PAPER = np.array([[63.3031, 0.6819, 0.034], [0.6819, 1.8298, -0.0002], [0.034, -0.0002, 0.0]])
+FIGURES = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s")
+
+
+@pytest.fixture(scope="module")
+def table():
+    return reference_vehicle()
+
+
+def short_pulses(w2):
+    return PaperDisturbance(w1_amplitude_m_s2=2.0, w2_amplitude_rad_s2=w2, w1_start_s=60.5,
+                            w1_duration_s=3.0, w2_start_s=61.0, w2_duration_s=1.0, w2_gap_s=1.5)
+
+
+def compare(table, w2, t1):
+    ctrl = PaperLTV(X_PAPER, table)
+    dist = short_pulses(w2)
+    cfg = SimulationConfig(t_start_s=60.0, t_end_s=t1, dt_s=0.002)
+    got = simulate(table, ctrl, disturbance=dist, config=cfg).summary.flight()
+    ref = reference_summary(
+        table, lambda t: ctrl.gains(np.array([t]))[0], DEFAULT_PROGRAM, lambda t: dist(np.array([t]))[0],
+        t0=60.0, t1=t1, dt=0.002,
+    )
+    return got, ref
+
+
+def test_agrees_with_adaptive_reference_when_the_rate_limit_is_inactive(table):
+    got, ref = compare(table, 0.01, 64.0)
+    assert got["time_at_rate_limit_s"] == 0.0
+    for name in FIGURES:
+        assert got[name] == pytest.approx(ref[name], rel=1e-6), name
+
+
+def test_agrees_with_adaptive_reference_on_the_rate_limit(table):
+    """With the servo on its rate limit for about 2 s the loop is only
+    Lipschitz; RK4 at 2 ms still agrees with DOP853 (rtol 1e-10) to 2e-5."""
+    got, ref = compare(table, 0.5, 64.0)
+    assert got["time_at_rate_limit_s"] > 1.0
+    assert got["peak_delta_rate_deg_s"] == pytest.approx(25.0, rel=1e-12)
+    for name in FIGURES:
+        assert got[name] == pytest.approx(ref[name], rel=2e-5), name
+
+
+def test_batched_flights_equal_single_flights_to_round_off(table):
+    rng = np.random.default_rng(4)
+    N = 6
+    dispersion = 1.0 + 0.1 * rng.standard_normal((N, 7))
+    scale = 1.0 + 0.5 * rng.standard_normal((N, 2))
+    ctrl = PaperLTV(X_PAPER, table)
+    cfg = SimulationConfig(t_start_s=50.0, t_end_s=70.0)
+    dist = PaperDisturbance(w1_start_s=52, w1_duration_s=10, w2_start_s=55, w2_gap_s=5)
+    batch = simulate(table, ctrl, disturbance=dist, disturbance_scale=scale, dispersion=dispersion, config=cfg)
+    assert batch.n_flights == N
+    for i in (0, 3, 5):
+        alone = simulate(table, ctrl, disturbance=dist, disturbance_scale=scale[i:i + 1],
+                         dispersion=dispersion[i:i + 1], config=cfg)
+        for name, values in alone.summary.flight().items():
+            assert batch.summary.flight(i)[name] == values, name
+        assert np.array_equal(batch.histories["e"][:, i], alone.histories["e"][:, 0])
+
+
+def test_per_flight_gains_and_schedules(table):
+    cfg = SimulationConfig(t_start_s=55.0, t_end_s=65.0)
+    K = np.array([[1.4141, 1.5804, 0.0024], [2.0, 2.0, 0.003]])
+    batch = simulate(table, StaticGain(K), config=cfg)
+    for i in range(2):
+        alone = simulate(table, StaticGain(K[i:i + 1]), config=cfg)
+        assert batch.summary.flight(i) == alone.summary.flight()
+    # A schedule that is constant equals the static gain.
+    sched = ScheduledGain([0.0, 150.0], np.vstack([K[0], K[0]]))
+    assert simulate(table, sched, config=cfg).summary.flight() == simulate(table, StaticGain(K[:1]), config=cfg).summary.flight()
+
+
+def test_ideal_measurement_option_removes_the_gyro_lag(table):
+    ctrl = PaperLTV(X_PAPER, table)
+    cfg = SimulationConfig(t_start_s=60.0, t_end_s=64.0)
+    with_gyro = simulate(table, ctrl, disturbance=short_pulses(0.05), config=cfg)
+    ideal = simulate(table, ctrl, disturbance=short_pulses(0.05), config=SimulationConfig(t_start_s=60.0, t_end_s=64.0, gyro=False))
+    assert np.array_equal(ideal.histories["q_measured"], ideal.histories["q"])
+    lag = np.max(np.abs(with_gyro.histories["q_measured"] - with_gyro.histories["q"]))
+    assert 0.0 < lag < math.radians(0.5)
+
+
+def test_a_diverging_loop_is_stopped_and_flagged(table):
+    """The paper's LTI gain (Eq. 15) does not stabilise the reference vehicle
+    after about 75 s (frozen-time poles cross into the right half plane)."""
+    r = simulate(table, StaticGain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
+    diverged = r.summary.flight()["diverged_at_s"]
+    assert diverged is not None and 70.0 < diverged < 150.0
+    assert np.all(np.isfinite(r.histories["e"]))
+
+
+def test_memory_stays_bounded_for_large_batches(table):
+    cfg = SimulationConfig(t_start_s=60.0, t_end_s=61.0)
+    r = simulate(table, PaperLTV(X_PAPER, table), n_flights=64, config=cfg)
+    assert r.histories == {} and r.summary.rms_rate_error_deg_s.shape == (64,)
+
+
+def test_results_write_csv_npz_json(table, tmp_path):
+    r = simulate(table, PaperLTV(X_PAPER, table), config=SimulationConfig(t_start_s=60.0, t_end_s=61.0))
+    csv_path = r.write_csv(tmp_path / "h.csv")
+    assert csv_path.read_text().splitlines()[0].startswith("time [s],theta [rad]")
+    data = np.load(r.write_npz(tmp_path / "h.npz"))
+    assert "summary_rms_rate_error_deg_s" in data and data["e"].shape == (len(r.t), 1)
+    assert '"peak_delta_deg"' in r.write_json(tmp_path / "s.json").read_text()
+
+
+def test_input_errors(table):
+    ctrl = PaperLTV(X_PAPER, table)
+    with pytest.raises(InputError, match=r"dispersion must be a finite \(N, 7\) array"):
+        simulate(table, ctrl, dispersion=np.ones((3, 6)))
+    with pytest.raises(InputError, match="batch sizes disagree"):
+        simulate(table, ctrl, dispersion=np.ones((3, 7)), n_flights=4)
+    with pytest.raises(InputError, match="too long for the gyro"):
+        SimulationConfig(dt_s=0.01)
+    with pytest.raises(InputError, match="outside the table's grid"):
+        simulate(table, ctrl, config=SimulationConfig(t_end_s=160.0))
+    with pytest.raises(InputError, match=r"must return \(T, 2\) or \(T, N, 2\)"):
+        simulate(table, ctrl, disturbance=lambda t: np.zeros((t.size, 3)), config=SimulationConfig(t_end_s=1.0))
