@@ -106,7 +106,8 @@ def test_a_diverging_loop_is_stopped_and_flagged(table):
     r = simulate(table, StaticGain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
     diverged = r.summary.flight()["diverged_at_s"]
     assert diverged is not None and 70.0 < diverged < 150.0
-    assert np.all(np.isfinite(r.histories["e"]))
+    before = r.t <= diverged
+    assert np.all(np.isfinite(r.histories["e"][before])) and np.all(np.isnan(r.histories["e"][~before]))
 
 
 def test_memory_stays_bounded_for_large_batches(table):

@@ -165,6 +165,8 @@ def simulate(
     dispersion: np.ndarray | None = None,
     n_flights: int | None = None,
     config: SimulationConfig = SimulationConfig(),
+    progress: bool = False,
+    chunk_size: int = 1024,
 ) -> SimulationResult:
     """Fly the closed loop; N flights at once when any input is batched.
 
@@ -183,6 +185,10 @@ def simulate(
         Per-flight factors on Zv, Zq, Ztheta, Zdelta, Mv, Mq, Mdelta.
     n_flights : int, optional
         Batch size when nothing else sets it.
+    progress : bool
+        A progress bar (tqdm, on stderr) over chunks of ``chunk_size`` flights.
+    chunk_size : int
+        Flights per compiled call; bounds the working memory of per-flight inputs.
 
     Returns
     -------
@@ -250,13 +256,30 @@ def simulate(
         return np.array(a, dtype=np.float64, order="C", copy=True)
 
     coeff, factors, q, theta_c, gains, dist, scale = map(plain, (coeff, factors, q, theta_c, gains, dist, scale))
-    _kernel.run(
-        coeff, factors, q, theta_c, gains, bool(controller.per_flight), dist, bool(dist.shape[1] > 1), scale,
-        int(n_steps), float(dt), float(tg[0]), bool(cfg.gyro), gyro.natural_frequency_rad_s**2,
-        2.0 * gyro.damping * gyro.natural_frequency_rad_s, servo.time_constant_s,
-        float(servo.rate_limit), float(servo.position_limit), int(every), int(record), hist, summary,
-        float(DIVERGENCE_LIMIT),
-    )
+    per_flight_gain = bool(controller.per_flight)
+    per_flight_dist = bool(dist.shape[1] > 1)
+    chunks = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
+    bar = None
+    if progress and len(chunks) > 1:
+        from tqdm import tqdm
+
+        bar = tqdm(total=N, unit="flight", desc="simulating", leave=False)
+    for a, b in chunks:
+        n_rec_here = max(0, min(record - a, b - a))
+        _kernel.run(
+            coeff, plain(factors[:, a:b]), q, theta_c,
+            plain(gains[a:b]) if per_flight_gain else gains, per_flight_gain,
+            plain(dist[:, a:b]) if per_flight_dist else dist, per_flight_dist, plain(scale[a:b]),
+            int(n_steps), float(dt), float(tg[0]), bool(cfg.gyro), gyro.natural_frequency_rad_s**2,
+            2.0 * gyro.damping * gyro.natural_frequency_rad_s, servo.time_constant_s,
+            float(servo.rate_limit), float(servo.position_limit), int(every), int(n_rec_here),
+            hist[a:a + max(n_rec_here, 1)] if n_rec_here else hist[:1], summary[a:b],
+            float(DIVERGENCE_LIMIT),
+        )
+        if bar is not None:
+            bar.update(b - a)
+    if bar is not None:
+        bar.close()
     span = n_steps * dt
     deg = 180.0 / math.pi
     result_summary = FlightSummary(
@@ -268,6 +291,9 @@ def simulate(
         time_at_rate_limit_s=summary[:, 5],
         diverged_at_s=summary[:, 6],
     )
-    histories = {name: np.ascontiguousarray(hist[:record, :, j].T) for j, name in enumerate(HISTORY_NAMES)} if record else {}
     t_rec = tg[0] + dt * every * np.arange(n_rec)
+    for n in range(record):  # nothing was integrated after a divergence
+        if not math.isnan(summary[n, 6]):
+            hist[n, t_rec > summary[n, 6]] = np.nan
+    histories = {name: np.ascontiguousarray(hist[:record, :, j].T) for j, name in enumerate(HISTORY_NAMES)} if record else {}
     return SimulationResult(t=t_rec, histories=histories, summary=result_summary, n_flights=N, config=cfg)

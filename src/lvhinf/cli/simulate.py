@@ -1,0 +1,78 @@
+"""``lvhinf simulate``: one closed-loop flight, its histories, figure and summary."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
+from lvhinf.sim import SimulationConfig, simulate
+from lvhinf.vehicle.disturbances import Gust, PaperDisturbance, WindProfile, wind_to_disturbance
+from lvhinf.vehicle.io import read_table
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+
+CONTROLLERS = {
+    "lti": "the paper's LTI gain (Eq. 15, designed at t = 60 s)",
+    "ltv": "the paper's LTV law K(t) = B(t)ᵀ X (Eqs. 12-13, X from t = 100 s)",
+}
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="fly one closed-loop flight",
+        description="Fly the autopilot through the atmospheric phase (servo rate limit and rate gyro "
+        "in the loop) and write the histories (CSV), a figure like the paper's Fig. 5/6 and the summary.",
+    )
+    p.add_argument("--controller", choices=sorted(CONTROLLERS), required=True,
+                   help="; ".join(f"{k}: {v}" for k, v in CONTROLLERS.items()))
+    p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
+    p.add_argument("--disturbance", choices=("paper", "wind", "none"), default="paper",
+                   help="paper-style w1/w2 (default), jet-stream wind with a 1-cos gust, or none")
+    p.add_argument("--ideal-gyro", action="store_true", help="the controller sees the true pitch rate")
+    p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _wind_disturbance(table):
+    from lvhinf.vehicle.reference import reference_flight
+
+    flight = reference_flight()
+    wind, gust = WindProfile(), Gust()
+
+    def w(t):
+        altitude = np.interp(t, flight.t, flight.altitude)
+        normal = (wind(altitude) + gust(t)) * np.sin(DEFAULT_PROGRAM.attitude(t))
+        return wind_to_disturbance(normal, table.values("Zv", t), table.values("Mv", t))
+
+    return w
+
+
+def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.report.flight_figures import flight_figure
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
+    controller = paper_lti_controller() if args.controller == "lti" else paper_ltv_controller(table)
+    disturbance = {"paper": PaperDisturbance(), "wind": _wind_disturbance(table), "none": None}[args.disturbance]
+    t0, t1 = table.span
+    config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
+    result = simulate(table, controller, disturbance=disturbance, config=config)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = result.write_csv(out / f"flight_{args.controller}.csv")
+    json_path = result.write_json(out / f"summary_{args.controller}.json")
+    fig = flight_figure(result, out / f"flight_{args.controller}.png",
+                        title=f"{args.controller.upper()} autopilot: {CONTROLLERS[args.controller]}")
+    summary = result.summary.flight()
+    payload = {"controller": args.controller, "disturbance": args.disturbance, "summary": summary,
+               "histories": str(csv_path), "summary_file": str(json_path), "figure": str(fig)}
+    lines = [f"{args.controller.upper()} autopilot, {args.disturbance} disturbance, "
+             f"{'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s"]
+    lines += [f"  {k:24s} {v if v is None else f'{v:.6g}'}" for k, v in summary.items()]
+    if summary["diverged_at_s"] is not None:
+        lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the gain does not stabilise the vehicle)")
+    lines += [f"histories: {csv_path}", f"figure: {fig}"]
+    return payload, "\n".join(lines)
