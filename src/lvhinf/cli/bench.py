@@ -1,0 +1,35 @@
+"""``lvhinf bench``: the simulator's throughput beside python-control and SciPy."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="performance benchmark of the simulator",
+                       description="Throughput of batched closed-loop flights beside python-control's "
+                       "input_output_response and a plain solve_ivp loop, in one process.")
+    p.add_argument("--quick", action="store_true", help="smaller batches and baseline horizons (under a minute)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.sim.bench import run_benchmark
+
+    r = run_benchmark(quick=args.quick, progress=not args.json)
+    lines = [f"{'method':40s} {'flights':>7s} {'horizon s':>9s} {'wall s':>8s} {'flight-s/s':>11s} {'flights/s':>10s} {'peak MB':>8s}"]
+    for c in r["cases"]:
+        mem = f"{c['peak_memory_mb']:8.1f}" if c["peak_memory_mb"] is not None else f"{'':>8s}"
+        lines.append(f"{c['method']:40s} {c['flights']:7d} {c['horizon_s']:9.1f} {c['wall_s']:8.3f} "
+                     f"{c['flight_seconds_per_s']:11.4g} {c['flights_per_s']:10.4g} {mem}")
+    lines += [
+        "",
+        f"batched throughput / python-control: {r['ratio_vs_python_control']:.4g}x   "
+        f"(single flight: {r['ratio_single_vs_python_control']:.4g}x)",
+        f"batched throughput / solve_ivp loop: {r['ratio_vs_solve_ivp']:.4g}x",
+        f"arithmetic: {r['flops_per_step_per_flight']} flop per step per flight, dt = {r['dt_s']} s "
+        f"-> {r['achieved_gflops']:.3g} GFLOP/s achieved vs {r['dgemm_gflops']:.3g} GFLOP/s DGEMM on this "
+        f"machine ({100 * r['fraction_of_dgemm']:.2g} %)",
+        "flights/s is at the 150 s flight length; baselines fly a shorter horizon from t = 60 s.",
+    ]
+    return r, "\n".join(lines)
