@@ -137,3 +137,11 @@ def test_input_errors(table):
         simulate(table, ctrl, config=SimulationConfig(t_end_s=160.0))
     with pytest.raises(InputError, match=r"must return \(T, 2\) or \(T, N, 2\)"):
         simulate(table, ctrl, disturbance=lambda t: np.zeros((t.size, 3)), config=SimulationConfig(t_end_s=1.0))
+
+
+def test_frozen_time_lti_plant_with_its_own_design_stays_bounded(table):
+    """At a frozen t = 60 s the paper's Eq. 15 gain (designed there) stabilises
+    the plant, although it does not stabilise the time-varying flight."""
+    frozen = table.frozen(60.0)
+    r = simulate(frozen, StaticGain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
+    assert r.summary.flight()["diverged_at_s"] is None

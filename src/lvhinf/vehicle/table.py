@@ -176,6 +176,15 @@ class TimeTable:
         """The same data with another interpolation."""
         return type(self)(self.time, dict(self.columns), dict(self.units), interpolation, self.source)
 
+    def frozen(self, t: float, span: tuple[float, float] | None = None):
+        """The same kind of table with every column held at its value at ``t``
+        over ``span`` (default: this table's span): a frozen-time LTI plant."""
+        values = self.at(t)
+        lo, hi = span if span is not None else self.span
+        columns = {name: np.full(2, values[name]) for name in self.columns}
+        return type(self)(np.array([lo, hi], float), columns, dict(self.units), "linear",
+                          f"{self.source} frozen at t = {t:g} s")
+
     def __len__(self) -> int:
         return int(self.time.size)
 
