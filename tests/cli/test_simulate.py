@@ -23,3 +23,12 @@ def test_simulate_ltv_writes_histories_figure_and_summary(tmp_path, capsys):
 def test_simulate_reports_a_diverging_loop(tmp_path, capsys):
     assert main(["simulate", "--controller", "lti", "--out", str(tmp_path)]) == 0
     assert "DIVERGED" in capsys.readouterr().out
+
+
+def test_simulate_with_seeded_turbulence_is_reproducible(tmp_path, capsys):
+    runs = []
+    for _ in range(2):
+        assert main(["simulate", "--controller", "ltv", "--disturbance", "turbulence", "--seed", "3",
+                     "--out", str(tmp_path), "--json"]) == 0
+        runs.append(json.loads(capsys.readouterr().out)["summary"])
+    assert runs[0] == runs[1] and runs[0]["diverged_at_s"] is None

@@ -68,3 +68,29 @@ def test_dryden_is_seeded_and_has_the_requested_intensity():
     assert a.std() == pytest.approx(2.0, rel=0.1)
     with pytest.raises(InputError, match="numpy.random.Generator"):
         dryden_turbulence(t, 300.0, rng=7)
+
+
+def test_sampled_signal_and_wind_disturbance():
+    from lvhinf.vehicle.disturbances import WindDisturbance, sampled
+    from lvhinf.vehicle.table import PITCH, CoefficientTable
+
+    s = sampled([0.0, 1.0, 2.0], [0.0, 2.0, 0.0])
+    assert s(np.array([0.5, 1.5])).tolist() == [1.0, 1.0]
+    with pytest.raises(InputError, match="outside"):
+        s(np.array([3.0]))
+    cols = {name: np.full(2, 1.0) for name in PITCH}
+    cols["Zv"] = np.array([-0.05, -0.05])
+    cols["Mv"] = np.array([-0.003, -0.003])
+    table = CoefficientTable(np.array([0.0, 10.0]), cols, {})
+    w = WindDisturbance(table, lambda t: np.full(np.shape(t), 10.0))(np.array([1.0, 2.0]))
+    assert np.allclose(w, [[0.5, -0.03], [0.5, -0.03]])
+
+
+def test_controller_command_is_minus_k_x():
+    from lvhinf.control.controllers import ScheduledGain, StaticGain
+
+    assert StaticGain([[1.0, 2.0, 3.0]]).command(0.0, np.array([1.0, 1.0, 1.0])) == pytest.approx(-6.0)
+    per_flight = StaticGain([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    assert np.allclose(per_flight.command(0.0, np.ones((2, 3))), [-1.0, -2.0])
+    sched = ScheduledGain([0.0, 10.0], [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
+    assert sched.command(5.0, np.array([1.0, 0.0, 0.0])) == pytest.approx(-5.0)

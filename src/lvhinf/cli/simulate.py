@@ -9,7 +9,14 @@ import numpy as np
 
 from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
 from lvhinf.sim import SimulationConfig, simulate
-from lvhinf.vehicle.disturbances import Gust, PaperDisturbance, WindProfile, wind_to_disturbance
+from lvhinf.vehicle.disturbances import (
+    Gust,
+    PaperDisturbance,
+    WindDisturbance,
+    WindProfile,
+    dryden_turbulence,
+    sampled,
+)
 from lvhinf.vehicle.io import read_table
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
@@ -29,25 +36,32 @@ def add_parser(sub) -> None:
     p.add_argument("--controller", choices=sorted(CONTROLLERS), required=True,
                    help="; ".join(f"{k}: {v}" for k, v in CONTROLLERS.items()))
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
-    p.add_argument("--disturbance", choices=("paper", "wind", "none"), default="paper",
-                   help="paper-style w1/w2 (default), jet-stream wind with a 1-cos gust, or none")
+    p.add_argument("--disturbance", choices=("paper", "wind", "turbulence", "none"), default="paper",
+                   help="paper-style w1/w2 (default); jet-stream wind with a 1-cos gust; the same plus "
+                   "Dryden turbulence (sigma 2 m/s, --seed); or none")
+    p.add_argument("--seed", type=int, default=0, help="seed of the turbulence (default 0)")
     p.add_argument("--ideal-gyro", action="store_true", help="the controller sees the true pitch rate")
     p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-def _wind_disturbance(table):
+def _wind_disturbance(table, *, turbulence_sigma_m_s: float = 0.0, seed: int = 0):
+    """Jet-stream wind + 1-cos gust (+ Dryden turbulence), normal to the body
+    axis (vw sin θ for a horizontal wind), along the reference trajectory."""
     from lvhinf.vehicle.reference import reference_flight
 
     flight = reference_flight()
     wind, gust = WindProfile(), Gust()
+    grid = np.arange(table.span[0], table.span[1] + 1e-9, 0.01)
+    speed = np.interp(grid, flight.t, flight.velocity)
+    turb = sampled(grid, dryden_turbulence(grid, speed, sigma_m_s=turbulence_sigma_m_s, rng=np.random.default_rng(seed))) \
+        if turbulence_sigma_m_s > 0 else (lambda t: 0.0)
 
-    def w(t):
+    def normal(t):
         altitude = np.interp(t, flight.t, flight.altitude)
-        normal = (wind(altitude) + gust(t)) * np.sin(DEFAULT_PROGRAM.attitude(t))
-        return wind_to_disturbance(normal, table.values("Zv", t), table.values("Mv", t))
+        return (wind(altitude) + gust(t)) * np.sin(DEFAULT_PROGRAM.attitude(t)) + turb(t)
 
-    return w
+    return WindDisturbance(table, normal)
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
@@ -56,7 +70,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
     controller = paper_lti_controller() if args.controller == "lti" else paper_ltv_controller(table)
-    disturbance = {"paper": PaperDisturbance(), "wind": _wind_disturbance(table), "none": None}[args.disturbance]
+    disturbance = {
+        "paper": lambda: PaperDisturbance(),
+        "wind": lambda: _wind_disturbance(table),
+        "turbulence": lambda: _wind_disturbance(table, turbulence_sigma_m_s=2.0, seed=args.seed),
+        "none": lambda: None,
+    }[args.disturbance]()
     t0, t1 = table.span
     config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
     result = simulate(table, controller, disturbance=disturbance, config=config)

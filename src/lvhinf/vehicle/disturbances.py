@@ -18,6 +18,7 @@ component, seeded through a ``numpy.random.Generator``).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,8 @@ __all__ = [
     "dryden_turbulence",
     "wind_to_disturbance",
     "wind_angle",
+    "WindDisturbance",
+    "sampled",
 ]
 
 
@@ -156,3 +159,32 @@ def wind_to_disturbance(normal_wind_m_s, Zv, Mv) -> np.ndarray:
     """Eq. 11's w = [-Zv vw⊥, Mv vw⊥] (shape (..., 2)) for a normal wind vw⊥."""
     vw = np.asarray(normal_wind_m_s, float)
     return np.stack([-np.asarray(Zv) * vw, np.asarray(Mv) * vw], axis=-1)
+
+
+def sampled(t_grid, values) -> Callable[[np.ndarray], np.ndarray]:
+    """A signal known on a grid (e.g. Dryden turbulence) as a callable of time,
+    linear in between; times outside the grid are an error."""
+    t_grid = np.asarray(t_grid, float)
+    values = np.asarray(values, float)
+    if values.shape[0] != t_grid.size:
+        raise InputError(f"sampled: {values.shape[0]} values for {t_grid.size} times")
+
+    def signal(t):
+        t = np.asarray(t, float)
+        if np.any(t < t_grid[0] - 1e-12) or np.any(t > t_grid[-1] + 1e-12):
+            raise InputError(f"sampled signal: time outside [{t_grid[0]:g}, {t_grid[-1]:g}] s")
+        return np.interp(t, t_grid, values)
+
+    return signal
+
+
+@dataclass(frozen=True)
+class WindDisturbance:
+    """Eq. 11's w(t) from a normal wind vw⊥(t) (m/s) and the vehicle's Zv, Mv."""
+
+    table: object  # CoefficientTable
+    normal_wind: Callable[[np.ndarray], np.ndarray]
+
+    def __call__(self, t) -> np.ndarray:
+        t = np.asarray(t, float)
+        return wind_to_disturbance(self.normal_wind(t), self.table.values("Zv", t), self.table.values("Mv", t))
