@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +77,10 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         "turbulence": lambda: _wind_disturbance(table, turbulence_sigma_m_s=2.0, seed=args.seed),
         "none": lambda: None,
     }[args.disturbance]()
+    from lvhinf.sim import _kernel
+
+    if not _kernel.compiled_before() and not args.json:
+        print("lvhinf simulate: compiling the simulation kernel (first run only, about 30 s)...", file=sys.stderr)
     t0, t1 = table.span
     config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
     result = simulate(table, controller, disturbance=disturbance, config=config)

@@ -8,8 +8,17 @@ i + 1 for t + dt/2, i + 2 for t + dt).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from numba import njit, prange
+
+
+def compiled_before() -> bool:
+    """Whether numba's on-disk cache of this kernel exists (a heuristic: the
+    first simulation on a new install spends about half a minute compiling)."""
+    cache = Path(__file__).resolve().parent / "__pycache__"
+    return any(cache.glob("_kernel.run-*.nbi"))
 
 
 @njit(cache=True, inline="always")
