@@ -32,3 +32,18 @@ def test_simulate_with_seeded_turbulence_is_reproducible(tmp_path, capsys):
                      "--out", str(tmp_path), "--json"]) == 0
         runs.append(json.loads(capsys.readouterr().out)["summary"])
     assert runs[0] == runs[1] and runs[0]["diverged_at_s"] is None
+
+
+def test_user_mistakes_are_errors_not_tracebacks(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert main(["simulate", "--controller", "ltv", "--out", str(afile)]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+    assert main(["vehicle", "--out", str(afile)]) == 2
+    assert main(["simulate", "--controller", "ltv", "--vehicle", str(tmp_path)]) == 2
+    assert "is a folder, not a file" in capsys.readouterr().err
+    import pytest
+
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--controller", "ltv", "--disturbance", "turbulence", "--seed", "-1"])
+    assert info.value.code == 2 and "negative" in capsys.readouterr().err

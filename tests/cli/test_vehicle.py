@@ -19,3 +19,4 @@ def test_vehicle_command_writes_table_and_figures(tmp_path, capsys):
         assert head == b"\x89PNG\r\n\x1a\n"
     worst = max(abs(x) for d in data["paper_relative_error"].values() for x in d.values())
     assert worst < 1e-3
+    assert 40.0 < data["max_qbar_time_s"] < 70.0  # max-q in the transonic/low-supersonic region

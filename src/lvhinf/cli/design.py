@@ -64,8 +64,9 @@ def to_json(design: PitchDesign, coefficients) -> dict:
         "coefficients": dict(coefficients),
         "gamma": r.gamma,
         "gamma_requested": design.gamma_requested,
-        "gamma_opt": r.gamma_opt,
-        "gamma_lower": r.gamma_lower,
+        # Only a search brackets the optimum; at a given γ there is no bracket.
+        "gamma_opt": r.gamma_opt if design.gamma_requested is None else None,
+        "gamma_lower": r.gamma_lower if design.gamma_requested is None else None,
         "X": _matrix(r.X),
         "K": _matrix(r.K),
         "control_law": "u = -K x, x = [int_e, e, vz]",
@@ -107,7 +108,13 @@ def to_text(design: PitchDesign) -> str:
         "closed-loop poles:",
         "    " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in r.closed_loop_poles),
         f"Riccati check: relative residual {r.riccati.residual:.2g}, "
-        f"condition estimate {r.riccati.cond:.2g}",
+        f"condition estimate {r.riccati.cond:.2g}"
+        + (
+            "  (ill-conditioned: X solves these coefficients accurately, but small changes in them "
+            "can change X a lot)"
+            if r.riccati.cond > 1e10
+            else ""
+        ),
         f"weights: int_e {w.int_e:g}, e {w.e:g}, vz {w.vz:g}, u {w.u:g}"
         + (
             "  (provisional: the paper does not state its weights; these are the "

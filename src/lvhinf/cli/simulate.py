@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
+
+from lvhinf.cli._paths import non_negative_int, output_dir
 
 from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
 from lvhinf.sim import SimulationConfig, simulate
@@ -40,7 +41,7 @@ def add_parser(sub) -> None:
     p.add_argument("--disturbance", choices=("paper", "wind", "turbulence", "none"), default="paper",
                    help="paper-style w1/w2 (default); jet-stream wind with a 1-cos gust; the same plus "
                    "Dryden turbulence (sigma 2 m/s, --seed); or none")
-    p.add_argument("--seed", type=int, default=0, help="seed of the turbulence (default 0)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the turbulence (default 0)")
     p.add_argument("--ideal-gyro", action="store_true", help="the controller sees the true pitch rate")
     p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -84,17 +85,19 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     t0, t1 = table.span
     config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
     result = simulate(table, controller, disturbance=disturbance, config=config)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     csv_path = result.write_csv(out / f"flight_{args.controller}.csv")
     json_path = result.write_json(out / f"summary_{args.controller}.json")
     fig = flight_figure(result, out / f"flight_{args.controller}.png",
                         title=f"{args.controller.upper()} autopilot: {CONTROLLERS[args.controller]}")
     summary = result.summary.flight()
     payload = {"controller": args.controller, "disturbance": args.disturbance, "summary": summary,
+               "t_start_s": config.t_start_s, "t_end_s": config.t_end_s,
                "histories": str(csv_path), "summary_file": str(json_path), "figure": str(fig)}
     lines = [f"{args.controller.upper()} autopilot, {args.disturbance} disturbance, "
-             f"{'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s"]
+             f"{'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s, "
+             f"flight {config.t_start_s:g}-{config.t_end_s:g} s"
+             + ("" if (config.t_start_s, config.t_end_s) == (0.0, 150.0) else " (the table's span)")]
     lines += [f"  {k:24s} {v if v is None else f'{v:.6g}'}" for k, v in summary.items()]
     if summary["diverged_at_s"] is not None:
         lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the gain does not stabilise the vehicle)")

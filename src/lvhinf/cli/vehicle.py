@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
-
 import numpy as np
+
+from lvhinf.cli._paths import output_dir
 
 from lvhinf.vehicle.disturbances import Gust, PaperDisturbance, WindProfile, wind_to_disturbance
 from lvhinf.vehicle.io import write_csv
@@ -28,8 +28,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.report.vehicle_figures import coefficient_figure, disturbance_figure, pitch_program_figure
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     table = reference_vehicle()
     flight = reference_flight()
     csv_path = write_csv(table, out / "reference_vehicle.csv")
@@ -60,11 +59,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         "paper_relative_error": agreement,
         "max_velocity_m_s": float(np.max(flight.velocity)),
         "max_qbar_pa": float(np.max(flight.qbar)),
+        "max_qbar_time_s": float(flight.t[np.argmax(flight.qbar)]),
     }
     lines = [
         f"reference vehicle table: {csv_path} ({len(table)} rows, 0-{table.span[1]:g} s)",
         f"Tables 1-2 reproduced: largest relative difference {worst:.1e}",
-        f"max dynamic pressure {np.max(flight.qbar) / 1e3:.1f} kPa at t = {t[np.argmax(flight.qbar)]:g} s",
+        f"max dynamic pressure {np.max(flight.qbar) / 1e3:.1f} kPa at t = {flight.t[np.argmax(flight.qbar)]:g} s",
         "figures:",
         *[f"  {f}" for f in figures],
     ]

@@ -33,9 +33,17 @@ def flight_figure(result, path, *, title: str, flight: int = 0) -> Path:
         ax.grid(alpha=0.3)
     diverged = result.summary.flight(flight)["diverged_at_s"]
     if diverged is not None:
-        for ax in (a1, a2, a3):
+        # Scale the axes to the flight before the blow-up, so it stays readable.
+        calm = t < diverged - 10.0
+        for ax, keys in ((a1, ("theta", "theta_c")), (a2, ("e",)), (a3, ("delta_c", "delta"))):
             ax.axvline(diverged, color="red", lw=0.8)
-        a1.set_title(f"loop diverged at t = {diverged:.1f} s (red line): the gain does not stabilise the vehicle", fontsize=9, color="red")
+            if np.any(calm):
+                values = np.degrees(np.concatenate([h[k][calm] for k in keys]))
+                lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+                pad = 0.5 * (hi - lo) + 1e-3
+                ax.set_ylim(lo - pad, hi + pad)
+        a1.set_title(f"loop diverged at t = {diverged:.1f} s (red line): the gain does not stabilise the vehicle; "
+                     "axes clipped to the flight before it", fontsize=8, color="red")
     fig.suptitle(title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

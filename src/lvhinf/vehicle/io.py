@@ -33,6 +33,15 @@ __all__ = ["read_table", "write_csv", "write_json", "read_greensite"]
 _HEADER = re.compile(r"^\s*(?P<name>[^\[\]]+?)\s*(\[(?P<unit>[^\]]*)\])?\s*$")
 
 
+def _existing_file(path) -> Path:
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, not a file")
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    return path
+
+
 def _number(text: str, where: str) -> float:
     try:
         value = float(text)
@@ -53,9 +62,7 @@ def _table_errors(path: Path, build):
 
 def read_table(path, kind: type[TimeTable] = CoefficientTable, *, interpolation: str = "pchip") -> TimeTable:
     """Read a CSV or JSON table (chosen by the file ending)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
+    path = _existing_file(path)
     if path.suffix.lower() == ".json":
         return _read_json(path, kind, interpolation)
     return _read_csv(path, kind, interpolation)
@@ -177,9 +184,7 @@ def read_greensite(path, *, interpolation: str = "linear") -> DriftTable:
     The file's quirks are kept (V = 0 at t = 0, see its README): models that
     divide by V refuse that time with a clear error instead.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
+    path = _existing_file(path)
     known = {**DriftTable.REQUIRED, **DriftTable.OPTIONAL}
     rows: dict[str, tuple[int, np.ndarray]] = {}
     for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):

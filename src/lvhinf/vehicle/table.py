@@ -79,7 +79,7 @@ class TimeTable:
 
     def __post_init__(self) -> None:
         time = np.array(self.time, dtype=float)
-        where = f"{self.KIND}{' ' + self.source if self.source else ''}"
+        where = self.KIND
         if time.ndim != 1:
             raise InputError(f"{where}: time must be 1-D; got shape {time.shape}")
         if time.size < 2:

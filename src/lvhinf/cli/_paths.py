@@ -1,0 +1,27 @@
+"""Shared argument helpers of the CLI."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lvhinf.errors import InputError
+
+
+def output_dir(path: str, option: str = "--out") -> Path:
+    """The output folder, created if needed; an existing file there is an error."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{option} {path}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is negative; a seed is a whole number >= 0")
+    return value
