@@ -34,6 +34,24 @@ def _servo(delta, command, tau, rate_limit, position_limit):
 
 
 @njit(cache=True, inline="always")
+def stage(y, x, h, k):
+    """y = x + h k (an RK4 stage point)."""
+    for j in range(x.size):
+        y[j] = x[j] + h * k[j]
+
+
+@njit(cache=True, inline="always")
+def advance(x, dt, k1, k2, k3, k4, limit):
+    """x += dt/6 (k1 + 2k2 + 2k3 + k4); False if a state leaves ±limit (divergence)."""
+    ok = True
+    for j in range(x.size):
+        x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        if not abs(x[j]) < limit:
+            ok = False
+    return ok
+
+
+@njit(cache=True, inline="always")
 def _rhs(i, x, d, c, q, Kn, wn, use_gyro, wn2, tzw, tau, rl, pl):
     """Right-hand side at stage index i; c, Kn, wn already scaled for this flight."""
     Zv, Zq, Zt, Zd, Mv, Mq, Md = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
@@ -132,29 +150,18 @@ def run(
                 break
             _rhs(i, x, k1, c, q, Kn, wn, use_gyro, wn2, tzw, tau, rl, pl)
             _inputs(i + 1, n, coeff, factors, gains, gain_per_flight, dist, dist_per_flight, dist_scale, c, Kn, wn)
-            for j in range(7):
-                y[j] = x[j] + 0.5 * dt * k1[j]
+            stage(y, x, 0.5 * dt, k1)
             _rhs(i + 1, y, k2, c, q, Kn, wn, use_gyro, wn2, tzw, tau, rl, pl)
-            for j in range(7):
-                y[j] = x[j] + 0.5 * dt * k2[j]
+            stage(y, x, 0.5 * dt, k2)
             _rhs(i + 1, y, k3, c, q, Kn, wn, use_gyro, wn2, tzw, tau, rl, pl)
             _inputs(i + 2, n, coeff, factors, gains, gain_per_flight, dist, dist_per_flight, dist_scale, c, Kn, wn)
-            for j in range(7):
-                y[j] = x[j] + dt * k3[j]
+            stage(y, x, dt, k3)
             _rhs(i + 2, y, k4, c, q, Kn, wn, use_gyro, wn2, tzw, tau, rl, pl)
-            for j in range(7):
-                x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-            if x[3] > pl:
-                x[3] = pl
-            elif x[3] < -pl:
-                x[3] = -pl
+            bounded = advance(x, dt, k1, k2, k3, k4, divergence_limit)
+            x[3] = min(max(x[3], -pl), pl)
             # A diverging loop (a gain that does not stabilise the vehicle at
             # this time) is stopped and flagged, not integrated into inf/NaN.
-            bad = False
-            for j in range(7):
-                if not abs(x[j]) < divergence_limit:
-                    bad = True
-            if bad:
+            if not bounded:
                 summary[n, 6] = t0 + (k + 1) * dt
                 break
         summary[n, 0] = s_e2

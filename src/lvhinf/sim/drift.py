@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from lvhinf.errors import InputError
-from lvhinf.sim._kernel import _servo
+from lvhinf.sim._kernel import _servo, advance, stage
 from lvhinf.sim.closed_loop import DIVERGENCE_LIMIT, SimulationConfig
 from lvhinf.vehicle.table import DriftTable
 
@@ -95,25 +95,15 @@ def _run(coeff, gains, aw, scale, n_steps, dt, t0, use_gyro, wn2, tzw, tau, rl, 
             if k == n_steps:
                 break
             _drift_rhs(i, x, k1, coeff, K, w, use_gyro, wn2, tzw, tau, rl, pl)
-            for j in range(7):
-                y[j] = x[j] + 0.5 * dt * k1[j]
+            stage(y, x, 0.5 * dt, k1)
             _drift_rhs(i + 1, y, k2, coeff, K, w, use_gyro, wn2, tzw, tau, rl, pl)
-            for j in range(7):
-                y[j] = x[j] + 0.5 * dt * k2[j]
+            stage(y, x, 0.5 * dt, k2)
             _drift_rhs(i + 1, y, k3, coeff, K, w, use_gyro, wn2, tzw, tau, rl, pl)
-            for j in range(7):
-                y[j] = x[j] + dt * k3[j]
+            stage(y, x, dt, k3)
             _drift_rhs(i + 2, y, k4, coeff, K, w, use_gyro, wn2, tzw, tau, rl, pl)
-            bad = False
-            for j in range(7):
-                x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-                if not abs(x[j]) < limit:
-                    bad = True
-            if x[4] > pl:
-                x[4] = pl
-            elif x[4] < -pl:
-                x[4] = -pl
-            if bad:
+            bounded = advance(x, dt, k1, k2, k3, k4, limit)
+            x[4] = min(max(x[4], -pl), pl)
+            if not bounded:
                 summary[n, 6] = t0 + (k + 1) * dt
                 break
         for j in range(5):
