@@ -71,3 +71,17 @@ def test_time_varying_plant_is_eq_11_along_the_flight(table):
     prog = tv.program
     assert r[1, 1] == pytest.approx(prog.rate_derivative(60.0) - c["Mq"] * prog.rate(60.0))
     assert r[1, 2] == pytest.approx(c["Zq"] * prog.rate(60.0) + c["Ztheta"] * prog.angle_change(60.0))
+
+
+def test_nominal_normal_wind_along_the_flight():
+    from lvhinf.vehicle.disturbances import Gust, WindProfile
+    from lvhinf.vehicle.reference import nominal_normal_wind
+
+    f = reference_flight()
+    calm = nominal_normal_wind(gust=Gust(amplitude_m_s=0.0))
+    k = int(np.searchsorted(f.t, 60.0))
+    expected = WindProfile()(f.altitude[k]) * np.sin(f.theta[k])  # horizontal wind, body at θ
+    assert calm(np.array([60.0]))[0] == pytest.approx(expected, rel=1e-9)
+    a = nominal_normal_wind(turbulence_sigma_m_s=2.0, seed=5)(np.array([30.0, 70.0]))
+    b = nominal_normal_wind(turbulence_sigma_m_s=2.0, seed=5)(np.array([30.0, 70.0]))
+    assert np.array_equal(a, b) and not np.allclose(a, nominal_normal_wind()(np.array([30.0, 70.0])))

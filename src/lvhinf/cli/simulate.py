@@ -5,22 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
 
 from lvhinf.cli._paths import non_negative_int, output_dir
 
 from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
 from lvhinf.sim import SimulationConfig, simulate
-from lvhinf.vehicle.disturbances import (
-    Gust,
-    PaperDisturbance,
-    WindDisturbance,
-    WindProfile,
-    dryden_turbulence,
-    sampled,
-)
+from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
 from lvhinf.vehicle.io import read_table
-from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
 CONTROLLERS = {
     "lti": "the paper's LTI gain (Eq. 15, designed at t = 60 s)",
@@ -48,21 +39,10 @@ def add_parser(sub) -> None:
 
 
 def _wind_disturbance(table, *, turbulence_sigma_m_s: float = 0.0, seed: int = 0):
-    """Jet-stream wind + 1-cos gust (+ Dryden turbulence), normal to the body
-    axis (vw sin θ for a horizontal wind), along the reference trajectory."""
-    from lvhinf.vehicle.reference import reference_flight
+    """Jet-stream wind + 1-cos gust (+ Dryden turbulence) along the reference trajectory."""
+    from lvhinf.vehicle.reference import nominal_normal_wind
 
-    flight = reference_flight()
-    wind, gust = WindProfile(), Gust()
-    grid = np.arange(table.span[0], table.span[1] + 1e-9, 0.01)
-    speed = np.interp(grid, flight.t, flight.velocity)
-    turb = sampled(grid, dryden_turbulence(grid, speed, sigma_m_s=turbulence_sigma_m_s, rng=np.random.default_rng(seed))) \
-        if turbulence_sigma_m_s > 0 else (lambda t: 0.0)
-
-    def normal(t):
-        altitude = np.interp(t, flight.t, flight.altitude)
-        return (wind(altitude) + gust(t)) * np.sin(DEFAULT_PROGRAM.attitude(t)) + turb(t)
-
+    normal = nominal_normal_wind(turbulence_sigma_m_s=turbulence_sigma_m_s, seed=seed, t_end_s=table.span[1])
     return WindDisturbance(table, normal)
 
 

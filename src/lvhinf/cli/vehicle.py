@@ -7,10 +7,10 @@ import numpy as np
 
 from lvhinf.cli._paths import output_dir
 
-from lvhinf.vehicle.disturbances import Gust, PaperDisturbance, WindProfile, wind_to_disturbance
+from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
 from lvhinf.vehicle.io import write_csv
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
-from lvhinf.vehicle.reference import calibration_summary, reference_flight, reference_vehicle
+from lvhinf.vehicle.reference import calibration_summary, nominal_normal_wind, reference_flight, reference_vehicle
 from lvhinf.vehicle.paper import PAPER_DESIGN_POINTS
 
 
@@ -34,11 +34,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     csv_path = write_csv(table, out / "reference_vehicle.csv")
     t = np.linspace(0.0, table.span[1], 3001)
     paper_w = PaperDisturbance()(t)
-    # Horizontal wind plus a gust; its component normal to the body axis is
-    # vw sin θ (θ above the horizontal).
-    altitude = np.interp(t, flight.t, flight.altitude)
-    wind = (WindProfile()(altitude) + Gust()(t)) * np.sin(DEFAULT_PROGRAM.attitude(t))
-    wind_w = wind_to_disturbance(wind, table.values("Zv", t), table.values("Mv", t))
+    wind = nominal_normal_wind()(t)
+    wind_w = WindDisturbance(table, lambda _: wind)(t)
     figures = [
         coefficient_figure(table, out / "fig2_coefficients.png"),
         pitch_program_figure(DEFAULT_PROGRAM, out / "fig3_pitch_program.png"),

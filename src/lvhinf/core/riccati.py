@@ -101,14 +101,21 @@ class RiccatiSolution:
     cond: float
 
 
-def riccati_residual(A, B, Q, R, S, X) -> float:
-    """Relative residual of ``AᵀX + XA + Q - (XB + S) R⁻¹ (BᵀX + Sᵀ) = 0``."""
+def _residual_terms(A, B, Q, R, S, X):
+    """Residual matrix of (*) and the summed size of its terms."""
     XA = X @ A
     N = X @ B + S
     quad = N @ np.linalg.solve(R, N.T)
-    res = XA.T + XA + Q - quad
-    # Relative to the size of the terms, so the measure is a backward error.
     scale = 2.0 * np.linalg.norm(XA) + np.linalg.norm(Q) + np.linalg.norm(quad)
+    return XA.T + XA + Q - quad, scale
+
+
+def riccati_residual(A, B, Q, R, S, X) -> float:
+    """Relative residual of ``AᵀX + XA + Q - (XB + S) R⁻¹ (BᵀX + Sᵀ) = 0``.
+
+    Relative to the size of the terms, so the measure is a backward error.
+    """
+    res, scale = _residual_terms(A, B, Q, R, S, X)
     return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
 
 
@@ -133,12 +140,6 @@ def _lyapunov_inverse_norm(Acl: np.ndarray, iterations: int = 4) -> float:
     return estimate
 
 
-def _residual_matrix(A, B, Q, R, S, X):
-    XA = X @ A
-    N = X @ B + S
-    return XA.T + XA + Q - N @ np.linalg.solve(R, N.T)
-
-
 def _newton_refine(A, B, Q, R, S, X, steps: int = 3):
     """Up to ``steps`` Newton steps ``Aclᵀ Δ + Δ Acl = -Res(X)``, kept while they help.
 
@@ -156,7 +157,7 @@ def _newton_refine(A, B, Q, R, S, X, steps: int = 3):
             break
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # SciPy's near-singular note
-            delta = sla.solve_continuous_lyapunov(Acl.T, -_residual_matrix(A, B, Q, R, S, X))
+            delta = sla.solve_continuous_lyapunov(Acl.T, -_residual_terms(A, B, Q, R, S, X)[0])
         candidate = X + 0.5 * (delta + delta.T)
         if not np.all(np.isfinite(candidate)):
             break

@@ -63,6 +63,7 @@ __all__ = [
     "calibrate",
     "reference_flight",
     "reference_vehicle",
+    "nominal_normal_wind",
 ]
 
 G0 = 9.80665
@@ -329,3 +330,40 @@ def reference_vehicle(*, interpolation: str = "pchip", gravity: str = "paper", d
 def calibration_summary(data: VehicleData = VehicleData(), program: PitchProgram = DEFAULT_PROGRAM) -> dict:
     """The fitted values as a plain dict (for reports)."""
     return asdict(_calibration(data, program))
+
+
+def nominal_normal_wind(
+    *,
+    program: PitchProgram = DEFAULT_PROGRAM,
+    wind=None,
+    gust=None,
+    turbulence_sigma_m_s: float = 0.0,
+    seed: int = 0,
+    t_end_s: float = 150.0,
+):
+    """Wind normal to the body axis along the nominal flight, vw⊥(t) in m/s.
+
+    A horizontal wind (``WindProfile`` of the flight's altitude plus a
+    ``Gust``) has the component ``vw sin θ`` normal to a body axis at θ above
+    the horizontal; Dryden turbulence (seeded, at the flight's speed) adds to
+    it when ``turbulence_sigma_m_s > 0``.
+    """
+    from lvhinf.vehicle.disturbances import Gust, WindProfile, dryden_turbulence, sampled
+
+    flight = reference_flight(program=program, t_end_s=t_end_s)
+    wind = WindProfile() if wind is None else wind
+    gust = Gust() if gust is None else gust
+    turbulence = None
+    if turbulence_sigma_m_s > 0.0:
+        grid = np.arange(0.0, t_end_s + 1e-9, 0.01)
+        speed = np.interp(grid, flight.t, flight.velocity)
+        turbulence = sampled(grid, dryden_turbulence(grid, speed, sigma_m_s=turbulence_sigma_m_s,
+                                                     rng=np.random.default_rng(seed)))
+
+    def normal(t):
+        t = np.asarray(t, float)
+        altitude = np.interp(t, flight.t, flight.altitude)
+        vw = (wind(altitude) + gust(t)) * np.sin(program.attitude(t))
+        return vw if turbulence is None else vw + turbulence(t)
+
+    return normal
