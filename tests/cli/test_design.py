@@ -11,6 +11,7 @@ import pytest
 
 from lvhinf import hinf_norm
 from lvhinf.cli.main import EXIT_INFEASIBLE, EXIT_INPUT, main
+from lvhinf.control.paper import PAPER_K_LTI, PAPER_X_LTI, PAPER_X_LTV
 from lvhinf.vehicle import paper_coefficients, tracking_error_plant
 
 
@@ -23,7 +24,7 @@ def run(capsys, *argv):
 def test_design_text_names_every_quantity(capsys):
     code, out, _ = run(capsys, "design", "--time", "60", "--gamma", "20")
     assert code == 0
-    for needle in ("gamma (certified)", "X =", "K =", "closed-loop poles", "‖T_zw‖∞", "provisional"):
+    for needle in ("gamma (certified)", "X =", "K =", "closed-loop poles", "‖T_zw‖∞", "paper-lti"):
         assert needle in out
 
 
@@ -39,11 +40,28 @@ def test_design_json_is_consistent_and_certified(capsys):
     assert np.allclose(K, plant.B.T @ X, rtol=1e-10, atol=1e-14)  # Eq. 3
     # Recompute the closed-loop norm from the printed numbers alone.
     w = data["weights"]
-    C1 = np.vstack([np.diag([w["int_e"], w["e"], w["vz"]]), np.zeros((1, 3))])
+    C1 = np.vstack([np.array(w["C"]), np.zeros((1, 3))])
     D12 = np.array([[0.0], [0.0], [0.0], [w["u"]]])
     norm = hinf_norm(plant.A - plant.B @ K, plant.Bw, C1 - D12 @ K)
     assert norm == pytest.approx(data["closed_loop_hinf_norm"], rel=1e-6)
     assert norm <= data["gamma"]
+
+
+@pytest.mark.parametrize(
+    ("time", "gamma", "weights", "X_paper", "K_paper"),
+    [("60", "20", "lti", PAPER_X_LTI, PAPER_K_LTI), ("100", "7.8", "ltv", PAPER_X_LTV, None)],
+)
+def test_default_weights_reproduce_the_printed_design(capsys, time, gamma, weights, X_paper, K_paper):
+    """Against the paper's printed numbers: every entry of Eq. 14 and Eq. 15
+    (resp. Eq. 12) is reproduced to its last printed digit (within half a unit
+    of the fourth decimal, 5e-5), which is the agreement the weight recovery
+    achieves (0.69 / 0.41 half-units)."""
+    code, out, _ = run(capsys, "design", "--time", time, "--gamma", gamma, "--weights", weights, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert np.max(np.abs(np.array(data["X"]) - X_paper)) <= 5e-5
+    if K_paper is not None:
+        assert np.max(np.abs(np.array(data["K"]) - K_paper)) <= 5e-5
 
 
 def test_gamma_opt_reports_the_bracket(capsys):

@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from lvhinf.control.design import DEFAULT_WEIGHTS, PitchDesign, design_pitch_autopilot
+from lvhinf.control.paper import PAPER_WEIGHTS
 from lvhinf.vehicle.body import STATE_NAMES
 from lvhinf.vehicle import reference_vehicle
 from lvhinf.vehicle.io import read_table
@@ -30,6 +31,13 @@ def add_parser(sub) -> None:
     level = p.add_mutually_exclusive_group(required=True)
     level.add_argument("--gamma", type=float, metavar="G", help="performance level γ")
     level.add_argument("--gamma-opt", action="store_true", help="search the optimal γ")
+    p.add_argument(
+        "--weights",
+        choices=sorted(PAPER_WEIGHTS),
+        default="lti",
+        help="performance weight: recovered from the paper's LTI design (t = 60 s, Eqs. 14-15; the "
+        "default) or from its LTV design (t = 100 s, Eq. 12); `lvhinf reproduce` shows how",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -46,7 +54,8 @@ def coefficients_at(time_s: float, vehicle: str | None):
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     coefficients, source = coefficients_at(args.time, args.vehicle)
     design = design_pitch_autopilot(
-        coefficients, time_s=args.time, gamma=None if args.gamma_opt else args.gamma
+        coefficients, time_s=args.time, gamma=None if args.gamma_opt else args.gamma,
+        weights=PAPER_WEIGHTS[args.weights],
     )
     payload = to_json(design, coefficients)
     payload["coefficients_source"] = source
@@ -115,13 +124,8 @@ def to_text(design: PitchDesign) -> str:
             if r.riccati.cond > 1e10
             else ""
         ),
-        f"weights: int_e {w.int_e:g}, e {w.e:g}, vz {w.vz:g}, u {w.u:g}"
-        + (
-            "  (provisional: the paper does not state its weights; these are the "
-            "documented defaults of lvhinf.control.design)"
-            if w.provisional
-            else ""
-        ),
+        f"weights: {w.name} ({w.source}); z = [C x; u] with C =",
+        _fmt_matrix(w.C),
     ]
     return "\n".join(lines)
 
