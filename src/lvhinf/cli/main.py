@@ -8,7 +8,7 @@ import sys
 from collections.abc import Sequence
 
 from lvhinf import __version__
-from lvhinf.cli import bench, design, simulate, vehicle
+from lvhinf.cli import bench, design, reproduce, simulate, vehicle
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError
 
 # Exit codes: 2 is argparse's own for a bad command line; input errors share it.
@@ -16,7 +16,13 @@ EXIT_ERROR = 1
 EXIT_INPUT = 2
 EXIT_INFEASIBLE = 3
 
-_COMMANDS = {"bench": bench, "design": design, "simulate": simulate, "vehicle": vehicle}
+_COMMANDS = {
+    "reproduce": reproduce,
+    "design": design,
+    "simulate": simulate,
+    "vehicle": vehicle,
+    "bench": bench,
+}
 
 
 def build_parser() -> argparse.ArgumentParser:

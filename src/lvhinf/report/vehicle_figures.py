@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from lvhinf.report._common import save as _save  # noqa: E402
+
 from lvhinf.vehicle.paper import PAPER_DESIGN_POINTS  # noqa: E402
 
 __all__ = ["coefficient_figure", "pitch_program_figure", "disturbance_figure"]
@@ -79,10 +81,3 @@ def disturbance_figure(t, w, path, wind=None, title="Exogenous disturbances (cf.
     fig.suptitle(title)
     return _save(fig, path)
 
-
-def _save(fig, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

@@ -1,0 +1,389 @@
+"""Write a :class:`~lvhinf.report.reproduction.Reproduction` as figures (PNG),
+tables (CSV) and a self-contained Markdown report with the figures linked."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf import __version__
+from lvhinf.report.flight_figures import comparison_figure, flight_figure, frozen_stability_figure
+from lvhinf.report.reproduction import WINDOW_S, Reproduction
+from lvhinf.report.vehicle_figures import coefficient_figure, disturbance_figure, pitch_program_figure
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+
+__all__ = ["ReportFiles", "write_reproduction", "to_json", "REPORT_SECTIONS"]
+
+REPORT_SECTIONS = (
+    "Summary",
+    "1. Vehicle: Tables 1 and 2",
+    "2. Weight recovery",
+    "3. The paper's claims at its design points",
+    "4. Flights",
+    "5. Frozen-time stability along the flight",
+    "6. Deviations and notes",
+    "Files",
+)
+_NAMES = ("int_e", "e", "vz")
+_LABEL = {"lti": "LTI (Eq. 15)", "ltv": "LTV (Eqs. 12-13)"}
+
+
+@dataclass(frozen=True)
+class ReportFiles:
+    figures: list
+    tables: list
+    report: Path
+
+
+def _intervals(times: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """Maximal runs of True in ``mask`` as (first time, last time)."""
+    mask = np.asarray(mask, dtype=bool)
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(times[a]), float(times[b])) for a, b in zip(starts, stops, strict=True)]
+
+
+def _fmt_intervals(iv) -> str:
+    return ", ".join(f"{a:g}-{b:g} s" for a, b in iv) if iv else "none"
+
+
+def _write_csv(path: Path, header, rows) -> Path:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+    return path
+
+
+def _g(x, digits: int = 6) -> str:
+    return "—" if x is None else f"{x:.{digits}g}"
+
+
+def _rel(ours, paper) -> str:
+    if paper == 0:
+        return "—"
+    return f"{ours / paper - 1:+.2e}"
+
+
+def _entries(rep: Reproduction):
+    """(design, quantity, entry, paper, ours, half-units) of every printed number."""
+    rows = []
+    for key, d in rep.designs.items():
+        r = d.recovery
+        for i in range(3):
+            for j in range(i, 3):
+                rows.append((key, "X", f"X{i + 1}{j + 1}", r.X_paper[i, j], r.X[i, j], r.X_units[i, j]))
+        if r.K_paper is not None:
+            for j in range(3):
+                rows.append((key, "K", f"K{j + 1}", r.K_paper[0, j], r.K[0, j], r.K_units[0, j]))
+    return rows
+
+
+def _simulation_rows(rep: Reproduction):
+    keys = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
+            "peak_delta_rate_deg_s", "time_at_rate_limit_s", "diverged_at_s")
+    rows = []
+    for key, f in rep.flights.items():
+        for which, window in (("full", f"{f.full.t[0]:g}-{f.full.t[-1]:g} s"), ("window", f"{WINDOW_S[0]:g}-{WINDOW_S[1]:g} s")):
+            s = f.summary(which)
+            rows.append([key, window] + [s[k] for k in keys])
+    return keys, rows
+
+
+def write_reproduction(rep: Reproduction, out: Path) -> ReportFiles:
+    out = Path(out)
+    fig_dir = out / "figures"
+    table = rep.table
+    t = np.linspace(*table.span, 3001)
+    design_times = sorted(d.time_s for d in rep.designs.values())
+    figures = {
+        "fig2": coefficient_figure(table, fig_dir / "fig2_coefficients.png"),
+        "fig3": pitch_program_figure(DEFAULT_PROGRAM, fig_dir / "fig3_pitch_program.png"),
+        "fig4": disturbance_figure(t, rep.disturbance(t), fig_dir / "fig4_disturbances.png"),
+        "fig5": flight_figure(rep.flights["lti"].full, fig_dir / "fig5_lti.png",
+                              title="LTI autopilot (paper Eq. 15) on the reference vehicle (cf. paper Fig. 5)"),
+        "fig6": flight_figure(rep.flights["ltv"].full, fig_dir / "fig6_ltv.png",
+                              title="LTV autopilot (paper Eqs. 12-13) on the reference vehicle (cf. paper Fig. 6)"),
+        "compare": comparison_figure({_LABEL[k]: f.full for k, f in rep.flights.items()},
+                                     fig_dir / "tracking_comparison.png",
+                                     title="Tracking errors of the paper's two controllers, same flight"),
+        "frozen": frozen_stability_figure(
+            rep.frozen_times,
+            {f"{_LABEL[key]} gain": {loop: rep.frozen_max_real[(key, loop)] for loop in ("design model", "servo + gyro")}
+             for key in ("lti", "ltv")},
+            fig_dir / "frozen_stability.png", design_times=design_times,
+            title="Frozen-time closed-loop stability on the reference vehicle"),
+    }
+    tables = _write_tables(rep, out)
+    report = out / "report.md"
+    report.write_text(_markdown(rep, {k: p.relative_to(out) for k, p in figures.items()},
+                                [p.relative_to(out) for p in tables]), encoding="utf-8")
+    return ReportFiles(figures=list(figures.values()), tables=tables, report=report)
+
+
+def _write_tables(rep: Reproduction, out: Path) -> list[Path]:
+    tables = [
+        _write_csv(out / "coefficients.csv", ["time_s", "coefficient", "paper", "reference_vehicle", "relative_difference"],
+                   [[tp, k, p, o, r] for tp, c in rep.coefficient_agreement.items() for k, (p, o, r) in c.items()]),
+        _write_csv(out / "design_entries.csv", ["design", "matrix", "entry", "paper", "lvhinf", "half_units_of_last_digit"],
+                   _entries(rep)),
+    ]
+    rows = []
+    for key, d in rep.designs.items():
+        r = d.recovery
+        for i in range(3):
+            for j in range(i, 3):
+                rows.append([key, f"Q{i + 1}{j + 1}", r.Q[i, j], r.Q_spread[i, j]])
+    tables.append(_write_csv(out / "recovered_weights.csv", ["design", "entry", "Q", "spread_over_rounding_box"], rows))
+    rows = []
+    for key, d in rep.designs.items():
+        rows.append([key, d.time_s, d.gamma, d.paper_stable, max(d.paper_poles.real), d.paper_norm.value,
+                     d.design.result.closed_loop_norm.value, d.optimal.result.gamma_lower, d.optimal.result.gamma_opt,
+                     d.optimal.result.gamma])
+    tables.append(_write_csv(out / "design_claims.csv", [
+        "design", "time_s", "gamma_paper", "printed_controller_stable", "printed_max_real_pole",
+        "printed_controller_hinf_norm", "redesign_hinf_norm", "gamma_opt_lower", "gamma_opt_upper", "gamma_opt_design"], rows))
+    keys, rows = _simulation_rows(rep)
+    tables.append(_write_csv(out / "simulations.csv", ["controller", "window"] + list(keys), rows))
+    loops = list(rep.frozen_max_real)
+    tables.append(_write_csv(out / "frozen_stability.csv",
+                             ["time_s"] + [f"{k}_{loop.replace(' ', '').replace('+', '_')}_max_real" for k, loop in loops],
+                             [[tt] + [rep.frozen_max_real[lk][i] for lk in loops] for i, tt in enumerate(rep.frozen_times)]))
+    return tables
+
+
+def _matrix_md(M, digits: int = 6) -> str:
+    rows = np.atleast_2d(M)
+    return "<br>".join("[" + ", ".join(f"{v:.{digits}g}" for v in row) + "]" for row in rows)
+
+
+def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
+    d_lti, d_ltv = rep.designs["lti"], rep.designs["ltv"]
+    f_lti, f_ltv = rep.flights["lti"], rep.flights["ltv"]
+    s_lti, s_ltv = f_lti.summary(), f_ltv.summary()
+    w_lti, w_ltv = f_lti.summary("window"), f_ltv.summary("window")
+    frozen_lti = _intervals(rep.frozen_times, rep.frozen_max_real[("lti", "design model")] > 0)
+    frozen_ltv = _intervals(rep.frozen_times, rep.frozen_max_real[("ltv", "design model")] > 0)
+    cross_lti = next(c for c in rep.cross_checks if c["controller"] == "lti")
+    cross_ltv = next(c for c in rep.cross_checks if c["controller"] == "ltv")
+    worst_coeff = max(abs(r) for c in rep.coefficient_agreement.values() for (_, _, r) in c.values())
+    L = []
+    add = L.append
+    add("# Reproduction of Graells & Carrabina, *Robust Design of H∞ Controller for a Launch Vehicle "
+        "Autopilot against Disturbances*\n")
+    add(f"Produced by `lvhinf reproduce` (lvhinf {__version__}). Every number below was computed by this run; "
+        "the paper's numbers are quoted from the paper (`shared/reference/`). Half-units: a difference of 1 "
+        "half-unit is half of the paper's last printed digit (5e-5 for four decimals), so ≤ 1 means the "
+        "printed value is reproduced exactly.\n")
+
+    add("## Summary\n")
+    add(f"- **Tables 1-2** are reproduced by the reference vehicle to {worst_coeff:.1e} (relative).")
+    add(f"- **Weights.** The paper does not state the C, D of its Eq. 1. Neither printed X∞ is an exact Riccati "
+        f"solution for any weight (the weight it implies has a negative eigenvalue: "
+        f"{d_lti.recovery.printed_min_eig:.2g} for Eq. 14, {d_ltv.recovery.printed_min_eig:.2g} for Eq. 12), "
+        f"but a positive definite weight exists whose design rounds to every printed digit: "
+        f"Eq. 14 and Eq. 15 within {d_lti.recovery.max_units:.2f} half-units, Eq. 12 within "
+        f"{d_ltv.recovery.max_units:.2f}. The two designs need different weights, with cross terms; the best "
+        f"*diagonal* weight misses by {d_lti.recovery.diagonal.max_units:.0f} and "
+        f"{d_ltv.recovery.diagonal.max_units:.0f} half-units.")
+    add(f"- **Eq. 15 reproduced**: K = {_matrix_md(d_lti.design.result.K, 5)} vs the printed "
+        f"{_matrix_md(d_lti.recovery.K_paper, 5)}.")
+    add(f"- **γ does not bind.** At the paper's γ = {d_lti.gamma:g} (LTI) and {d_ltv.gamma:g} (LTV) the printed "
+        f"controllers achieve ‖T_zw‖∞ = {d_lti.paper_norm.value:.3f} and {d_ltv.paper_norm.value:.3f}; the optimal "
+        f"γ* is {d_lti.optimal.result.gamma_opt:.4f} and {d_ltv.optimal.result.gamma_opt:.4f}. The paper's γ is "
+        f"{d_lti.gamma / d_lti.optimal.result.gamma_opt:.0f}× and {d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.0f}× "
+        "the optimum. γ is still visible in the printed digits: the LQR solution (γ → ∞) with the same weight "
+        f"differs from the printed X∞ by {d_lti.lqr_units:.0f} (Eq. 14) and {d_ltv.lqr_units:.0f} (Eq. 12) "
+        "half-units.")
+    add(f"- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1): closed-loop poles "
+        f"{', '.join(f'{p.real:.4g}' for p in sorted(cross_lti['poles'], key=lambda p: p.real))}. On the reference "
+        f"vehicle its frozen-time loop is unstable over {_fmt_intervals(frozen_lti)}, and the flight "
+        f"**diverges at t = {s_lti['diverged_at_s']:.1f} s**." if s_lti["diverged_at_s"] is not None else
+        "- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1).")
+    add(f"- **Flights** (paper-style disturbances, servo rate limit, rate gyro): LTV RMS pitch-rate error "
+        f"{s_ltv['rms_rate_error_deg_s']:.3f} deg/s, peak {s_ltv['peak_rate_error_deg_s']:.3f} deg/s, peak pitch "
+        f"error {s_ltv['peak_pitch_error_deg']:.2f} deg, peak δ {s_ltv['peak_delta_deg']:.2f} deg over the whole "
+        f"flight. Over {WINDOW_S[0]:g}-{WINDOW_S[1]:g} s, where both are stable, the two track comparably "
+        f"(LTI vs LTV: RMS {w_lti['rms_rate_error_deg_s']:.3f} vs {w_ltv['rms_rate_error_deg_s']:.3f} deg/s, peak "
+        f"{w_lti['peak_rate_error_deg_s']:.3f} vs {w_ltv['peak_rate_error_deg_s']:.3f} deg/s, peak pitch error "
+        f"{w_lti['peak_pitch_error_deg']:.2f} vs {w_ltv['peak_pitch_error_deg']:.2f} deg). The paper's "
+        "conclusion (\"LTV tracks well, LTI errors are noticeable\") holds because the LTI loop loses stability "
+        "after its design point, not because it tracks worse where it is stable.")
+    add("")
+
+    add("## 1. Vehicle: Tables 1 and 2\n")
+    add("The reference vehicle (`docs/reference_vehicle.md`) is a physical ascent model calibrated to the two "
+        "tabulated points; between and beyond them its coefficients are the model's, not the paper's (the paper "
+        "gives Fig. 2 only as a picture).\n")
+    add("| t [s] | coefficient | paper | reference vehicle | relative difference |")
+    add("|---|---|---|---|---|")
+    for tp, c in rep.coefficient_agreement.items():
+        for k, (p, o, r) in c.items():
+            add(f"| {tp:g} | {k} | {p:g} | {o:.8g} | {r:+.1e} |")
+    add("")
+    add(f"![Fig. 2]({fig['fig2']})\n")
+    add(f"![Fig. 3]({fig['fig3']})\n")
+    add(f"![Fig. 4]({fig['fig4']})\n")
+    add("Figs. 3 and 4 of the paper are pictures without numbers; the pitch program and the disturbances here "
+        "are parameterised look-alikes (`lvhinf.vehicle.pitch_program`, `PaperDisturbance`), not digitised.\n")
+
+    add("## 2. Weight recovery\n")
+    add("With z = [C x̂; u] (the paper's assumption Dᵀ[C D] = [0 I]) and Q = CᵀC, a symmetric X implies the weight "
+        "Q(X) = -(XA + AᵀX - X(BBᵀ - γ⁻²BwBwᵀ)X); X is the H∞ design for that weight exactly when Q(X) ⪰ 0 and the "
+        "closed loop is stable. `recover_weight` searches the X closest to the printed one (largest deviation in "
+        "half-units, over X∞ and, for the LTI design, the gain) subject to Q(X) ⪰ 0, then hands Q to the checked "
+        "Riccati solver, which must return that X; the agreement below is of the solver's X, not the "
+        "optimiser's.\n")
+    for d in (d_ltv, d_lti):
+        r = d.recovery
+        add(f"### {d.section}: {_LABEL[d.key]}, t = {d.time_s:g} s ({d.table_name}), γ = {d.gamma:g}\n")
+        add(f"- Printed X∞ as it stands: the weight it implies has smallest eigenvalue {r.printed_min_eig:.3g} "
+            f"(< 0: exact for no weight); its relative residual in Eq. 4 with the recovered weight is "
+            f"{r.published_residual:.2g}.")
+        add(f"- Recovered: every printed entry within **{r.max_units:.3f} half-units** "
+            f"({'reproduced to the printed digit' if r.within_rounding else 'NOT within the printed rounding'}). "
+            f"Best diagonal weight: {r.diagonal.max_units:.1f} half-units.")
+        add(f"- Recovered weight, rows of C (z = C x̂ on [∫e, e, vz]): {_matrix_md(r.C, 6)}")
+        add(f"- ‖T_zw‖∞ of the recovered design: {r.closed_loop_norm.value:.6g} (level sets), γ = {d.gamma:g}.\n")
+        add("| entry | paper | lvhinf | relative difference | half-units |")
+        add("|---|---|---|---|---|")
+        for key, _, name, p, o, u in _entries(rep):
+            if key == d.key:
+                add(f"| {name} | {p:g} | {o:.6g} | {_rel(o, p)} | {u:.3f} |")
+        add("")
+        add("| Q entry | recovered | ± spread the printed digits allow |")
+        add("|---|---|---|")
+        for i in range(3):
+            for j in range(i, 3):
+                add(f"| Q{i + 1}{j + 1} ({_NAMES[i]}, {_NAMES[j]}) | {r.Q[i, j]:.6g} | {r.Q_spread[i, j]:.2g} |")
+        add("")
+    add("The spread is a first-order outer bound of Q(X) over X in the rounding box of the printed X∞. It shows "
+        "what the four printed decimals determine: the (∫e, e) block of the weight to about 1-2 %, the entries "
+        "involving vz hardly at all (X13, X23, X33 carry one or two significant digits). The weights differ "
+        "between the designs beyond that spread (Q22 "
+        f"{d_lti.recovery.Q[1, 1]:.3g} vs {d_ltv.recovery.Q[1, 1]:.3g}), so the paper re-weighted between them. "
+        "`lvhinf design` uses the LTI weight by default (`--weights ltv` for the other).\n")
+
+    add("## 3. The paper's claims at its design points\n")
+    add("| | LTV, t = 100 s | LTI, t = 60 s |")
+    add("|---|---|---|")
+    add(f"| printed controller | {d_ltv.paper_K_source} | {d_lti.paper_K_source} |")
+    add(f"| its gain K (u = -K x̂) | {_matrix_md(d_ltv.paper_K, 5)} | {_matrix_md(d_lti.paper_K, 5)} |")
+    add(f"| closed-loop poles (design plant) | {', '.join(f'{p:.4g}' for p in d_ltv.paper_poles)} | "
+        f"{', '.join(f'{p:.4g}' for p in d_lti.paper_poles)} |")
+    add(f"| stable | {'yes' if d_ltv.paper_stable else 'NO'} | {'yes' if d_lti.paper_stable else 'NO'} |")
+    add(f"| γ used by the paper | {d_ltv.gamma:g} | {d_lti.gamma:g} |")
+    add(f"| achieved ‖T_zw‖∞ (printed controller, recovered weight) | {d_ltv.paper_norm.value:.6g} | "
+        f"{d_lti.paper_norm.value:.6g} |")
+    add(f"| ‖T_zw‖∞ of the redesign at the paper's γ (recovered weight) | "
+        f"{d_ltv.design.result.closed_loop_norm.value:.6g} | {d_lti.design.result.closed_loop_norm.value:.6g} |")
+    add(f"| ‖T_zw‖∞ by frequency sweep (check of the printed controller's) | {d_ltv.paper_norm_swept:.6g} | {d_lti.paper_norm_swept:.6g} |")
+    for label, attr in (("optimal γ*: lower bound (proven infeasible)", "gamma_lower"),
+                        ("optimal γ*: upper bound (certified)", "gamma_opt")):
+        add(f"| {label} | {getattr(d_ltv.optimal.result, attr):.6g} | {getattr(d_lti.optimal.result, attr):.6g} |")
+    add(f"| γ left on the table (γ / γ*) | {d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.1f}× | "
+        f"{d_lti.gamma / d_lti.optimal.result.gamma_opt:.1f}× |")
+    add(f"| gain of a design at γ* (+{100 * d_lti.optimal.result.backoff:.0f} %) | "
+        f"{_matrix_md(d_ltv.optimal.result.K, 4)} | {_matrix_md(d_lti.optimal.result.K, 4)} |")
+    add("")
+    add(f"Cross-checks on the paper's own tables: the LTI gain on {cross_lti['plant']} gives poles "
+        f"{', '.join(f'{p:.4g}' for p in cross_lti['poles'])} ({'stable' if cross_lti['stable'] else '**unstable**'}); "
+        f"the LTV law B(60 s)ᵀX∞ on {cross_ltv['plant']} gives {', '.join(f'{p:.4g}' for p in cross_ltv['poles'])} "
+        f"({'stable' if cross_ltv['stable'] else '**unstable**'}). The paper's statement that its LTI model "
+        "\"guarantees the stability of the whole system\" holds at t = 60 s only.\n")
+    add("Both norms peak at ω = 0 and are set by the slowest closed-loop pole, which depends on the least "
+        "determined gain entry (K3, on vz): for the LTV design the printed controller's slow pole is "
+        f"{min(d_ltv.paper_poles.real, key=abs):.3g} against the redesign's "
+        f"{min(d_ltv.design.result.closed_loop_poles.real, key=abs):.3g}, hence the different norms "
+        "from gains that agree to four digits in their leading entries.\n")
+
+    add("## 4. Flights\n")
+    add("Both controllers fly the reference vehicle 0-150 s on the same pitch program with the paper-style "
+        "disturbances, the servo 1/(0.1 s + 1) with its 25 deg/s rate limit and the rate gyro in the loop "
+        "(RK4 at 2 ms). The second window repeats the flight up to the LTI design point.\n")
+    keys, rows = _simulation_rows(rep)
+    add("| controller | window | " + " | ".join(keys) + " |")
+    add("|" + "---|" * (len(keys) + 2))
+    for row in rows:
+        add(f"| {_LABEL[row[0]]} | {row[1]} | " + " | ".join(_g(v, 4) for v in row[2:]) + " |")
+    add("")
+    add(f"![Fig. 5]({fig['fig5']})\n")
+    add(f"![Fig. 6]({fig['fig6']})\n")
+    add(f"![comparison]({fig['compare']})\n")
+
+    add("## 5. Frozen-time stability along the flight\n")
+    add(f"Largest real part of the closed-loop eigenvalues with each printed controller, every "
+        f"{rep.frozen_times[1] - rep.frozen_times[0]:g} s, on the design model (A - BK) and on the loop with "
+        "the servo's linear part and the rate gyro (`lvhinf.control.frozen_closed_loop`).\n")
+    add(f"- LTI gain: unstable over {_fmt_intervals(frozen_lti)} (largest "
+        f"{np.max(rep.frozen_max_real[('lti', 'design model')]):.3g} 1/s).")
+    add(f"- LTV law: max Re λ > 0 over {_fmt_intervals(frozen_ltv)}, never above "
+        f"{np.max(rep.frozen_max_real[('ltv', 'design model')]):.2g} 1/s (a time constant of "
+        f"{1 / max(np.max(rep.frozen_max_real[('ltv', 'design model')]), 1e-300):.0f} s, far longer than the "
+        "flight: a slow drift, not a divergence).")
+    add("- Frozen-time stability is neither necessary nor sufficient for a time-varying loop; the flights of "
+        "section 4 are the time-varying answer. Margins along the flight come with `lvhinf margins`.\n")
+    add(f"![frozen]({fig['frozen']})\n")
+
+    add("## 6. Deviations and notes\n")
+    add("- The paper's text says Fig. 5 shows the LTV and Fig. 6 the LTI results; its captions say the opposite. "
+        "Here Fig. 5 is LTI and Fig. 6 LTV, as in the captions.")
+    add("- The paper's Zθ is identical at 60 s and 100 s (-6.4939); the reference vehicle keeps it constant "
+        "(`gravity=\"paper\"`).")
+    add("- The paper's Table 1 / Table 2 coefficients are used for the designs (as the paper does); the flights use "
+        "the reference vehicle, which equals them at 60 s and 100 s.")
+    add(f"- The printed X∞ of Eq. 12 has X33 = 0.0000 and Eq. 14 has X33 = 0.0001: the gain's vz entry K3 "
+        f"depends on them, so it is the least determined number (Eq. 15: 0.0024; reproduced "
+        f"{d_lti.design.result.K[0, 2]:.5f}).")
+    add("- The optimal γ designs (section 3) use the recovered weights and a 1 % back-off from the bracket; their "
+        "gains are much larger than the paper's and would need the servo rate limit checked in flight.")
+    add("- Timings of this run: " + ", ".join(f"{k} {v:.2f} s" for k, v in rep.timings_s.items()) + ".\n")
+
+    add("## Files\n")
+    add("Tables (CSV): " + ", ".join(f"[{p}]({p})" for p in tables) + ".")
+    add("Figures (PNG): " + ", ".join(f"[{p}]({p})" for p in fig.values()) + ".\n")
+    return "\n".join(L) + "\n"
+
+
+def to_json(rep: Reproduction, files: ReportFiles) -> dict:
+    """The ``lvhinf reproduce --json`` object."""
+    designs = {}
+    for key, d in rep.designs.items():
+        r, res, opt = d.recovery, d.design.result, d.optimal.result
+        designs[key] = {
+            "time_s": d.time_s,
+            "gamma": res.gamma,
+            "X": res.X.tolist(),
+            "K": res.K.tolist(),
+            "paper": {"X": r.X_paper.tolist(), **({"K": r.K_paper.tolist()} if r.K_paper is not None else {}),
+                      "gamma": d.gamma, "controller_K": d.paper_K.tolist(),
+                      "closed_loop_poles": [[p.real, p.imag] for p in d.paper_poles],
+                      "stable": d.paper_stable, "closed_loop_hinf_norm": d.paper_norm.value},
+            "gamma_opt": opt.gamma_opt,
+            "gamma_opt_lower": opt.gamma_lower,
+            "closed_loop_hinf_norm": res.closed_loop_norm.value,
+            "weights": d.weights.as_dict(),
+            "max_half_units": r.max_units,
+            "within_rounding": r.within_rounding,
+            "printed_X_implied_weight_min_eig": r.printed_min_eig,
+            "published_X_residual": r.published_residual,
+            "diagonal_weight_max_half_units": r.diagonal.max_units,
+        }
+    simulations = {key: {**f.summary("full"), "window": {"t_s": list(WINDOW_S), **f.summary("window")}}
+                   for key, f in rep.flights.items()}
+    return {
+        "designs": designs,
+        "simulations": simulations,
+        "frozen_unstable_intervals_s": {
+            f"{k}:{loop}": _intervals(rep.frozen_times, v > 0) for (k, loop), v in rep.frozen_max_real.items()
+        },
+        "cross_checks": [{"controller": c["controller"], "plant": c["plant"], "stable": c["stable"],
+                          "closed_loop_poles": [[p.real, p.imag] for p in c["poles"]]} for c in rep.cross_checks],
+        "figures": [str(p) for p in files.figures],
+        "tables": [str(p) for p in files.tables],
+        "report": str(files.report),
+        "timings_s": rep.timings_s,
+    }

@@ -1,0 +1,131 @@
+"""``lvhinf reproduce``: the report, the JSON contract, and the reproduced
+numbers against the paper's printed ones and independent computations."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import re
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+from lvhinf.cli.main import main
+from lvhinf.control.paper import PAPER_K_LTI, PAPER_X_LTI, PAPER_X_LTV
+from lvhinf.report.reproduction_report import REPORT_SECTIONS
+from lvhinf.vehicle import paper_coefficients, tracking_error_plant
+
+HALF_UNIT = 5e-5  # half of the paper's fourth decimal
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduction")
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        code = main(["reproduce", "--out", str(out), "--json"])
+    assert code == 0
+    return out, json.loads(buffer.getvalue())
+
+
+def test_json_has_every_key(run):
+    _, data = run
+    for key in ("designs", "simulations", "figures", "report"):
+        assert key in data
+    for name in ("lti", "ltv"):
+        d = data["designs"][name]
+        for key in ("time_s", "gamma", "X", "K", "paper", "gamma_opt", "closed_loop_hinf_norm"):
+            assert key in d, (name, key)
+        assert np.shape(d["X"]) == (3, 3) and np.shape(d["K"]) == (1, 3)
+        assert "X" in d["paper"]
+        s = data["simulations"][name]
+        for key in ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg"):
+            assert np.isfinite(s[key]), (name, key)
+    assert "K" in data["designs"]["lti"]["paper"]
+    assert (data["designs"]["lti"]["time_s"], data["designs"]["lti"]["gamma"]) == (60.0, 20.0)
+    assert (data["designs"]["ltv"]["time_s"], data["designs"]["ltv"]["gamma"]) == (100.0, 7.8)
+
+
+def test_published_gain_and_riccati_solutions_are_reproduced(run):
+    """Eq. 15's K and Eqs. 12/14's X∞ within half a unit of the printed fourth
+    decimal: the agreement the weight recovery achieves (0.69 and 0.41
+    half-units), i.e. every printed digit."""
+    _, data = run
+    lti, ltv = data["designs"]["lti"], data["designs"]["ltv"]
+    assert np.max(np.abs(np.array(lti["K"]) - PAPER_K_LTI)) <= HALF_UNIT
+    assert np.max(np.abs(np.array(lti["X"]) - PAPER_X_LTI)) <= HALF_UNIT
+    assert np.max(np.abs(np.array(ltv["X"]) - PAPER_X_LTV)) <= HALF_UNIT
+    assert np.allclose(lti["paper"]["X"], PAPER_X_LTI) and np.allclose(lti["paper"]["K"], PAPER_K_LTI)
+
+
+@pytest.mark.parametrize("name", ["lti", "ltv"])
+def test_reported_norms_agree_with_slicot(run, name):
+    """‖T_zw‖∞ of the reported design, recomputed from the JSON numbers alone
+    with python-control / SLICOT AB13DD; the optimal γ lies below the paper's."""
+    _, data = run
+    d = data["designs"][name]
+    plant = tracking_error_plant(paper_coefficients(d["time_s"]))
+    C = np.array(d["weights"]["C"])
+    C1 = np.vstack([C, np.zeros((1, 3))])
+    D12 = np.array([[0.0], [0.0], [0.0], [1.0]])
+    K = np.array(d["K"])
+    T = control.ss(plant.A - plant.B @ K, plant.Bw, C1 - D12 @ K, np.zeros((4, 2)))
+    assert control.norm(T, "inf") == pytest.approx(d["closed_loop_hinf_norm"], rel=1e-6)
+    assert d["closed_loop_hinf_norm"] <= d["gamma"]
+    assert d["gamma_opt_lower"] <= d["gamma_opt"] < d["gamma"]
+
+
+def test_lti_gain_does_not_stabilise_table_1_and_the_flight_diverges(run):
+    _, data = run
+    plant = tracking_error_plant(paper_coefficients(100.0))
+    assert np.max(np.linalg.eigvals(plant.A - plant.B @ PAPER_K_LTI).real) > 0  # independent of the tool
+    cross = {c["controller"]: c for c in data["cross_checks"]}
+    assert cross["lti"]["stable"] is False and cross["ltv"]["stable"] is True
+    assert data["simulations"]["ltv"]["diverged_at_s"] is None
+    assert 60.0 < data["simulations"]["lti"]["diverged_at_s"] < 150.0
+    assert data["simulations"]["lti"]["window"]["diverged_at_s"] is None
+
+
+def test_report_has_every_section_and_its_links_resolve(run):
+    out, data = run
+    report = Path(data["report"])
+    assert report.parent == out
+    text = report.read_text(encoding="utf-8")
+    headings = re.findall(r"^#+ (.+)$", text, flags=re.MULTILINE)
+    for section in REPORT_SECTIONS:
+        assert section in headings, section
+    for link in re.findall(r"\]\(([^)]+)\)", text):
+        assert (out / link).is_file(), link
+    for figure in data["figures"]:
+        assert Path(figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(data["figures"]) >= 6  # Figs. 2-6 and more
+    # Every paper number of Eq. 15 and Table 1 appears beside ours.
+    for printed in ("1.4141", "1.5804", "0.0024", "63.3031", "1827.8", "-6.2007"):
+        assert printed in text
+
+
+def test_tables_are_csv_with_headers(run):
+    out, data = run
+    for path in data["tables"]:
+        with open(path, newline="") as handle:
+            rows = list(csv.reader(handle))
+        assert len(rows) >= 2 and all(len(r) == len(rows[0]) for r in rows), path
+
+
+def test_text_output(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for needle in ("weights recovered", "LTV flight", "LTI flight", "report:"):
+        assert needle in out
+    assert (tmp_path / "report.md").is_file()
+
+
+def test_out_onto_a_file_is_an_input_error(tmp_path, capsys):
+    target = tmp_path / "file"
+    target.write_text("x")
+    assert main(["reproduce", "--out", str(target)]) == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
