@@ -24,7 +24,7 @@ def run(capsys, *argv):
 def test_design_text_names_every_quantity(capsys):
     code, out, _ = run(capsys, "design", "--time", "60", "--gamma", "20")
     assert code == 0
-    for needle in ("gamma (certified)", "X =", "K =", "closed-loop poles", "‖T_zw‖∞", "paper-lti"):
+    for needle in ("gamma bound", "X =", "K =", "closed-loop poles", "‖T_zw‖∞", "paper-lti"):
         assert needle in out
 
 

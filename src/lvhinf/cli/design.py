@@ -107,7 +107,7 @@ def to_text(design: PitchDesign) -> str:
             f"{100 * r.backoff:.2g} % above it"
         )
     lines += [
-        f"gamma (certified)      {r.gamma:.6g}",
+        f"gamma bound            {r.gamma:.6g}  (certified: the closed loop meets ‖T_zw‖∞ <= gamma)",
         f"closed-loop ‖T_zw‖∞    {r.closed_loop_norm.value:.6g}  at {r.closed_loop_norm.peak_frequency:.4g} rad/s"
         "  (independent level-set computation)",
         "X =",

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 
 from lvhinf import __version__
-from lvhinf.cli import bench, design, reproduce, simulate, vehicle
+from lvhinf.cli import bench, design, margins, reproduce, simulate, vehicle
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError
 
 # Exit codes: 2 is argparse's own for a bad command line; input errors share it.
@@ -20,6 +21,7 @@ _COMMANDS = {
     "reproduce": reproduce,
     "design": design,
     "simulate": simulate,
+    "margins": margins,
     "vehicle": vehicle,
     "bench": bench,
 }
@@ -53,10 +55,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(json.dumps(error))
         print(f"lvhinf {args.command}: error: {exc}", file=sys.stderr)
         return code
-    if args.json:
-        print(json.dumps(payload))
-    else:
-        print(text)
+    try:
+        print(json.dumps(payload) if args.json else text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader (e.g. `| head`) closed the pipe: not an error of ours.
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep interpreter shutdown quiet
     return 0
 
 

@@ -158,7 +158,7 @@ def write_csv(table: TimeTable, path) -> Path:
         writer = csv.writer(handle)
         writer.writerow(["time [s]"] + [f"{n} [{table.units[n]}]" for n in names])
         for i, t in enumerate(table.time):
-            writer.writerow([repr(float(t))] + [repr(float(table.columns[n][i])) for n in names])
+            writer.writerow([repr(float(t))] + [repr(float(table.columns[n][i]) + 0.0) for n in names])  # + 0.0: no "-0.0"
     return path
 
 
