@@ -1,77 +1,218 @@
 """The linearised pitch loop at a frozen flight time, as the simulation flies it.
 
-Design model (``servo=None, gyro=None``): ``x̂' = (A - B K) x̂``. With the servo
-alone: the four states ``[∫e, e, vz, δ]``. With the servo and the rate gyro the
-simulation kernel has seven states ``[∫e, e, vz, δ, q_m, q̇_m, ∫e_m]``: the
-controller integrates the *measured* error ``e_m = q_c - q_m`` while the
-plant's attitude term uses the true ``∫e``. The two integrals differ by a
-conserved quantity: from the gyro equation
+Two plant forms: the paper's body-axis tracking-error model (Eq. 11, states
+``[∫e, e, vz]``) and Greensite's drift form (states ``[z, ż, θ, q]``). Around
+it: the servo's linear part 1/(τ s + 1) (optional), the rate gyro (optional)
+and a linear controller — a static gain ``u = -K y`` on the named states or a
+state-space controller ``ẋk = Ak xk + Bk y, u = Ck xk + Dk y``. The controller
+sees ``y``: the plant states with the pitch rate replaced by the gyro's output;
+in the body form the error ``e_m = q_c - q_m`` and its integral ``∫e_m``, which
+the controller integrates itself.
+
+:func:`actuator_loop` returns the loop broken at the actuator command (the
+input of the servo): ``L = -(transfer from the injected command to the
+controller's output)``, so the closed loop is ``1/(1 + L)``.
+:func:`frozen_closed_loop` closes it.
+
+Body form with the gyro: the true ``∫e`` (in the plant's attitude term) and the
+controller's ``∫e_m`` differ by a conserved quantity. From the gyro equation
 ``q̈_m = ωn² (q - q_m) - 2ζωn q̇_m`` with ``q = q_c - e``,
 
     ∫e - ∫e_m + (2ζ/ωn) q_m + q̇_m / ωn² = const,
 
-which is zero for a flight started at rest. That eigenvalue at exactly 0 is a
-bookkeeping mode, not a stability question, so the loop is returned on the six
-states :data:`LOOP_STATE_NAMES` with ∫e eliminated through it. The servo enters
-through its linear part (rate limit inactive). Perturbation form: the
-reference terms ``q_c``, ``r(t)`` drop out.
+whatever the command, and zero for a flight started at rest. That mode has its
+eigenvalue at exactly 0 and is neither excited by the loop nor seen by it (a
+bookkeeping mode, not a stability question), so ∫e is eliminated through it and
+the loop has the six states ``[e, vz, δ, q_m, q̇_m, ∫e_m]`` (with the servo).
+A state nothing depends on (the drift z when no gain is on z) is dropped the
+same way. Perturbation form: the reference terms ``q_c``, ``r(t)`` drop out.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
-from lvhinf._validate import as_matrix
+from lvhinf._validate import as_matrix, readonly
 from lvhinf.errors import InputError
 from lvhinf.vehicle.actuators import RateGyro, Servo
-from lvhinf.vehicle.body import tracking_error_plant
+from lvhinf.vehicle.body import STATE_NAMES, tracking_error_plant
+from lvhinf.vehicle.drift import DRIFT_STATES, drift_plant
 
-__all__ = ["frozen_closed_loop", "LOOP_STATE_NAMES"]
+__all__ = ["LinearController", "ActuatorLoop", "actuator_loop", "frozen_closed_loop", "MODEL_STATES", "static_gain"]
 
-LOOP_STATE_NAMES = ("e", "vz", "delta", "q_m", "q_m_dot", "int_e_m")
+#: Named states of each plant form (the static gain's columns, in order).
+MODEL_STATES = {"body": tuple(STATE_NAMES), "drift": tuple(DRIFT_STATES)}
+
+
+@dataclass(frozen=True)
+class LinearController:
+    """``ẋk = Ak xk + Bk y``, ``u = Ck xk + Dk y`` (u: the actuator command)."""
+
+    Ak: np.ndarray
+    Bk: np.ndarray
+    Ck: np.ndarray
+    Dk: np.ndarray
+
+    @property
+    def n_inputs(self) -> int:
+        return self.Dk.shape[1]
+
+
+def static_gain(K, n_states: int = 3) -> LinearController:
+    """The static law ``u = -K y`` as a :class:`LinearController`."""
+    K = as_matrix(K, "K", rows=1, cols=n_states)
+    return LinearController(np.zeros((0, 0)), np.zeros((0, n_states)), np.zeros((1, 0)), readonly(-K))
+
+
+@dataclass(frozen=True)
+class ActuatorLoop:
+    """SISO loop ``L(s) = C (sI - A)^-1 B + D`` broken at the actuator command."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+
+    def closed(self) -> np.ndarray:
+        """State matrix of the closed loop (unity negative feedback)."""
+        g = 1.0 / (1.0 + self.D[0, 0])
+        return self.A - g * self.B @ self.C
+
+
+def _controller(controller, n_y: int) -> LinearController:
+    if isinstance(controller, LinearController):
+        c = controller
+        nk = c.Ak.shape[0]
+        shapes = {"Ak": (nk, nk), "Bk": (nk, n_y), "Ck": (1, nk), "Dk": (1, n_y)}
+        for name, shape in shapes.items():
+            if np.shape(getattr(c, name)) != shape:
+                raise InputError(
+                    f"controller {name} has shape {np.shape(getattr(c, name))}; expected {shape} "
+                    f"(the controller sees {n_y} measured states and commands one actuator)"
+                )
+        return c
+    return static_gain(controller, n_y)
+
+
+def actuator_loop(
+    coefficients: Mapping[str, float],
+    controller,
+    *,
+    model: str = "body",
+    servo: Servo | None = None,
+    gyro: RateGyro | None = None,
+    time_s: float | None = None,
+) -> ActuatorLoop:
+    """The loop broken at the actuator command at one frozen flight time.
+
+    ``controller``: a gain K (1 x n on :data:`MODEL_STATES` of ``model``,
+    u = -K y) or a :class:`LinearController`. ``servo``/``gyro``: include
+    their linear dynamics (None: δ = δc, the controller sees the true rate).
+    """
+    if model not in MODEL_STATES:
+        raise InputError(f"model must be one of {sorted(MODEL_STATES)}; got {model!r}")
+    if model == "body":
+        p = tracking_error_plant(coefficients)
+        Ap, Bp = p.A, p.B
+        rate_row = np.array([[0.0, -1.0, 0.0]])  # q = q_c - e: the gyro sees -e
+    else:
+        p = drift_plant(coefficients, time_s=time_s)
+        Ap, Bp = p.A, p.B
+        rate_row = np.array([[0.0, 0.0, 0.0, 1.0]])
+    names = list(MODEL_STATES[model])
+    n_p = Ap.shape[0]
+    k = _controller(controller, n_p)
+    blocks = [("plant", n_p)]
+    if servo is not None:
+        blocks.append(("servo", 1))
+    if gyro is not None:
+        blocks.append(("gyro", 2))
+        if model == "body":
+            blocks.append(("int_e_m", 1))
+    nk = k.Ak.shape[0]
+    blocks.append(("controller", nk))
+    index, start = {}, 0
+    for name, size in blocks:
+        index[name] = slice(start, start + size)
+        start += size
+    n = start
+    A = np.zeros((n, n))
+    B = np.zeros((n, 1))
+    P = index["plant"]
+    A[P, P] = Ap
+    # δ: the servo state, or the command itself.
+    if servo is not None:
+        S = index["servo"]
+        tau = servo.time_constant_s
+        A[P, S] = Bp
+        A[S, S] = -1.0 / tau
+        B[S, 0] = 1.0 / tau
+    else:
+        B[P, :] = Bp
+    # y = M x: the measured states.
+    M = np.zeros((n_p, n))
+    M[:, P] = np.eye(n_p)
+    if gyro is not None:
+        G = index["gyro"]
+        ga, gb, gc, _ = gyro.state_space()
+        A[G, G] = ga
+        A[G, P] = gb @ rate_row
+        q_m = np.zeros((1, n))
+        q_m[:, G] = gc
+        if model == "body":
+            I = index["int_e_m"]
+            A[I, :] = -q_m  # d/dt ∫e_m = e_m = -q_m
+            M[0, :] = 0.0
+            M[0, I] = 1.0
+            M[1, :] = -q_m
+            names += ["q_m", "q_m_dot", "int_e_m"]
+        else:
+            M[3, :] = q_m
+            names += ["q_m", "q_m_dot"]
+    if servo is not None:
+        names.insert(n_p, "delta")
+    # Controller and the loop output -u.
+    K_ = index["controller"]
+    A[K_, :] += k.Bk @ M
+    A[K_, K_] += k.Ak
+    C = -(k.Dk @ M)
+    C[:, K_] -= k.Ck
+    names += [f"xk{i + 1}" for i in range(nk)]
+    if model == "body" and gyro is not None:
+        # Restrict to the invariant subspace ∫e = ∫e_m - (2ζ/ωn) q_m - q̇_m / ωn² (module docstring).
+        wn2, two_zeta_wn = -ga[1, 0], -ga[1, 1]
+        T = np.zeros((n, n - 1))
+        T[1:, :] = np.eye(n - 1)
+        g0 = index["gyro"].start
+        T[0, index["int_e_m"].start - 1] = 1.0
+        T[0, g0 - 1] = -two_zeta_wn / wn2
+        T[0, g0] = -1.0 / wn2
+        A, B, C = A[1:, :] @ T, B[1:, :], C @ T
+        names = names[1:]
+    # A state nothing depends on (a zero column in A and C, e.g. the drift z
+    # with no gain on z) is an output of the loop, not part of it; its
+    # eigenvalue is an exact 0 that says nothing about stability. Drop it.
+    keep = ~(np.all(A == 0.0, axis=0) & (C[0] == 0.0))
+    A, B, C = A[np.ix_(keep, keep)], B[keep], C[:, keep]
+    names = [name for name, k in zip(names, keep, strict=True) if k]
+    return ActuatorLoop(readonly(A), readonly(B), readonly(C), readonly(np.zeros((1, 1))), tuple(names))
 
 
 def frozen_closed_loop(
-    coefficients: Mapping[str, float], K, *, servo: Servo | None = None, gyro: RateGyro | None = None
+    coefficients: Mapping[str, float], K, *, servo: Servo | None = None, gyro: RateGyro | None = None,
+    model: str = "body",
 ) -> np.ndarray:
-    """Closed-loop state matrix of ``u = -K x̂`` at one flight time.
+    """Closed-loop state matrix of ``u = -K y`` at one flight time.
 
-    Without servo and gyro: the 3x3 design-model matrix A - B K; servo only:
-    4x4 on ``[∫e, e, vz, δ]``; servo and gyro: 6x6 on :data:`LOOP_STATE_NAMES`.
-    A gyro without the servo is refused (the simulation always has the servo).
+    Body form without servo and gyro: the 3x3 design-model matrix A - B K;
+    servo only: 4x4 on ``[∫e, e, vz, δ]``; servo and gyro: 6x6 on
+    ``[e, vz, δ, q_m, q̇_m, ∫e_m]``. A gyro without the servo is refused (the
+    simulation always has the servo).
     """
-    plant = tracking_error_plant(coefficients)
-    K = as_matrix(K, "K", rows=1, cols=3)
-    if servo is None and gyro is None:
-        return plant.A - plant.B @ K
-    if servo is None:
-        raise InputError("frozen_closed_loop: the 7-state loop needs the servo (pass servo= with gyro=)")
-    n = 4 if gyro is None else 7
-    A = np.zeros((n, n))
-    A[:3, :3] = plant.A
-    A[:3, 3] = plant.B[:, 0]
-    tau = servo.time_constant_s
-    k_int, k_e, k_vz = K[0]
-    A[3, 3] = -1.0 / tau
-    # δ' = (δc - δ)/τ, δc = -(k_int ∫e_m + k_e e_m + k_vz vz)
-    if gyro is None:
-        A[3, :3] -= np.array([k_int, k_e, k_vz]) / tau  # e_m = e, ∫e_m = ∫e
-        return A
-    ga, _, _, _ = gyro.state_space()
-    # q = q_c - e, so in perturbation form the gyro sees -e, and e_m = -q_m.
-    A[3, 6] -= k_int / tau
-    A[3, 4] += k_e / tau
-    A[3, 2] -= k_vz / tau
-    A[4, 5] = 1.0
-    A[5, 1] = ga[1, 0]  # ωn² (-e - q_m)
-    A[5, 4] = ga[1, 0]
-    A[5, 5] = ga[1, 1]
-    A[6, 4] = -1.0
-    # Restrict to the invariant subspace ∫e = ∫e_m - (2ζ/ωn) q_m - q̇_m/ωn².
-    wn2, two_zeta_wn = -ga[1, 0], -ga[1, 1]
-    T = np.zeros((7, 6))
-    T[1:, :] = np.eye(6)
-    T[0, 5], T[0, 3], T[0, 4] = 1.0, -two_zeta_wn / wn2, -1.0 / wn2
-    return A[1:, :] @ T
+    if gyro is not None and servo is None:
+        raise InputError("frozen_closed_loop: the loop with the gyro needs the servo (pass servo= with gyro=)")
+    return actuator_loop(coefficients, K, model=model, servo=servo, gyro=gyro).closed()

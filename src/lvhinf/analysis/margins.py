@@ -1,0 +1,196 @@
+"""Stability margins of the pitch loop, at one flight time and along the flight.
+
+The loop is broken at the actuator command (:func:`lvhinf.control.loop.actuator_loop`)
+and analysed by :func:`lvhinf.core.margins.loop_margins`. Each reported margin
+is checked here by an independent computation before it is returned: the loop
+scaled by the gain margin (or delayed by the phase margin at the crossover)
+must put a closed-loop pole on the imaginary axis at the crossing frequency
+(:func:`check_margins`); a failing check raises :class:`NumericalError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lvhinf.control.controllers import Controller
+from lvhinf.control.loop import MODEL_STATES, ActuatorLoop, actuator_loop
+from lvhinf.core.margins import LoopMargins, loop_margins, loop_response
+from lvhinf.errors import InputError, NumericalError
+from lvhinf.vehicle.actuators import RateGyro, Servo
+
+__all__ = ["MarginRequirements", "FlightMargins", "margins_at", "margins_along_flight", "check_margins",
+           "gain_vector", "intervals"]
+
+
+@dataclass(frozen=True)
+class MarginRequirements:
+    """Margin requirements; None switches one off."""
+
+    aero_gm_db: float | None = 6.0  # |aero GM| >= this (a gain-reduction margin)
+    rigid_gm_db: float | None = 6.0  # rigid-body gain margin >= this
+    rigid_pm_deg: float | None = 30.0  # rigid-body phase margin >= this
+
+    def violations(self, m: LoopMargins) -> list[str]:
+        """Which requirements ``m`` fails (an unstable loop fails 'stable').
+
+        The gain requirements are applied to every crossing, the safe reading:
+        'aero_gm' to the smallest gain-reduction margin anywhere, 'rigid_gm' to
+        the smallest gain-increase margin anywhere (a low-frequency crossing
+        that allows only a small gain increase fails it too)."""
+        out = [] if m.stable else ["stable"]
+        if self.aero_gm_db is not None and m.gm_reduction_db is not None and -m.gm_reduction_db < self.aero_gm_db:
+            out.append("aero_gm")
+        if self.rigid_gm_db is not None and m.gm_increase_db is not None and m.gm_increase_db < self.rigid_gm_db:
+            out.append("rigid_gm")
+        if self.rigid_pm_deg is not None and (m.rigid_pm_deg is None or m.rigid_pm_deg < self.rigid_pm_deg):
+            out.append("rigid_pm")
+        return out
+
+    def describe(self, violation: str) -> str:
+        """Plain words for a violation key."""
+        return {
+            "stable": "closed loop unstable",
+            "aero_gm": f"gain-reduction margin < {self.aero_gm_db:g} dB",
+            "rigid_gm": f"gain-increase margin < {self.rigid_gm_db:g} dB",
+            "rigid_pm": f"rigid PM < {self.rigid_pm_deg:g} deg",
+        }[violation]
+
+
+def gain_vector(gains: dict[str, float], model: str) -> np.ndarray:
+    """A 1 x n gain from ``{state name: value}`` (missing states: 0)."""
+    if model not in MODEL_STATES:
+        raise InputError(f"model must be one of {sorted(MODEL_STATES)}; got {model!r}")
+    names = MODEL_STATES[model]
+    unknown = sorted(set(gains) - set(names))
+    if unknown:
+        raise InputError(f"unknown state name(s) {', '.join(unknown)} for the {model} model; "
+                         f"its states are {', '.join(names)}")
+    K = np.zeros((1, len(names)))
+    for name, value in gains.items():
+        if not math.isfinite(float(value)):
+            raise InputError(f"gain {name} = {value!r} is not a finite number")
+        K[0, names.index(name)] = float(value)
+    return K
+
+
+def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> None:
+    """Independent check of every crossing by the closed-loop poles.
+
+    A phase crossing at ω with gain margin k = 10^(GM/20): the loop k L has a
+    closed-loop pole at ±jω. A gain crossing with phase margin φ: L e^{-jφ}
+    equals -1 at ω (checked on the frequency response, a separate evaluation).
+    """
+    for c in m.crossings:
+        if c.kind == "phase":
+            k = 10.0 ** (c.margin / 20.0)
+            poles = np.linalg.eigvals(loop.A - k * loop.B @ loop.C / (1.0 + k * loop.D[0, 0]))
+            gap = np.min(np.abs(poles - 1j * c.frequency)) if poles.size else math.inf
+            if gap > rtol * max(1.0, c.frequency) * 1e3:
+                raise NumericalError(
+                    f"margin check failed: scaling the loop by the gain margin {c.margin:.6g} dB does not put "
+                    f"a closed-loop pole at j{c.frequency:.6g} rad/s (nearest {gap:.2g} away)")
+        else:
+            value = loop_response(loop.A, loop.B, loop.C, loop.D, [c.frequency])[0]
+            rotated = value * np.exp(-1j * math.radians(c.margin))
+            if abs(rotated + 1.0) > 1e3 * rtol:
+                raise NumericalError(
+                    f"margin check failed: the phase margin {c.margin:.6g} deg at {c.frequency:.6g} rad/s does "
+                    f"not rotate L onto -1 (|L e^(-j PM) + 1| = {abs(rotated + 1.0):.2g})")
+    poles = np.linalg.eigvals(loop.closed())
+    if m.stable != bool(np.all(poles.real < 0)):
+        raise NumericalError("margin check failed: the stability verdict disagrees with the closed-loop poles")
+
+
+def margins_at(
+    coefficients,
+    controller,
+    *,
+    model: str = "body",
+    servo: Servo | None = None,
+    gyro: RateGyro | None = None,
+    time_s: float | None = None,
+    skew: float = 0.0,
+) -> tuple[ActuatorLoop, LoopMargins]:
+    """Margins of the loop at one flight time (checked)."""
+    loop = actuator_loop(coefficients, controller, model=model, servo=servo, gyro=gyro, time_s=time_s)
+    m = loop_margins(loop.A, loop.B, loop.C, loop.D, skew=skew)
+    check_margins(loop, m)
+    return loop, m
+
+
+@dataclass(frozen=True)
+class FlightMargins:
+    """Margins at every time of a grid, with the requirement violations."""
+
+    times: np.ndarray
+    margins: tuple[LoopMargins, ...]
+    requirements: MarginRequirements
+    violations: dict = field(default_factory=dict)  # requirement -> list of (start, end) times
+
+    def series(self, name: str) -> np.ndarray:
+        """One margin along the flight (NaN where it does not exist); ``name``
+        is a :class:`LoopMargins` field or ``"disk_alpha"``."""
+        out = np.full(self.times.shape, np.nan)
+        for i, m in enumerate(self.margins):
+            if name == "disk_alpha":
+                value = None if m.disk is None else m.disk.alpha
+            else:
+                value = getattr(m, name)
+            if value is not None:
+                out[i] = float(value)
+        return out
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.array([m.stable for m in self.margins])
+
+
+def intervals(times, mask) -> list[tuple[float, float]]:
+    """Maximal runs of True in ``mask`` as (first time, last time)."""
+    mask = np.asarray(mask, dtype=bool)
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(times[a]), float(times[b])) for a, b in zip(starts, stops, strict=True)]
+
+
+def margins_along_flight(
+    table,
+    controller,
+    times,
+    *,
+    model: str = "body",
+    servo: Servo | None = None,
+    gyro: RateGyro | None = None,
+    requirements: MarginRequirements = MarginRequirements(),
+    skew: float = 0.0,
+) -> FlightMargins:
+    """Margins at each time of ``times`` for a fixed gain (1 x n), a
+    :class:`~lvhinf.control.controllers.Controller` (its gain at each time),
+    or a callable ``t -> gain``."""
+    times = np.asarray(times, dtype=float)
+    if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
+        raise InputError("times must be a non-empty 1-D array of finite flight times")
+    lo, hi = table.span
+    if times.min() < lo or times.max() > hi:
+        raise InputError(f"times [{times.min():g}, {times.max():g}] s leave the table's span [{lo:g}, {hi:g}] s")
+    if isinstance(controller, Controller):
+        gains = controller.gains(times)
+        gain_at = lambda i, t: gains[i:i + 1]  # noqa: E731
+    elif callable(controller):
+        gain_at = lambda i, t: controller(t)  # noqa: E731
+    else:
+        gain_at = lambda i, t: controller  # noqa: E731
+    margins = tuple(
+        margins_at(table.at(t), gain_at(i, t), model=model, servo=servo, gyro=gyro, time_s=t, skew=skew)[1]
+        for i, t in enumerate(times)
+    )
+    failing: dict[str, list[bool]] = {k: [] for k in ("stable", "aero_gm", "rigid_gm", "rigid_pm")}
+    for m in margins:
+        v = requirements.violations(m)
+        for k in failing:
+            failing[k].append(k in v)
+    violations = {k: intervals(times, flags) for k, flags in failing.items() if any(flags)}
+    return FlightMargins(times=times, margins=margins, requirements=requirements, violations=violations)

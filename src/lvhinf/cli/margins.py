@@ -1,0 +1,199 @@
+"""``lvhinf margins``: classical, delay and disk margins of the pitch loop."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+
+import numpy as np
+
+from lvhinf.cli._paths import output_dir
+from lvhinf.errors import InputError
+
+
+def _gain(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. theta=2.0")
+    try:
+        number = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: {value!r} is not a number") from None
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"{text!r}: the gain must be finite")
+    return name.strip(), number
+
+
+def _times(text: str) -> np.ndarray:
+    parts = text.split(":")
+    try:
+        if len(parts) == 3:
+            start, stop, step = (float(p) for p in parts)
+            if not step > 0:
+                raise argparse.ArgumentTypeError(f"{text!r}: the step must be > 0")
+            if stop < start:
+                raise argparse.ArgumentTypeError(f"{text!r}: the stop is before the start")
+            return np.arange(start, stop + 0.5 * step, step)
+        return np.array([float(p) for p in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP:STEP or a comma-separated list") from None
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "margins",
+        help="stability margins of the pitch loop at one time or along the flight",
+        description="Classical margins of the loop broken at the actuator command: every phase and gain "
+        "crossing, the aerodynamic (gain-reduction) and rigid-body gain margins, the rigid-body phase margin, "
+        "the delay margin and the disk margin; stability from the closed-loop poles. Frequencies in rad/s.",
+    )
+    p.add_argument("--vehicle", metavar="FILE", help="coefficient table (body form: CSV/JSON, default the "
+                   "reference vehicle; drift form: a Greensite data file, required)")
+    p.add_argument("--model", choices=("body", "drift"), default="body",
+                   help="body: paper Eq. 11, states int_e, e, vz; drift: Greensite, states z, zdot, theta, q")
+    when = p.add_mutually_exclusive_group(required=True)
+    when.add_argument("--time", type=float, metavar="T", help="flight time, s")
+    when.add_argument("--times", type=_times, metavar="START:STOP:STEP",
+                      help="sweep the flight (e.g. 0:150:1); writes a figure and a CSV")
+    law = p.add_mutually_exclusive_group(required=True)
+    law.add_argument("--gain", type=_gain, action="append", metavar="NAME=VALUE",
+                     help="static law u = -K x, one entry per state (repeat); missing states get 0")
+    law.add_argument("--controller", choices=("lti", "ltv"),
+                     help="the paper's controllers (body form): lti = Eq. 15, ltv = Eqs. 12-13")
+    p.add_argument("--servo", action="store_true", help="include the servo 1/(0.1 s + 1)")
+    p.add_argument("--gyro", action="store_true", help="include the rate gyro (needs --servo)")
+    p.add_argument("--skew", type=float, default=0.0, help="disk-margin skew σ (0: symmetric disk)")
+    p.add_argument("--aero-gm-db", type=float, default=6.0, help="requirement |aero GM| >= (default 6 dB)")
+    p.add_argument("--rigid-gm-db", type=float, default=6.0, help="requirement rigid GM >= (default 6 dB)")
+    p.add_argument("--rigid-pm-deg", type=float, default=30.0, help="requirement rigid PM >= (default 30 deg)")
+    p.add_argument("--out", default="margins", help="output folder for figures and CSV (default: margins/)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def _table(args):
+    from lvhinf.vehicle.io import read_greensite, read_table
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    if args.model == "drift":
+        if not args.vehicle:
+            raise InputError("--model drift needs --vehicle FILE (a Greensite data file, e.g. "
+                             "shared/data/greensite/GreensiteLPV_DATA.txt)")
+        return read_greensite(args.vehicle)
+    return read_table(args.vehicle) if args.vehicle else reference_vehicle()
+
+
+def _controller(args, table):
+    from lvhinf.analysis.margins import gain_vector
+    from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
+
+    if args.controller is not None:
+        if args.model != "body":
+            raise InputError("--controller lti/ltv are body-form laws; use --gain with --model drift")
+        return paper_lti_controller() if args.controller == "lti" else paper_ltv_controller(table)
+    gains: dict[str, float] = {}
+    for name, value in args.gain:
+        if name in gains:
+            raise InputError(f"--gain {name} given twice")
+        gains[name] = value
+    return gain_vector(gains, args.model)
+
+
+def margins_json(m) -> dict:
+    return {
+        "stable": m.stable,
+        "aero_gm_db": m.aero_gm_db, "aero_gm_freq": m.aero_gm_freq,
+        "rigid_gm_db": m.rigid_gm_db, "rigid_gm_freq": m.rigid_gm_freq,
+        "rigid_pm_deg": m.rigid_pm_deg, "rigid_pm_freq": m.rigid_pm_freq,
+        "gm_reduction_db": m.gm_reduction_db, "gm_increase_db": m.gm_increase_db,
+        "delay_margin_s": m.delay_margin_s,
+        "disk_margin": None if m.disk is None else m.disk.as_dict(),
+        "crossings": [c.as_dict() for c in m.crossings],
+        "closed_loop_poles": [[p.real, p.imag] for p in m.closed_loop_poles],
+    }
+
+
+def _fmt(x, unit="", digits=4):
+    return "none" if x is None else f"{x:.{digits}g}{unit}"
+
+
+def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.analysis.margins import MarginRequirements, margins_along_flight, margins_at
+    from lvhinf.control.controllers import Controller
+    from lvhinf.report.margin_figures import flight_margins_figure, loop_figure
+    from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
+
+    if args.gyro and not args.servo:
+        raise InputError("--gyro needs --servo (the loop with the gyro always has the servo)")
+    if not math.isfinite(args.skew):
+        raise InputError(f"--skew {args.skew}: must be a finite number")
+    table = _table(args)
+    controller = _controller(args, table)
+    servo = PAPER_SERVO if args.servo else None
+    gyro = PAPER_GYRO if args.gyro else None
+    requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg)
+    out = output_dir(args.out)
+    parts = [args.model, args.controller or "gain"] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
+    tag = "_".join(parts)
+    what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller else
+            "u = -K x with " + ", ".join(f"{n}={v:g}" for n, v in args.gain))
+            + (", servo" if servo else "") + (", gyro" if gyro else ""))
+    if args.time is not None:
+        t = args.time
+        K = controller.gains(np.array([t]))[0:1] if isinstance(controller, Controller) else controller
+        loop, m = margins_at(table.at(t), K, model=args.model, servo=servo, gyro=gyro, time_s=t, skew=args.skew)
+        fig = loop_figure(loop, m, out / f"loop_{tag}_t{t:g}.png", title=f"Loop at t = {t:g} s: {what}")
+        payload = {"time_s": t, **margins_json(m), "violations": requirements.violations(m), "figure": str(fig)}
+        lines = [f"margins at t = {t:g} s ({what}; loop broken at the actuator command)",
+                 f"  closed loop {'stable' if m.stable else 'UNSTABLE'} (from its poles)",
+                 f"  aero GM       {_fmt(m.aero_gm_db, ' dB')} at {_fmt(m.aero_gm_freq, ' rad/s')}",
+                 f"  rigid GM      {_fmt(m.rigid_gm_db, ' dB')} at {_fmt(m.rigid_gm_freq, ' rad/s')}",
+                 f"  rigid PM      {_fmt(m.rigid_pm_deg, ' deg')} at {_fmt(m.rigid_pm_freq, ' rad/s')}",
+                 f"  gain may change by {_fmt(m.gm_reduction_db, ' dB')} / {_fmt(m.gm_increase_db, ' dB')} "
+                 "(smallest reduction / increase over all crossings)",
+                 f"  delay margin  {_fmt(m.delay_margin_s, ' s')}"]
+        if m.disk is not None:
+            d = m.disk
+            lines.append(f"  disk margin   alpha {d.alpha:.4g} (skew {d.skew:g}): gain "
+                         f"[{d.gain_range[0]:.4g}, {d.gain_range[1]:.4g}] (±{d.gain_margin_db:.3g} dB), "
+                         f"phase ±{d.phase_margin_deg:.3g} deg, at {d.frequency:.4g} rad/s")
+        lines.append(f"  {len(m.crossings)} crossings:")
+        lines += [f"    {c.kind:5s} at {c.frequency:10.5g} rad/s: |L| {c.gain_db:+8.3f} dB, arg L {c.phase_deg:8.2f} deg"
+                  for c in m.crossings]
+        v = requirements.violations(m)
+        lines.append(f"  requirements: {'met' if not v else 'VIOLATED: ' + ', '.join(requirements.describe(x) for x in v)}")
+        lines.append(f"figure: {fig}")
+        return payload, "\n".join(lines)
+
+    fm = margins_along_flight(table, controller, args.times, model=args.model, servo=servo, gyro=gyro,
+                              requirements=requirements, skew=args.skew)
+    fig = flight_margins_figure(fm, out / f"margins_{tag}.png", title=f"Margins along the flight: {what}")
+    csv_path = out / f"margins_{tag}.csv"
+    names = ("aero_gm_db", "aero_gm_freq", "rigid_gm_db", "rigid_gm_freq", "rigid_pm_deg", "rigid_pm_freq",
+             "gm_reduction_db", "gm_increase_db", "delay_margin_s", "disk_alpha")
+    with csv_path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time [s]", "stable"] + list(names))
+        columns = [fm.series(n) for n in names]
+        for i, t in enumerate(fm.times):
+            writer.writerow([f"{t:g}", fm.margins[i].stable] + ["" if np.isnan(c[i]) else repr(float(c[i])) for c in columns])
+    payload = {
+        "times_s": fm.times.tolist(),
+        "margins": [margins_json(m) for m in fm.margins],
+        "violations": {k: [list(iv) for iv in v] for k, v in fm.violations.items()},
+        "figure": str(fig), "csv": str(csv_path),
+    }
+    lines = [f"margins along the flight, {fm.times[0]:g}-{fm.times[-1]:g} s at {fm.times.size} times ({what})"]
+    for name, unit in (("aero_gm_db", "dB"), ("rigid_gm_db", "dB"), ("rigid_pm_deg", "deg"), ("delay_margin_s", "s"),
+                       ("disk_alpha", "")):
+        s = fm.series(name)
+        finite = s[np.isfinite(s)]
+        if finite.size:
+            k = int(np.nanargmin(np.abs(s))) if name == "aero_gm_db" else int(np.nanargmin(s))
+            lines.append(f"  {name:15s} worst {s[k]:.4g} {unit} at t = {fm.times[k]:g} s")
+        else:
+            lines.append(f"  {name:15s} none on the grid")
+    lines.append("  violations: " + ("none" if not fm.violations else "; ".join(
+        f"{fm.requirements.describe(k)} {', '.join(f'{a:g}-{b:g} s' for a, b in v)}" for k, v in fm.violations.items())))
+    lines += [f"figure: {fig}", f"table: {csv_path}"]
+    return payload, "\n".join(lines)

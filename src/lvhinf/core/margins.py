@@ -1,0 +1,233 @@
+"""Stability margins of a SISO loop ``L(s) = C (sI - A)^-1 B + D``.
+
+Convention: negative unity feedback, closed loop ``1 / (1 + L)``; for a loop
+broken at the actuator input, ``L`` is minus the transfer from the injected
+command to the controller's output.
+
+Launch vehicles are conditionally stable (an unstable airframe, integrators),
+so there is no single gain margin. :func:`loop_margins` finds *every* crossing
+of the negative real axis (phase crossings, arg L = -180° mod 360°) and of the
+unit circle (gain crossings, |L| = 1) by sign changes on a dense logarithmic
+grid refined with Brent's method, and classifies them:
+
+* a phase crossing with |L| > 1 is a gain-*reduction* margin (negative dB),
+  one with |L| < 1 a gain-*increase* margin (positive dB); the smallest of
+  each kind over all crossings are ``gm_reduction_db`` and ``gm_increase_db``;
+* the highest-frequency gain crossing is the control crossover, where the
+  rigid-body phase margin is read (the signed distance of arg L to the nearest
+  -180° + k 360° line);
+* the "aerodynamic" gain margin is the smallest gain-reduction margin below
+  the control crossover, the "rigid-body" gain margin the smallest
+  gain-increase margin above it (with no gain crossing: over all crossings);
+* every gain crossing gives a delay margin (the lag that rotates L onto -1,
+  divided by ω); the smallest is reported.
+
+Whether the closed loop is stable is decided from its poles, never from the
+plot. Disk margins (symmetric or skewed) follow Seiler, Packard & Gahinet,
+"An introduction to disk margins", IEEE Control Systems Magazine 40(5), 2020,
+doi:10.1109/MCS.2020.3005277: α = 1 / ‖S + (σ - 1)/2‖∞ with ``S = 1/(1 + L)``,
+the H∞ norm from the level-set algorithm of :mod:`lvhinf.core.norms`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize as so
+
+from lvhinf._validate import as_matrix
+from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
+from lvhinf.errors import InputError
+
+__all__ = ["Crossing", "DiskMargin", "LoopMargins", "loop_margins", "disk_margin", "loop_response"]
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """One crossing of the loop's frequency response (frequency in rad/s)."""
+
+    kind: str  # "phase" (L on the negative real axis) or "gain" (|L| = 1)
+    frequency: float
+    gain_db: float  # 20 log10 |L(jω)|
+    phase_deg: float  # arg L(jω), in (-360, 0]
+    margin: float  # phase: gain margin in dB (-gain_db; < 0: a reduction); gain: phase margin in deg
+    delay_margin_s: float | None  # gain crossings: the delay that closes the phase margin
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class DiskMargin:
+    """Disk margin α with skew σ and the gain and phase variations it covers."""
+
+    alpha: float
+    skew: float
+    frequency: float  # where |S + (σ - 1)/2| peaks
+    gain_range: tuple[float, float]  # [γmin, γmax], simultaneous with no phase change
+    gain_margin_db: float  # min(-20 log γmin, 20 log γmax)
+    phase_margin_deg: float
+
+    def as_dict(self) -> dict:
+        return {"alpha": self.alpha, "skew": self.skew, "frequency": self.frequency,
+                "gain_range": list(self.gain_range), "gain_margin_db": self.gain_margin_db,
+                "phase_margin_deg": self.phase_margin_deg}
+
+
+@dataclass(frozen=True)
+class LoopMargins:
+    stable: bool
+    closed_loop_poles: np.ndarray
+    crossings: tuple[Crossing, ...]
+    aero_gm_db: float | None  # the smallest gain-reduction margin (negative dB)
+    aero_gm_freq: float | None
+    rigid_gm_db: float | None  # the smallest gain-increase margin (positive dB)
+    rigid_gm_freq: float | None
+    rigid_pm_deg: float | None  # at the control crossover (highest-frequency gain crossing)
+    rigid_pm_freq: float | None
+    gm_reduction_db: float | None  # the smallest gain-reduction margin anywhere (negative dB)
+    gm_increase_db: float | None  # the smallest gain-increase margin anywhere (positive dB)
+    delay_margin_s: float | None  # the smallest over all gain crossings
+    disk: DiskMargin | None  # None when the closed loop is unstable
+    frequency_range: tuple[float, float]
+
+
+def _checked_loop(A, B, C, D):
+    A = as_matrix(A, "A")
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise InputError(f"A must be square; got shape {A.shape}")
+    B = as_matrix(B, "B", rows=n, cols=1) if n else np.zeros((0, 1))
+    C = as_matrix(C, "C", rows=1, cols=n) if n else np.zeros((1, 0))
+    D = np.zeros((1, 1)) if D is None else as_matrix(D, "D", rows=1, cols=1)
+    if abs(1.0 + D[0, 0]) < 1e-12:
+        raise InputError("the loop is ill-posed: 1 + D = 0 (the feedthrough cancels the unity feedback)")
+    return A, B, C, D
+
+
+def loop_response(A, B, C, D, omega) -> np.ndarray:
+    """L(jω) for an array of frequencies (rad/s), via a Hessenberg reduction."""
+    import scipy.linalg as sla
+
+    omega = np.atleast_1d(np.asarray(omega, float))
+    n = A.shape[0]
+    if n == 0:
+        return np.full(omega.shape, D[0, 0], dtype=complex)
+    H, Q = sla.hessenberg(A, calc_q=True)
+    b, c = Q.T @ B, C @ Q
+    eye = np.eye(n)
+    out = np.empty(omega.shape, dtype=complex)
+    for k, w in enumerate(omega):
+        out[k] = (c @ np.linalg.solve(1j * w * eye - H, b))[0, 0] + D[0, 0]
+    return out
+
+
+def _grid(A, Acl, n_per_decade: int) -> np.ndarray:
+    scales = np.abs(np.concatenate([np.linalg.eigvals(A), np.linalg.eigvals(Acl)]))
+    scales = scales[scales > 1e-9]
+    lo = 1e-3 * (scales.min() if scales.size else 1.0)
+    hi = 1e2 * (scales.max() if scales.size else 1.0)
+    lo, hi = min(lo, 1e-3), max(hi, 1e2)
+    n = int(math.ceil(np.log10(hi / lo) * n_per_decade)) + 1
+    return np.geomspace(lo, hi, n)
+
+
+def _refine(f, a: float, b: float) -> float:
+    return float(so.brentq(f, a, b, xtol=1e-14 * max(a, 1e-300), rtol=1e-13, maxiter=200))
+
+
+def _phase_deg(value: complex) -> float:
+    """arg in (-360, 0]."""
+    deg = math.degrees(math.atan2(value.imag, value.real))
+    return deg - 360.0 if deg > 0.0 else deg
+
+
+def disk_margin(A, B, C, D=None, *, skew: float = 0.0) -> DiskMargin:
+    """Disk margin of a loop whose closed loop is stable (Seiler et al. 2020)."""
+    A, B, C, D = _checked_loop(A, B, C, D)
+    if not math.isfinite(skew):
+        raise InputError(f"skew must be a finite number; got {skew!r}")
+    g = 1.0 / (1.0 + D[0, 0])
+    Acl = A - g * B @ C
+    if not is_hurwitz(Acl):
+        raise InputError("disk margin: the closed loop is unstable, so the loop has no disk margin")
+    # S = 1/(1 + L) = (Acl, g B, -g C, g); add (σ - 1)/2 to the feedthrough.
+    norm = hinf_norm_peak(Acl, g * B, -g * C, np.array([[g + 0.5 * (skew - 1.0)]]))
+    alpha = 1.0 / norm.upper  # conservative: the upper bound of the norm
+    lo = (1.0 - 0.5 * alpha * (1.0 - skew)) / (1.0 + 0.5 * alpha * (1.0 + skew))
+    den = 1.0 - 0.5 * alpha * (1.0 + skew)
+    # den -> 0 when the peak of |S + (σ-1)/2| is at ω = ∞ (strictly proper L:
+    # S(∞) = 1, α = 2/(1 + σ)); α comes from an upper bound good to ~1e-9, so
+    # a den within 1e-6 of zero is the boundary case: no gain increase limit.
+    hi = (1.0 + 0.5 * alpha * (1.0 - skew)) / den if den > 1e-6 else math.inf
+    gm_lo = -20.0 * math.log10(lo) if lo > 0.0 else math.inf
+    gm = min(gm_lo, 20.0 * math.log10(hi) if math.isfinite(hi) else math.inf)
+    if math.isinf(hi):
+        # The disk is the half-plane Re > γmin: |φ| < arccos(γmin) stays inside.
+        pm = math.degrees(math.acos(max(-1.0, min(1.0, lo)))) if lo > -1.0 else 180.0
+    else:
+        c = (1.0 + lo * hi) / (lo + hi)
+        pm = math.degrees(math.acos(c)) if abs(c) < 1.0 else 180.0
+    return DiskMargin(alpha=float(alpha), skew=float(skew), frequency=float(norm.peak_frequency),
+                      gain_range=(float(lo), float(hi)), gain_margin_db=float(gm), phase_margin_deg=float(pm))
+
+
+def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200) -> LoopMargins:
+    """Every crossing of ``L(jω)``, the classified margins and the disk margin."""
+    A, B, C, D = _checked_loop(A, B, C, D)
+    g = 1.0 / (1.0 + D[0, 0])
+    Acl = A - g * B @ C
+    poles = np.linalg.eigvals(Acl) if A.size else np.zeros(0, dtype=complex)
+    stable = bool(is_hurwitz(Acl)) if A.size else True
+    omega = _grid(A, Acl, n_per_decade) if A.size else np.geomspace(1e-3, 1e2, 1001)
+    L = loop_response(A, B, C, D, omega)
+
+    def scalar(w):
+        return loop_response(A, B, C, D, [w])[0]
+
+    crossings = []
+    mag = np.log(np.abs(L))
+    for k in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0):
+        w = _refine(lambda x: math.log(abs(scalar(x))), omega[k], omega[k + 1])
+        val = scalar(w)
+        phase = _phase_deg(val)
+        pm = phase + 180.0
+        pm = (pm + 180.0) % 360.0 - 180.0  # wrap to [-180, 180)
+        delay = math.radians(pm % 360.0) / w
+        crossings.append(Crossing("gain", w, 20.0 * math.log10(abs(val)), phase, pm, delay))
+    im = L.imag
+    for k in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+        if L[k].real >= 0.0 and L[k + 1].real >= 0.0:
+            continue  # a crossing of the positive real axis
+        w = _refine(lambda x: scalar(x).imag, omega[k], omega[k + 1])
+        val = scalar(w)
+        if val.real >= 0.0:
+            continue
+        gain_db = 20.0 * math.log10(abs(val))
+        crossings.append(Crossing("phase", w, gain_db, _phase_deg(val), -gain_db, None))
+    crossings.sort(key=lambda c: c.frequency)
+
+    phases = [c for c in crossings if c.kind == "phase"]
+    gains = [c for c in crossings if c.kind == "gain"]
+    control = gains[-1] if gains else None
+    wc = control.frequency if control is not None else None
+    below = [c for c in phases if c.margin < 0.0 and (wc is None or c.frequency < wc)]
+    above = [c for c in phases if c.margin >= 0.0 and (wc is None or c.frequency > wc)]
+    aero = max(below, key=lambda c: c.margin) if below else None
+    rigid = min(above, key=lambda c: c.margin) if above else None
+    reduction = max((c.margin for c in phases if c.margin < 0.0), default=None)
+    increase = min((c.margin for c in phases if c.margin >= 0.0), default=None)
+    delay = min((c.delay_margin_s for c in gains), default=None)
+    disk = disk_margin(A, B, C, D, skew=skew) if stable and A.size else None
+    return LoopMargins(
+        stable=stable, closed_loop_poles=poles, crossings=tuple(crossings),
+        aero_gm_db=None if aero is None else aero.margin, aero_gm_freq=None if aero is None else aero.frequency,
+        rigid_gm_db=None if rigid is None else rigid.margin, rigid_gm_freq=None if rigid is None else rigid.frequency,
+        rigid_pm_deg=None if control is None else control.margin,
+        rigid_pm_freq=None if control is None else control.frequency,
+        gm_reduction_db=reduction, gm_increase_db=increase,
+        delay_margin_s=delay if stable else (0.0 if delay is not None else None), disk=disk,
+        frequency_range=(float(omega[0]), float(omega[-1])),
+    )

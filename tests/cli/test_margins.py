@@ -1,0 +1,80 @@
+"""``lvhinf margins``: the JSON contract, the Greensite file, the sweep, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from lvhinf.cli.main import EXIT_INPUT, main
+from reference_data import require_shared
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_single_time_json_has_every_key(capsys, tmp_path):
+    code, out, _ = run(capsys, "margins", "--time", "60", "--gain", "int_e=1.4141", "--gain", "e=1.5804",
+                       "--gain", "vz=0.0024", "--servo", "--gyro", "--json", "--out", str(tmp_path))
+    assert code == 0
+    data = json.loads(out)
+    for key in ("stable", "aero_gm_db", "aero_gm_freq", "rigid_gm_db", "rigid_pm_deg", "rigid_pm_freq",
+                "delay_margin_s", "disk_margin", "crossings"):
+        assert key in data, key
+    assert data["stable"] is True
+    assert data["rigid_pm_deg"] > 30.0 and data["rigid_gm_db"] > 6.0
+    assert {c["kind"] for c in data["crossings"]} == {"gain", "phase"}
+    assert (tmp_path / "loop_body_gain_servo_gyro_t60.png").is_file()
+
+
+def test_paper_controller_option_equals_its_gains(capsys, tmp_path):
+    _, a, _ = run(capsys, "margins", "--time", "40", "--controller", "lti", "--json", "--out", str(tmp_path))
+    _, b, _ = run(capsys, "margins", "--time", "40", "--gain", "int_e=1.4141", "--gain", "e=1.5804",
+                  "--gain", "vz=0.0024", "--json", "--out", str(tmp_path))
+    assert json.loads(a)["rigid_pm_deg"] == pytest.approx(json.loads(b)["rigid_pm_deg"], rel=1e-12)
+
+
+def test_greensite_file_loads_with_the_drift_model(capsys, tmp_path):
+    path = require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt"
+    code, out, _ = run(capsys, "margins", "--vehicle", str(path), "--model", "drift", "--time", "60",
+                       "--gain", "theta=2", "--gain", "q=0.5", "--servo", "--gyro", "--json", "--out", str(tmp_path))
+    assert code == 0
+    data = json.loads(out)
+    assert data["stable"] and data["aero_gm_db"] < 0 < data["rigid_gm_db"]
+
+
+def test_sweep_writes_figure_and_csv(capsys, tmp_path):
+    code, out, _ = run(capsys, "margins", "--times", "60:80:5", "--controller", "lti", "--servo", "--gyro",
+                       "--out", str(tmp_path))
+    assert code == 0 and "violations: closed loop unstable" in out
+    with open(tmp_path / "margins_body_lti_servo_gyro.csv", newline="") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0][:2] == ["time [s]", "stable"] and len(rows) == 6
+    assert [r[1] for r in rows[1:]].count("False") >= 1
+    assert np.isclose(float(rows[1][0]), 60.0)
+    assert (tmp_path / "margins_body_lti_servo_gyro.png").is_file()
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--time", "60", "--gain", "theta=1"], "unknown state name(s) theta"),
+    (["--time", "200", "--gain", "e=1"], "outside the table's grid"),
+    (["--time", "60", "--gain", "e=1", "--gyro"], "--gyro needs --servo"),
+    (["--time", "60", "--gain", "q=1", "--model", "drift"], "--model drift needs --vehicle"),
+    (["--time", "60", "--gain", "e=1", "--gain", "e=2"], "--gain e given twice"),
+])
+def test_bad_input_exits_2_naming_it(capsys, tmp_path, argv, message):
+    code, _, err = run(capsys, "margins", *argv, "--out", str(tmp_path))
+    assert code == EXIT_INPUT
+    assert message in err
+
+
+def test_malformed_gain_is_an_argparse_error(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["margins", "--time", "60", "--gain", "e:1"])
+    assert info.value.code == 2
+    assert "expected NAME=VALUE" in capsys.readouterr().err
