@@ -50,8 +50,13 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"  LTV flight: RMS rate error {s_ltv['rms_rate_error_deg_s']:.3f} deg/s, peak "
         f"{s_ltv['peak_rate_error_deg_s']:.3f} deg/s, peak pitch error {s_ltv['peak_pitch_error_deg']:.2f} deg, "
         f"peak delta {s_ltv['peak_delta_deg']:.2f} deg",
-        "  LTI flight: " + (f"DIVERGES at t = {s_lti['diverged_at_s']:.1f} s (the Eq. 15 gain does not stabilise "
-                            f"the vehicle {lost}, nor the paper's own Table 1 plant)"
+        "  margins along the flight (servo + gyro): " + "; ".join(
+            f"{k.upper()} " + (", ".join(f"{fm.requirements.describe(name)} {', '.join(f'{a:g}-{b:g} s' for a, b in iv)}"
+                                         for name, iv in fm.violations.items()) or "all requirements met")
+            for k, fm in rep.margins.items()),
+        "  LTI flight: " + (f"LOST: pitch error > 10 deg at t = {s_lti['loss_of_control_s']:g} s, states blow up at "
+                            f"{s_lti['diverged_at_s']:.1f} s (the Eq. 15 gain does not stabilise the vehicle "
+                            f"{lost}, nor the paper's own Table 1 plant)"
                             if s_lti["diverged_at_s"] is not None else
                             f"RMS rate error {s_lti['rms_rate_error_deg_s']:.3f} deg/s"),
         f"report: {files.report}",

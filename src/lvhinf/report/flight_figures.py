@@ -69,7 +69,7 @@ def comparison_figure(results: dict, path, *, title: str) -> Path:
         a2.plot(t[keep], np.degrees(h["int_e"][keep]), color=f"C{k}", lw=1.0, label=label + suffix)
         if diverged is not None:
             for ax in (a1, a2):
-                ax.axvline(diverged, color=f"C{k}", lw=0.8, ls=":")
+                ax.axvline(diverged, color=f"C{k}", lw=0.8, ls=":", label=f"states of {label} blow up")
         else:
             bounded.append(h)
     if bounded:

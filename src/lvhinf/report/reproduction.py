@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lvhinf.analysis.margins import FlightMargins, margins_along_flight
 from lvhinf.control.design import PitchDesign, design_pitch_autopilot
 from lvhinf.control.loop import frozen_closed_loop
 from lvhinf.control.paper import (
@@ -48,7 +49,8 @@ from lvhinf.vehicle.paper import PAPER_DESIGN_POINTS, paper_coefficients
 from lvhinf.vehicle.reference import reference_vehicle
 from lvhinf.vehicle.table import CoefficientTable
 
-__all__ = ["Reproduction", "DesignCheck", "FlightCheck", "reproduce", "swept_peak", "DESIGN_POINTS", "WINDOW_S"]
+__all__ = ["Reproduction", "DesignCheck", "FlightCheck", "FlightMargins", "reproduce", "swept_peak", "DESIGN_POINTS",
+           "WINDOW_S"]
 
 #: The paper's two designs: key -> (section, flight time, table, printed X, printed K).
 DESIGN_POINTS = {
@@ -60,6 +62,11 @@ DESIGN_POINTS = {
 WINDOW_S = (0.0, 60.0)
 #: Grid of the frozen-time stability scan along the flight.
 FROZEN_STEP_S = 0.5
+#: Pitch-angle error that counts as loss of control (a flight is reported
+#: "diverged" only when its states blow up, which comes seconds later).
+LOSS_OF_CONTROL_DEG = 10.0
+#: Grid of the margins along the flight (`lvhinf margins --times` for finer).
+MARGIN_STEP_S = 2.0
 
 
 def swept_peak(A, B, C, D, norm: NormResult, *, n: int = 600) -> float:
@@ -117,7 +124,12 @@ class FlightCheck:
     window: SimulationResult  # WINDOW_S only
 
     def summary(self, which: str = "full") -> dict:
-        return (self.full if which == "full" else self.window).summary.flight()
+        result = self.full if which == "full" else self.window
+        out = result.summary.flight()
+        error = np.abs(result.histories["theta_c"][:, 0] - result.histories["theta"][:, 0])
+        lost = np.flatnonzero(error > np.radians(LOSS_OF_CONTROL_DEG))
+        out["loss_of_control_s"] = float(result.t[lost[0]]) if lost.size else None
+        return out
 
 
 @dataclass(frozen=True)
@@ -129,6 +141,7 @@ class Reproduction:
     frozen_times: np.ndarray
     frozen_max_real: dict  # (controller, loop) -> max Re λ along the flight
     flights: dict  # key -> FlightCheck
+    margins: dict  # key -> FlightMargins (servo + gyro in the loop)
     disturbance: PaperDisturbance
     timings_s: dict = field(default_factory=dict)
 
@@ -214,6 +227,11 @@ def reproduce(*, table: CoefficientTable | None = None) -> Reproduction:
     start = time.perf_counter()
     frozen_times, frozen = _frozen_scan(table, controllers)
     timings["frozen_scan"] = time.perf_counter() - start
+    start = time.perf_counter()
+    grid = np.arange(table.span[0], table.span[1] + 1e-9, MARGIN_STEP_S)
+    margins = {key: margins_along_flight(table, c, grid, servo=PAPER_SERVO, gyro=PAPER_GYRO)
+               for key, c in controllers.items()}
+    timings["margins"] = time.perf_counter() - start
 
     disturbance = PaperDisturbance()
     t0, t1 = table.span
@@ -233,4 +251,4 @@ def reproduce(*, table: CoefficientTable | None = None) -> Reproduction:
     timings["simulations"] = time.perf_counter() - start
     return Reproduction(table=table, coefficient_agreement=agreement, designs=designs, cross_checks=cross,
                         frozen_times=frozen_times, frozen_max_real=frozen, flights=flights,
-                        disturbance=disturbance, timings_s=timings)
+                        margins=margins, disturbance=disturbance, timings_s=timings)

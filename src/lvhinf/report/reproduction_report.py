@@ -10,8 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf import __version__
+from lvhinf.analysis.margins import intervals
 from lvhinf.report.flight_figures import comparison_figure, flight_figure, frozen_stability_figure
-from lvhinf.report.reproduction import WINDOW_S, Reproduction
+from lvhinf.report.margin_figures import flight_margins_figure
+from lvhinf.report.reproduction import LOSS_OF_CONTROL_DEG, WINDOW_S, Reproduction
 from lvhinf.report.vehicle_figures import coefficient_figure, disturbance_figure, pitch_program_figure
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
@@ -24,7 +26,8 @@ REPORT_SECTIONS = (
     "3. The paper's claims at its design points",
     "4. Flights",
     "5. Frozen-time stability along the flight",
-    "6. Deviations and notes",
+    "6. Stability margins along the flight",
+    "7. Deviations and notes",
     "Files",
 )
 _NAMES = ("int_e", "e", "vz")
@@ -36,14 +39,6 @@ class ReportFiles:
     figures: list
     tables: list
     report: Path
-
-
-def _intervals(times: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
-    """Maximal runs of True in ``mask`` as (first time, last time)."""
-    mask = np.asarray(mask, dtype=bool)
-    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    return [(float(times[a]), float(times[b])) for a, b in zip(starts, stops, strict=True)]
 
 
 def _fmt_intervals(iv) -> str:
@@ -82,9 +77,20 @@ def _entries(rep: Reproduction):
     return rows
 
 
+_SIM_COLUMNS = (
+    ("rms_rate_error_deg_s", "RMS pitch-rate error [deg/s]"),
+    ("peak_rate_error_deg_s", "peak pitch-rate error [deg/s]"),
+    ("peak_pitch_error_deg", "peak pitch error [deg]"),
+    ("peak_delta_deg", "peak δ [deg]"),
+    ("peak_delta_rate_deg_s", "peak δ̇ [deg/s]"),
+    ("time_at_rate_limit_s", "time on the rate limit [s]"),
+    ("loss_of_control_s", "pitch error > 10° at [s]"),
+    ("diverged_at_s", "states blow up at [s]"),
+)
+
+
 def _simulation_rows(rep: Reproduction):
-    keys = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
-            "peak_delta_rate_deg_s", "time_at_rate_limit_s", "diverged_at_s")
+    keys = tuple(k for k, _ in _SIM_COLUMNS)
     rows = []
     for key, f in rep.flights.items():
         for which, window in (("full", f"{f.full.t[0]:g}-{f.full.t[-1]:g} s"), ("window", f"{WINDOW_S[0]:g}-{WINDOW_S[1]:g} s")):
@@ -116,6 +122,10 @@ def write_reproduction(rep: Reproduction, out: Path) -> ReportFiles:
              for key in ("lti", "ltv")},
             fig_dir / "frozen_stability.png", design_times=design_times,
             title="Frozen-time closed-loop stability on the reference vehicle"),
+        **{f"margins_{key}": flight_margins_figure(
+            fm, fig_dir / f"margins_{key}.png",
+            title=f"Margins along the flight, {_LABEL[key]}, servo + gyro, loop broken at the servo command")
+           for key, fm in rep.margins.items()},
     }
     tables = _write_tables(rep, out)
     report = out / "report.md"
@@ -165,8 +175,8 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     f_lti, f_ltv = rep.flights["lti"], rep.flights["ltv"]
     s_lti, s_ltv = f_lti.summary(), f_ltv.summary()
     w_lti, w_ltv = f_lti.summary("window"), f_ltv.summary("window")
-    frozen_lti = _intervals(rep.frozen_times, rep.frozen_max_real[("lti", "design model")] > 0)
-    frozen_ltv = _intervals(rep.frozen_times, rep.frozen_max_real[("ltv", "design model")] > 0)
+    frozen_lti = intervals(rep.frozen_times, rep.frozen_max_real[("lti", "design model")] > 0)
+    frozen_ltv = intervals(rep.frozen_times, rep.frozen_max_real[("ltv", "design model")] > 0)
     cross_lti = next(c for c in rep.cross_checks if c["controller"] == "lti")
     cross_ltv = next(c for c in rep.cross_checks if c["controller"] == "ltv")
     worst_coeff = max(abs(r) for c in rep.coefficient_agreement.values() for (_, _, r) in c.values())
@@ -175,16 +185,18 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     add("# Reproduction of Graells & Carrabina, *Robust Design of H∞ Controller for a Launch Vehicle "
         "Autopilot against Disturbances*\n")
     add(f"Produced by `lvhinf reproduce` (lvhinf {__version__}). Every number below was computed by this run; "
-        "the paper's numbers are quoted from the paper (`shared/reference/`). Half-units: a difference of 1 "
-        "half-unit is half of the paper's last printed digit (5e-5 for four decimals), so ≤ 1 means the "
-        "printed value is reproduced exactly.\n")
+        "the paper's numbers are quoted from the paper (`shared/reference/`). Half-units: differences are counted "
+        "in units of 5e-5, half of the fourth decimal in which the paper prints almost every entry, so ≤ 1 means "
+        "the value rounds to the printed one (the few entries printed with three decimals, 0.034 and 0.809, are "
+        "held to the same, stricter, tolerance).\n")
 
     add("## Summary\n")
     add(f"- **Tables 1-2** are reproduced by the reference vehicle to {worst_coeff:.1e} (relative).")
-    add(f"- **Weights.** The paper does not state the C, D of its Eq. 1. Neither printed X∞ is an exact Riccati "
-        f"solution for any weight (the weight it implies has a negative eigenvalue: "
+    add(f"- **Weights.** The paper does not state the C, D of its Eq. 1. Neither printed X∞ is, as printed, an exact "
+        f"Riccati solution for any positive semidefinite weight (the weight it implies has a negative eigenvalue: "
         f"{d_lti.recovery.printed_min_eig:.2g} for Eq. 14, {d_ltv.recovery.printed_min_eig:.2g} for Eq. 12), "
-        f"but a positive definite weight exists whose design rounds to every printed digit: "
+        f"but a positive definite weight (nearly singular: vz is barely weighted) exists whose design rounds to "
+        f"every printed digit: "
         f"Eq. 14 and Eq. 15 within {d_lti.recovery.max_units:.2f} half-units, Eq. 12 within "
         f"{d_ltv.recovery.max_units:.2f}. The two designs need different weights, with cross terms; the best "
         f"*diagonal* weight misses by {d_lti.recovery.diagonal.max_units:.0f} and "
@@ -193,25 +205,27 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         f"{_matrix_md(d_lti.recovery.K_paper, 5)}.")
     add(f"- **γ does not bind.** At the paper's γ = {d_lti.gamma:g} (LTI) and {d_ltv.gamma:g} (LTV) the printed "
         f"controllers achieve ‖T_zw‖∞ = {d_lti.paper_norm.value:.3f} and {d_ltv.paper_norm.value:.3f}; the optimal "
-        f"γ* is {d_lti.optimal.result.gamma_opt:.4f} and {d_ltv.optimal.result.gamma_opt:.4f}. The paper's γ is "
+        f"γ* is about {d_lti.optimal.result.gamma_opt:.2f} and {d_ltv.optimal.result.gamma_opt:.2f} (its third "
+        "digit depends on the vz weights, which the printed digits barely determine). The paper's γ is about "
         f"{d_lti.gamma / d_lti.optimal.result.gamma_opt:.0f}× and {d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.0f}× "
         "the optimum. γ is still visible in the printed digits: the LQR solution (γ → ∞) with the same weight "
         f"differs from the printed X∞ by {d_lti.lqr_units:.0f} (Eq. 14) and {d_ltv.lqr_units:.0f} (Eq. 12) "
         "half-units.")
     add(f"- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1): closed-loop poles "
         f"{', '.join(f'{p.real:.4g}' for p in sorted(cross_lti['poles'], key=lambda p: p.real))}. On the reference "
-        f"vehicle its frozen-time loop is unstable over {_fmt_intervals(frozen_lti)}, and the flight "
-        f"**diverges at t = {s_lti['diverged_at_s']:.1f} s**." if s_lti["diverged_at_s"] is not None else
+        f"vehicle its frozen-time loop is unstable over {_fmt_intervals(frozen_lti)}; in flight the pitch error "
+        f"passes {LOSS_OF_CONTROL_DEG:g}° at t = {_g(s_lti['loss_of_control_s'], 4)} s and the states blow up at "
+        f"{s_lti['diverged_at_s']:.1f} s." if s_lti["diverged_at_s"] is not None else
         "- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1).")
     add(f"- **Flights** (paper-style disturbances, servo rate limit, rate gyro): LTV RMS pitch-rate error "
         f"{s_ltv['rms_rate_error_deg_s']:.3f} deg/s, peak {s_ltv['peak_rate_error_deg_s']:.3f} deg/s, peak pitch "
         f"error {s_ltv['peak_pitch_error_deg']:.2f} deg, peak δ {s_ltv['peak_delta_deg']:.2f} deg over the whole "
-        f"flight. Over {WINDOW_S[0]:g}-{WINDOW_S[1]:g} s, where both are stable, the two track comparably "
-        f"(LTI vs LTV: RMS {w_lti['rms_rate_error_deg_s']:.3f} vs {w_ltv['rms_rate_error_deg_s']:.3f} deg/s, peak "
+        f"flight. Over {WINDOW_S[0]:g}-{WINDOW_S[1]:g} s, before the LTI loop loses stability, the LTI gain tracks "
+        f"better (LTI vs LTV: RMS {w_lti['rms_rate_error_deg_s']:.3f} vs {w_ltv['rms_rate_error_deg_s']:.3f} deg/s, peak "
         f"{w_lti['peak_rate_error_deg_s']:.3f} vs {w_ltv['peak_rate_error_deg_s']:.3f} deg/s, peak pitch error "
         f"{w_lti['peak_pitch_error_deg']:.2f} vs {w_ltv['peak_pitch_error_deg']:.2f} deg). The paper's "
         "conclusion (\"LTV tracks well, LTI errors are noticeable\") holds because the LTI loop loses stability "
-        "after its design point, not because it tracks worse where it is stable.")
+        "after its design point, not because it tracks worse while it is stable.")
     add("")
 
     add("## 1. Vehicle: Tables 1 and 2\n")
@@ -284,8 +298,10 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     for label, attr in (("optimal γ*: lower bound (proven infeasible)", "gamma_lower"),
                         ("optimal γ*: upper bound (certified)", "gamma_opt")):
         add(f"| {label} | {getattr(d_ltv.optimal.result, attr):.6g} | {getattr(d_lti.optimal.result, attr):.6g} |")
-    add(f"| γ left on the table (γ / γ*) | {d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.1f}× | "
-        f"{d_lti.gamma / d_lti.optimal.result.gamma_opt:.1f}× |")
+    add(f"| γ left on the table (γ / γ*) | ≈{d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.0f}× | "
+        f"≈{d_lti.gamma / d_lti.optimal.result.gamma_opt:.0f}× |")
+    add(f"| LQR (γ → ∞) X with the same weight vs the printed X∞ [half-units] | {d_ltv.lqr_units:.0f} | "
+        f"{d_lti.lqr_units:.0f} |")
     add(f"| gain of a design at γ* (+{100 * d_lti.optimal.result.backoff:.0f} %) | "
         f"{_matrix_md(d_ltv.optimal.result.K, 4)} | {_matrix_md(d_lti.optimal.result.K, 4)} |")
     add("")
@@ -305,11 +321,18 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         "disturbances, the servo 1/(0.1 s + 1) with its 25 deg/s rate limit and the rate gyro in the loop "
         "(RK4 at 2 ms). The second window repeats the flight up to the LTI design point.\n")
     keys, rows = _simulation_rows(rep)
-    add("| controller | window | " + " | ".join(keys) + " |")
+    add("| controller | window | " + " | ".join(label for _, label in _SIM_COLUMNS) + " |")
     add("|" + "---|" * (len(keys) + 2))
     for row in rows:
-        add(f"| {_LABEL[row[0]]} | {row[1]} | " + " | ".join(_g(v, 4) for v in row[2:]) + " |")
+        diverged = row[-1] is not None
+        cells = [("diverged" if diverged and k not in ("loss_of_control_s", "diverged_at_s") else _g(v, 4))
+                 for k, v in zip(keys, row[2:], strict=True)]
+        add(f"| {_LABEL[row[0]]} | {row[1]} | " + " | ".join(cells) + " |")
     add("")
+    add(f"A flight counts as lost when its pitch error first exceeds {LOSS_OF_CONTROL_DEG:g}°; the simulator "
+        "stops it when its states blow up, later. The figures of a diverged flight are meaningless after the loss "
+        "and are not tabulated (the CSV keeps them). There is no servo position limit in the paper, so none is "
+        "flown here.\n")
     add(f"![Fig. 5]({fig['fig5']})\n")
     add(f"![Fig. 6]({fig['fig6']})\n")
     add(f"![comparison]({fig['compare']})\n")
@@ -325,14 +348,42 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         f"{1 / max(np.max(rep.frozen_max_real[('ltv', 'design model')]), 1e-300):.0f} s, far longer than the "
         "flight: a slow drift, not a divergence).")
     add("- Frozen-time stability is neither necessary nor sufficient for a time-varying loop; the flights of "
-        "section 4 are the time-varying answer. Margins along the flight come with `lvhinf margins`.\n")
+        "section 4 are the time-varying answer.\n")
     add(f"![frozen]({fig['frozen']})\n")
 
-    add("## 6. Deviations and notes\n")
+    add("## 6. Stability margins along the flight\n")
+    add("The loop broken at the servo command, with the servo's linear part and the rate gyro, every "
+        f"{rep.margins['lti'].times[1] - rep.margins['lti'].times[0]:g} s (`lvhinf margins --controller lti|ltv "
+        "--servo --gyro --times 0:150:1` for any grid). Requirements: |aero GM| ≥ "
+        f"{rep.margins['lti'].requirements.aero_gm_db:g} dB, rigid GM ≥ {rep.margins['lti'].requirements.rigid_gm_db:g} dB, "
+        f"rigid PM ≥ {rep.margins['lti'].requirements.rigid_pm_deg:g}°; each crossing is checked by the "
+        "closed-loop poles of the loop scaled (or rotated) by its margin. The paper reports no margins.\n")
+    add("| controller | worst rigid PM [deg] | worst gain-increase margin [dB] | worst gain-reduction margin [dB] "
+        "| worst delay margin [s] | worst disk α | requirement violations |")
+    add("|---|---|---|---|---|---|---|")
+    for key, fm in rep.margins.items():
+        stable = fm.stable
+        def worst(name, fn=np.nanmin):
+            values = fm.series(name)[stable]
+            values = values[np.isfinite(values)]
+            return "—" if values.size == 0 else f"{fn(values):.4g}"
+        viol = "; ".join(f"{fm.requirements.describe(k)}: {_fmt_intervals(v)}" for k, v in fm.violations.items()) or "none"
+        add(f"| {_LABEL[key]} | {worst('rigid_pm_deg')} | {worst('gm_increase_db')} | "
+            f"{worst('gm_reduction_db', np.nanmax)} | {worst('delay_margin_s')} | {worst('disk_alpha')} | {viol} |")
+    add("")
+    add("Worst values are over the times where the frozen loop is stable, and over every crossing (the "
+        "aerodynamic and rigid-body margins of the figures are the ones below and above the control crossover). An unstable interval of the LTV law "
+        "is its slow drift pole (section 5); the margins there are not drawn.\n")
+    for key in rep.margins:
+        add(f"![margins {key}]({fig[f'margins_{key}']})\n")
+
+    add("## 7. Deviations and notes\n")
     add("- The paper's text says Fig. 5 shows the LTV and Fig. 6 the LTI results; its captions say the opposite. "
         "Here Fig. 5 is LTI and Fig. 6 LTV, as in the captions.")
     add("- The paper's Zθ is identical at 60 s and 100 s (-6.4939); the reference vehicle keeps it constant "
         "(`gravity=\"paper\"`).")
+    add("- The reference vehicle stages at 112 s: Zδ and Mδ jump there (Fig. 2) and so do the frozen-time "
+        "eigenvalues and margins. The paper's Fig. 2 shows no staging; its flight may end before it.")
     add("- The paper's Table 1 / Table 2 coefficients are used for the designs (as the paper does); the flights use "
         "the reference vehicle, which equals them at 60 s and 100 s.")
     add(f"- The printed X∞ of Eq. 12 has X33 = 0.0000 and Eq. 14 has X33 = 0.0001: the gain's vz entry K3 "
@@ -374,11 +425,17 @@ def to_json(rep: Reproduction, files: ReportFiles) -> dict:
         }
     simulations = {key: {**f.summary("full"), "window": {"t_s": list(WINDOW_S), **f.summary("window")}}
                    for key, f in rep.flights.items()}
+    margins = {key: {"times_s": fm.times.tolist(), "violations": {k: [list(iv) for iv in v] for k, v in fm.violations.items()},
+                     **{name: fm.series(name).tolist() for name in ("rigid_pm_deg", "rigid_gm_db", "aero_gm_db",
+                                                                     "delay_margin_s", "disk_alpha")},
+                     "stable": fm.stable.tolist()}
+               for key, fm in rep.margins.items()}
     return {
         "designs": designs,
         "simulations": simulations,
+        "margins": margins,
         "frozen_unstable_intervals_s": {
-            f"{k}:{loop}": _intervals(rep.frozen_times, v > 0) for (k, loop), v in rep.frozen_max_real.items()
+            f"{k}:{loop}": intervals(rep.frozen_times, v > 0) for (k, loop), v in rep.frozen_max_real.items()
         },
         "cross_checks": [{"controller": c["controller"], "plant": c["plant"], "stable": c["stable"],
                           "closed_loop_poles": [[p.real, p.imag] for p in c["poles"]]} for c in rep.cross_checks],
