@@ -23,10 +23,20 @@ HALF_UNIT = 5e-5  # half of the paper's fourth decimal
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def rep():
+    """The reproduction, computed once for this module (about 20 s)."""
+    from lvhinf.report.reproduction import reproduce
+
+    return reproduce()
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory, rep):
+    """``lvhinf reproduce --json`` on the computed reproduction."""
     out = tmp_path_factory.mktemp("reproduction")
     buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer):
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(buffer):
+        mp.setattr("lvhinf.report.reproduction.reproduce", lambda **_: rep)
         code = main(["reproduce", "--out", str(out), "--json"])
     assert code == 0
     return out, json.loads(buffer.getvalue())
@@ -34,7 +44,7 @@ def run(tmp_path_factory):
 
 def test_json_has_every_key(run):
     _, data = run
-    for key in ("designs", "simulations", "figures", "report"):
+    for key in ("designs", "simulations", "figures", "report", "margins"):
         assert key in data
     for name in ("lti", "ltv"):
         d = data["designs"][name]
@@ -116,10 +126,11 @@ def test_tables_are_csv_with_headers(run):
         assert len(rows) >= 2 and all(len(r) == len(rows[0]) for r in rows), path
 
 
-def test_text_output(tmp_path, capsys):
+def test_text_output(tmp_path, capsys, monkeypatch, rep):
+    monkeypatch.setattr("lvhinf.report.reproduction.reproduce", lambda **_: rep)
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    for needle in ("weights recovered", "LTV flight", "LTI flight", "report:"):
+    for needle in ("weights recovered", "LTV flight", "LTI flight", "margins along the flight", "report:"):
         assert needle in out
     assert (tmp_path / "report.md").is_file()
 
@@ -129,3 +140,15 @@ def test_out_onto_a_file_is_an_input_error(tmp_path, capsys):
     target.write_text("x")
     assert main(["reproduce", "--out", str(target)]) == 2
     assert "exists and is not a folder" in capsys.readouterr().err
+
+
+def test_margins_section_agrees_with_the_frozen_scan(run):
+    """The margins sweep (servo + gyro) and the frozen-time scan are separate
+    computations of the same loop: they must agree on where the LTI gain stops
+    stabilising it."""
+    _, data = run
+    lti = data["margins"]["lti"]
+    first_unstable = lti["times_s"][lti["stable"].index(False)]
+    frozen = data["frozen_unstable_intervals_s"]["lti:servo + gyro"][0][0]
+    assert abs(first_unstable - frozen) <= 2.0  # the margins grid is 2 s
+    assert data["simulations"]["lti"]["loss_of_control_s"] > frozen

@@ -20,7 +20,8 @@ controller's ``∫e_m`` differ by a conserved quantity. From the gyro equation
 
     ∫e - ∫e_m + (2ζ/ωn) q_m + q̇_m / ωn² = const,
 
-whatever the command, and zero for a flight started at rest. That mode has its
+whatever the command (zero for a flight whose states start at rest, as the
+simulations do; its value moves no eigenvalue). That mode has its
 eigenvalue at exactly 0 and is neither excited by the loop nor seen by it (a
 bookkeeping mode, not a stability question), so ∫e is eliminated through it and
 the loop has the six states ``[e, vz, δ, q_m, q̇_m, ∫e_m]`` (with the servo).

@@ -11,7 +11,7 @@ matrices by :func:`lvhinf.control.weight_recovery.recover_weight` (``lvhinf
 reproduce`` re-derives them and reports the agreement): designed on Table 2 at
 γ = 20 (resp. Table 1 at γ = 7.8), they give an X∞ and K whose every entry
 rounds to the printed one. The weights differ between the two designs — no
-single weight reproduces both — so the paper evidently re-weighted between
+single weight reproduces both — so the paper apparently re-weighted between
 them.
 """
 

@@ -177,7 +177,7 @@ def _sym(d: np.ndarray) -> np.ndarray:
 def _q_spread(plant, gamma, X, half_unit) -> np.ndarray:
     """Half-width of Q(X + h D) - Q(X) over symmetric D with |D_ij| <= 1.
 
-    Q(X + hD) = Q(X) - h (DA + AᵀD - DSX - XSD) - h² DSD: the linear part is
+    Q(X + hD) = Q(X) - h (DA + AᵀD - DSX - XSD) + h² DSD: the linear part is
     bounded entry by entry by the sum of the magnitudes of its coefficients,
     the quadratic part by h² ‖S‖₂ ‖D‖₂² <= 9 h² ‖S‖₂.
     """

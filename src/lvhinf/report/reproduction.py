@@ -35,7 +35,7 @@ from lvhinf.control.paper import (
     paper_lti_controller,
     paper_ltv_controller,
 )
-from lvhinf.control.weight_recovery import WeightRecovery, recover_weight
+from lvhinf.control.weight_recovery import WeightRecovery, recover_weight, weight_factor
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import closed_loop_state_feedback
 from lvhinf.core.norms import NormResult, hinf_norm_peak, sigma_max
@@ -107,7 +107,7 @@ class DesignCheck:
     paper_poles: np.ndarray  # of the printed controller on the design plant
     paper_norm: NormResult  # its ‖T_zw‖∞ with the recovered weight
     paper_norm_swept: float
-    lqr_units: float  # max |X_LQR - X_paper| in half-units: does the printed X see γ at all?
+    lqr_units: float  # an LQR design (γ = ∞) with the weight Q + γ⁻² X Bw Bwᵀ X vs the printed X, half-units
 
     @property
     def paper_stable(self) -> bool:
@@ -168,7 +168,12 @@ def _check_design(key: str) -> DesignCheck:
     Acl, Bcl, Ccl, Dcl = closed_loop_state_feedback(plant.A, plant.Bw, plant.B, C1, D12, np.zeros((4, 2)), K)
     norm = hinf_norm_peak(Acl, Bcl, Ccl, Dcl)
     swept = swept_peak(Acl, Bcl, Ccl, Dcl, norm) if np.isfinite(norm.value) else float("inf")
-    lqr = lqr_care(plant.A, plant.B, C1, D12)  # checked like every Riccati solution
+    # Can the digits tell γ at all? X also solves the LQR equation of the weight
+    # Q + γ⁻² X Bw Bwᵀ X (⪰ 0); the checked LQR solver's answer for it is compared.
+    Xr = recovery.X
+    Q_lqr = recovery.Q + Xr @ plant.Bw @ plant.Bw.T @ Xr / gamma**2
+    C1_lqr = np.vstack([weight_factor(Q_lqr), np.zeros((1, 3))])
+    lqr = lqr_care(plant.A, plant.B, C1_lqr, D12)  # checked like every Riccati solution
     lqr_units = float(np.max(np.abs(lqr.X - X_paper)) / recovery.half_unit)
     return DesignCheck(
         key=key, section=section, time_s=t, table_name=table_name, gamma=gamma, coefficients=coefficients,

@@ -195,22 +195,23 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     add(f"- **Weights.** The paper does not state the C, D of its Eq. 1. Neither printed X∞ is, as printed, an exact "
         f"Riccati solution for any positive semidefinite weight (the weight it implies has a negative eigenvalue: "
         f"{d_lti.recovery.printed_min_eig:.2g} for Eq. 14, {d_ltv.recovery.printed_min_eig:.2g} for Eq. 12), "
-        f"but a positive definite weight (nearly singular: vz is barely weighted) exists whose design rounds to "
-        f"every printed digit: "
+        f"but a weight exists whose design rounds to every printed digit: "
         f"Eq. 14 and Eq. 15 within {d_lti.recovery.max_units:.2f} half-units, Eq. 12 within "
-        f"{d_ltv.recovery.max_units:.2f}. The two designs need different weights, with cross terms; the best "
-        f"*diagonal* weight misses by {d_lti.recovery.diagonal.max_units:.0f} and "
+        f"{d_ltv.recovery.max_units:.2f}. That weight is positive definite but, to within 1e-7 of its size, of "
+        "rank 2: the digits leave vz essentially unweighted. The two designs need different weights, with cross "
+        "terms; the least-squares best *diagonal* weight misses by {d_lti.recovery.diagonal.max_units:.0f} and "
         f"{d_ltv.recovery.diagonal.max_units:.0f} half-units.")
     add(f"- **Eq. 15 reproduced**: K = {_matrix_md(d_lti.design.result.K, 5)} vs the printed "
         f"{_matrix_md(d_lti.recovery.K_paper, 5)}.")
     add(f"- **γ does not bind.** At the paper's γ = {d_lti.gamma:g} (LTI) and {d_ltv.gamma:g} (LTV) the printed "
         f"controllers achieve ‖T_zw‖∞ = {d_lti.paper_norm.value:.3f} and {d_ltv.paper_norm.value:.3f}; the optimal "
-        f"γ* is about {d_lti.optimal.result.gamma_opt:.2f} and {d_ltv.optimal.result.gamma_opt:.2f} (its third "
-        "digit depends on the vz weights, which the printed digits barely determine). The paper's γ is about "
+        f"γ* is about {d_lti.optimal.result.gamma_opt:.2f} and {d_ltv.optimal.result.gamma_opt:.2f} (for the "
+        "recovered weights; the LTV value is uncertain in its second digit: it is sensitive to the vz weights, which the "
+        "printed digits barely determine). The paper's γ is about "
         f"{d_lti.gamma / d_lti.optimal.result.gamma_opt:.0f}× and {d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.0f}× "
-        "the optimum. γ is still visible in the printed digits: the LQR solution (γ → ∞) with the same weight "
-        f"differs from the printed X∞ by {d_lti.lqr_units:.0f} (Eq. 14) and {d_ltv.lqr_units:.0f} (Eq. 12) "
-        "half-units.")
+        "the optimum. The printed digits cannot confirm the paper's γ: an LQR "
+        "design (γ = ∞) with the weight Q + γ⁻²X∞BwBwᵀX∞ reproduces them as well, to "
+        f"{d_lti.lqr_units:.2f} (Eq. 14) and {d_ltv.lqr_units:.2f} (Eq. 12) half-units.")
     add(f"- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1): closed-loop poles "
         f"{', '.join(f'{p.real:.4g}' for p in sorted(cross_lti['poles'], key=lambda p: p.real))}. On the reference "
         f"vehicle its frozen-time loop is unstable over {_fmt_intervals(frozen_lti)}; in flight the pitch error "
@@ -274,7 +275,8 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
             for j in range(i, 3):
                 add(f"| Q{i + 1}{j + 1} ({_NAMES[i]}, {_NAMES[j]}) | {r.Q[i, j]:.6g} | {r.Q_spread[i, j]:.2g} |")
         add("")
-    add("The spread is a first-order outer bound of Q(X) over X in the rounding box of the printed X∞. It shows "
+    add("The spread is a rigorous outer bound of Q(X) over X in the rounding box of the printed X∞ (linear part "
+        "plus a bound on the quadratic one). It shows "
         "what the four printed decimals determine: the (∫e, e) block of the weight to about 1-2 %, the entries "
         "involving vz hardly at all (X13, X23, X33 carry one or two significant digits). The weights differ "
         "between the designs beyond that spread (Q22 "
@@ -300,8 +302,8 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         add(f"| {label} | {getattr(d_ltv.optimal.result, attr):.6g} | {getattr(d_lti.optimal.result, attr):.6g} |")
     add(f"| γ left on the table (γ / γ*) | ≈{d_ltv.gamma / d_ltv.optimal.result.gamma_opt:.0f}× | "
         f"≈{d_lti.gamma / d_lti.optimal.result.gamma_opt:.0f}× |")
-    add(f"| LQR (γ → ∞) X with the same weight vs the printed X∞ [half-units] | {d_ltv.lqr_units:.0f} | "
-        f"{d_lti.lqr_units:.0f} |")
+    add(f"| LQR (γ = ∞) with weight Q + γ⁻²XBwBwᵀX vs the printed X∞ [half-units] | {d_ltv.lqr_units:.2f} | "
+        f"{d_lti.lqr_units:.2f} |")
     add(f"| gain of a design at γ* (+{100 * d_lti.optimal.result.backoff:.0f} %) | "
         f"{_matrix_md(d_ltv.optimal.result.K, 4)} | {_matrix_md(d_lti.optimal.result.K, 4)} |")
     add("")
@@ -309,12 +311,15 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         f"{', '.join(f'{p:.4g}' for p in cross_lti['poles'])} ({'stable' if cross_lti['stable'] else '**unstable**'}); "
         f"the LTV law B(60 s)ᵀX∞ on {cross_ltv['plant']} gives {', '.join(f'{p:.4g}' for p in cross_ltv['poles'])} "
         f"({'stable' if cross_ltv['stable'] else '**unstable**'}). The paper's statement that its LTI model "
-        "\"guarantees the stability of the whole system\" holds at t = 60 s only.\n")
-    add("Both norms peak at ω = 0 and are set by the slowest closed-loop pole, which depends on the least "
-        "determined gain entry (K3, on vz): for the LTV design the printed controller's slow pole is "
-        f"{min(d_ltv.paper_poles.real, key=abs):.3g} against the redesign's "
-        f"{min(d_ltv.design.result.closed_loop_poles.real, key=abs):.3g}, hence the different norms "
-        "from gains that agree to four digits in their leading entries.\n")
+        f"\"guarantees the stability of the whole system\" holds on the reference vehicle up to about "
+        f"{frozen_lti[0][0] if frozen_lti else rep.frozen_times[-1]:g} s, and not at the paper's own t = 100 s point.\n")
+    add(f"The printed controllers' norms peak at ω = {d_ltv.paper_norm.peak_frequency:.3g} rad/s (LTV) and "
+        f"{d_lti.paper_norm.peak_frequency:.3g} rad/s (LTI): at low frequency, where the slowest closed-loop "
+        f"poles ({min(d_ltv.paper_poles.real, key=abs):.3g} and {min(d_lti.paper_poles.real, key=abs):.3g} 1/s) and "
+        "the least determined gain entry (K3, on vz) matter most. The norms and γ* are those of the *recovered* "
+        "weights: other weights that also round to the printed digits differ mainly in the vz entries (the spread "
+        "of section 2), to which the LTV figures are sensitive, so treat their second digit as uncertain. The "
+        "conclusion (the paper's γ is one to two orders of magnitude above the optimum) holds for all of them.\n")
 
     add("## 4. Flights\n")
     add("Both controllers fly the reference vehicle 0-150 s on the same pitch program with the paper-style "
