@@ -140,7 +140,22 @@ def test_upper_bound_is_never_below_a_dense_sweep(seed, n, spread):
     grid = np.concatenate([[0.0], np.logspace(np.log10(poles.min()) - 3, np.log10(poles.max()) + 3, 2000)])
     sweep = max(sigma_max(A, B, C, D, w) for w in grid)
     assert sweep <= r.upper * (1 + 1e-12)
-    assert r.value >= sweep * (1 - 1e-12) or r.value >= sweep - 1e-12 * r.upper
+    # The attained value is within the bracket's width of the sweep; the width
+    # is 2 rtol except within 1e-6 of σ̄(D) (NormResult).
+    width = r.upper / r.value - 1.0
+    assert r.value >= sweep * (1 - max(1e-12, width)) or r.value >= sweep - 1e-12 * r.upper
+
+
+@pytest.mark.parametrize("seed", [25700])
+def test_peak_just_above_the_feedthrough_is_found(seed):
+    """Regression (found by the property test above): the peak 2e-5 above
+    σ̄(D) was missed because the first level, 2e-9 above σ̄(D), made the
+    Hamiltonian too ill-conditioned to show its imaginary eigenvalues."""
+    A, B, C, D = random_stable(seed, 3, 2, 2)
+    r = hinf_norm_peak(A, B, C, D)
+    exact, _ = ab13dd(A, B, C, D)
+    assert r.value <= exact * (1 + 1e-9) <= r.upper * (1 + 1e-9)
+    assert np.linalg.norm(D, 2) < exact
 
 
 def test_docstring_examples_run():

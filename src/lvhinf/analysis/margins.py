@@ -82,6 +82,8 @@ def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> 
     A phase crossing at ω with gain margin k = 10^(GM/20): the loop k L has a
     closed-loop pole at ±jω. A gain crossing with phase margin φ: L e^{-jφ}
     equals -1 at ω (checked on the frequency response, a separate evaluation).
+    The disk margin's level-set norm against a frequency sweep of S; the
+    stability verdict against the closed-loop eigenvalues.
     """
     for c in m.crossings:
         if c.kind == "phase":
@@ -99,6 +101,24 @@ def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> 
                 raise NumericalError(
                     f"margin check failed: the phase margin {c.margin:.6g} deg at {c.frequency:.6g} rad/s does "
                     f"not rotate L onto -1 (|L e^(-j PM) + 1| = {abs(rotated + 1.0):.2g})")
+    if m.disk is not None:
+        # α = 1/‖S + (σ-1)/2‖∞: no frequency of a sweep may exceed 1/α, and the
+        # peak must be attained where the level-set norm says.
+        d = m.disk
+        lo, hi = m.frequency_range
+        w = np.geomspace(lo, hi, 2000)
+        shift = 0.5 * (d.skew - 1.0)
+        swept = np.abs(1.0 / (1.0 + loop_response(loop.A, loop.B, loop.C, loop.D, w)) + shift)
+        at_inf = abs(1.0 / (1.0 + loop.D[0, 0]) + shift)
+        if math.isfinite(d.frequency):
+            at_peak = abs(1.0 / (1.0 + loop_response(loop.A, loop.B, loop.C, loop.D, [d.frequency])[0]) + shift)
+        else:
+            at_peak = at_inf
+        level = 1.0 / d.alpha
+        if max(swept.max(), at_inf) > level * (1 + 1e-8) or at_peak < level * (1 - 1e-6):
+            raise NumericalError(
+                f"disk margin check failed: α = {d.alpha:.6g} but |S + (σ-1)/2| reaches {swept.max():.6g} on a "
+                f"sweep (1/α = {level:.6g}) and {at_peak:.6g} at the reported peak")
     poles = np.linalg.eigvals(loop.closed())
     if m.stable != bool(np.all(poles.real < 0)):
         raise NumericalError("margin check failed: the stability verdict disagrees with the closed-loop poles")

@@ -45,6 +45,9 @@ _EPS = np.finfo(float).eps
 # (see the soundness note in ``hinf_norm_peak``).
 _AXIS_RTOL = 1e-6
 
+# Smallest relative gap above σ̄(D) at which the Hamiltonian test is trusted.
+_D_GAP = 1e-6
+
 
 @dataclass(frozen=True)
 class NormResult:
@@ -58,6 +61,9 @@ class NormResult:
     upper : float
         A level ``γ ≥ value`` at which the Hamiltonian test showed
         ``σ̄(G(jω)) < γ`` for all ω: an upper bound, used for certificates.
+        Within ``value (1 + 2 rtol)``, except when the norm lies within 1e-6
+        (relative) of σ̄(D), where the test is run no closer than
+        ``σ̄(D)(1 + 1e-6)`` because it is ill-conditioned nearer.
     peak_frequency : float
         Where ``value`` is attained, rad/s (``inf``: the peak is ``σ̄(D)`` at
         infinite frequency; ``nan`` for an unstable system).
@@ -176,7 +182,8 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
     -------
     NormResult
         ``value`` (attained at ``peak_frequency``) and ``upper`` bracket the
-        norm: ``value ≤ ‖G‖∞ ≤ upper ≤ value (1 + 2 rtol)``.
+        norm: ``value ≤ ‖G‖∞ ≤ upper``, ``upper ≤ value (1 + 2 rtol)`` unless the norm is within
+        1e-6 of σ̄(D) (then ``upper ≤ σ̄(D)(1 + 1e-6)``, see :class:`NormResult`).
 
     Raises
     ------
@@ -207,12 +214,19 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
     if not is_hurwitz(A):
         return NormResult(math.inf, math.inf, math.nan, 0)
 
-    # Lower bound from D (ω = ∞), DC and the most resonant pole.
+    # Lower bound from D (ω = ∞), DC, the most resonant pole and a coarse sweep
+    # over the poles' frequency range. The sweep matters when the peak is close
+    # above σ̄(D): a level just above σ̄(D) makes the Hamiltonian (through
+    # (DᵀD - γ²I)⁻¹) so ill-conditioned that its imaginary eigenvalues are lost.
     best, peak = d_norm, math.inf
-    for omega in (0.0, _initial_frequency(A)):
+    mags = np.abs(np.linalg.eigvals(A))
+    mags = mags[mags > 0.0]
+    lo_w, hi_w = (0.1 * mags.min(), 10.0 * mags.max()) if mags.size else (1e-3, 1e3)
+    probes = np.concatenate([[0.0, _initial_frequency(A)], np.geomspace(lo_w, hi_w, 40)])
+    for omega in probes:
         value = sigma_max(A, B, C, D, omega)
         if value > best:
-            best, peak = value, omega
+            best, peak = value, float(omega)
     if best == 0.0:
         # G may still be nonzero between the probes; start from a tiny level.
         probe = np.logspace(-6, 6, 61) * max(1.0, _initial_frequency(A))
@@ -224,6 +238,10 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
 
     for iteration in range(1, 101):
         gamma = (1.0 + 2.0 * rtol) * best
+        # Within _D_GAP of σ̄(D) the test is unreliable (see above): test at
+        # σ̄(D)(1 + _D_GAP) instead, which stays sound and costs tightness only
+        # when the norm itself is that close to σ̄(D).
+        gamma = max(gamma, d_norm * (1.0 + _D_GAP)) if d_norm > 0.0 else gamma
         omegas = _crossing_frequencies(_hamiltonian(A, B, C, D, gamma))
         if omegas.size == 0:
             return NormResult(best, gamma, peak, iteration)
