@@ -48,9 +48,20 @@ def test_paper_lti_margins_match_python_control(t):
     _, m = margins_at(coefficients, PAPER_K_LTI, servo=PAPER_SERVO, gyro=PAPER_GYRO)
     gm, pm, _, wpc, wgc, _ = control.stability_margins(python_control_loop(coefficients, PAPER_K_LTI), returnall=True)
     ours_gain = sorted(c.frequency for c in m.crossings if c.kind == "gain")
-    ours_phase = sorted(c.frequency for c in m.crossings if c.kind == "phase")
+    ours_phase = sorted(c.frequency for c in m.crossings if c.kind == "phase" and c.frequency > 0)
     assert np.allclose(ours_gain, np.sort(wgc), rtol=1e-6)
     assert np.allclose(ours_phase, np.sort(wpc[np.isfinite(wpc) & (wpc > 0)]), rtol=1e-6)
+    # python-control's stability_margins does not report the crossing at ω = 0;
+    # its frequency response just above ω = 0 gives it independently (its loop
+    # keeps the cancelled integrator pair, so the DC gain itself is singular).
+    low = complex(python_control_loop(coefficients, PAPER_K_LTI)(1e-9j))
+    assert abs(low.imag) < 1e-6 * abs(low)
+    dc = low.real
+    zero = [c for c in m.crossings if c.frequency == 0.0]
+    if dc < 0:
+        assert len(zero) == 1 and zero[0].gain_db == pytest.approx(20 * np.log10(-dc), rel=1e-6)
+    else:
+        assert not zero
     by_freq = dict(zip(wgc, pm, strict=True))
     assert m.rigid_pm_deg == pytest.approx(by_freq[max(wgc)], rel=1e-6)
     assert m.stable

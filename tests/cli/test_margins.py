@@ -29,7 +29,7 @@ def test_single_time_json_has_every_key(capsys, tmp_path):
     assert data["stable"] is True
     assert data["rigid_pm_deg"] > 30.0 and data["rigid_gm_db"] > 6.0
     assert {c["kind"] for c in data["crossings"]} == {"gain", "phase"}
-    assert (tmp_path / "loop_body_gain_servo_gyro_t60.png").is_file()
+    assert (tmp_path / "loop_body_int_e1.4141_e1.5804_vz0.0024_servo_gyro_t60.png").is_file()
 
 
 def test_paper_controller_option_equals_its_gains(capsys, tmp_path):
@@ -78,3 +78,38 @@ def test_malformed_gain_is_an_argparse_error(capsys):
         main(["margins", "--time", "60", "--gain", "e:1"])
     assert info.value.code == 2
     assert "expected NAME=VALUE" in capsys.readouterr().err
+
+
+def test_paper_lti_aero_margin_is_the_zero_frequency_crossing(capsys, tmp_path):
+    """At 60 s the LTI loop has L(0) < -1: reducing the gain by that factor
+    drives a real closed-loop pole through s = 0 (checked by check_margins)."""
+    code, out, _ = run(capsys, "margins", "--time", "60", "--controller", "lti", "--servo", "--gyro", "--json",
+                       "--out", str(tmp_path))
+    data = json.loads(out)
+    assert code == 0 and data["aero_gm_freq"] == 0.0 and data["aero_gm_db"] < -6.0
+
+
+def test_zero_gain_and_file_names(capsys, tmp_path):
+    code, out, _ = run(capsys, "margins", "--time", "60", "--gain", "e=0", "--servo", "--gyro", "--out", str(tmp_path))
+    assert code == 0 and "UNSTABLE" in out
+    run(capsys, "margins", "--time", "60", "--gain", "e=1", "--out", str(tmp_path))
+    assert {p.name for p in tmp_path.glob("*.png")} == {"loop_body_e0_servo_gyro_t60.png", "loop_body_e1_t60.png"}
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--time", "60", "--gain", "e=1e300"], "beyond 1e8"),
+    (["--time", "60", "--gain", "e=1", "--rigid-pm-deg", "500"], "a requirement must lie in"),
+])
+def test_absurd_numbers_are_refused(capsys, tmp_path, argv, message):
+    code, _, err = run(capsys, "margins", *argv, "--out", str(tmp_path))
+    assert code == EXIT_INPUT and message in err
+
+
+def test_greensite_before_the_first_moving_time_is_refused(capsys, tmp_path):
+    path = require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt"
+    code, _, err = run(capsys, "margins", "--vehicle", str(path), "--model", "drift", "--time", "0.5",
+                       "--gain", "theta=2", "--out", str(tmp_path))
+    assert code == EXIT_INPUT and "V > 1 m/s" in err
+    code, _, err = run(capsys, "margins", "--vehicle", str(path), "--time", "60", "--controller", "lti",
+                       "--out", str(tmp_path))
+    assert code == EXIT_INPUT and "use --model drift" in err

@@ -129,3 +129,27 @@ def test_bad_loops_are_named():
         loop_margins(-np.eye(1), np.ones((1, 1)), np.ones((1, 1)), [[-1.0]])
     with pytest.raises(InputError, match="skew"):
         disk_margin(*ss(2 / (s * (s + 1) * (s + 2))), skew=math.nan)
+
+
+def test_zero_frequency_crossing_of_an_unstable_real_pole():
+    """L = 2/(s - 1): L(0) = -2 sits on the negative real axis at ω = 0, where
+    Im L never changes sign. Halving the gain puts the closed-loop pole at s = 0."""
+    L = 2 / (s - 1)
+    m = loop_margins(*ss(L))
+    assert m.stable
+    assert m.aero_gm_freq == 0.0 and m.aero_gm_db == pytest.approx(-20 * math.log10(2), rel=1e-12)
+    A, B, C, _ = ss(L)
+    assert abs(np.linalg.eigvals(A - 0.5 * B @ C)[0]) < 1e-12
+    assert stable_with_gain(L, 0.5 * 1.001) and not stable_with_gain(L, 0.5 * 0.999)
+
+
+def test_an_unstable_loop_has_no_classified_margins():
+    m = loop_margins(*ss(20 / (s * (s + 1) * (s + 2))))
+    assert not m.stable
+    assert m.crossings  # listed for diagnosis
+    assert (m.aero_gm_db, m.rigid_gm_db, m.rigid_pm_deg, m.gm_increase_db) == (None, None, None, None)
+
+
+def test_zero_loop_gain_is_not_an_error():
+    m = loop_margins(-np.eye(2), np.ones((2, 1)), np.zeros((1, 2)))
+    assert m.stable and m.crossings == () and m.disk is not None

@@ -40,7 +40,9 @@ class MarginRequirements:
         'aero_gm' to the smallest gain-reduction margin anywhere, 'rigid_gm' to
         the smallest gain-increase margin anywhere (a low-frequency crossing
         that allows only a small gain increase fails it too)."""
-        out = [] if m.stable else ["stable"]
+        if not m.stable:
+            return ["stable"]  # an unstable loop has no margins to compare
+        out = []
         if self.aero_gm_db is not None and m.gm_reduction_db is not None and -m.gm_reduction_db < self.aero_gm_db:
             out.append("aero_gm")
         if self.rigid_gm_db is not None and m.gm_increase_db is not None and m.gm_increase_db < self.rigid_gm_db:
@@ -72,6 +74,9 @@ def gain_vector(gains: dict[str, float], model: str) -> np.ndarray:
     for name, value in gains.items():
         if not math.isfinite(float(value)):
             raise InputError(f"gain {name} = {value!r} is not a finite number")
+        if abs(float(value)) > 1e8:
+            raise InputError(f"gain {name} = {value:g}: beyond 1e8 the loop's frequency response is dominated "
+                             "by round-off; rescale the problem")
         K[0, names.index(name)] = float(value)
     return K
 

@@ -80,7 +80,18 @@ def _table(args):
             raise InputError("--model drift needs --vehicle FILE (a Greensite data file, e.g. "
                              "shared/data/greensite/GreensiteLPV_DATA.txt)")
         return read_greensite(args.vehicle)
-    return read_table(args.vehicle) if args.vehicle else reference_vehicle()
+    if not args.vehicle:
+        return reference_vehicle()
+    try:
+        return read_table(args.vehicle)
+    except InputError as exc:
+        from pathlib import Path
+
+        first = Path(args.vehicle).read_text(errors="replace").split(maxsplit=1)[:1] if Path(args.vehicle).is_file() else []
+        message = str(exc) if len(str(exc)) < 400 else str(exc)[:400] + " ..."
+        if first == ["time"]:
+            message += " — this looks like a Greensite drift-form file: use --model drift"
+        raise InputError(message) from None
 
 
 def _controller(args, table):
@@ -97,6 +108,21 @@ def _controller(args, table):
             raise InputError(f"--gain {name} given twice")
         gains[name] = value
     return gain_vector(gains, args.model)
+
+
+def _check_drift_times(table, args, times) -> None:
+    """The drift model divides by V: refuse times before the data's first V > 1 m/s
+    grid point (the Greensite file has V = 0 at t = 0 and 412 m/s at 1 s, so an
+    interpolated V in between means nothing)."""
+    if args.model != "drift":
+        return
+    grid = np.asarray(table.time, float)
+    moving = grid[table.values("V", grid) > 1.0]
+    if moving.size and np.min(times) < moving[0]:
+        raise InputError(
+            f"--model drift: t = {np.min(times):g} s is before {moving[0]:g} s, the first time of the table with "
+            f"V > 1 m/s (V is {table.values('V', grid[:1])[0]:g} m/s at {grid[0]:g} s); the drift model divides by V"
+        )
 
 
 def margins_json(m) -> dict:
@@ -127,17 +153,23 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         raise InputError("--gyro needs --servo (the loop with the gyro always has the servo)")
     if not math.isfinite(args.skew):
         raise InputError(f"--skew {args.skew}: must be a finite number")
+    for option, value, top in (("--aero-gm-db", args.aero_gm_db, 60.0), ("--rigid-gm-db", args.rigid_gm_db, 60.0),
+                               ("--rigid-pm-deg", args.rigid_pm_deg, 180.0)):
+        if not (math.isfinite(value) and 0.0 <= value < top):
+            raise InputError(f"{option} {value:g}: a requirement must lie in [0, {top:g})")
     table = _table(args)
     controller = _controller(args, table)
     servo = PAPER_SERVO if args.servo else None
     gyro = PAPER_GYRO if args.gyro else None
     requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg)
     out = output_dir(args.out)
-    parts = [args.model, args.controller or "gain"] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
+    law = args.controller or "_".join(f"{n}{v:g}" for n, v in args.gain)
+    parts = [args.model, law] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
     tag = "_".join(parts)
     what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller else
             "u = -K x with " + ", ".join(f"{n}={v:g}" for n, v in args.gain))
             + (", servo" if servo else "") + (", gyro" if gyro else ""))
+    _check_drift_times(table, args, [args.time] if args.time is not None else args.times)
     if args.time is not None:
         t = args.time
         K = controller.gains(np.array([t]))[0:1] if isinstance(controller, Controller) else controller
@@ -145,7 +177,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         fig = loop_figure(loop, m, out / f"loop_{tag}_t{t:g}.png", title=f"Loop at t = {t:g} s: {what}")
         payload = {"time_s": t, **margins_json(m), "violations": requirements.violations(m), "figure": str(fig)}
         lines = [f"margins at t = {t:g} s ({what}; loop broken at the actuator command)",
-                 f"  closed loop {'stable' if m.stable else 'UNSTABLE'} (from its poles)",
+                 f"  closed loop {'stable' if m.stable else 'UNSTABLE'} (from its poles)"
+                 + ("" if m.stable else ": no margins; the crossings below are distances to the stability boundary"),
                  f"  aero GM       {_fmt(m.aero_gm_db, ' dB')} at {_fmt(m.aero_gm_freq, ' rad/s')}",
                  f"  rigid GM      {_fmt(m.rigid_gm_db, ' dB')} at {_fmt(m.rigid_gm_freq, ' rad/s')}",
                  f"  rigid PM      {_fmt(m.rigid_pm_deg, ' deg')} at {_fmt(m.rigid_pm_freq, ' rad/s')}",
@@ -157,8 +190,11 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
             lines.append(f"  disk margin   alpha {d.alpha:.4g} (skew {d.skew:g}): gain "
                          f"[{d.gain_range[0]:.4g}, {d.gain_range[1]:.4g}] (±{d.gain_margin_db:.3g} dB), "
                          f"phase ±{d.phase_margin_deg:.3g} deg, at {d.frequency:.4g} rad/s")
-        lines.append(f"  {len(m.crossings)} crossings:")
+        lines.append(f"  {len(m.crossings)} crossings (arg L mod 360 in (-360, 0]; a gain crossing's PM is the signed "
+                     "distance of arg L to the nearest -180 deg line: negative values at low-frequency crossings of a "
+                     "conditionally stable loop are normal, the PM that matters is at the control crossover):")
         lines += [f"    {c.kind:5s} at {c.frequency:10.5g} rad/s: |L| {c.gain_db:+8.3f} dB, arg L {c.phase_deg:8.2f} deg"
+                  + (f", GM {c.margin:+.3f} dB" if c.kind == "phase" else f", PM {c.margin:+.2f} deg")
                   for c in m.crossings]
         v = requirements.violations(m)
         lines.append(f"  requirements: {'met' if not v else 'VIOLATED: ' + ', '.join(requirements.describe(x) for x in v)}")
@@ -173,7 +209,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
              "gm_reduction_db", "gm_increase_db", "delay_margin_s", "disk_alpha")
     with csv_path.open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["time [s]", "stable"] + list(names))
+        units = {"db": "dB", "freq": "rad/s", "deg": "deg", "_s": "s", "alpha": "-"}
+        writer.writerow(["time [s]", "stable"] + [f"{n} [{next(u for k, u in units.items() if n.endswith(k))}]"
+                                                  for n in names])
         columns = [fm.series(n) for n in names]
         for i, t in enumerate(fm.times):
             writer.writerow([f"{t:g}", fm.margins[i].stable] + ["" if np.isnan(c[i]) else repr(float(c[i])) for c in columns])
@@ -187,6 +225,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     for name, unit in (("aero_gm_db", "dB"), ("rigid_gm_db", "dB"), ("rigid_pm_deg", "deg"), ("delay_margin_s", "s"),
                        ("disk_alpha", "")):
         s = fm.series(name)
+        s[~fm.stable] = np.nan  # an unstable loop has no margins
         finite = s[np.isfinite(s)]
         if finite.size:
             k = int(np.nanargmin(np.abs(s))) if name == "aero_gm_db" else int(np.nanargmin(s))

@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     lines = [
         "Reproduction of Graells & Carrabina (H∞ launch-vehicle autopilot)",
         f"  weights recovered: Eq. 14-15 within {d_lti.recovery.max_units:.2f}, Eq. 12 within "
-        f"{d_ltv.recovery.max_units:.2f} half-units of the printed last digit (<= 1: every digit reproduced)",
+        f"{d_ltv.recovery.max_units:.2f} half-units (5e-5, half the printed fourth decimal; <= 1: every digit reproduced)",
         f"  K at t = 60 s, gamma 20: {', '.join(f'{v:.5f}' for v in d_lti.design.result.K[0])}  "
         "(paper Eq. 15: 1.4141, 1.5804, 0.0024)",
         f"  achieved ||T_zw||inf of the printed controllers: LTI {d_lti.paper_norm.value:.4f} (gamma 20), "

@@ -20,7 +20,12 @@ grid refined with Brent's method, and classifies them:
   the control crossover, the "rigid-body" gain margin the smallest
   gain-increase margin above it (with no gain crossing: over all crossings);
 * every gain crossing gives a delay margin (the lag that rotates L onto -1,
-  divided by ω); the smallest is reported.
+  divided by ω); the smallest is reported;
+* ω = 0 counts when L(0) is on the negative real axis (a real closed-loop
+  pole crosses the origin when the gain changes by that margin).
+
+An unstable closed loop has no margins: its crossings are listed, none is
+classified, and the delay margin is 0.
 
 Whether the closed loop is stable is decided from its poles, never from the
 plot. Disk margins (symmetric or skewed) follow Seiler, Packard & Gahinet,
@@ -188,7 +193,7 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
         return loop_response(A, B, C, D, [w])[0]
 
     crossings = []
-    mag = np.log(np.abs(L))
+    mag = np.log(np.maximum(np.abs(L), np.finfo(float).tiny))  # L = 0 (a zero gain): no gain crossing
     for k in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0):
         w = _refine(lambda x: math.log(abs(scalar(x))), omega[k], omega[k + 1])
         val = scalar(w)
@@ -197,6 +202,13 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
         pm = (pm + 180.0) % 360.0 - 180.0  # wrap to [-180, 180)
         delay = math.radians(pm % 360.0) / w
         crossings.append(Crossing("gain", w, 20.0 * math.log10(abs(val)), phase, pm, delay))
+    # ω = 0: L(0) is real; on the negative axis it is a crossing no sign change
+    # of Im L can reveal (the real-pole divergence of an unstable airframe).
+    if A.size and abs(np.linalg.det(A)) > 0.0 and np.linalg.cond(A) < 1e12:
+        dc = complex(loop_response(A, B, C, D, [0.0])[0])
+        if dc.real < 0.0 and abs(dc.imag) <= 1e-12 * abs(dc):
+            gain_db = 20.0 * math.log10(abs(dc))
+            crossings.append(Crossing("phase", 0.0, gain_db, -180.0, -gain_db, None))
     im = L.imag
     for k in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
         if L[k].real >= 0.0 and L[k + 1].real >= 0.0:
@@ -220,6 +232,12 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
     reduction = max((c.margin for c in phases if c.margin < 0.0), default=None)
     increase = min((c.margin for c in phases if c.margin >= 0.0), default=None)
     delay = min((c.delay_margin_s for c in gains), default=None)
+    if not stable:
+        # The crossings of an unstable loop are distances to the stability
+        # boundary, not margins: none is classified (the list stays).
+        aero = rigid = control = None
+        reduction = increase = None
+        delay = 0.0 if gains else None
     disk = disk_margin(A, B, C, D, skew=skew) if stable and A.size else None
     return LoopMargins(
         stable=stable, closed_loop_poles=poles, crossings=tuple(crossings),
@@ -228,6 +246,6 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
         rigid_pm_deg=None if control is None else control.margin,
         rigid_pm_freq=None if control is None else control.frequency,
         gm_reduction_db=reduction, gm_increase_db=increase,
-        delay_margin_s=delay if stable else (0.0 if delay is not None else None), disk=disk,
+        delay_margin_s=delay, disk=disk,
         frequency_range=(float(omega[0]), float(omega[-1])),
     )

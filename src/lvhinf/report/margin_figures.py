@@ -29,7 +29,7 @@ def loop_figure(loop, margins, path, *, title: str) -> Path:
     lo, hi = margins.frequency_range
     w = np.geomspace(lo, hi, 3000)
     L = loop_response(loop.A, loop.B, loop.C, loop.D, w)
-    mag_db = 20.0 * np.log10(np.abs(L))
+    mag_db = 20.0 * np.log10(np.maximum(np.abs(L), 1e-20))  # floor: a zero gain stays drawable
     gains = [c for c in margins.crossings if c.kind == "gain"]
     anchor = int(np.argmin(np.abs(w - gains[-1].frequency))) if gains else 0
     phase = _unwrapped_phase_deg(L, anchor)
@@ -52,7 +52,7 @@ def loop_figure(loop, margins, path, *, title: str) -> Path:
         k = int(np.argmin(np.abs(w - c.frequency)))
         ph = phase[k]
         if c.kind == "phase":
-            label = "gain margins (phase crossings)"
+            label = "gain-reduction margin" if c.margin < 0 else "gain-increase margin"
             color = "C3" if c.margin < 0 else "C1"
             a_mag.plot(c.frequency, c.gain_db, "o", color=color, label=label if label not in marked else None)
             a_mag.annotate(f"{c.margin:+.1f} dB", (c.frequency, c.gain_db), textcoords="offset points",
@@ -86,7 +86,8 @@ def loop_figure(loop, margins, path, *, title: str) -> Path:
     handles = [h for ax in (a_mag, a_ph) for h in ax.get_legend_handles_labels()[0]]
     if handles:
         a_mag.legend(handles=handles, loc="best", fontsize=8)
-    verdict = "closed loop stable" if margins.stable else "closed loop UNSTABLE (poles)"
+    verdict = ("closed loop stable" if margins.stable else
+               "closed loop UNSTABLE (poles): the crossings are distances to stability, not margins")
     disk = "" if margins.disk is None else (f"; disk margin α = {margins.disk.alpha:.3g} "
                                              f"(±{margins.disk.gain_margin_db:.1f} dB, ±{margins.disk.phase_margin_deg:.1f}°)")
     fig.suptitle(f"{title}\n{verdict}{disk}", fontsize=10)
@@ -95,9 +96,11 @@ def loop_figure(loop, margins, path, *, title: str) -> Path:
 
 def flight_margins_figure(fm, path, *, title: str) -> Path:
     """Aero GM, rigid GM, rigid PM, delay and disk margins against flight time."""
+    import textwrap
+
     t = fm.times
     req = fm.requirements
-    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(4, 1, figsize=(12, 10), sharex=True, constrained_layout=True)
     unstable = ~fm.stable
     panels = [
         (axes[0], [("aero_gm_db", "aero GM (gain reduction, below crossover)", "C3"),
@@ -114,6 +117,11 @@ def flight_margins_figure(fm, path, *, title: str) -> Path:
             dotted = name.startswith("gm_")
             values = fm.series(name)
             values[unstable] = np.nan  # margins of an unstable loop mean nothing: not drawn
+            if dotted:
+                # Only where it differs from the classified margins (else it hides under them).
+                for other in ("aero_gm_db", "rigid_gm_db"):
+                    same = np.isclose(values, fm.series(other), rtol=1e-9, atol=0.0)
+                    values[same] = np.nan
             ax.plot(t, values, color=color, lw=0.9 if dotted else 1.3, ls=":" if dotted else "-",
                     label=label)
         ax.set_ylabel(ylabel)
@@ -128,9 +136,9 @@ def flight_margins_figure(fm, path, *, title: str) -> Path:
     if req.rigid_pm_deg is not None:
         axes[1].axhline(req.rigid_pm_deg, color="C2", ls="--", lw=0.9, label=f"requirement {req.rigid_pm_deg:g}°")
     for ax in axes:
-        ax.legend(loc="best", fontsize=8)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     axes[-1].set_xlabel("flight time [s]")
     failed = "; ".join(f"{req.describe(k)}: " + ", ".join(f"{a:g}-{b:g} s" for a, b in v)
                        for k, v in fm.violations.items())
-    fig.suptitle(f"{title}\nviolations: {failed or 'none'}", fontsize=10)
+    fig.suptitle("\n".join([title] + textwrap.wrap(f"violations: {failed or 'none'}", 130)), fontsize=10)
     return save(fig, path)
