@@ -2,6 +2,7 @@
 
 from lvhinf.core.hinf import StateFeedbackResult, hinf_state_feedback
 from lvhinf.core.norms import NormResult, h2_norm, hinf_norm, hinf_norm_peak
+from lvhinf.core.output_feedback import OutputFeedbackResult, hinf_output_feedback
 from lvhinf.errors import (
     AssumptionError,
     InfeasibleError,
@@ -15,6 +16,8 @@ __version__ = "0.1.0"
 __all__ = [
     "hinf_state_feedback",
     "StateFeedbackResult",
+    "hinf_output_feedback",
+    "OutputFeedbackResult",
     "hinf_norm",
     "hinf_norm_peak",
     "h2_norm",

@@ -1,0 +1,257 @@
+"""H∞ output feedback (Glover-Doyle two-Riccati synthesis), certified.
+
+Plant (D22 = 0)::
+
+    ẋ = A x + B1 w + B2 u
+    z = C1 x + D11 w + D12 u
+    y = C2 x + D21 w
+
+Controller ``ẋk = Ak xk + Bk y``, ``u = Ck xk + Dk y``. At a level γ, the
+central controller exists iff (Doyle, Glover, Khargonekar & Francis, IEEE TAC
+34(8), 1989; with cross terms as in Zhou, Doyle & Glover, *Robust and Optimal
+Control*, 1996, ch. 16-17):
+
+1. the state-feedback Riccati equation has its stabilising solution X ⪰ 0
+   (``riccati.hinf_care`` on (A, B1, B2, C1, D12));
+2. the dual (filter) equation has its stabilising solution Y ⪰ 0 (the same
+   solver on (Aᵀ, C1ᵀ, C2ᵀ, B1ᵀ, D21ᵀ));
+3. ρ(XY) < γ².
+
+With F = -(D12ᵀD12)⁻¹(B2ᵀX + D12ᵀC1), L = -(YC2ᵀ + B1D21ᵀ)(D21D21ᵀ)⁻¹ and
+Z = (I - γ⁻² YX)⁻¹ the central controller is
+
+    Ak = A + γ⁻² B1B1ᵀX + B2F + Z L (C2 + γ⁻² D21B1ᵀX),  Bk = -Z L,  Ck = F,  Dk = 0.
+
+A level counts as feasible only when that controller's closed loop passes the
+independent level-set norm (``norms.hinf_norm_peak``) at γ. The optimal γ is
+bracketed from below by the state-feedback and the dual (full-control)
+optima, which output feedback cannot beat, and bisected geometrically.
+
+This implementation requires D11 = 0 (98 of the 103 COMPleib problems); a
+plant with D11 ≠ 0 is refused with an :class:`AssumptionError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lvhinf._validate import as_matrix, as_positive_float, readonly
+from lvhinf.core import assumptions
+from lvhinf.core.hinf import DEFAULT_BACKOFF, hinf_state_feedback
+from lvhinf.core.norms import NormResult, hinf_norm_peak
+from lvhinf.core.riccati import hinf_care
+from lvhinf.errors import AssumptionError, InfeasibleError, InputError, NumericalError
+
+__all__ = ["OutputFeedbackResult", "hinf_output_feedback", "closed_loop_output_feedback"]
+
+
+@dataclass(frozen=True)
+class OutputFeedbackResult:
+    """A certified H∞ output-feedback controller ``u = Ck xk + Dk y``."""
+
+    Ak: np.ndarray
+    Bk: np.ndarray
+    Ck: np.ndarray
+    Dk: np.ndarray
+    gamma: float  # certified: the closed-loop ‖T_zw‖∞ is ≤ gamma
+    gamma_lower: float  # largest γ proven (or tested) infeasible, or 0
+    gamma_opt: float  # smallest level found feasible (γ* ≤ gamma_opt)
+    X: np.ndarray
+    Y: np.ndarray
+    spectral_radius: float  # ρ(XY), < γ²
+    closed_loop_norm: NormResult
+    closed_loop_poles: np.ndarray
+    iterations: int
+    backoff: float
+
+
+@dataclass(frozen=True)
+class _Plant:
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+
+
+def closed_loop_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, Ak, Bk, Ck, Dk):
+    """State-space matrices of T_zw with ``u = Ck xk + Dk y`` (D22 = 0)."""
+    Acl = np.block([[A + B2 @ Dk @ C2, B2 @ Ck], [Bk @ C2, Ak]])
+    Bcl = np.vstack([B1 + B2 @ Dk @ D21, Bk @ D21])
+    Ccl = np.hstack([C1 + D12 @ Dk @ C2, D12 @ Ck])
+    Dcl = D11 + D12 @ Dk @ D21
+    return Acl, Bcl, Ccl, Dcl
+
+
+def _validated(A, B1, B2, C1, C2, D11, D12, D21) -> _Plant:
+    A = as_matrix(A, "A")
+    nx = A.shape[0]
+    if A.shape[1] != nx or nx == 0:
+        raise InputError(f"A must be a non-empty square matrix; got shape {A.shape}")
+    B1 = as_matrix(B1, "B1", rows=nx)
+    B2 = as_matrix(B2, "B2", rows=nx)
+    C1 = as_matrix(C1, "C1", cols=nx)
+    C2 = as_matrix(C2, "C2", cols=nx)
+    nw, nu, nz, ny = B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
+    for name, size in (("B1", nw), ("B2", nu), ("C1", nz), ("C2", ny)):
+        if size == 0:
+            raise InputError(f"{name} is empty: the output-feedback problem needs w, u, z and y")
+    D11 = np.zeros((nz, nw)) if D11 is None else as_matrix(D11, "D11", rows=nz, cols=nw)
+    D12 = as_matrix(D12, "D12", rows=nz, cols=nu)
+    D21 = as_matrix(D21, "D21", rows=ny, cols=nw)
+    return _Plant(A, B1, B2, C1, C2, readonly(D11), D12, D21)
+
+
+def _check_assumptions(p: _Plant) -> None:
+    if np.any(p.D11 != 0.0):
+        raise AssumptionError(
+            f"D11 ≠ 0 (σ̄(D11) = {np.linalg.norm(p.D11, 2):.3g}): this output-feedback synthesis requires D11 = 0. "
+            "Remove the direct feedthrough from w to z (e.g. move it into a filtered weight), or use state "
+            "feedback (hinf_state_feedback handles D11)."
+        )
+    assumptions.check_full_column_rank(p.D12, "D12", "the control is not penalised in every direction",
+                                       "add a control weight (a row of D12 for each input)")
+    assumptions.check_full_row_rank(p.D21, "D21", "some measurement is noise-free",
+                                    "add sensor noise (a column of D21 for each measurement)")
+    assumptions.check_stabilizable(p.A, p.B2, "B2")
+    assumptions.check_detectable(p.A, p.C2, "C2")
+    assumptions.check_no_imaginary_axis_zeros(p.A, p.B2, p.C1, p.D12)
+    try:
+        assumptions.check_no_imaginary_axis_zeros(p.A.T, p.C2.T, p.B1.T, p.D21.T, names=("C2ᵀ", "B1ᵀ", "D21ᵀ"))
+    except AssumptionError:
+        zeros = assumptions.imaginary_axis_zeros(p.A.T, p.C2.T, p.B1.T, p.D21.T)
+        listed = ", ".join(f"{z:.4g}" for z in zeros)
+        raise AssumptionError(
+            f"the plant from the disturbance to the measurement (A, B1, C2, D21) has invariant zero(s) on the "
+            f"imaginary axis at s = {listed}: '[A - jωI, B1; C2, D21] has full row rank for all ω' fails. "
+            "Usually a mode on the axis is not excited by any disturbance: add a disturbance (a column of B1) "
+            "that reaches it."
+        ) from None
+
+
+def _attempt(p: _Plant, gamma: float, slack: float):
+    """Central controller at γ and its certificate, or None if any condition fails."""
+    try:
+        sx = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
+        sy = hinf_care(p.A.T, p.C1.T, p.C2.T, p.B1.T, p.D21.T, p.D11.T, gamma)
+    except (InfeasibleError, NumericalError):
+        return None
+    X, Y = sx.X, sy.X
+    rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
+    if not rho < gamma**2 * (1.0 - 1e-12):
+        return None
+    n = p.A.shape[0]
+    F = -sx.K
+    L = -sy.K.T
+    Z = np.linalg.inv(np.eye(n) - Y @ X / gamma**2)
+    W = p.B1.T @ X / gamma**2  # worst-case disturbance gain
+    Ak = p.A + p.B1 @ W + p.B2 @ F + Z @ L @ (p.C2 + p.D21 @ W)
+    Bk = -Z @ L
+    Ck = F
+    Dk = np.zeros((p.B2.shape[1], p.C2.shape[0]))
+    cl = closed_loop_output_feedback(p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21, Ak, Bk, Ck, Dk)
+    norm = hinf_norm_peak(*cl)
+    if not norm.upper <= gamma * (1.0 + slack):
+        return None
+    return (Ak, Bk, Ck, Dk), X, Y, rho, norm, np.linalg.eigvals(cl[0])
+
+
+def _search(p: _Plant, rtol: float):
+    """(gamma_lower, gamma_opt, best attempt, solves)."""
+    slack = 0.5 * rtol
+    sf = hinf_state_feedback(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, rtol=rtol)
+    dual = hinf_state_feedback(p.A.T, p.C1.T, p.C2.T, p.B1.T, p.D21.T, p.D11.T, rtol=rtol)
+    lo = max(sf.gamma_lower, dual.gamma_lower)
+    hi = max(sf.gamma_opt, dual.gamma_opt, lo) * 1.01
+    solves = 0
+    best = None
+    for _ in range(40):
+        best = _attempt(p, hi, slack)
+        solves += 1
+        if best is not None:
+            break
+        lo = max(lo, hi)
+        hi *= 2.0
+    if best is None:
+        raise NumericalError(f"hinf_output_feedback: no γ up to {hi:.3g} gave a certified controller")
+    if lo <= 0.0:
+        lo = hi * 1e-12
+    count = max(0, math.ceil(math.log2(max(math.log(hi / lo), 1e-300) / math.log1p(0.5 * rtol))))
+    for _ in range(count):
+        gamma = math.sqrt(lo * hi)
+        trial = _attempt(p, gamma, slack)
+        solves += 1
+        if trial is None:
+            lo = gamma
+        else:
+            hi, best = gamma, trial
+    return lo, max(hi, best[4].upper), best, solves
+
+
+def _result(attempt, gamma, *, gamma_lower, gamma_opt, iterations, backoff) -> OutputFeedbackResult:
+    (Ak, Bk, Ck, Dk), X, Y, rho, norm, poles = attempt
+    return OutputFeedbackResult(
+        Ak=readonly(Ak), Bk=readonly(Bk), Ck=readonly(Ck), Dk=readonly(Dk), gamma=float(gamma),
+        gamma_lower=float(gamma_lower), gamma_opt=float(gamma_opt), X=readonly(X), Y=readonly(Y),
+        spectral_radius=rho, closed_loop_norm=norm, closed_loop_poles=readonly(poles), iterations=iterations,
+        backoff=float(backoff),
+    )
+
+
+def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | None = None, rtol: float = 1e-4,
+                         backoff: float = DEFAULT_BACKOFF) -> OutputFeedbackResult:
+    """H∞ output feedback ``ẋk = Ak xk + Bk y, u = Ck xk + Dk y`` with ‖T_zw‖∞ ≤ γ, certified.
+
+    Parameters
+    ----------
+    A, B1, B2, C1, C2, D11, D12, D21 : array_like
+        The generalised plant (module docstring); D22 = 0. D11 must be zero
+        (or None).
+    gamma : float, optional
+        Performance level; omitted: the optimal γ* is searched to ``rtol``
+        and the controller is designed at ``gamma_opt (1 + backoff)``.
+    rtol : float
+        Relative width of the bracket ``[gamma_lower, gamma_opt]``.
+
+    Raises
+    ------
+    InputError
+        Shapes, NaN/inf, γ not positive.
+    AssumptionError
+        D11 ≠ 0, D12 or D21 rank-deficient, (A, B2) not stabilisable, (C2, A)
+        not detectable, an imaginary-axis zero of either off-diagonal plant.
+    InfeasibleError
+        The given γ has no certified controller; carries the optimum's bracket.
+    NumericalError
+        No level up to a large multiple of the lower bound gave a certified
+        controller.
+    """
+    p = _validated(A, B1, B2, C1, C2, D11, D12, D21)
+    rtol = as_positive_float(rtol, "rtol")
+    if not 0.0 <= float(backoff) < 1.0:
+        raise InputError(f"backoff must lie in [0, 1); got {backoff!r}")
+    _check_assumptions(p)
+    if gamma is not None:
+        gamma = as_positive_float(gamma, "gamma")
+        attempt = _attempt(p, gamma, 0.0)
+        if attempt is None:
+            lo, hi, _, _ = _search(p, 1e-3)
+            raise InfeasibleError(
+                f"gamma = {gamma:.6g} has no certified output-feedback controller; the optimum lies in "
+                f"[{lo:.6g}, {hi:.6g}]",
+                gamma=gamma, gamma_feasible=hi, gamma_lower=max(lo, gamma) if gamma < hi else lo,
+                reason="a Riccati solution does not exist, ρ(XY) ≥ γ², or the controller failed certification",
+            )
+        return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
+    lo, opt, best, solves = _search(p, rtol)
+    target = opt * (1.0 + float(backoff))
+    attempt = _attempt(p, target, 0.0) if backoff > 0 else None
+    if attempt is None:
+        attempt, target = best, best[4].upper
+    return _result(attempt, target, gamma_lower=lo, gamma_opt=opt, iterations=solves + 1, backoff=backoff)
