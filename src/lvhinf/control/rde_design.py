@@ -1,0 +1,81 @@
+"""The finite-horizon (RDE-based) time-varying H∞ pitch autopilot.
+
+The paper's "LTV" law freezes X∞ at t = 100 s (Eq. 13). The genuinely
+time-varying H∞ state feedback of the Eq. 11 plant integrates the Riccati
+differential equation backwards over the flight with A(t), B(t) from the
+vehicle table (:mod:`lvhinf.core.rde`) and flies ``u = -B(t)ᵀ X(t) x̂``
+(unit control weight). A(t) and B(t) are sampled once on a fine grid and
+interpolated linearly inside the integrator, which calls them thousands of
+times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lvhinf.control.controllers import ScheduledGain
+from lvhinf.control.design import DEFAULT_WEIGHTS
+from lvhinf.control.weights import PitchWeights
+from lvhinf.core.rde import RdeSolution, hinf_rde, rde_optimal_gamma
+from lvhinf.errors import InputError
+from lvhinf.vehicle.plant import TimeVaryingPlant
+
+__all__ = ["RdeDesign", "rde_design"]
+
+
+@dataclass(frozen=True)
+class RdeDesign:
+    gamma: float  # the RDE is bounded at this level (the controller's design level)
+    gamma_lower: float | None  # the RDE escapes here (None when gamma was given)
+    solution: RdeSolution
+    controller: ScheduledGain  # K(t) = B(t)ᵀ X(t) on the solution's grid
+    weights: PitchWeights
+
+
+def _sampled(f, times):
+    values = np.asarray(f(times))
+    t0, dt, n = float(times[0]), float(times[1] - times[0]), times.size
+
+    def at(t):
+        x = (t - t0) / dt
+        i = int(min(max(np.floor(x), 0), n - 2))
+        w = min(max(x - i, 0.0), 1.0)
+        return (1.0 - w) * values[i] + w * values[i + 1]
+
+    return at
+
+
+def rde_design(table, *, gamma: float | None = None, weights: PitchWeights = DEFAULT_WEIGHTS,
+               t_span: tuple[float, float] | None = None, dt_s: float = 0.5, sample_s: float = 0.01,
+               rtol: float = 1e-3) -> RdeDesign:
+    """RDE design over ``t_span`` (default: the table's span); ``gamma=None``
+    bisects the smallest γ with a bounded solution and designs 1 % above it."""
+    t0, tf = t_span if t_span is not None else table.span
+    lo, hi = table.span
+    if not (lo <= t0 < tf <= hi):
+        raise InputError(f"t_span [{t0:g}, {tf:g}] s must lie inside the table's span [{lo:g}, {hi:g}] s")
+    plant = TimeVaryingPlant(table)
+    grid = np.arange(t0, tf + 0.5 * sample_s, sample_s)
+    grid[-1] = min(grid[-1], tf)
+    A, B = _sampled(plant.A, grid), _sampled(plant.B, grid)
+    Bw = plant.Bw
+    B1 = lambda t: Bw  # noqa: E731
+    C1, D12 = weights.matrices()
+    Q, R = C1.T @ C1, D12.T @ D12
+    t_eval = np.arange(t0, tf + 0.5 * dt_s, dt_s)
+    t_eval[-1] = min(t_eval[-1], tf)
+    if gamma is None:
+        lower, upper, _ = rde_optimal_gamma(A, B1, B, Q, R, t0, tf, rtol=rtol, t_eval=t_eval)
+        gamma = upper * 1.01
+    else:
+        lower = None
+    sol = hinf_rde(A, B1, B, Q, R, gamma, t0, tf, t_eval=t_eval)
+    if not sol.exists:
+        raise InputError(f"the RDE escapes at t = {sol.escape_time:.4g} s for gamma = {gamma:.6g}: that level is "
+                         "infeasible on this horizon (rde_design(gamma=None) finds the smallest feasible one)")
+    Bt = plant.B(sol.times)[:, :, 0]  # (n, 3)
+    K = np.einsum("ti,tij->tj", Bt, sol.X) / R[0, 0]
+    return RdeDesign(gamma=float(gamma), gamma_lower=lower, solution=sol,
+                     controller=ScheduledGain(sol.times, K, name="rde"), weights=weights)
