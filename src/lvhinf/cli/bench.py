@@ -6,9 +6,10 @@ import argparse
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("bench", help="performance benchmark of the simulator",
+    p = sub.add_parser("bench", help="performance benchmark of the simulator and the designs",
                        description="Throughput of batched closed-loop flights beside python-control's "
-                       "input_output_response and a plain solve_ivp loop, in one process.")
+                       "input_output_response and a plain solve_ivp loop; the time to design a schedule of "
+                       "optimal-γ designs and to solve the RDE over the flight, each beside a baseline; one process.")
     p.add_argument("--quick", action="store_true", help="smaller batches and baseline horizons (under a minute)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -16,7 +17,11 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.sim.bench import run_benchmark
 
+    from lvhinf.control.bench import run_design_benchmark
+
     r = run_benchmark(quick=args.quick, progress=not args.json)
+    d = run_design_benchmark(quick=args.quick)
+    r["design"] = d
     lines = [f"{'method':40s} {'flights':>7s} {'horizon s':>9s} {'wall s':>8s} {'flight-s/s':>11s} {'flights/s':>10s} {'peak MB':>8s}"]
     for c in r["cases"]:
         mem = f"{c['peak_memory_mb']:8.1f}" if c["peak_memory_mb"] is not None else f"{'':>8s}"
@@ -31,5 +36,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"-> {r['achieved_gflops']:.3g} GFLOP/s achieved vs {r['dgemm_gflops']:.3g} GFLOP/s DGEMM on this "
         f"machine ({100 * r['fraction_of_dgemm']:.2g} %)",
         "flights/s is at the 150 s flight length; baselines fly a shorter horizon from t = 60 s.",
+        "",
+        f"schedule of {d['schedule_designs']} optimal-γ designs (0-150 s): {d['schedule_wall_s']:.2f} s "
+        f"({1e3 * d['schedule_per_design_s']:.1f} ms each, {d['ratio_optimal_vs_fixed_gamma']:.3g}x the same number of "
+        f"fixed-γ designs); γ*(t) in [{d['gamma_opt_range'][0]:.4g}, {d['gamma_opt_range'][1]:.4g}]",
+        f"RDE over {d['rde_horizon_s']:g} s: {d['rde_solve_s']:.3f} s per solve ({d['ratio_direct_vs_sampled']:.3g}x "
+        f"faster than interpolating the table at every call, same X to {d['rde_sampled_vs_direct_rel_diff']:.1e}); "
+        f"its γ* search {d['rde_optimal_gamma_s']:.2f} s (γ* = {d['rde_gamma_opt']:.4g})",
     ]
     return r, "\n".join(lines)
