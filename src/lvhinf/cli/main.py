@@ -9,7 +9,7 @@ import sys
 from collections.abc import Sequence
 
 from lvhinf import __version__
-from lvhinf.cli import bench, design, margins, reproduce, simulate, vehicle
+from lvhinf.cli import bench, compare, design, margins, reproduce, simulate, vehicle
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError
 
 # Exit codes: 2 is argparse's own for a bad command line; input errors share it.
@@ -22,6 +22,7 @@ _COMMANDS = {
     "design": design,
     "simulate": simulate,
     "margins": margins,
+    "compare": compare,
     "vehicle": vehicle,
     "bench": bench,
 }

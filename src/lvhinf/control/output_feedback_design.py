@@ -1,0 +1,53 @@
+"""An H∞ output-feedback pitch autopilot: the controller sees the gyro-measured
+pitch-rate error and a noisy vz, not the full state.
+
+Generalised plant on the Eq. 11 model at one flight time: w = [w1, w2, n_e,
+n_vz] (the paper's disturbances and two sensor noises), z = [C x̂; u] (the
+design weights), y = [e + σ_e n_e, vz + σ_vz n_vz]. The default noise levels
+(σ_e = 1e-3 rad/s, σ_vz = 0.1 m/s) are a documented choice, not the paper's
+(it has none). The controller is returned both as the synthesis result and as
+a :class:`~lvhinf.control.loop.LinearController` on the body-form measurement
+[∫e_m, e_m, vz] (the ∫e_m column unused), to fly and to analyse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lvhinf._validate import as_positive_float
+from lvhinf.control.design import DEFAULT_WEIGHTS
+from lvhinf.control.loop import LinearController
+from lvhinf.control.weights import PitchWeights
+from lvhinf.core.output_feedback import OutputFeedbackResult, hinf_output_feedback
+from lvhinf.vehicle.body import tracking_error_plant
+
+__all__ = ["PitchOutputFeedback", "pitch_output_feedback"]
+
+
+@dataclass(frozen=True)
+class PitchOutputFeedback:
+    time_s: float
+    result: OutputFeedbackResult
+    controller: LinearController
+    noise_e: float
+    noise_vz: float
+
+
+def pitch_output_feedback(coefficients, *, time_s: float, gamma: float | None = None,
+                          weights: PitchWeights = DEFAULT_WEIGHTS, noise_e: float = 1e-3,
+                          noise_vz: float = 0.1) -> PitchOutputFeedback:
+    noise_e = as_positive_float(noise_e, "noise_e")
+    noise_vz = as_positive_float(noise_vz, "noise_vz")
+    p = tracking_error_plant(coefficients)
+    C1, D12 = weights.matrices()
+    B1 = np.hstack([p.Bw, np.zeros((3, 2))])
+    C2 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    D21 = np.array([[0.0, 0.0, noise_e, 0.0], [0.0, 0.0, 0.0, noise_vz]])
+    D11 = np.zeros((C1.shape[0], 4))
+    r = hinf_output_feedback(p.A, B1, p.B, C1, C2, D11, D12, D21, gamma=gamma)
+    # Measurement [∫e_m, e_m, vz]: the controller uses the last two.
+    Bk = np.hstack([np.zeros((r.Bk.shape[0], 1)), r.Bk])
+    Dk = np.hstack([np.zeros((1, 1)), r.Dk])
+    return PitchOutputFeedback(float(time_s), r, LinearController(r.Ak, Bk, r.Ck, Dk), noise_e, noise_vz)

@@ -1,0 +1,26 @@
+"""``lvhinf compare``: five controllers, two scenarios, one table (slow: ~40 s)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from lvhinf.cli.main import main
+
+
+@pytest.mark.slow
+def test_compare_json(capsys, tmp_path):
+    assert main(["compare", "--quick", "--json", "--out", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    rows = {(r["controller"], r["scenario"]): r for r in data["rows"]}
+    assert len(rows) == 10
+    # The paper's LTV law and the two time-varying H∞ designs fly the whole flight ...
+    for key in ("paper_ltv", "scheduled", "rde"):
+        for scenario in ("paper", "wind"):
+            assert rows[(key, scenario)]["diverged_at_s"] is None, (key, scenario)
+    # ... the two fixed LTI designs do not: one gain cannot hold the whole flight.
+    for key in ("paper_lti", "output_feedback"):
+        assert rows[(key, "paper")]["diverged_at_s"] is not None
+    assert rows[("scheduled", "paper")]["max_frozen_hinf_norm"] < 2.5
+    assert (tmp_path / "compare_tracking.png").is_file() and (tmp_path / "compare.csv").is_file()
