@@ -24,3 +24,13 @@ def test_compare_json(capsys, tmp_path):
         assert rows[(key, "paper")]["diverged_at_s"] is not None
     assert rows[("scheduled", "paper")]["max_frozen_hinf_norm"] < 2.5
     assert (tmp_path / "compare_tracking.png").is_file() and (tmp_path / "compare.csv").is_file()
+
+
+@pytest.mark.slow
+def test_reproduce_with_the_comparison_section(tmp_path, capsys):
+    from lvhinf.report.reproduction_report import COMPARE_SECTION
+
+    assert main(["reproduce", "--compare", "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert f"## {COMPARE_SECTION}" in text
+    assert (tmp_path / "figures" / "gamma_along_flight.png").is_file()

@@ -18,6 +18,8 @@ def add_parser(sub) -> None:
         "figures (PNG), tables (CSV) and a Markdown report with every paper number beside ours.",
     )
     p.add_argument("--out", default="reproduction", help="output folder (default: reproduction/)")
+    p.add_argument("--compare", action="store_true",
+                   help="add the five-controller comparison of `lvhinf compare` as a section (about 40 s more)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -31,8 +33,15 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         print("lvhinf reproduce: compiling the simulation kernel (first run only, about 30 s)...", file=sys.stderr)
     start = time.perf_counter()
     rep = reproduce()
-    files = write_reproduction(rep, out)
+    comparison = None
+    if args.compare:
+        from lvhinf.report.compare import compare_controllers, comparison_rows
+
+        comparison = compare_controllers()
+    files = write_reproduction(rep, out, comparison)
     payload = to_json(rep, files)
+    if comparison is not None:
+        payload["comparison"] = comparison_rows(comparison)
     payload["elapsed_s"] = time.perf_counter() - start
     d_lti, d_ltv = rep.designs["lti"], rep.designs["ltv"]
     unstable = rep.frozen_times[rep.frozen_max_real[("lti", "design model")] > 0]

@@ -13,6 +13,7 @@ flight (servo + gyro) and the frozen-time ‖T_zw‖∞ along the flight.
 
 from __future__ import annotations
 
+import csv
 import time
 from dataclasses import dataclass, field
 
@@ -28,6 +29,7 @@ from lvhinf.control.schedule import scheduled_design
 from lvhinf.core.hinf import closed_loop_state_feedback
 from lvhinf.core.norms import hinf_norm_peak
 from lvhinf.core.output_feedback import closed_loop_output_feedback
+from lvhinf.report._common import save
 from lvhinf.sim import SimulationConfig, simulate
 from lvhinf.sim.dynamic import simulate_dynamic
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
@@ -35,7 +37,8 @@ from lvhinf.vehicle.body import tracking_error_plant
 from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
 from lvhinf.vehicle.reference import nominal_normal_wind, reference_vehicle
 
-__all__ = ["Comparison", "compare_controllers", "LABELS", "SCENARIOS"]
+__all__ = ["Comparison", "compare_controllers", "comparison_rows", "tracking_figure", "gamma_figure", "write_gamma_csv",
+           "LABELS", "SCENARIOS", "METRICS"]
 
 LABELS = {
     "paper_lti": "paper LTI (Eq. 15)",
@@ -45,6 +48,15 @@ LABELS = {
     "output_feedback": "H∞ output feedback (60 s)",
 }
 SCENARIOS = {"paper": "paper-style w1/w2", "wind": "jet-stream wind + 1-cos gust"}
+METRICS = (
+    ("rms_rate_error_deg_s", "RMS e [deg/s]"),
+    ("peak_rate_error_deg_s", "peak e [deg/s]"),
+    ("peak_pitch_error_deg", "peak pitch error [deg]"),
+    ("peak_delta_deg", "peak δ [deg]"),
+    ("peak_delta_rate_deg_s", "peak δ̇ [deg/s]"),
+    ("time_at_rate_limit_s", "on rate limit [s]"),
+    ("diverged_at_s", "diverged at [s]"),
+)
 
 
 @dataclass(frozen=True)
@@ -54,6 +66,7 @@ class Comparison:
     frozen_times: np.ndarray
     frozen_norm: dict  # controller -> ‖T_zw(t)‖∞ (inf where the frozen loop is unstable)
     design_gamma: dict  # controller -> the γ it was designed at (None for the paper's)
+    gamma_curve: object = None  # GammaCurve of the schedule's designs: γ*(t)
     notes: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
 
@@ -134,4 +147,83 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
                            "sensor noise 1e-3 rad/s on e and 0.1 m/s on vz",
     }
     return Comparison(flights=flights, margins=margins, frozen_times=frozen_times, frozen_norm=frozen,
-                      design_gamma=design_gamma, notes=notes, timings_s=timings)
+                      design_gamma=design_gamma, gamma_curve=schedule.curve, notes=notes, timings_s=timings)
+
+
+def comparison_rows(c) -> list[dict]:
+    """One row per (controller, scenario): flight figures, worst margins, γ."""
+    rows = []
+    for key in LABELS:
+        fm = c.margins[key]
+        pm = fm.series("rigid_pm_deg")[fm.stable]
+        worst_pm = float(np.nanmin(pm)) if np.isfinite(pm).any() else None
+        max_norm = float(np.max(c.frozen_norm[key]))
+        for scenario in SCENARIOS:
+            f = c.flights[(key, scenario)]
+            rows.append({"controller": key, "scenario": scenario, **{m: f[m] for m, _ in METRICS},
+                         "worst_rigid_pm_deg": worst_pm,
+                         "frozen_unstable_s": [list(iv) for iv in fm.violations.get("stable", [])],
+                         "max_frozen_hinf_norm": max_norm, "design_gamma": c.design_gamma[key]})
+    return rows
+
+
+def tracking_figure(c, path):
+    import matplotlib.pyplot as plt
+
+
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), sharex=True, constrained_layout=True)
+    for col, scenario in enumerate(SCENARIOS):
+        for k, key in enumerate(LABELS):
+            f = c.flights[(key, scenario)]
+            t, e, ie = np.asarray(f["t"]), np.degrees(f["e"]), np.degrees(f["int_e"])
+            lost = np.flatnonzero(np.abs(ie) > 10.0)  # loss of control: pitch error beyond 10 deg
+            keep = t < t[lost[0]] if lost.size else np.ones_like(t, bool)
+            label = LABELS[key] + ("" if not lost.size else f" (pitch error > 10° at {t[lost[0]]:.0f} s)")
+            axes[0, col].plot(t[keep], e[keep], color=f"C{k}", lw=1.0, label=label)
+            axes[1, col].plot(t[keep], ie[keep], color=f"C{k}", lw=1.0, label=label)
+        axes[0, col].set_title(SCENARIOS[scenario], fontsize=10)
+        axes[0, col].set_ylim(-2.0, 2.0)
+        axes[1, col].set_ylim(-12.0, 12.0)
+        axes[1, col].set_xlabel("flight time [s]")
+    axes[0, 0].set_ylabel(r"pitch-rate error $e$ [deg/s]")
+    axes[1, 0].set_ylabel(r"pitch error $\theta_c - \theta$ [deg]")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+    axes[0, 1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.suptitle("Five pitch autopilots on the reference vehicle (a flight is drawn until its pitch error passes "
+                 "10°)", fontsize=10)
+    return save(fig, path)
+
+
+def gamma_figure(c, path):
+    """γ*(t) of the frozen-time plants, and the frozen-time ‖T_zw‖∞ of each controller."""
+    import matplotlib.pyplot as plt
+
+
+    g = c.gamma_curve
+    fig, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
+    ax.fill_between(g.times, g.gamma_lower, g.gamma_opt, color="0.6", alpha=0.6)
+    ax.plot(g.times, g.gamma_opt, color="black", lw=1.6, label=r"optimal $\gamma^*(t)$ (state feedback)")
+    for k, key in enumerate(LABELS):
+        norm = np.where(np.isfinite(c.frozen_norm[key]), c.frozen_norm[key], np.nan)
+        ax.plot(c.frozen_times, norm, "o-", color=f"C{k}", ms=3, lw=0.9, label=f"{LABELS[key]}: frozen ‖T_zw‖∞")
+    ax.set_yscale("log")
+    ax.set_xlabel("flight time [s]")
+    ax.set_ylabel(r"$\gamma$, ‖T_zw‖∞ [-]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.set_title("Optimal γ along the flight and each controller's frozen-time ‖T_zw‖∞ (design model, no servo or "
+                 "gyro; gaps: unstable)",
+                 fontsize=10)
+    return save(fig, path)
+
+
+def write_gamma_csv(c, path):
+    g = c.gamma_curve
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time [s]", "gamma_lower [-]", "gamma_opt [-]", "gamma_design [-]", "K_int_e", "K_e", "K_vz"])
+        for i, t in enumerate(g.times):
+            writer.writerow([f"{t:g}", repr(float(g.gamma_lower[i])), repr(float(g.gamma_opt[i])),
+                             repr(float(g.gamma[i]))] + [repr(float(v)) for v in g.K[i]])
+    return path

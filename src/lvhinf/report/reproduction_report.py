@@ -17,7 +17,7 @@ from lvhinf.report.reproduction import LOSS_OF_CONTROL_DEG, WINDOW_S, Reproducti
 from lvhinf.report.vehicle_figures import coefficient_figure, disturbance_figure, pitch_program_figure
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
-__all__ = ["ReportFiles", "write_reproduction", "to_json", "REPORT_SECTIONS"]
+__all__ = ["ReportFiles", "write_reproduction", "to_json", "REPORT_SECTIONS", "COMPARE_SECTION"]
 
 REPORT_SECTIONS = (
     "Summary",
@@ -30,6 +30,8 @@ REPORT_SECTIONS = (
     "7. Deviations and notes",
     "Files",
 )
+#: Added by ``lvhinf reproduce --compare``.
+COMPARE_SECTION = "8. Beyond the paper: five autopilots on the same flights"
 _NAMES = ("int_e", "e", "vz")
 _LABEL = {"lti": "LTI (Eq. 15)", "ltv": "LTV (Eqs. 12-13)"}
 
@@ -99,7 +101,7 @@ def _simulation_rows(rep: Reproduction):
     return keys, rows
 
 
-def write_reproduction(rep: Reproduction, out: Path) -> ReportFiles:
+def write_reproduction(rep: Reproduction, out: Path, comparison=None) -> ReportFiles:
     out = Path(out)
     fig_dir = out / "figures"
     table = rep.table
@@ -128,9 +130,20 @@ def write_reproduction(rep: Reproduction, out: Path) -> ReportFiles:
            for key, fm in rep.margins.items()},
     }
     tables = _write_tables(rep, out)
+    extra = ""
+    if comparison is not None:
+        from lvhinf.report.compare import gamma_figure, tracking_figure, write_gamma_csv
+
+        figures["compare_tracking"] = tracking_figure(comparison, fig_dir / "compare_tracking.png")
+        figures["compare_gamma"] = gamma_figure(comparison, fig_dir / "gamma_along_flight.png")
+        tables.append(write_gamma_csv(comparison, out / "gamma_along_flight.csv"))
+        extra = _compare_markdown(comparison, figures["compare_tracking"].relative_to(out),
+                                  figures["compare_gamma"].relative_to(out))
     report = out / "report.md"
-    report.write_text(_markdown(rep, {k: p.relative_to(out) for k, p in figures.items()},
-                                [p.relative_to(out) for p in tables]), encoding="utf-8")
+    text = _markdown(rep, {k: p.relative_to(out) for k, p in figures.items()}, [p.relative_to(out) for p in tables])
+    if extra:
+        text = text.replace("## Files\n", extra + "## Files\n")
+    report.write_text(text, encoding="utf-8")
     return ReportFiles(figures=list(figures.values()), tables=tables, report=report)
 
 
@@ -401,6 +414,36 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     add("## Files\n")
     add("Tables (CSV): " + ", ".join(f"[{p}]({p})" for p in tables) + ".")
     add("Figures (PNG): " + ", ".join(f"[{p}]({p})" for p in fig.values()) + ".\n")
+    return "\n".join(L) + "\n"
+
+
+def _compare_markdown(c, tracking_fig, gamma_fig) -> str:
+    from lvhinf.report.compare import LABELS, METRICS, SCENARIOS, comparison_rows
+
+    L = [f"## {COMPARE_SECTION}\n",
+         "The designs a robust-control engineer would compare the paper's with (`lvhinf compare`): a gain-scheduled "
+         "H∞ state feedback (optimal designs every 2 s, interpolated linearly, checked in between), the "
+         "finite-horizon time-varying H∞ state feedback from the Riccati differential equation, and an LTI H∞ "
+         "output-feedback autopilot designed at 60 s that sees only the gyro rate error and a noisy vz. Same "
+         "vehicle, servo, gyro and program as section 4; worst PM over the times where the frozen loop (servo + "
+         "gyro) is stable; max ‖T_zw‖∞ over the flight on the design model (∞: unstable at some time).\n"]
+    L.append("| controller | scenario | " + " | ".join(label for _, label in METRICS) + " | worst PM [deg] | max ‖T_zw‖∞ |")
+    L.append("|" + "---|" * (len(METRICS) + 4))
+    for r in comparison_rows(c):
+        diverged = r["diverged_at_s"] is not None
+        cells = ["diverged" if diverged and m != "diverged_at_s" else _g(r[m], 4) for m, _ in METRICS]
+        L.append(f"| {LABELS[r['controller']]} | {SCENARIOS[r['scenario']]} | " + " | ".join(cells)
+                 + f" | {_g(r['worst_rigid_pm_deg'], 3)} | {_g(r['max_frozen_hinf_norm'], 3)} |")
+    L.append("")
+    L += [f"- {LABELS[k]}: {v}." for k, v in c.notes.items()]
+    sched = [r for r in comparison_rows(c) if r["controller"] == "scheduled"]
+    rate = max(r["peak_delta_rate_deg_s"] for r in sched)
+    L.append("- Both fixed LTI designs (the paper's gain and the output-feedback one) lose the vehicle: one gain "
+             "cannot hold this flight. The time-varying laws fly it; the optimal-γ schedule does so with a rigid "
+             f"PM down to {_g(sched[0]['worst_rigid_pm_deg'], 3)}° and deflection rates up to {rate:.3g} deg/s "
+             "(limit 25), so the optimal γ for these weights is not the best autopilot here.\n")
+    L.append(f"![tracking]({tracking_fig})\n")
+    L.append(f"![gamma]({gamma_fig})\n")
     return "\n".join(L) + "\n"
 
 
