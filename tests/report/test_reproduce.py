@@ -39,7 +39,11 @@ def run(tmp_path_factory, rep):
         mp.setattr("lvhinf.report.reproduction.reproduce", lambda **_: rep)
         code = main(["reproduce", "--out", str(out), "--json"])
     assert code == 0
-    return out, json.loads(buffer.getvalue())
+    # Strict JSON: no NaN or Infinity tokens (JavaScript and jq-strict readers refuse them).
+    def refuse(token):
+        raise AssertionError(f"non-standard JSON token {token}")
+
+    return out, json.loads(buffer.getvalue(), parse_constant=refuse)
 
 
 def test_json_has_every_key(run):
@@ -116,6 +120,7 @@ def test_report_has_every_section_and_its_links_resolve(run):
     # Every paper number of Eq. 15 and Table 1 appears beside ours.
     for printed in ("1.4141", "1.5804", "0.0024", "63.3031", "1827.8", "-6.2007"):
         assert printed in text
+    assert "{" not in text.replace("{-", "")  # no unformatted placeholders (a missing f-prefix)
 
 
 def test_tables_are_csv_with_headers(run):

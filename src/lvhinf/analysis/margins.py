@@ -22,7 +22,7 @@ from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.actuators import RateGyro, Servo
 
 __all__ = ["MarginRequirements", "FlightMargins", "margins_at", "margins_along_flight", "check_margins",
-           "gain_vector", "intervals"]
+           "gain_vector", "intervals", "format_intervals"]
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ class MarginRequirements:
         """Plain words for a violation key."""
         return {
             "stable": "closed loop unstable",
-            "aero_gm": f"gain-reduction margin < {self.aero_gm_db:g} dB",
+            "aero_gm": f"|gain-reduction margin| < {self.aero_gm_db:g} dB",
             "rigid_gm": f"gain-increase margin < {self.rigid_gm_db:g} dB",
             "rigid_pm": f"rigid PM < {self.rigid_pm_deg:g} deg",
         }[violation]
@@ -171,6 +171,11 @@ class FlightMargins:
     @property
     def stable(self) -> np.ndarray:
         return np.array([m.stable for m in self.margins])
+
+
+def format_intervals(iv) -> str:
+    """'0 s, 104-150 s' (a single grid time printed once)."""
+    return ", ".join(f"{a:g} s" if a == b else f"{a:g}-{b:g} s" for a, b in iv) if iv else "none"
 
 
 def intervals(times, mask) -> list[tuple[float, float]]:

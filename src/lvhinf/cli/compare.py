@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
         description="Design the gain-scheduled H∞, the RDE-based time-varying H∞ and an H∞ output-feedback "
         "autopilot, fly them with the paper's LTI and LTV laws on the same flights (paper-style disturbances; "
         "wind + gust), and tabulate tracking, actuator use, margins along the flight and the frozen-time "
-        "‖T_zw‖∞. About 40 s.",
+        "‖T_zw‖∞. One to two minutes (--quick: about one).",
     )
     p.add_argument("--out", default="comparison", help="output folder (default: comparison/)")
     p.add_argument("--quick", action="store_true", help="coarser margin and norm grids")
@@ -48,13 +48,26 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f" {'worst PM':>9s} {'max ‖T‖∞':>9s}"
     lines = [head]
     for r in rows:
-        cells = " ".join(f"{'-' if r[m] is None else format(r[m], '.4g'):>14s}" for m, _ in METRICS)
+        lost = r["diverged_at_s"] is not None
+
+        def cell(m, v, lost=lost):
+            if lost and m not in ("loss_of_control_s", "diverged_at_s"):
+                return "diverged"
+            return "-" if v is None else format(v, ".4g")
+
+        cells = " ".join(f"{cell(m, r[m]):>14s}" for m, _ in METRICS)
         pm = "-" if r["worst_rigid_pm_deg"] is None else f"{r['worst_rigid_pm_deg']:.3g}"
         lines.append(f"{LABELS[r['controller']]:28s} {r['scenario']:7s} {cells} {pm:>9s} {r['max_frozen_hinf_norm']:9.3g}")
     lines += ["", "worst PM: smallest rigid-body phase margin where the frozen loop (servo + gyro) is stable; "
               "max ‖T‖∞: the largest frozen-time closed-loop norm with the design weights (inf: unstable somewhere).",
               "A diverged flight's figures are those of a lost vehicle (see 'diverged at')."]
     lines += [f"{LABELS[k]}: {v}" for k, v in c.notes.items()]
+    from lvhinf.analysis.margins import format_intervals
+
+    violated = [f"{LABELS[r['controller']]}: " + ", ".join(f"{name} {format_intervals(iv)}"
+                                                           for name, iv in r["margin_violations"].items())
+                for r in rows if r["scenario"] == "paper" and r["margin_violations"]]
+    lines.append("margin requirements violated (frozen loop, servo + gyro): " + ("; ".join(violated) or "none"))
     g = c.gamma_curve
     k = int(np.argmax(g.gamma_opt))
     lines.append(f"optimal γ*(t): {g.gamma_opt.min():.4g} to {g.gamma_opt.max():.4g} (largest at t = {g.times[k]:g} s)")

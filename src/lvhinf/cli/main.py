@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -40,6 +41,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _json_safe(value):
+    """Strict JSON: NaN and ±inf become null (a margin that does not exist, an unstable loop's norm)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -57,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"lvhinf {args.command}: error: {exc}", file=sys.stderr)
         return code
     try:
-        print(json.dumps(payload) if args.json else text)
+        print(json.dumps(_json_safe(payload), allow_nan=False) if args.json else text)
         sys.stdout.flush()
     except BrokenPipeError:
         # The reader (e.g. `| head`) closed the pipe: not an error of ours.

@@ -144,7 +144,7 @@ def _fmt(x, unit="", digits=4):
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
-    from lvhinf.analysis.margins import MarginRequirements, margins_along_flight, margins_at
+    from lvhinf.analysis.margins import MarginRequirements, format_intervals, margins_along_flight, margins_at
     from lvhinf.control.controllers import Controller
     from lvhinf.report.margin_figures import flight_margins_figure, loop_figure
     from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
@@ -233,6 +233,6 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         else:
             lines.append(f"  {name:15s} none on the grid")
     lines.append("  violations: " + ("none" if not fm.violations else "; ".join(
-        f"{fm.requirements.describe(k)} {', '.join(f'{a:g}-{b:g} s' for a, b in v)}" for k, v in fm.violations.items())))
+        f"{fm.requirements.describe(k)} {format_intervals(v)}" for k, v in fm.violations.items())))
     lines += [f"figure: {fig}", f"table: {csv_path}"]
     return payload, "\n".join(lines)

@@ -19,11 +19,12 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--out", default="reproduction", help="output folder (default: reproduction/)")
     p.add_argument("--compare", action="store_true",
-                   help="add the five-controller comparison of `lvhinf compare` as a section (about 40 s more)")
+                   help="add the five-controller comparison of `lvhinf compare` as a section (a minute or two more)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.analysis.margins import format_intervals
     from lvhinf.report.reproduction import reproduce
     from lvhinf.report.reproduction_report import to_json, write_reproduction
     from lvhinf.sim import _kernel
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"{s_ltv['peak_rate_error_deg_s']:.3f} deg/s, peak pitch error {s_ltv['peak_pitch_error_deg']:.2f} deg, "
         f"peak delta {s_ltv['peak_delta_deg']:.2f} deg",
         "  margins along the flight (servo + gyro): " + "; ".join(
-            f"{k.upper()} " + (", ".join(f"{fm.requirements.describe(name)} {', '.join(f'{a:g}-{b:g} s' for a, b in iv)}"
+            f"{k.upper()} " + (", ".join(f"{fm.requirements.describe(name)} {format_intervals(iv)}"
                                          for name, iv in fm.violations.items()) or "all requirements met")
             for k, fm in rep.margins.items()),
         "  LTI flight: " + (f"LOST: pitch error > 10 deg at t = {s_lti['loss_of_control_s']:g} s, states blow up at "

@@ -55,6 +55,7 @@ METRICS = (
     ("peak_delta_deg", "peak δ [deg]"),
     ("peak_delta_rate_deg_s", "peak δ̇ [deg/s]"),
     ("time_at_rate_limit_s", "on rate limit [s]"),
+    ("loss_of_control_s", "pitch error > 10° at [s]"),
     ("diverged_at_s", "diverged at [s]"),
 )
 
@@ -126,6 +127,9 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
                 flights[(key, scenario)] = {**d["summary"], "t": d["t"], "e": d["e"], "int_e": d["int_e"]}
             else:
                 flights[(key, scenario)] = _kernel_flight(table, c, w)
+            f = flights[(key, scenario)]
+            lost = np.flatnonzero(np.abs(np.asarray(f["int_e"])) > np.radians(10.0))
+            f["loss_of_control_s"] = float(np.asarray(f["t"])[lost[0]]) if lost.size else None
     timings["flights"] = time.perf_counter() - start
     start = time.perf_counter()
     step = 10.0 if quick else margin_step_s
@@ -163,6 +167,8 @@ def comparison_rows(c) -> list[dict]:
             rows.append({"controller": key, "scenario": scenario, **{m: f[m] for m, _ in METRICS},
                          "worst_rigid_pm_deg": worst_pm,
                          "frozen_unstable_s": [list(iv) for iv in fm.violations.get("stable", [])],
+                         "margin_violations": {fm.requirements.describe(k): [list(iv) for iv in v]
+                                               for k, v in fm.violations.items()},
                          "max_frozen_hinf_norm": max_norm, "design_gamma": c.design_gamma[key]})
     return rows
 
@@ -178,9 +184,13 @@ def tracking_figure(c, path):
             t, e, ie = np.asarray(f["t"]), np.degrees(f["e"]), np.degrees(f["int_e"])
             lost = np.flatnonzero(np.abs(ie) > 10.0)  # loss of control: pitch error beyond 10 deg
             keep = t < t[lost[0]] if lost.size else np.ones_like(t, bool)
-            label = LABELS[key] + ("" if not lost.size else f" (pitch error > 10° at {t[lost[0]]:.0f} s)")
-            axes[0, col].plot(t[keep], e[keep], color=f"C{k}", lw=1.0, label=label)
-            axes[1, col].plot(t[keep], ie[keep], color=f"C{k}", lw=1.0, label=label)
+            axes[0, col].plot(t[keep], e[keep], color=f"C{k}", lw=1.0, label=LABELS[key])
+            axes[1, col].plot(t[keep], ie[keep], color=f"C{k}", lw=1.0, label=LABELS[key])
+            if lost.size:  # mark the loss of control in this scenario's panels
+                y = float(np.sign(ie[lost[0]]) * 10.0)
+                axes[1, col].plot(t[lost[0]], y, "x", color=f"C{k}", ms=9, mew=2)
+                axes[1, col].annotate(f"lost {t[lost[0]]:.0f} s", (t[lost[0]], y), textcoords="offset points",
+                                      xytext=(4, -12 if y > 0 else 6), fontsize=7, color=f"C{k}")
         axes[0, col].set_title(SCENARIOS[scenario], fontsize=10)
         axes[0, col].set_ylim(-2.0, 2.0)
         axes[1, col].set_ylim(-12.0, 12.0)
@@ -191,7 +201,7 @@ def tracking_figure(c, path):
         ax.grid(alpha=0.3)
     axes[0, 1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     fig.suptitle("Five pitch autopilots on the reference vehicle (a flight is drawn until its pitch error passes "
-                 "10°)", fontsize=10)
+                 "10°, marked x)", fontsize=10)
     return save(fig, path)
 
 
@@ -212,9 +222,8 @@ def gamma_figure(c, path):
     ax.set_ylabel(r"$\gamma$, ‖T_zw‖∞ [-]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    ax.set_title("Optimal γ along the flight and each controller's frozen-time ‖T_zw‖∞ (design model, no servo or "
-                 "gyro; gaps: unstable)",
-                 fontsize=10)
+    fig.suptitle("Optimal γ along the flight and each controller's frozen-time ‖T_zw‖∞\n(design model, no servo "
+                 "or gyro; gaps: frozen loop unstable)", fontsize=10)
     return save(fig, path)
 
 

@@ -35,8 +35,10 @@ def flight_figure(result, path, *, title: str, flight: int = 0) -> Path:
         ax.grid(alpha=0.3)
     diverged = result.summary.flight(flight)["diverged_at_s"]
     if diverged is not None:
-        # Scale the axes to the flight before the blow-up, so it stays readable.
-        calm = t < diverged - 10.0
+        # Scale the axes to the flight before control is lost (pitch error
+        # beyond 10°, or 10 s before the blow-up), so it stays readable.
+        lost = np.flatnonzero(np.abs(h["theta_c"] - h["theta"]) > np.radians(10.0))
+        calm = t < (t[lost[0]] if lost.size else diverged - 10.0)
         for ax, keys in ((a1, ("theta", "theta_c")), (a2, ("e",)), (a3, ("delta_c", "delta"))):
             ax.axvline(diverged, color="red", lw=0.8)
             if np.any(calm):
@@ -45,7 +47,7 @@ def flight_figure(result, path, *, title: str, flight: int = 0) -> Path:
                 pad = 0.5 * (hi - lo) + 1e-3
                 ax.set_ylim(lo - pad, hi + pad)
         a1.set_title(f"loop diverged at t = {diverged:.1f} s (red line): the gain does not stabilise the vehicle; "
-                     "axes clipped to the flight before it", fontsize=8, color="red")
+                     "axes scaled to the flight before control is lost", fontsize=8, color="red")
     fig.suptitle(title)
     return _save(fig, path)
 

@@ -138,7 +138,8 @@ def flight_margins_figure(fm, path, *, title: str) -> Path:
     for ax in axes:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     axes[-1].set_xlabel("flight time [s]")
-    failed = "; ".join(f"{req.describe(k)}: " + ", ".join(f"{a:g}-{b:g} s" for a, b in v)
-                       for k, v in fm.violations.items())
+    from lvhinf.analysis.margins import format_intervals
+
+    failed = "; ".join(f"{req.describe(k)}: {format_intervals(v)}" for k, v in fm.violations.items())
     fig.suptitle("\n".join([title] + textwrap.wrap(f"violations: {failed or 'none'}", 130)), fontsize=10)
     return save(fig, path)

@@ -44,7 +44,7 @@ class ReportFiles:
 
 
 def _fmt_intervals(iv) -> str:
-    return ", ".join(f"{a:g}-{b:g} s" for a, b in iv) if iv else "none"
+    return ", ".join(f"{a:g} s" if a == b else f"{a:g}-{b:g} s" for a, b in iv) if iv else "none"
 
 
 def _write_csv(path: Path, header, rows) -> Path:
@@ -212,9 +212,9 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         f"Eq. 14 and Eq. 15 within {d_lti.recovery.max_units:.2f} half-units, Eq. 12 within "
         f"{d_ltv.recovery.max_units:.2f}. That weight is positive definite but, to within 1e-7 of its size, of "
         "rank 2: the digits leave vz essentially unweighted. The two designs need different weights, with cross "
-        "terms; the least-squares best *diagonal* weight misses by {d_lti.recovery.diagonal.max_units:.0f} and "
+        f"terms; the least-squares best *diagonal* weight misses by {d_lti.recovery.diagonal.max_units:.0f} and "
         f"{d_ltv.recovery.diagonal.max_units:.0f} half-units.")
-    add(f"- **Eq. 15 reproduced**: K = {_matrix_md(d_lti.design.result.K, 5)} vs the printed "
+    add(f"- **Eq. 15 reproduced**: K = [{', '.join(f'{v:.5f}' for v in d_lti.design.result.K[0])}] vs the printed "
         f"{_matrix_md(d_lti.recovery.K_paper, 5)}.")
     add(f"- **γ does not bind.** At the paper's γ = {d_lti.gamma:g} (LTI) and {d_ltv.gamma:g} (LTV) the printed "
         f"controllers achieve ‖T_zw‖∞ = {d_lti.paper_norm.value:.3f} and {d_ltv.paper_norm.value:.3f}; the optimal "
