@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf import __version__
-from lvhinf.analysis.margins import intervals
+from lvhinf.analysis.margins import format_intervals, intervals
 from lvhinf.report.flight_figures import comparison_figure, flight_figure, frozen_stability_figure
 from lvhinf.report.margin_figures import flight_margins_figure
 from lvhinf.report.reproduction import LOSS_OF_CONTROL_DEG, WINDOW_S, Reproduction
@@ -41,10 +41,6 @@ class ReportFiles:
     figures: list
     tables: list
     report: Path
-
-
-def _fmt_intervals(iv) -> str:
-    return ", ".join(f"{a:g} s" if a == b else f"{a:g}-{b:g} s" for a, b in iv) if iv else "none"
 
 
 def _write_csv(path: Path, header, rows) -> Path:
@@ -227,7 +223,7 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         f"{d_lti.lqr_units:.2f} (Eq. 14) and {d_ltv.lqr_units:.2f} (Eq. 12) half-units.")
     add(f"- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1): closed-loop poles "
         f"{', '.join(f'{p.real:.4g}' for p in sorted(cross_lti['poles'], key=lambda p: p.real))}. On the reference "
-        f"vehicle its frozen-time loop is unstable over {_fmt_intervals(frozen_lti)}; in flight the pitch error "
+        f"vehicle its frozen-time loop is unstable over {format_intervals(frozen_lti)}; in flight the pitch error "
         f"passes {LOSS_OF_CONTROL_DEG:g}° at t = {_g(s_lti['loss_of_control_s'], 4)} s and the states blow up at "
         f"{s_lti['diverged_at_s']:.1f} s." if s_lti["diverged_at_s"] is not None else
         "- **The LTI gain does not stabilise the paper's own t = 100 s plant** (Table 1).")
@@ -359,9 +355,9 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     add(f"Largest real part of the closed-loop eigenvalues with each printed controller, every "
         f"{rep.frozen_times[1] - rep.frozen_times[0]:g} s, on the design model (A - BK) and on the loop with "
         "the servo's linear part and the rate gyro (`lvhinf.control.frozen_closed_loop`).\n")
-    add(f"- LTI gain: unstable over {_fmt_intervals(frozen_lti)} (largest "
+    add(f"- LTI gain: unstable over {format_intervals(frozen_lti)} (largest "
         f"{np.max(rep.frozen_max_real[('lti', 'design model')]):.3g} 1/s).")
-    add(f"- LTV law: max Re λ > 0 over {_fmt_intervals(frozen_ltv)}, never above "
+    add(f"- LTV law: max Re λ > 0 over {format_intervals(frozen_ltv)}, never above "
         f"{np.max(rep.frozen_max_real[('ltv', 'design model')]):.2g} 1/s (a time constant of "
         f"{1 / max(np.max(rep.frozen_max_real[('ltv', 'design model')]), 1e-300):.0f} s, far longer than the "
         "flight: a slow drift, not a divergence).")
@@ -385,7 +381,7 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
             values = fm.series(name)[stable]
             values = values[np.isfinite(values)]
             return "—" if values.size == 0 else f"{fn(values):.4g}"
-        viol = "; ".join(f"{fm.requirements.describe(k)}: {_fmt_intervals(v)}" for k, v in fm.violations.items()) or "none"
+        viol = "; ".join(f"{fm.requirements.describe(k)}: {format_intervals(v)}" for k, v in fm.violations.items()) or "none"
         add(f"| {_LABEL[key]} | {worst('rigid_pm_deg')} | {worst('gm_increase_db')} | "
             f"{worst('gm_reduction_db', np.nanmax)} | {worst('delay_margin_s')} | {worst('disk_alpha')} | {viol} |")
     add("")
