@@ -17,7 +17,7 @@ import numpy as np
 
 from lvhinf.control.controllers import Controller
 from lvhinf.control.loop import MODEL_STATES, ActuatorLoop, actuator_loop
-from lvhinf.core.margins import LoopMargins, loop_margins, loop_response
+from lvhinf.core.margins import LoopMargins, loop_evaluator, loop_margins
 from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.actuators import RateGyro, Servo
 
@@ -90,6 +90,7 @@ def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> 
     The disk margin's level-set norm against a frequency sweep of S; the
     stability verdict against the closed-loop eigenvalues.
     """
+    response = loop_evaluator(loop.A, loop.B, loop.C, loop.D)
     for c in m.crossings:
         if c.kind == "phase":
             k = 10.0 ** (c.margin / 20.0)
@@ -100,7 +101,7 @@ def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> 
                     f"margin check failed: scaling the loop by the gain margin {c.margin:.6g} dB does not put "
                     f"a closed-loop pole at j{c.frequency:.6g} rad/s (nearest {gap:.2g} away)")
         else:
-            value = loop_response(loop.A, loop.B, loop.C, loop.D, [c.frequency])[0]
+            value = response([c.frequency])[0]
             rotated = value * np.exp(-1j * math.radians(c.margin))
             if abs(rotated + 1.0) > 1e3 * rtol:
                 raise NumericalError(
@@ -113,10 +114,10 @@ def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> 
         lo, hi = m.frequency_range
         w = np.geomspace(lo, hi, 2000)
         shift = 0.5 * (d.skew - 1.0)
-        swept = np.abs(1.0 / (1.0 + loop_response(loop.A, loop.B, loop.C, loop.D, w)) + shift)
+        swept = np.abs(1.0 / (1.0 + response(w)) + shift)
         at_inf = abs(1.0 / (1.0 + loop.D[0, 0]) + shift)
         if math.isfinite(d.frequency):
-            at_peak = abs(1.0 / (1.0 + loop_response(loop.A, loop.B, loop.C, loop.D, [d.frequency])[0]) + shift)
+            at_peak = abs(1.0 / (1.0 + response([d.frequency])[0]) + shift)
         else:
             at_peak = at_inf
         level = 1.0 / d.alpha

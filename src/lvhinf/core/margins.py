@@ -46,7 +46,7 @@ from lvhinf._validate import as_matrix
 from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
 from lvhinf.errors import InputError
 
-__all__ = ["Crossing", "DiskMargin", "LoopMargins", "loop_margins", "disk_margin", "loop_response"]
+__all__ = ["Crossing", "DiskMargin", "LoopMargins", "loop_margins", "disk_margin", "loop_response", "loop_evaluator"]
 
 
 @dataclass(frozen=True)
@@ -112,21 +112,33 @@ def _checked_loop(A, B, C, D):
     return A, B, C, D
 
 
-def loop_response(A, B, C, D, omega) -> np.ndarray:
-    """L(jω) for an array of frequencies (rad/s), via a Hessenberg reduction."""
+def loop_evaluator(A, B, C, D):
+    """A function ω -> L(jω) (arrays of frequencies, rad/s). The Hessenberg
+    reduction of A is done once here, not at every evaluation: root finding
+    calls it hundreds of times per loop."""
     import scipy.linalg as sla
 
-    omega = np.atleast_1d(np.asarray(omega, float))
     n = A.shape[0]
+    d = D[0, 0]
     if n == 0:
-        return np.full(omega.shape, D[0, 0], dtype=complex)
+        return lambda omega: np.full(np.atleast_1d(np.asarray(omega, float)).shape, d, dtype=complex)
     H, Q = sla.hessenberg(A, calc_q=True)
     b, c = Q.T @ B, C @ Q
     eye = np.eye(n)
-    out = np.empty(omega.shape, dtype=complex)
-    for k, w in enumerate(omega):
-        out[k] = (c @ np.linalg.solve(1j * w * eye - H, b))[0, 0] + D[0, 0]
-    return out
+
+    def evaluate(omega) -> np.ndarray:
+        omega = np.atleast_1d(np.asarray(omega, float))
+        out = np.empty(omega.shape, dtype=complex)
+        for k, w in enumerate(omega):
+            out[k] = (c @ np.linalg.solve(1j * w * eye - H, b))[0, 0] + d
+        return out
+
+    return evaluate
+
+
+def loop_response(A, B, C, D, omega) -> np.ndarray:
+    """L(jω) for an array of frequencies (rad/s), via a Hessenberg reduction."""
+    return loop_evaluator(A, B, C, D)(omega)
 
 
 def _grid(A, Acl, n_per_decade: int) -> np.ndarray:
@@ -187,10 +199,11 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
     poles = np.linalg.eigvals(Acl) if A.size else np.zeros(0, dtype=complex)
     stable = bool(is_hurwitz(Acl)) if A.size else True
     omega = _grid(A, Acl, n_per_decade) if A.size else np.geomspace(1e-3, 1e2, 1001)
-    L = loop_response(A, B, C, D, omega)
+    response = loop_evaluator(A, B, C, D)
+    L = response(omega)
 
     def scalar(w):
-        return loop_response(A, B, C, D, [w])[0]
+        return response([w])[0]
 
     crossings = []
     mag = np.log(np.maximum(np.abs(L), np.finfo(float).tiny))  # L = 0 (a zero gain): no gain crossing
@@ -205,7 +218,7 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
     # ω = 0: L(0) is real; on the negative axis it is a crossing no sign change
     # of Im L can reveal (the real-pole divergence of an unstable airframe).
     if A.size and abs(np.linalg.det(A)) > 0.0 and np.linalg.cond(A) < 1e12:
-        dc = complex(loop_response(A, B, C, D, [0.0])[0])
+        dc = complex(response([0.0])[0])
         if dc.real < 0.0 and abs(dc.imag) <= 1e-12 * abs(dc):
             gain_db = 20.0 * math.log10(abs(dc))
             crossings.append(Crossing("phase", 0.0, gain_db, -180.0, -gain_db, None))
