@@ -23,7 +23,7 @@ from lvhinf.control.weights import PitchWeights
 from lvhinf.core.output_feedback import OutputFeedbackResult, hinf_output_feedback
 from lvhinf.vehicle.body import tracking_error_plant
 
-__all__ = ["PitchOutputFeedback", "pitch_output_feedback"]
+__all__ = ["PitchOutputFeedback", "pitch_output_feedback", "pitch_generalized_plant"]
 
 
 @dataclass(frozen=True)
@@ -35,9 +35,9 @@ class PitchOutputFeedback:
     noise_vz: float
 
 
-def pitch_output_feedback(coefficients, *, time_s: float, gamma: float | None = None,
-                          weights: PitchWeights = DEFAULT_WEIGHTS, noise_e: float = 1e-3,
-                          noise_vz: float = 0.1) -> PitchOutputFeedback:
+def pitch_generalized_plant(coefficients, *, weights: PitchWeights = DEFAULT_WEIGHTS, noise_e: float = 1e-3,
+                            noise_vz: float = 0.1) -> tuple[np.ndarray, ...]:
+    """``(A, B1, B2, C1, C2, D11, D12, D21)`` of the pitch problem at one time (module docstring)."""
     noise_e = as_positive_float(noise_e, "noise_e")
     noise_vz = as_positive_float(noise_vz, "noise_vz")
     p = tracking_error_plant(coefficients)
@@ -46,7 +46,14 @@ def pitch_output_feedback(coefficients, *, time_s: float, gamma: float | None = 
     C2 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
     D21 = np.array([[0.0, 0.0, noise_e, 0.0], [0.0, 0.0, 0.0, noise_vz]])
     D11 = np.zeros((C1.shape[0], 4))
-    r = hinf_output_feedback(p.A, B1, p.B, C1, C2, D11, D12, D21, gamma=gamma)
+    return p.A, B1, p.B, C1, C2, D11, D12, D21
+
+
+def pitch_output_feedback(coefficients, *, time_s: float, gamma: float | None = None,
+                          weights: PitchWeights = DEFAULT_WEIGHTS, noise_e: float = 1e-3,
+                          noise_vz: float = 0.1) -> PitchOutputFeedback:
+    plant = pitch_generalized_plant(coefficients, weights=weights, noise_e=noise_e, noise_vz=noise_vz)
+    r = hinf_output_feedback(*plant, gamma=gamma)
     # Measurement [∫e_m, e_m, vz]: the controller uses the last two.
     Bk = np.hstack([np.zeros((r.Bk.shape[0], 1)), r.Bk])
     Dk = np.hstack([np.zeros((1, 1)), r.Dk])

@@ -22,7 +22,7 @@ import numpy as np
 from lvhinf.analysis.margins import FlightMargins, margins_along_flight
 from lvhinf.control.design import DEFAULT_WEIGHTS
 from lvhinf.control.loop import LinearController
-from lvhinf.control.output_feedback_design import pitch_output_feedback
+from lvhinf.control.output_feedback_design import pitch_generalized_plant, pitch_output_feedback
 from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
 from lvhinf.control.rde_design import rde_design
 from lvhinf.control.schedule import scheduled_design
@@ -72,17 +72,17 @@ class Comparison:
     timings_s: dict = field(default_factory=dict)
 
 
-def _frozen_norms(table, key, controller, times):
+def _frozen_norms(table, controller, times, of=None):
+    """‖T_zw(t)‖∞ on the design model; ``of``: the output-feedback design whose
+    generalised plant (with its noise levels) the controller was made for."""
     C1, D12 = DEFAULT_WEIGHTS.matrices()
     out = []
     for t in times:
         p = tracking_error_plant(table.at(t))
         if isinstance(controller, LinearController):
-            B1 = np.hstack([p.Bw, np.zeros((3, 2))])
-            C2 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
-            D21 = np.array([[0.0, 0.0, 1e-3, 0.0], [0.0, 0.0, 0.0, 0.1]])
-            cl = closed_loop_output_feedback(p.A, B1, p.B, C1, C2, np.zeros((4, 4)), D12, D21,
-                                             controller.Ak, controller.Bk[:, 1:], controller.Ck, controller.Dk[:, 1:])
+            plant = pitch_generalized_plant(table.at(t), noise_e=of.noise_e, noise_vz=of.noise_vz)
+            cl = closed_loop_output_feedback(*plant, controller.Ak, controller.Bk[:, 1:], controller.Ck,
+                                             controller.Dk[:, 1:])
         else:
             K = controller.gains(np.array([t]))[0:1]
             cl = closed_loop_state_feedback(p.A, p.Bw, p.B, C1, D12, np.zeros((4, 2)), K)
@@ -140,7 +140,7 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
     timings["margins"] = time.perf_counter() - start
     start = time.perf_counter()
     frozen_times = np.arange(table.span[0], table.span[1] + 1e-9, 10.0 if quick else 5.0)
-    frozen = {key: _frozen_norms(table, key, c, frozen_times) for key, c in controllers.items()}
+    frozen = {key: _frozen_norms(table, c, frozen_times, of) for key, c in controllers.items()}
     timings["frozen_norms"] = time.perf_counter() - start
     notes = {
         "scheduled": f"interpolation checked every 0.5 s: frozen loop stable {schedule.all_stable}, "
@@ -148,7 +148,7 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
         "rde": f"RDE bounded on the flight down to gamma {rde.gamma_lower:.4g}; designed at {rde.gamma:.4g}; "
                "X(tf) = 0, so the gains fade at the end of the horizon",
         "output_feedback": f"designed at t = 60 s (gamma* in [{of.result.gamma_lower:.4g}, {of.result.gamma_opt:.4g}]), "
-                           "sensor noise 1e-3 rad/s on e and 0.1 m/s on vz",
+                           f"sensor noise {of.noise_e:g} rad/s on e and {of.noise_vz:g} m/s on vz",
     }
     return Comparison(flights=flights, margins=margins, frozen_times=frozen_times, frozen_norm=frozen,
                       design_gamma=design_gamma, gamma_curve=schedule.curve, notes=notes, timings_s=timings)
