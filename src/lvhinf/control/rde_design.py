@@ -18,6 +18,7 @@ import numpy as np
 from lvhinf.control.controllers import ScheduledGain
 from lvhinf.control.design import DEFAULT_WEIGHTS
 from lvhinf.control.weights import PitchWeights
+from lvhinf.core.interp import uniform_interpolant
 from lvhinf.core.rde import RdeSolution, hinf_rde, rde_optimal_gamma
 from lvhinf.errors import InputError
 from lvhinf.vehicle.plant import TimeVaryingPlant
@@ -34,19 +35,6 @@ class RdeDesign:
     weights: PitchWeights
 
 
-def _sampled(f, times):
-    values = np.asarray(f(times))
-    t0, dt, n = float(times[0]), float(times[1] - times[0]), times.size
-
-    def at(t):
-        x = (t - t0) / dt
-        i = int(min(max(np.floor(x), 0), n - 2))
-        w = min(max(x - i, 0.0), 1.0)
-        return (1.0 - w) * values[i] + w * values[i + 1]
-
-    return at
-
-
 def rde_design(table, *, gamma: float | None = None, weights: PitchWeights = DEFAULT_WEIGHTS,
                t_span: tuple[float, float] | None = None, dt_s: float = 0.5, sample_s: float = 0.01,
                rtol: float = 1e-3) -> RdeDesign:
@@ -59,7 +47,8 @@ def rde_design(table, *, gamma: float | None = None, weights: PitchWeights = DEF
     plant = TimeVaryingPlant(table)
     grid = np.arange(t0, tf + 0.5 * sample_s, sample_s)
     grid[-1] = min(grid[-1], tf)
-    A, B = _sampled(plant.A, grid), _sampled(plant.B, grid)
+    A = uniform_interpolant(grid[0], sample_s, plant.A(grid))
+    B = uniform_interpolant(grid[0], sample_s, plant.B(grid))
     Bw = plant.Bw
     B1 = lambda t: Bw  # noqa: E731
     C1, D12 = weights.matrices()

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from lvhinf.control.loop import LinearController
+from lvhinf.core.interp import uniform_interpolant
 from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
@@ -45,12 +46,11 @@ def simulate_dynamic(table, controller: LinearController, *, disturbance=None, p
     Ak, Bk, Ck, Dk = (np.asarray(m, float) for m in (controller.Ak, controller.Bk, controller.Ck, controller.Dk))
     nk = Ak.shape[0]
 
+    inputs = uniform_interpolant(t0, sample_s, np.hstack([coeff.T, ref.T, w]))  # (n, 7 + 3 + 2)
+
     def at(t):
-        x = (t - t0) / sample_s
-        i = int(min(max(math.floor(x), 0), grid.size - 2))
-        f = min(max(x - i, 0.0), 1.0)
-        return ((1 - f) * coeff[:, i] + f * coeff[:, i + 1], (1 - f) * ref[:, i] + f * ref[:, i + 1],
-                (1 - f) * w[i] + f * w[i + 1])
+        v = inputs(t)
+        return v[:7], v[7:10], v[10:]
 
     def command(t, x):
         _, (qc, _, _), _ = at(t)
