@@ -10,8 +10,11 @@ import scipy.integrate as si
 
 
 def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, tau=0.1,
-                      rate_limit=math.radians(25.0), rtol=1e-10, atol=1e-12, max_step=np.inf):
+                      rate_limit=math.radians(25.0), rtol=1e-10, atol=1e-12, max_step=np.inf, dynamic=None):
+    """``K_of_t``: the static gain on [∫e_m, e_m, vz] (δc = -K y); or ``dynamic``
+    = (Ak, Bk, Ck, Dk) of an LTI controller on the same y (δc = Ck xk + Dk y)."""
     wn, zeta = 80 * math.pi, 0.25
+    nk = 0 if dynamic is None else np.asarray(dynamic[0]).shape[0]
 
     def servo(delta, command):
         return min(max((command - delta) / tau, -rate_limit), rate_limit)
@@ -20,10 +23,18 @@ def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, 
         c = {k: float(table.values(k, t)) for k in ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")}
         qc, qcd, iqc = float(program.rate(t)), float(program.rate_derivative(t)), float(program.angle_change(t))
         w1, w2 = w_of_t(t)
-        int_e, e, vz, delta, qm, qmd, int_em = x
+        int_e, e, vz, delta, qm, qmd, int_em = x[:7]
         e_m = qc - qm if gyro else e
-        K = K_of_t(t)
-        dc = -(K[0] * int_em + K[1] * e_m + K[2] * vz)
+        y = np.array([int_em, e_m, vz])
+        if dynamic is None:
+            K = K_of_t(t)
+            dc = -(K[0] * int_em + K[1] * e_m + K[2] * vz)
+            dxk = []
+        else:
+            Ak, Bk, Ck, Dk = dynamic
+            xk = np.asarray(x[7:])
+            dc = float((Ck @ xk + Dk @ y)[0])
+            dxk = list(Ak @ xk + Bk @ y)
         return [
             e,
             c["Mq"] * e - c["Mv"] * vz - c["Mdelta"] * delta + qcd - c["Mq"] * qc + w2,
@@ -32,9 +43,9 @@ def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, 
             qmd if gyro else 0.0,
             wn * wn * ((qc - e) - qm) - 2 * zeta * wn * qmd if gyro else 0.0,
             e_m,
-        ]
+        ] + dxk
 
-    x0 = [0, 0, 0, 0, float(program.rate(t0)) if gyro else 0.0, 0, 0]
+    x0 = [0, 0, 0, 0, float(program.rate(t0)) if gyro else 0.0, 0, 0] + [0.0] * nk
     sol = si.solve_ivp(rhs, (t0, t1), x0, method="DOP853", rtol=rtol, atol=atol, dense_output=True, max_step=max_step)
     assert sol.success, sol.message
     n = int(round((t1 - t0) / dt))

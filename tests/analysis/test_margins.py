@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from lvhinf.analysis.margins import MarginRequirements, gain_vector, margins_along_flight, margins_at
-from lvhinf.control.loop import LinearController
+from lvhinf.control.controllers import state_space
+from lvhinf.vehicle.equations import DRIFT
 from lvhinf.control.paper import PAPER_K_LTI, paper_ltv_controller
 from lvhinf.errors import InputError
 from lvhinf.vehicle import reference_vehicle, tracking_error_plant
@@ -45,7 +46,7 @@ def python_control_loop(coefficients, K):
 @pytest.mark.parametrize("t", [20.0, 60.0])
 def test_paper_lti_margins_match_python_control(t):
     coefficients = reference_vehicle().at(t)
-    _, m = margins_at(coefficients, PAPER_K_LTI, servo=PAPER_SERVO, gyro=PAPER_GYRO)
+    m = margins_at(coefficients, PAPER_K_LTI, servo=PAPER_SERVO, gyro=PAPER_GYRO).margins
     gm, pm, _, wpc, wgc, _ = control.stability_margins(python_control_loop(coefficients, PAPER_K_LTI), returnall=True)
     ours_gain = sorted(c.frequency for c in m.crossings if c.kind == "gain")
     ours_phase = sorted(c.frequency for c in m.crossings if c.kind == "phase" and c.frequency > 0)
@@ -73,14 +74,14 @@ def test_greensite_drift_loop_is_conditionally_stable():
     rigid-body gain margin above it; the drift z (no gain on it) is not a loop
     state."""
     table = read_greensite(require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt")
-    loop, m = margins_at(table.at(60.0), gain_vector({"theta": 2.0, "q": 0.5}, "drift"), model="drift",
-                         servo=PAPER_SERVO, gyro=PAPER_GYRO, time_s=60.0)
+    at = margins_at(table, gain_vector({"theta": 2.0, "q": 0.5}, "drift"), time_s=60.0)
+    loop, m = at.loop, at.margins
     assert "z" not in loop.state_names
     assert m.stable and m.aero_gm_db < 0 < m.rigid_gm_db
     assert m.aero_gm_freq < m.rigid_pm_freq < m.rigid_gm_freq
     # A dynamic controller equal to the static law gives the same margins.
-    dyn = LinearController(np.array([[-1.0]]), np.zeros((1, 4)), np.zeros((1, 1)), np.array([[0, 0, -2.0, -0.5]]))
-    _, m2 = margins_at(table.at(60.0), dyn, model="drift", servo=PAPER_SERVO, gyro=PAPER_GYRO, time_s=60.0)
+    dyn = state_space([[-1.0]], np.zeros((1, 4)), [[0.0]], [[0, 0, -2.0, -0.5]], measurements=DRIFT.measurements)
+    m2 = margins_at(table.at(60.0), dyn, model="drift", servo=PAPER_SERVO, gyro=PAPER_GYRO, time_s=60.0)
     assert m2.rigid_pm_deg == pytest.approx(m.rigid_pm_deg, rel=1e-9)
 
 
@@ -105,6 +106,8 @@ def test_bad_input_is_named():
         margins_along_flight(table, PAPER_K_LTI, [10.0, 200.0])
     with pytest.raises(InputError, match="K"):
         margins_at(table.at(60.0), [[1.0, 2.0]])
-    bad = LinearController(np.zeros((1, 1)), np.zeros((1, 2)), np.zeros((1, 1)), np.zeros((1, 3)))
-    with pytest.raises(InputError, match="controller Bk has shape"):
-        margins_at(table.at(60.0), bad)
+    with pytest.raises(InputError, match="Bk"):
+        state_space(np.zeros((1, 1)), np.zeros((1, 2)), np.zeros((1, 1)), np.zeros((1, 3)),
+                    measurements=("int_e_m", "e_m", "vz"))
+    with pytest.raises(InputError, match="measurement.*theta"):
+        margins_at(table.at(60.0), state_space([], [], [], [[1.0]], measurements=("theta",)))

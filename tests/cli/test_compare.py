@@ -23,6 +23,12 @@ def test_compare_json(capsys, tmp_path):
     for key in ("paper_lti", "output_feedback"):
         assert rows[(key, "paper")]["diverged_at_s"] is not None
     assert rows[("scheduled", "paper")]["max_frozen_hinf_norm"] < 2.5
+    # The verdicts are those of the rows: a law is lost when some scenario loses control.
+    lost = {k for (k, _), r in rows.items() if r["loss_of_control_s"] is not None}
+    v = data["verdicts"]
+    assert set(v["fixed_lost"]) | set(v["varying_lost"]) == lost
+    assert set(v["fixed_lost"]) == {"paper_lti", "output_feedback"} and not v["varying_lost"]
+    assert "lose the vehicle" in v["text"] and "The time-varying laws fly it" in v["text"]
     assert (tmp_path / "compare_tracking.png").is_file() and (tmp_path / "compare.csv").is_file()
 
 

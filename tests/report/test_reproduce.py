@@ -25,7 +25,7 @@ HALF_UNIT = 5e-5  # half of the paper's fourth decimal
 @pytest.fixture(scope="module")
 def rep():
     """The reproduction, computed once for this module (about 20 s)."""
-    from lvhinf.report.reproduction import reproduce
+    from lvhinf.studies.reproduction import reproduce
 
     return reproduce()
 
@@ -36,7 +36,7 @@ def run(tmp_path_factory, rep):
     out = tmp_path_factory.mktemp("reproduction")
     buffer = io.StringIO()
     with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(buffer):
-        mp.setattr("lvhinf.report.reproduction.reproduce", lambda **_: rep)
+        mp.setattr("lvhinf.studies.reproduction.reproduce", lambda **_: rep)
         code = main(["reproduce", "--out", str(out), "--json"])
     assert code == 0
     # Strict JSON: no NaN or Infinity tokens (JavaScript and jq-strict readers refuse them).
@@ -132,7 +132,7 @@ def test_tables_are_csv_with_headers(run):
 
 
 def test_text_output(tmp_path, capsys, monkeypatch, rep):
-    monkeypatch.setattr("lvhinf.report.reproduction.reproduce", lambda **_: rep)
+    monkeypatch.setattr("lvhinf.studies.reproduction.reproduce", lambda **_: rep)
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     for needle in ("weights recovered", "LTV flight", "LTI flight", "margins along the flight", "report:"):
@@ -157,3 +157,138 @@ def test_margins_section_agrees_with_the_frozen_scan(run):
     frozen = data["frozen_unstable_intervals_s"]["lti:servo + gyro"][0][0]
     assert abs(first_unstable - frozen) <= 2.0  # the margins grid is 2 s
     assert data["simulations"]["lti"]["loss_of_control_s"] > frozen
+
+
+# -- the report's conclusions are chosen from the verdict fields ---------------------------------------------
+# Each test renders a sentence from the computed reproduction, then from a copy
+# with a verdict flipped (dataclasses.replace): the sentence must follow the field.
+
+
+def _with_design(rep, key, **changes):
+    from dataclasses import replace
+
+    return replace(rep, designs={**rep.designs, key: replace(rep.designs[key], **changes)})
+
+
+def test_the_paper_conclusion_sentence_follows_the_verdict(rep):
+    from dataclasses import replace
+
+    from lvhinf.report.reproduction_report import conclusion_sentence
+    from lvhinf.studies.reproduction import Reason
+
+    c = rep.conclusion
+    text = conclusion_sentence(c)
+    assert ("does not hold" in text) == (not c.holds)
+    if c.reason is Reason.LTI_LOST_TRACKS_BETTER_BEFORE:
+        assert "holds because" in text and f"{c.lti_lost_s:g} s" in text
+    flipped = replace(c, holds=False, reason=Reason.LTI_TRACKS_BETTER, lti_lost_s=None)
+    text = conclusion_sentence(flipped)
+    assert "does not hold here" in text and "holds because" not in text
+    assert f"{flipped.lti_rms_deg_s:.3f} vs {flipped.ltv_rms_deg_s:.3f}" in text
+    lost = replace(c, holds=False, reason=Reason.LTV_LOST, ltv_lost_s=42.0)
+    assert "the LTV flight is lost" in conclusion_sentence(lost) and "42 s" in conclusion_sentence(lost)
+    kept = replace(c, holds=True, reason=Reason.LTV_TRACKS_BETTER, lti_lost_s=None)
+    assert conclusion_sentence(kept).startswith("The paper's conclusion") and "holds:" in conclusion_sentence(kept)
+
+
+def test_which_law_tracks_better_follows_the_verdict(rep):
+    from dataclasses import replace
+
+    from lvhinf.report.reproduction_report import flights_sentence
+
+    c = rep.conclusion
+    name = {"lti": "the LTI gain", "ltv": "the LTV law"}
+    assert f"{name[c.window.better]} tracks better" in flights_sentence(rep)
+    swapped = replace(c.window, better=c.window.worse, worse=c.window.better,
+                      better_rms_deg_s=c.window.worse_rms_deg_s, worse_rms_deg_s=c.window.better_rms_deg_s)
+    text = flights_sentence(replace(rep, conclusion=replace(c, window=swapped, window_lti_stable=False)))
+    assert f"{name[c.window.worse]} tracks better" in text
+    assert "before the LTI loop loses stability" not in text and "although the LTI loop is unstable" in text
+
+
+def test_the_lti_stability_sentences_follow_the_cross_check_and_the_scan(rep):
+    from dataclasses import replace
+
+    from lvhinf.report.reproduction_report import lti_stability_sentence, stability_claim_sentence
+
+    cross = rep.cross_check("lti")
+    assert ("does not stabilise" in lti_stability_sentence(rep)) == (not cross.stable)
+    stable = replace(rep, cross_checks=tuple(replace(x, stable=not x.stable) if x.controller == "lti" else x
+                                             for x in rep.cross_checks))
+    assert ("does not stabilise" in lti_stability_sentence(stable)) == cross.stable
+    assert ("and not at" in stability_claim_sentence(rep)) == (not cross.stable)
+    never = replace(rep, frozen={**rep.frozen, "lti": replace(rep.frozen["lti"], first_unstable_s=None, unstable_s=())})
+    text = stability_claim_sentence(never)
+    assert "up to about" not in text and "along the" in text
+    assert "stable along the whole flight" in lti_stability_sentence(never)
+
+
+def test_gamma_and_lqr_sentences_follow_the_verdicts(rep):
+    from lvhinf.report.reproduction_report import gamma_sentence
+
+    binds = [d.gamma_binds for d in rep.designs.values()]
+    assert ("γ does not bind" in gamma_sentence(rep)) == (not any(binds))
+    both = _with_design(_with_design(rep, "lti", gamma_binds=True), "ltv", gamma_binds=True)
+    assert "**γ binds.**" in gamma_sentence(both)
+    one = _with_design(_with_design(rep, "lti", gamma_binds=True), "ltv", gamma_binds=False)
+    assert "binds for the LTI design only" in gamma_sentence(one)
+    lqr = [d.lqr_reproduces for d in rep.designs.values()]
+    assert ("cannot confirm the paper's γ" in gamma_sentence(rep)) == all(lqr)
+    told = _with_design(_with_design(rep, "lti", lqr_reproduces=False), "ltv", lqr_reproduces=False)
+    assert "do tell the paper's γ" in gamma_sentence(told)
+
+
+def test_weight_sentences_follow_the_verdicts(rep):
+    from dataclasses import replace
+
+    from lvhinf.report.reproduction_report import weights_differ_sentence, weights_sentence
+
+    assert ("re-weighted" in weights_differ_sentence(rep)) == rep.weights.differ
+    same = replace(rep, weights=replace(rep.weights, differ=not rep.weights.differ))
+    assert ("re-weighted" in weights_differ_sentence(same)) == (not rep.weights.differ)
+    exact = [d.printed_X_exact for d in rep.designs.values()]
+    assert ("Neither printed X∞" in weights_sentence(rep)) == (not any(exact))
+    both = _with_design(_with_design(rep, "lti", printed_X_exact=True), "ltv", printed_X_exact=True)
+    assert "Both printed X∞ are" in weights_sentence(both)
+    assert ("different weights" in weights_sentence(same)) == (not rep.weights.differ)
+
+
+def test_the_frozen_drift_sentence_follows_the_verdict(rep):
+    from dataclasses import replace
+
+    from lvhinf.report.reproduction_report import frozen_sentence
+
+    scan = rep.frozen["ltv"]
+    assert ("a slow drift, not a divergence" in frozen_sentence(scan, "LTV law")) == scan.slow_drift
+    fast = frozen_sentence(replace(scan, slow_drift=not scan.slow_drift), "LTV law")
+    assert ("a slow drift, not a divergence" in fast) == (not scan.slow_drift)
+
+
+def test_the_cli_summary_follows_the_verdicts(rep, tmp_path):
+    from dataclasses import replace
+
+    from lvhinf.report.reproduction_report import ReportFiles, summary_lines
+    from lvhinf.studies.reproduction import Reason
+
+    files = ReportFiles(figures=[], tables=[], report=tmp_path / "report.md")
+    text = "\n".join(summary_lines(rep, files))
+    assert ("LOST" in text) == rep.flights["lti"].full.figures.lost
+    assert ("conclusion (LTV tracks well, LTI errors noticeable) holds" in text) == rep.conclusion.holds
+    flipped = replace(rep, conclusion=replace(rep.conclusion, holds=False, reason=Reason.LTI_TRACKS_BETTER))
+    text = "\n".join(summary_lines(flipped, files))
+    assert "does NOT hold" in text and Reason.LTI_TRACKS_BETTER.value in text
+
+
+def test_loss_of_control_has_one_definition(rep):
+    """The flights' loss times are the kernel's, the first step with the pitch
+    error beyond the limit: at most one record interval before the first
+    recorded sample beyond it."""
+    from lvhinf.studies.common import LOSS_OF_CONTROL_DEG
+
+    for f in rep.flights.values():
+        for flight in (f.full, f.window):
+            beyond = np.flatnonzero(np.abs(flight.pitch_error) > np.radians(LOSS_OF_CONTROL_DEG))
+            assert flight.figures.lost == bool(beyond.size)
+            if beyond.size:
+                lost = flight.figures.loss_of_control_s
+                assert lost <= flight.t[beyond[0]] < lost + 0.05 + 1e-9

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lvhinf import InputError
-from lvhinf.control.controllers import PaperLTV, ScheduledGain, StaticGain
+from lvhinf.control.controllers import paper_ltv, scheduled_gain, static_gain
 from lvhinf.sim import SimulationConfig, simulate
 from lvhinf.vehicle.disturbances import PaperDisturbance
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
@@ -32,7 +32,7 @@ def short_pulses(w2):
 
 
 def compare(table, w2, t1):
-    ctrl = PaperLTV(X_PAPER, table)
+    ctrl = paper_ltv(X_PAPER, table)
     dist = short_pulses(w2)
     cfg = SimulationConfig(t_start_s=60.0, t_end_s=t1, dt_s=0.002)
     got = simulate(table, ctrl, disturbance=dist, config=cfg).summary.flight()
@@ -65,7 +65,7 @@ def test_batched_flights_equal_single_flights_to_round_off(table):
     N = 6
     dispersion = 1.0 + 0.1 * rng.standard_normal((N, 7))
     scale = 1.0 + 0.5 * rng.standard_normal((N, 2))
-    ctrl = PaperLTV(X_PAPER, table)
+    ctrl = paper_ltv(X_PAPER, table)
     cfg = SimulationConfig(t_start_s=50.0, t_end_s=70.0)
     dist = PaperDisturbance(w1_start_s=52, w1_duration_s=10, w2_start_s=55, w2_gap_s=5)
     batch = simulate(table, ctrl, disturbance=dist, disturbance_scale=scale, dispersion=dispersion, config=cfg)
@@ -81,17 +81,17 @@ def test_batched_flights_equal_single_flights_to_round_off(table):
 def test_per_flight_gains_and_schedules(table):
     cfg = SimulationConfig(t_start_s=55.0, t_end_s=65.0)
     K = np.array([[1.4141, 1.5804, 0.0024], [2.0, 2.0, 0.003]])
-    batch = simulate(table, StaticGain(K), config=cfg)
+    batch = simulate(table, static_gain(K), config=cfg)
     for i in range(2):
-        alone = simulate(table, StaticGain(K[i:i + 1]), config=cfg)
+        alone = simulate(table, static_gain(K[i:i + 1]), config=cfg)
         assert batch.summary.flight(i) == alone.summary.flight()
     # A schedule that is constant equals the static gain.
-    sched = ScheduledGain([0.0, 150.0], np.vstack([K[0], K[0]]))
-    assert simulate(table, sched, config=cfg).summary.flight() == simulate(table, StaticGain(K[:1]), config=cfg).summary.flight()
+    sched = scheduled_gain([0.0, 150.0], np.vstack([K[0], K[0]]))
+    assert simulate(table, sched, config=cfg).summary.flight() == simulate(table, static_gain(K[:1]), config=cfg).summary.flight()
 
 
 def test_ideal_measurement_option_removes_the_gyro_lag(table):
-    ctrl = PaperLTV(X_PAPER, table)
+    ctrl = paper_ltv(X_PAPER, table)
     cfg = SimulationConfig(t_start_s=60.0, t_end_s=64.0)
     with_gyro = simulate(table, ctrl, disturbance=short_pulses(0.05), config=cfg)
     ideal = simulate(table, ctrl, disturbance=short_pulses(0.05), config=SimulationConfig(t_start_s=60.0, t_end_s=64.0, gyro=False))
@@ -103,7 +103,7 @@ def test_ideal_measurement_option_removes_the_gyro_lag(table):
 def test_a_diverging_loop_is_stopped_and_flagged(table):
     """The paper's LTI gain (Eq. 15) does not stabilise the reference vehicle
     after about 75 s (frozen-time poles cross into the right half plane)."""
-    r = simulate(table, StaticGain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
+    r = simulate(table, static_gain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
     diverged = r.summary.flight()["diverged_at_s"]
     assert diverged is not None and 70.0 < diverged < 150.0
     before = r.t <= diverged
@@ -112,12 +112,12 @@ def test_a_diverging_loop_is_stopped_and_flagged(table):
 
 def test_memory_stays_bounded_for_large_batches(table):
     cfg = SimulationConfig(t_start_s=60.0, t_end_s=61.0)
-    r = simulate(table, PaperLTV(X_PAPER, table), n_flights=64, config=cfg)
+    r = simulate(table, paper_ltv(X_PAPER, table), n_flights=64, config=cfg)
     assert r.histories == {} and r.summary.rms_rate_error_deg_s.shape == (64,)
 
 
 def test_results_write_csv_npz_json(table, tmp_path):
-    r = simulate(table, PaperLTV(X_PAPER, table), config=SimulationConfig(t_start_s=60.0, t_end_s=61.0))
+    r = simulate(table, paper_ltv(X_PAPER, table), config=SimulationConfig(t_start_s=60.0, t_end_s=61.0))
     csv_path = r.write_csv(tmp_path / "h.csv")
     assert csv_path.read_text().splitlines()[0].startswith("time [s],theta [rad]")
     data = np.load(r.write_npz(tmp_path / "h.npz"))
@@ -126,7 +126,7 @@ def test_results_write_csv_npz_json(table, tmp_path):
 
 
 def test_input_errors(table):
-    ctrl = PaperLTV(X_PAPER, table)
+    ctrl = paper_ltv(X_PAPER, table)
     with pytest.raises(InputError, match=r"dispersion must be a finite \(N, 7\) array"):
         simulate(table, ctrl, dispersion=np.ones((3, 6)))
     with pytest.raises(InputError, match="batch sizes disagree"):
@@ -143,5 +143,46 @@ def test_frozen_time_lti_plant_with_its_own_design_stays_bounded(table):
     """At a frozen t = 60 s the paper's Eq. 15 gain (designed there) stabilises
     the plant, although it does not stabilise the time-varying flight."""
     frozen = table.frozen(60.0)
-    r = simulate(frozen, StaticGain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
+    r = simulate(frozen, static_gain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
     assert r.summary.flight()["diverged_at_s"] is None
+
+
+def test_results_do_not_depend_on_the_batch_around_a_flight(table):
+    """Each flight's arithmetic is the same whatever block, lane or chunk it
+    falls in (no fast-math; the kernel pads partial blocks): 13 dispersed
+    flights, flown in chunks of 1, 5 and all 13, agree bit for bit."""
+    rng = np.random.default_rng(11)
+    dispersion = 1.0 + 0.1 * rng.standard_normal((13, 7))
+    cfg = SimulationConfig(t_start_s=55.0, t_end_s=60.0, record_flights=0)
+    ctrl = paper_ltv(X_PAPER, table)
+    runs = [simulate(table, ctrl, disturbance=PaperDisturbance(), dispersion=dispersion, config=cfg,
+                     chunk_size=size).summary for size in (1, 5, 13)]
+    for other in runs[1:]:
+        for name in ("rms_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s"):
+            assert np.array_equal(getattr(runs[0], name), getattr(other, name)), name
+
+
+def test_loss_of_control_is_the_first_step_beyond_ten_degrees(table):
+    """The kernel's loss-of-control time against the recorded pitch error: the
+    first recorded sample beyond 10° comes no earlier, and less than one
+    record interval later."""
+    r = simulate(table, static_gain([[1.4141, 1.5804, 0.0024]]), disturbance=PaperDisturbance())
+    lost = r.summary.flight()["loss_of_control_s"]
+    error = np.abs(r.histories["theta_c"][:, 0] - r.histories["theta"][:, 0])
+    first_recorded = r.t[np.flatnonzero(error > np.radians(10.0))[0]]
+    assert lost <= first_recorded < lost + r.config.record_dt_s + 1e-9
+
+
+def test_angle_of_attack_uses_the_speed_of_the_table(table):
+    """α = vz / V with V from the table's V column; without one α is not
+    reported (it used to be vz / Zq, right only where Zq = V)."""
+    cfg = SimulationConfig(t_start_s=60.0, t_end_s=62.0)
+    r = simulate(table, paper_ltv(X_PAPER, table), disturbance=short_pulses(0.01), config=cfg)
+    speed = table.values("V", r.t)
+    assert np.allclose(r.histories["alpha"][:, 0], r.histories["vz"][:, 0] / speed, rtol=1e-12, atol=0)
+    assert r.summary.flight()["peak_alpha_deg"] == pytest.approx(
+        np.degrees(np.max(np.abs(r.histories["vz"][:, 0]) / speed)), rel=1e-3)
+    columns = {k: v for k, v in table.columns.items() if k != "V"}
+    no_speed = type(table)(table.time, columns, {k: table.units[k] for k in columns}, table.interpolation)
+    r2 = simulate(no_speed, paper_ltv(X_PAPER, no_speed), disturbance=short_pulses(0.01), config=cfg)
+    assert np.all(np.isnan(r2.histories["alpha"])) and r2.summary.flight()["peak_alpha_deg"] is None

@@ -10,7 +10,9 @@ import scipy.integrate as si
 
 from lvhinf import InputError
 from lvhinf.sim import SimulationConfig
-from lvhinf.sim.drift import simulate_drift
+from lvhinf.control.controllers import static_gain
+from lvhinf.sim import simulate
+from lvhinf.vehicle.equations import DRIFT
 from lvhinf.vehicle import read_greensite
 from lvhinf.vehicle.disturbances import Gust
 from reference_data import require_shared
@@ -50,24 +52,27 @@ def test_drift_loop_agrees_with_adaptive_reference(table):
     def aw(t):
         return gust(t) / table.values("V", t)
 
-    got = simulate_drift(table, K, wind_angle=aw, config=SimulationConfig(t_start_s=60.0, t_end_s=64.0)).flight()
+    got = simulate(table, static_gain(K, measurements=DRIFT.measurements), disturbance=aw,
+                   config=SimulationConfig(t_start_s=60.0, t_end_s=64.0)).summary.flight()
     ref = reference(table, 60.0, 64.0, aw, 0.002)
     assert got["time_at_rate_limit_s"] == 0.0
-    for value, expected in zip((got["peak_attitude_deg"], got["peak_rate_deg_s"], got["peak_delta_deg"]), ref):
+    for value, expected in zip((got["peak_pitch_error_deg"], got["peak_rate_error_deg_s"], got["peak_delta_deg"]), ref):
         assert value == pytest.approx(expected, rel=1e-6)
 
 
 def test_open_loop_airframe_diverges_and_is_flagged(table):
-    r = simulate_drift(table, np.zeros(4), wind_angle=lambda t: np.full(t.shape, 0.01),
-                       config=SimulationConfig(t_start_s=40.0, t_end_s=100.0)).flight()
+    r = simulate(table, static_gain(np.zeros(4), measurements=DRIFT.measurements),
+                 disturbance=lambda t: np.full(t.shape, 0.01),
+                 config=SimulationConfig(t_start_s=40.0, t_end_s=100.0)).summary.flight()
     assert r["diverged_at_s"] is not None  # A6 > 0: aerodynamically unstable
 
 
 def test_zero_speed_start_is_refused(table):
     with pytest.raises(InputError, match=r"V <= 1 m/s at t = 0 s"):
-        simulate_drift(table, K, config=SimulationConfig(t_start_s=0.0, t_end_s=5.0))
-    with pytest.raises(InputError, match=r"gains must be \(4,\) or \(N, 4\)"):
-        simulate_drift(table, [1.0, 2.0], config=SimulationConfig(t_start_s=1.0, t_end_s=5.0))
+        simulate(table, static_gain(K, measurements=DRIFT.measurements),
+                 config=SimulationConfig(t_start_s=0.0, t_end_s=5.0))
+    with pytest.raises(InputError, match="K has the wrong number of columns|expected 4|columns"):
+        simulate(table, [1.0, 2.0], config=SimulationConfig(t_start_s=1.0, t_end_s=5.0))
 
 
 def test_frozen_time_plant_is_a_constant_table(table):

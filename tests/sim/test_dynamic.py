@@ -1,29 +1,71 @@
-"""The dynamic-controller flight against the compiled kernel (a static gain
-written as a controller without states flies the same flight)."""
+"""Dynamic (state-space) controllers in the one kernel, against an independent
+DOP853 integration of the same loop written out again (tests/reference_loop.py)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from lvhinf.control.loop import static_gain
+from lvhinf.control.controllers import state_space, static_gain
+from lvhinf.control.output_feedback_design import pitch_output_feedback
 from lvhinf.control.paper import PAPER_K_LTI, paper_lti_controller
 from lvhinf.errors import InputError
 from lvhinf.sim import SimulationConfig, simulate
-from lvhinf.sim.dynamic import simulate_dynamic
 from lvhinf.vehicle import reference_vehicle
 from lvhinf.vehicle.disturbances import PaperDisturbance
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+from reference_loop import reference_summary
+
+FIGURES = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
+           "peak_delta_rate_deg_s")
 
 
-def test_static_gain_flies_as_in_the_kernel():
-    table = reference_vehicle()
-    ours = simulate_dynamic(table, static_gain(PAPER_K_LTI), disturbance=PaperDisturbance(), t_span=(0.0, 45.0))
-    kernel = simulate(table, paper_lti_controller(), disturbance=PaperDisturbance(),
-                      config=SimulationConfig(t_end_s=45.0)).summary.flight()
-    for key in ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
-                "peak_delta_rate_deg_s"):
-        assert ours["summary"][key] == pytest.approx(kernel[key], rel=1e-4), key
+@pytest.fixture(scope="module")
+def table():
+    return reference_vehicle()
 
 
-def test_controller_of_the_wrong_size_is_named():
-    with pytest.raises(InputError, match="3 body-form measurements"):
-        simulate_dynamic(reference_vehicle(), static_gain([[1.0, 2.0, 3.0, 4.0]], 4))
+def pulses():
+    return PaperDisturbance(w1_amplitude_m_s2=2.0, w2_amplitude_rad_s2=0.01, w1_start_s=60.5, w1_duration_s=3.0,
+                            w2_start_s=61.0, w2_duration_s=1.0, w2_gap_s=1.5)
+
+
+def test_output_feedback_controller_agrees_with_dop853(table):
+    """The 3-state (full-order) output-feedback design (on e_m and vz) flown by the kernel
+    against DOP853 at rtol 1e-10 on the same loop, 60-64 s."""
+    of = pitch_output_feedback(table, time_s=60.0)
+    c = of.controller
+    assert c.n_states == 3 and c.measurements == ("e_m", "vz")
+    dist = pulses()
+    got = simulate(table, c, disturbance=dist, config=SimulationConfig(t_start_s=60.0, t_end_s=64.0)).summary.flight()
+    # The reference sees the full measurement [∫e_m, e_m, vz]; the design uses the last two.
+    Bk = np.hstack([np.zeros((c.n_states, 1)), c.Bk[0]])
+    Dk = np.hstack([np.zeros((1, 1)), c.Dk[0]])
+    ref = reference_summary(table, None, DEFAULT_PROGRAM, lambda t: dist(np.array([t]))[0], t0=60.0, t1=64.0,
+                            dt=0.002, dynamic=(c.Ak[0], Bk, c.Ck[0], Dk))
+    assert got["time_at_rate_limit_s"] == 0.0
+    for name in FIGURES:
+        assert got[name] == pytest.approx(ref[name], rel=1e-6), name
+
+
+def test_a_static_gain_written_as_a_state_space_flies_the_same_flight(table):
+    cfg = SimulationConfig(t_end_s=20.0)
+    as_gain = simulate(table, paper_lti_controller(), disturbance=PaperDisturbance(), config=cfg).summary.flight()
+    ss = state_space(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((1, 0)), -PAPER_K_LTI,
+                     measurements=("int_e_m", "e_m", "vz"))
+    assert simulate(table, ss, disturbance=PaperDisturbance(), config=cfg).summary.flight() == as_gain
+
+
+def test_a_stable_dynamic_mode_of_the_controller_leaves_the_flight_unchanged(table):
+    """A controller state that nothing feeds and nothing reads changes nothing
+    (exactly: the kernel's arithmetic on the other states is the same)."""
+    cfg = SimulationConfig(t_end_s=20.0)
+    base = simulate(table, paper_lti_controller(), disturbance=PaperDisturbance(), config=cfg).summary.flight()
+    padded = state_space([[-1.0]], np.zeros((1, 3)), [[0.0]], -PAPER_K_LTI, measurements=("int_e_m", "e_m", "vz"))
+    assert simulate(table, padded, disturbance=PaperDisturbance(), config=cfg).summary.flight() == base
+
+
+def test_controller_on_unknown_measurements_is_named(table):
+    wrong = static_gain([1.0, 2.0], measurements=("e_m", "theta"))
+    with pytest.raises(InputError, match="theta"):
+        simulate(table, wrong, config=SimulationConfig(t_end_s=1.0))

@@ -86,11 +86,13 @@ def test_sampled_signal_and_wind_disturbance():
     assert np.allclose(w, [[0.5, -0.03], [0.5, -0.03]])
 
 
-def test_controller_command_is_minus_k_x():
-    from lvhinf.control.controllers import ScheduledGain, StaticGain
+def test_controller_gain_is_minus_dk():
+    from lvhinf.control.controllers import scheduled_gain, static_gain
 
-    assert StaticGain([[1.0, 2.0, 3.0]]).command(0.0, np.array([1.0, 1.0, 1.0])) == pytest.approx(-6.0)
-    per_flight = StaticGain([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
-    assert np.allclose(per_flight.command(0.0, np.ones((2, 3))), [-1.0, -2.0])
-    sched = ScheduledGain([0.0, 10.0], [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
-    assert sched.command(5.0, np.array([1.0, 0.0, 0.0])) == pytest.approx(-5.0)
+    c = static_gain([[1.0, 2.0, 3.0]])
+    assert np.array_equal(c.Dk[0], [[-1.0, -2.0, -3.0]]) and np.array_equal(c.K, [[1.0, 2.0, 3.0]])
+    per_flight = static_gain([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    assert per_flight.per_flight and np.array_equal(per_flight.gains(np.array([0.0])), [[1.0, 0, 0], [0, 2.0, 0]])
+    sched = scheduled_gain([0.0, 10.0], [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
+    assert sched.gains(np.array([5.0]))[0, 0] == pytest.approx(5.0)
+    assert sched.gains(np.array([20.0]))[0, 0] == 10.0  # constant outside the grid

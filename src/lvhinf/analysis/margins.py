@@ -15,13 +15,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lvhinf.control.controllers import Controller
+from lvhinf.control.controllers import Controller, as_controller
 from lvhinf.control.loop import MODEL_STATES, ActuatorLoop, actuator_loop
 from lvhinf.core.margins import LoopMargins, loop_evaluator, loop_margins
 from lvhinf.errors import InputError, NumericalError
-from lvhinf.vehicle.actuators import RateGyro, Servo
+from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
+from lvhinf.vehicle.equations import FORMS
+from lvhinf.vehicle.table import DriftTable
 
-__all__ = ["MarginRequirements", "FlightMargins", "margins_at", "margins_along_flight", "check_margins",
+__all__ = ["MarginRequirements", "FlightMargins", "MarginsAt", "margins_at", "margins_along_flight", "check_margins",
            "gain_vector", "intervals", "format_intervals"]
 
 
@@ -130,21 +132,73 @@ def check_margins(loop: ActuatorLoop, m: LoopMargins, *, rtol: float = 1e-6) -> 
         raise NumericalError("margin check failed: the stability verdict disagrees with the closed-loop poles")
 
 
+@dataclass(frozen=True)
+class MarginsAt:
+    """The checked margins of the loop at one flight time: the loop itself and
+    every :class:`~lvhinf.core.margins.LoopMargins` field (``stable``,
+    ``rigid_pm_deg``, ``delay_margin_s``, ``disk``, ...) read through."""
+
+    time_s: float | None
+    loop: ActuatorLoop
+    margins: LoopMargins
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.margins, name)
+
+    def summary(self) -> str:
+        m = self.margins
+        at = "" if self.time_s is None else f"t = {self.time_s:g} s: "
+        if not m.stable:
+            return f"{at}closed loop UNSTABLE (no margins)"
+
+        def g(v, unit):
+            return "none" if v is None else f"{v:.3g} {unit}"
+
+        return (f"{at}rigid PM {g(m.rigid_pm_deg, 'deg')}, rigid GM {g(m.rigid_gm_db, 'dB')}, aero GM "
+                f"{g(m.aero_gm_db, 'dB')}, delay margin {g(m.delay_margin_s, 's')}, disk α "
+                f"{g(None if m.disk is None else m.disk.alpha, '')}")
+
+    def __repr__(self) -> str:
+        return f"MarginsAt({self.summary()})"
+
+
+def _frozen(vehicle, time_s, model):
+    """(coefficients, model) from a table (frozen at time_s) or a mapping."""
+    from lvhinf.vehicle.table import CoefficientTable, DriftTable
+
+    if isinstance(vehicle, (CoefficientTable, DriftTable)):
+        if time_s is None:
+            raise InputError("margins of a vehicle table need the flight time: give time_s")
+        table_model = "drift" if isinstance(vehicle, DriftTable) else "body"
+        if model is not None and model != table_model:
+            raise InputError(f"model={model!r} does not match the table, which is in the {table_model} form")
+        return vehicle.at(float(time_s)), table_model
+    return vehicle, "body" if model is None else model
+
+
 def margins_at(
-    coefficients,
+    vehicle,
     controller,
     *,
-    model: str = "body",
-    servo: Servo | None = None,
-    gyro: RateGyro | None = None,
     time_s: float | None = None,
+    model: str | None = None,
+    servo: Servo | None = PAPER_SERVO,
+    gyro: RateGyro | None = PAPER_GYRO,
     skew: float = 0.0,
-) -> tuple[ActuatorLoop, LoopMargins]:
-    """Margins of the loop at one flight time (checked)."""
+) -> MarginsAt:
+    """Margins of the loop at one flight time, each checked independently
+    (:func:`check_margins`). ``vehicle``: a table (frozen at ``time_s``) or
+    frozen coefficients; ``controller``: a design, a controller, a
+    python-control ``StateSpace`` or a gain. Servo and gyro are in the loop by
+    default, as in :func:`lvhinf.sim.simulate`; pass ``servo=None`` /
+    ``gyro=None`` to leave one out."""
+    coefficients, model = _frozen(vehicle, time_s, model)
     loop = actuator_loop(coefficients, controller, model=model, servo=servo, gyro=gyro, time_s=time_s)
     m = loop_margins(loop.A, loop.B, loop.C, loop.D, skew=skew)
     check_margins(loop, m)
-    return loop, m
+    return MarginsAt(None if time_s is None else float(time_s), loop, m)
 
 
 @dataclass(frozen=True)
@@ -173,6 +227,37 @@ class FlightMargins:
     def stable(self) -> np.ndarray:
         return np.array([m.stable for m in self.margins])
 
+    def worst_index(self, name: str) -> int | None:
+        """Grid index of the worst value of margin ``name`` along the flight —
+        the one definition of "worst margin" (reports, studies and the CLI use it).
+
+        Only times where the frozen loop is stable count (an unstable loop has
+        no margins), and only finite values. Worst means smallest, except for
+        the gain-reduction margins (``aero_gm_db``, ``gm_reduction_db``): they
+        are negative dB, the gain may fall by -GM dB, so the worst is the one
+        allowing the smallest reduction, the *largest* value (the reading of
+        :meth:`MarginRequirements.violations`). Ties: the earliest time.
+        None when the margin exists at no stable time of the grid.
+        """
+        values = self.series(name)
+        usable = self.stable & np.isfinite(values)
+        if not usable.any():
+            return None
+        gain_reduction = name in ("aero_gm_db", "gm_reduction_db")  # negative dB: how far the gain may fall
+        sign = -1.0 if gain_reduction else 1.0
+        candidates = np.flatnonzero(usable)
+        return int(candidates[np.argmin(sign * values[candidates])])
+
+    def worst(self, name: str) -> float | None:
+        """The worst value of margin ``name`` (see :meth:`worst_index`); None if it exists at no stable time."""
+        i = self.worst_index(name)
+        return None if i is None else float(self.series(name)[i])
+
+    def worst_time_s(self, name: str) -> float | None:
+        """The flight time of :meth:`worst` (the earliest, if several)."""
+        i = self.worst_index(name)
+        return None if i is None else float(self.times[i])
+
 
 def format_intervals(iv) -> str:
     """'0 s, 104-150 s' (a single grid time printed once)."""
@@ -192,31 +277,30 @@ def margins_along_flight(
     controller,
     times,
     *,
-    model: str = "body",
-    servo: Servo | None = None,
-    gyro: RateGyro | None = None,
+    model: str | None = None,
+    servo: Servo | None = PAPER_SERVO,
+    gyro: RateGyro | None = PAPER_GYRO,
     requirements: MarginRequirements = MarginRequirements(),
     skew: float = 0.0,
 ) -> FlightMargins:
     """Margins at each time of ``times`` for a fixed gain (1 x n), a
-    :class:`~lvhinf.control.controllers.Controller` (its gain at each time),
-    or a callable ``t -> gain``."""
+    controller or design (frozen at each time), or a callable ``t -> gain``;
+    servo and gyro in the loop by default."""
     times = np.asarray(times, dtype=float)
     if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
         raise InputError("times must be a non-empty 1-D array of finite flight times")
     lo, hi = table.span
     if times.min() < lo or times.max() > hi:
         raise InputError(f"times [{times.min():g}, {times.max():g}] s leave the table's span [{lo:g}, {hi:g}] s")
-    if isinstance(controller, Controller):
-        gains = controller.gains(times)
-        gain_at = lambda i, t: gains[i:i + 1]  # noqa: E731
-    elif callable(controller):
-        gain_at = lambda i, t: controller(t)  # noqa: E731
+    if callable(controller) and not isinstance(controller, Controller):
+        gain_at = controller
     else:
-        gain_at = lambda i, t: controller  # noqa: E731
+        fixed = as_controller(controller, measurements=FORMS["drift" if isinstance(table, DriftTable) else "body"]
+                              .measurements)
+        gain_at = lambda t: fixed  # noqa: E731
     margins = tuple(
-        margins_at(table.at(t), gain_at(i, t), model=model, servo=servo, gyro=gyro, time_s=t, skew=skew)[1]
-        for i, t in enumerate(times)
+        margins_at(table, gain_at(t), model=model, servo=servo, gyro=gyro, time_s=t, skew=skew).margins
+        for t in times
     )
     failing: dict[str, list[bool]] = {k: [] for k in ("stable", "aero_gm", "rigid_gm", "rigid_pm")}
     for m in margins:

@@ -22,19 +22,27 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     r = run_benchmark(quick=args.quick, progress=not args.json)
     d = run_design_benchmark(quick=args.quick)
     r["design"] = d
-    lines = [f"{'method':40s} {'flights':>7s} {'horizon s':>9s} {'wall s':>8s} {'flight-s/s':>11s} {'flights/s':>10s} {'peak MB':>8s}"]
+    lines = [f"{'method':46s} {'ctrl':7s} {'flights':>7s} {'horizon s':>9s} {'wall s':>8s} {'flights/s':>10s} "
+             f"{'GFLOP/s':>8s} {'peak MB':>8s}"]
     for c in r["cases"]:
         mem = f"{c['peak_memory_mb']:8.1f}" if c["peak_memory_mb"] is not None else f"{'':>8s}"
-        lines.append(f"{c['method']:40s} {c['flights']:7d} {c['horizon_s']:9.1f} {c['wall_s']:8.3f} "
-                     f"{c['flight_seconds_per_s']:11.4g} {c['flights_per_s']:10.4g} {mem}")
+        gf = f"{c['gflops']:8.3g}" if c["gflops"] is not None else f"{'':>8s}"
+        lines.append(f"{c['method']:46s} {c['controller']:7s} {c['flights']:7d} {c['horizon_s']:9.1f} "
+                     f"{c['wall_s']:8.3f} {c['flights_per_s']:10.4g} {gf} {mem}")
     lines += [
         "",
+        f"kernel / kernel before the redesign (same flights, same process): {r['ratio_vs_old_kernel']:.3g}x",
+        f"dynamic ({r['dynamic_controller_states']}-state) / static flight rate: "
+        f"{r['dynamic_vs_static_flight_rate']:.3g}",
         f"batched throughput / python-control: {r['ratio_vs_python_control']:.4g}x   "
         f"(single flight: {r['ratio_single_vs_python_control']:.4g}x)",
         f"batched throughput / solve_ivp loop: {r['ratio_vs_solve_ivp']:.4g}x",
-        f"arithmetic: {r['flops_per_step_per_flight']} flop per step per flight, dt = {r['dt_s']} s "
-        f"-> {r['achieved_gflops']:.3g} GFLOP/s achieved vs {r['dgemm_gflops']:.3g} GFLOP/s DGEMM on this "
-        f"machine ({100 * r['fraction_of_dgemm']:.2g} %)",
+        f"arithmetic: {r['flops_per_step_per_flight']} flop per step per flight (dynamic: "
+        f"{r['flops_per_step_per_flight_dynamic']}), dt = {r['dt_s']} s -> {r['achieved_gflops']:.3g} GFLOP/s "
+        f"achieved vs {r['dgemm_gflops']:.3g} GFLOP/s DGEMM in this run (fraction_of_dgemm "
+        f"{r['fraction_of_dgemm']:.3f}); {r['flop_count']}",
+        f"one flight's set-up (inputs on the stage grid): {r['setup_one_flight_ms']:.1f} ms; "
+        f"{r['large_batch_flights']} flights peak {r['large_batch_peak_memory_mb']:.1f} MB traced",
         "flights/s is at the 150 s flight length; baselines fly a shorter horizon from t = 60 s.",
         "",
         f"schedule of {d['schedule_designs']} optimal-γ designs (0-150 s): {d['schedule_wall_s']:.2f} s "

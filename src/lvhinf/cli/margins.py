@@ -145,7 +145,6 @@ def _fmt(x, unit="", digits=4):
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.analysis.margins import MarginRequirements, format_intervals, margins_along_flight, margins_at
-    from lvhinf.control.controllers import Controller
     from lvhinf.report.margin_figures import flight_margins_figure, loop_figure
     from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
 
@@ -172,8 +171,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     _check_drift_times(table, args, [args.time] if args.time is not None else args.times)
     if args.time is not None:
         t = args.time
-        K = controller.gains(np.array([t]))[0:1] if isinstance(controller, Controller) else controller
-        loop, m = margins_at(table.at(t), K, model=args.model, servo=servo, gyro=gyro, time_s=t, skew=args.skew)
+        at = margins_at(table, controller, model=args.model, servo=servo, gyro=gyro, time_s=t, skew=args.skew)
+        loop, m = at.loop, at.margins
         fig = loop_figure(loop, m, out / f"loop_{tag}_t{t:g}.png", title=f"Loop at t = {t:g} s: {what}")
         payload = {"time_s": t, **margins_json(m), "violations": requirements.violations(m), "figure": str(fig)}
         lines = [f"margins at t = {t:g} s ({what}; loop broken at the actuator command)",

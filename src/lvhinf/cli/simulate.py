@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         "turbulence": lambda: _wind_disturbance(table, turbulence_sigma_m_s=2.0, seed=args.seed),
         "none": lambda: None,
     }[args.disturbance]()
-    from lvhinf.sim import _kernel
+    from lvhinf.sim import kernel as _kernel
 
     if not _kernel.compiled_before() and not args.json:
         print("lvhinf simulate: compiling the simulation kernel (first run only, about 30 s)...", file=sys.stderr)

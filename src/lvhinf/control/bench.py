@@ -49,7 +49,7 @@ def run_design_benchmark(*, quick: bool = False) -> dict:
         "rde_horizon_s": t_end,
         "rde_solve_s": rde_s,
         "rde_optimal_gamma_s": rde_opt_s,
-        "rde_gamma_opt": opt.gamma / 1.01,
+        "rde_gamma_opt": opt.gamma_upper,
         "rde_direct_table_s": direct_s,
         "ratio_direct_vs_sampled": direct_s / rde_s,
         "rde_sampled_vs_direct_rel_diff": agreement,

@@ -1,109 +1,275 @@
-"""Controller objects for the pitch autopilot: state in, command out.
+"""The one controller type: a time-scheduled state space on named measurements.
 
-All laws are ``δc = -K(t) x̂m`` on the measured tracking-error state
-``x̂m = [∫e, e, vz]`` (paper Eq. 3 sign). They differ in how K(t) is formed:
+    ẋk = Ak(t) xk + Bk(t) y,     δc = Ck(t) xk + Dk(t) y,
 
-* :class:`StaticGain` — one gain for the whole flight (the paper's LTI design,
-  Eq. 15); a batch of gains (one per flight) is allowed;
-* :class:`PaperLTV` — the paper's Eq. 13: ``K(t) = B(t)ᵀ X`` with X fixed from
-  one design point and B(t) from the vehicle table;
-* :class:`ScheduledGain` — gains designed on a time grid, interpolated
-  linearly in time in between (constant outside the grid).
+``y`` a named measurement vector of the loop (body form: ``int_e_m, e_m, vz``;
+drift form: ``z, zdot, theta, q_m``; a controller may use any subset, in any
+order). Every law of the toolkit is an instance:
 
-A simulator asks for the gain on its whole time grid once (:meth:`gains`), so
-the time loop does no interpolation.
+* a static gain is Dk alone (``δc = -K y``, the paper's sign, Eq. 3):
+  :func:`static_gain`, also one gain per flight for batched runs;
+* a gain schedule, tabulated and linear in time in between (constant outside
+  the grid): :func:`scheduled_gain` (the optimal-γ schedule, the RDE law);
+* the paper's LTV law ``K(t) = B(t)ᵀ X`` (Eq. 13), exact at every time:
+  :func:`paper_ltv`;
+* a dynamic LTI controller (output feedback): :func:`state_space`.
+
+A simulator asks for the matrices on its whole time grid once
+(:meth:`Controller.matrices`), so the time loop does no interpolation.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from lvhinf._validate import as_matrix, readonly
 from lvhinf.errors import InputError
-from lvhinf.vehicle.table import CoefficientTable
+from lvhinf.vehicle.equations import BODY
 
-__all__ = ["Controller", "StaticGain", "PaperLTV", "ScheduledGain"]
+__all__ = ["Controller", "static_gain", "scheduled_gain", "paper_ltv", "state_space", "as_controller"]
 
 
+def _finite(a: np.ndarray, what: str) -> np.ndarray:
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{what} has non-finite entries")
+    return a
+
+
+@dataclass(frozen=True, eq=False)
 class Controller:
-    """Interface: ``gains(t)`` -> (len(t), 3) or (N, 3) for per-flight gains."""
+    """``ẋk = Ak(t) xk + Bk(t) y``, ``δc = Ck(t) xk + Dk(t) y`` on ``measurements``.
 
-    per_flight = False
+    The matrices are stacked on ``times`` (shape (n, ...)) and linear in time
+    in between; ``times=None`` means constant (n = 1). A law defined by a
+    formula (the paper's LTV law) gives ``dk_of_t``, which returns Dk (T, 1, ny)
+    for an array of times. ``per_flight``: Dk holds one static gain per flight
+    of a batch, (N, 1, ny).
+    """
 
-    def gains(self, t: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
-        raise NotImplementedError
-
-    def command(self, t: float, x: np.ndarray) -> np.ndarray:
-        """δc = -K(t) x for a state x of shape (..., 3)."""
-        K = self.gains(np.array([t]))[0] if not self.per_flight else self.gains(np.array([t]))
-        return -np.sum(np.asarray(x) * K, axis=-1)
-
-
-@dataclass(frozen=True)
-class StaticGain(Controller):
-    """u = -K x̂ with K of shape (1, 3), or (N, 3): one gain per flight."""
-
-    K: np.ndarray
-    name: str = "lti"
+    measurements: tuple[str, ...]
+    Ak: np.ndarray
+    Bk: np.ndarray
+    Ck: np.ndarray
+    Dk: np.ndarray
+    times: np.ndarray | None = None
+    name: str = "controller"
+    description: str = ""
+    per_flight: bool = False
+    dk_of_t: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        K = np.asarray(self.K, dtype=float)
-        if K.ndim == 2 and K.shape[0] != 1:
-            object.__setattr__(self, "K", readonly(as_matrix(K, "K", cols=3)))
+        names = tuple(str(m) for m in self.measurements)
+        if len(set(names)) != len(names) or not names:
+            raise InputError(f"controller measurements must be distinct names; got {names}")
+        object.__setattr__(self, "measurements", names)
+        mats = [np.array(getattr(self, k), dtype=float) for k in ("Ak", "Bk", "Ck", "Dk")]
+        for k, m in zip(("Ak", "Bk", "Ck", "Dk"), mats, strict=True):
+            if m.ndim != 3:
+                raise InputError(f"controller {k} must be stacked (n, rows, cols); got shape {m.shape}")
+        Ak, Bk, Ck, Dk = mats
+        n, nk, ny = Ak.shape[0], Ak.shape[1], len(names)
+        expect = {"Ak": (nk, nk), "Bk": (nk, ny), "Ck": (1, nk), "Dk": (1, ny)}
+        for k, m in zip(expect, mats, strict=True):
+            if m.shape[1:] != expect[k]:
+                raise InputError(f"controller {k} has shape {m.shape[1:]}; expected {expect[k]} "
+                                 f"({nk} states, {ny} measurements {names}, one command)")
+        if self.per_flight:
+            if nk or self.times is not None or self.dk_of_t is not None:
+                raise InputError("a per-flight controller is a batch of static gains (no states, no schedule)")
         else:
-            object.__setattr__(self, "K", readonly(as_matrix(np.atleast_2d(K), "K", rows=1, cols=3)))
+            for k, m in zip(expect, mats, strict=True):
+                if m.shape[0] != n:
+                    raise InputError(f"controller {k} has {m.shape[0]} schedule entries; Ak has {n}")
+        if self.times is None:
+            if n != 1 and not self.per_flight:
+                raise InputError(f"a constant controller has one entry per matrix; got {n} (give times=)")
+        else:
+            times = np.array(self.times, dtype=float)
+            if times.ndim != 1 or times.size != n or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
+                raise InputError(f"controller times must be a strictly increasing grid of {n} finite flight times")
+            object.__setattr__(self, "times", readonly(times))
+        for k, m in zip(expect, mats, strict=True):
+            object.__setattr__(self, k, readonly(_finite(m, f"controller {k}")))
+
+    # -- shape -------------------------------------------------------------
 
     @property
-    def per_flight(self) -> bool:  # type: ignore[override]
-        return self.K.shape[0] > 1
+    def n_states(self) -> int:
+        return int(self.Ak.shape[1])
 
-    def gains(self, t: np.ndarray) -> np.ndarray:
+    @property
+    def n_inputs(self) -> int:
+        return len(self.measurements)
+
+    @property
+    def is_static(self) -> bool:
+        return self.n_states == 0
+
+    @property
+    def n_flights(self) -> int | None:
+        """Batch size of a per-flight controller (None otherwise)."""
+        return int(self.Dk.shape[0]) if self.per_flight else None
+
+    # -- evaluation --------------------------------------------------------
+
+    def matrices(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(Ak, Bk, Ck, Dk) stacked over the times ``t`` (T,); Dk is (N, 1, ny)
+        for a per-flight controller, whatever t."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
         if self.per_flight:
-            return self.K
-        return np.broadcast_to(self.K[0], (np.size(t), 3))
+            e = np.zeros((t.size, 0, 0))
+            return e, np.zeros((t.size, 0, self.n_inputs)), np.zeros((t.size, 1, 0)), np.asarray(self.Dk)
+
+        def interp(m):
+            if self.times is None:
+                return np.broadcast_to(m[0], (t.size,) + m.shape[1:])
+            flat = m.reshape(m.shape[0], -1)
+            if flat.shape[1] == 0:
+                return np.zeros((t.size,) + m.shape[1:])
+            out = np.stack([np.interp(t, self.times, flat[:, j]) for j in range(flat.shape[1])], axis=-1)
+            return out.reshape((t.size,) + m.shape[1:])
+
+        Dk = self.dk_of_t(t) if self.dk_of_t is not None else interp(self.Dk)
+        return interp(self.Ak), interp(self.Bk), interp(self.Ck), np.asarray(Dk)
+
+    def gains(self, t) -> np.ndarray:
+        """The static gain K(t) (δc = -K y) on the times t: (T, ny), or (N, ny)
+        for a per-flight controller."""
+        if not self.is_static:
+            raise InputError(f"controller {self.name!r} has {self.n_states} states: it has no static gain K(t)")
+        return -self.matrices(t)[3][:, 0, :]
+
+    @property
+    def K(self) -> np.ndarray:
+        """The gain (1, ny) of a constant static controller (δc = -K y)."""
+        if not self.is_static or self.times is not None or self.dk_of_t is not None or self.per_flight:
+            raise InputError(f"controller {self.name!r} is not one constant static gain; use gains(t)")
+        return -self.Dk[0]
+
+    def at(self, t: float) -> Controller:
+        """The frozen LTI controller at flight time ``t``."""
+        Ak, Bk, Ck, Dk = (m[:1] for m in self.matrices(np.array([float(t)])))
+        if self.per_flight:
+            raise InputError("a per-flight batch of gains has no single frozen controller; pick one flight")
+        return Controller(self.measurements, Ak, Bk, Ck, Dk, name=self.name, description=self.description)
+
+    def flight(self, i: int) -> Controller:
+        """One flight's gain of a per-flight controller."""
+        if not self.per_flight:
+            return self
+        return Controller(self.measurements, np.zeros((1, 0, 0)), np.zeros((1, 0, self.n_inputs)),
+                          np.zeros((1, 1, 0)), self.Dk[i:i + 1], name=self.name)
+
+    def to_statespace(self, t: float):
+        """The controller frozen at ``t`` as a python-control ``StateSpace``
+        (input names: the measurements; output ``delta_c``). Needs the
+        optional ``control`` package."""
+        try:
+            import control
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ImportError("to_statespace needs python-control: pip install 'lvhinf[control]'") from None
+        c = self.at(t)
+        return control.ss(c.Ak[0], c.Bk[0], c.Ck[0], c.Dk[0], inputs=list(self.measurements), outputs=["delta_c"],
+                          name=self.name)
+
+    def __repr__(self) -> str:
+        kind = ("per-flight static gains" if self.per_flight else
+                "static gain" if self.is_static else f"{self.n_states}-state dynamic")
+        sched = ("constant" if self.times is None and self.dk_of_t is None else
+                 "scheduled by formula" if self.dk_of_t is not None else
+                 f"scheduled on {self.times.size} times {self.times[0]:g}-{self.times[-1]:g} s")
+        return f"Controller({self.name!r}: {kind}, {sched}, on {', '.join(self.measurements)})"
 
 
-@dataclass(frozen=True)
-class PaperLTV(Controller):
-    """Paper Eq. 13: K(t) = B(t)ᵀ X, B(t) = [0, -Mδ(t), Zδ(t)]ᵀ."""
+def static_gain(K, *, measurements: Sequence[str] = BODY.measurements, name: str = "static",
+                description: str = "") -> Controller:
+    """``δc = -K y``: K (ny,) or (1, ny) one gain, or (N, ny) one per flight."""
+    ny = len(measurements)
+    K = np.asarray(K, dtype=float)
+    if K.ndim == 2 and K.shape[0] > 1:
+        K = as_matrix(K, "K", cols=ny)
+        return Controller(tuple(measurements), np.zeros((K.shape[0], 0, 0)), np.zeros((K.shape[0], 0, ny)),
+                          np.zeros((K.shape[0], 1, 0)), -K[:, None, :], name=name, description=description,
+                          per_flight=True)
+    K = as_matrix(np.atleast_2d(K), "K", rows=1, cols=ny)
+    return Controller(tuple(measurements), np.zeros((1, 0, 0)), np.zeros((1, 0, ny)), np.zeros((1, 1, 0)),
+                      -K[None], name=name, description=description)
 
-    X: np.ndarray
-    table: CoefficientTable
-    name: str = "ltv"
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "X", readonly(as_matrix(self.X, "X", rows=3, cols=3)))
+def scheduled_gain(times, K, *, measurements: Sequence[str] = BODY.measurements, name: str = "scheduled",
+                   description: str = "") -> Controller:
+    """Gains K_i ((n, ny) or (n, 1, ny)) at ``times``, linear in time in between."""
+    times = np.asarray(times, dtype=float)
+    ny = len(measurements)
+    if times.ndim != 1 or times.size < 1:
+        raise InputError("scheduled_gain: times must be a 1-D grid")
+    if np.size(K) != ny * times.size:
+        raise InputError(f"scheduled_gain: K has {np.size(K)} entries for {times.size} times (need {ny} each)")
+    K = np.asarray(K, dtype=float).reshape(times.size, 1, ny)
+    n = times.size
+    return Controller(tuple(measurements), np.zeros((n, 0, 0)), np.zeros((n, 0, ny)), np.zeros((n, 1, 0)), -K,
+                      times=times, name=name, description=description)
 
-    def gains(self, t: np.ndarray) -> np.ndarray:
+
+def paper_ltv(X, table, *, name: str = "ltv", description: str = "") -> Controller:
+    """Paper Eq. 13: ``K(t) = B(t)ᵀ X``, B(t) = [0, -Mδ(t), Zδ(t)]ᵀ from ``table``."""
+    X = as_matrix(X, "X", rows=3, cols=3)
+    X.setflags(write=False)
+
+    def dk_of_t(t):
         t = np.asarray(t, float)
         B = np.zeros((t.size, 3))
-        B[:, 1] = -self.table.values("Mdelta", t)
-        B[:, 2] = self.table.values("Zdelta", t)
-        return B @ self.X
+        B[:, 1] = -table.values("Mdelta", t)
+        B[:, 2] = table.values("Zdelta", t)
+        return -(B @ X)[:, None, :]
+
+    return Controller(BODY.measurements, np.zeros((1, 0, 0)), np.zeros((1, 0, 3)), np.zeros((1, 1, 0)),
+                      dk_of_t(np.array([table.span[0]])), name=name, description=description, dk_of_t=dk_of_t)
 
 
-@dataclass(frozen=True)
-class ScheduledGain(Controller):
-    """Gains K_i (n, 1, 3) or (n, 3) at times t_i, linear in between."""
+def state_space(Ak, Bk, Ck, Dk, *, measurements: Sequence[str], name: str = "dynamic",
+                description: str = "") -> Controller:
+    """A constant (LTI) dynamic controller."""
+    ny = len(measurements)
+    Dk = as_matrix(Dk, "Dk", rows=1, cols=ny)
+    nk = 0 if np.size(Ak) == 0 else as_matrix(Ak, "Ak").shape[0]
+    if nk == 0:
+        for name, m in (("Bk", Bk), ("Ck", Ck)):
+            if np.size(m) != 0:
+                raise InputError(f"{name} has {np.size(m)} entries but Ak is empty (a controller without states)")
+        Ak, Bk, Ck = np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((1, 0))
+    else:
+        Ak = as_matrix(Ak, "Ak", rows=nk, cols=nk)
+        Bk = as_matrix(Bk, "Bk", rows=nk, cols=ny)
+        Ck = as_matrix(Ck, "Ck", rows=1, cols=nk)
+    return Controller(tuple(measurements), Ak[None], Bk[None], Ck[None], Dk[None], name=name, description=description)
 
-    times: np.ndarray
-    K: np.ndarray
-    name: str = "scheduled"
 
-    def __post_init__(self) -> None:
-        times = np.asarray(self.times, float)
-        K = np.asarray(self.K, float).reshape(times.size, 3) if np.size(self.K) == 3 * times.size else None
-        if K is None:
-            raise InputError(f"ScheduledGain: K has {np.size(self.K)} entries for {times.size} times (need 3 each)")
-        if times.ndim != 1 or times.size < 1 or np.any(np.diff(times) <= 0):
-            raise InputError("ScheduledGain: times must be a strictly increasing 1-D grid")
-        if not np.all(np.isfinite(K)):
-            raise InputError("ScheduledGain: K has non-finite entries")
-        object.__setattr__(self, "times", readonly(times))
-        object.__setattr__(self, "K", readonly(K))
-
-    def gains(self, t: np.ndarray) -> np.ndarray:
-        t = np.asarray(t, float)
-        return np.stack([np.interp(t, self.times, self.K[:, j]) for j in range(3)], axis=-1)
+def as_controller(obj, *, measurements: Sequence[str] = BODY.measurements) -> Controller:
+    """A :class:`Controller` from a controller, a design (its ``.controller``),
+    a python-control ``StateSpace`` (one output; inputs named as measurements,
+    else the loop's in order), or a gain array (δc = -K y)."""
+    if isinstance(obj, Controller):
+        return obj
+    inner = getattr(obj, "controller", None)
+    if isinstance(inner, Controller):
+        return inner
+    if all(hasattr(obj, k) for k in ("A", "B", "C", "D")) and hasattr(obj, "ninputs"):
+        names = list(getattr(obj, "input_labels", []) or [])
+        if not set(names) <= set(measurements) or len(names) != obj.ninputs:
+            if obj.ninputs != len(measurements):
+                raise InputError(f"the StateSpace has {obj.ninputs} inputs; the loop measures "
+                                 f"{len(measurements)} ({', '.join(measurements)}): name its inputs after them")
+            names = list(measurements)
+        if obj.noutputs != 1:
+            raise InputError(f"the StateSpace has {obj.noutputs} outputs; a pitch controller commands one actuator")
+        if getattr(obj, "dt", 0) not in (0, None):
+            raise InputError("the StateSpace is discrete-time; the loop is continuous-time")
+        return state_space(obj.A, obj.B, obj.C, obj.D, measurements=names, name="statespace")
+    try:
+        return static_gain(obj, measurements=measurements)
+    except InputError as exc:
+        raise InputError(f"not a controller, a design, a StateSpace or a gain: {exc}") from None

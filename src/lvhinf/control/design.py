@@ -10,17 +10,57 @@ is pinned by both a printed X∞ and a printed gain.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
+from lvhinf.control.controllers import Controller, static_gain
 from lvhinf.control.paper import PAPER_WEIGHTS
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import StateFeedbackResult, hinf_state_feedback
+from lvhinf.errors import InputError
 from lvhinf.vehicle.body import TrackingErrorPlant, tracking_error_plant
+from lvhinf.vehicle.table import CoefficientTable, DriftTable
 
-__all__ = ["PitchWeights", "DEFAULT_WEIGHTS", "PitchDesign", "design_pitch_autopilot"]
+__all__ = ["PitchWeights", "DEFAULT_WEIGHTS", "PitchDesign", "Certificate", "design_pitch_autopilot",
+           "coefficients_at"]
 
 DEFAULT_WEIGHTS = PAPER_WEIGHTS["lti"]
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What backs a design's γ: the level, how it was checked, where, and the
+    largest closed-loop value the check found (≤ ``gamma`` when ``holds``)."""
+
+    gamma: float
+    method: str
+    achieved: float
+    times_s: tuple[float, ...]
+    holds: bool
+
+    def __str__(self) -> str:
+        where = (f"at t = {self.times_s[0]:g} s" if len(self.times_s) == 1 else
+                 f"at {len(self.times_s)} times {self.times_s[0]:g}-{self.times_s[-1]:g} s")
+        verdict = "holds" if self.holds else "DOES NOT HOLD"
+        return f"γ = {self.gamma:.6g} {verdict} {where}: {self.method}, largest {self.achieved:.6g}"
+
+
+def coefficients_at(vehicle, time_s) -> Mapping[str, float]:
+    """The frozen body-form coefficients of a table at ``time_s``, or a mapping as is."""
+    if isinstance(vehicle, DriftTable):
+        raise InputError("the pitch autopilot design works on the body-form model (paper Eq. 11); a drift-form "
+                         "table has no Eq. 11 coefficients")
+    if isinstance(vehicle, CoefficientTable):
+        if time_s is None or not math.isfinite(float(time_s)):
+            raise InputError(f"time_s must be a finite flight time; got {time_s!r}")
+        return vehicle.at(float(time_s))
+    if isinstance(vehicle, Mapping):
+        return vehicle
+    raise InputError(f"expected a CoefficientTable or a mapping of coefficients (Zv ... Mdelta); got "
+                     f"{type(vehicle).__name__}")
 
 
 @dataclass(frozen=True)
@@ -33,9 +73,39 @@ class PitchDesign:
     result: StateFeedbackResult
     gamma_requested: float | None
 
+    @property
+    def gamma(self) -> float:
+        """The certified level (the closed-loop ‖T_zw‖∞ is at most this)."""
+        return self.result.gamma
+
+    @property
+    def K(self) -> np.ndarray:
+        """The gain (1, 3): δc = -K [∫e_m, e_m, vz]."""
+        return self.result.K
+
+    @property
+    def controller(self) -> Controller:
+        return static_gain(self.result.K, name=f"hinf@{self.time_s:g}s",
+                           description=f"H∞ state feedback designed at t = {self.time_s:g} s, gamma {self.gamma:.6g}")
+
+    @property
+    def certificate(self) -> Certificate:
+        norm = self.result.closed_loop_norm
+        return Certificate(self.gamma, "closed-loop ‖T_zw‖∞ of the design model by level sets", float(norm.upper),
+                           (self.time_s,), bool(norm.upper <= self.gamma))
+
+    def summary(self) -> str:
+        r = self.result
+        opt = "" if self.gamma_requested is not None else f", γ* in [{r.gamma_lower:.6g}, {r.gamma_opt:.6g}]"
+        return (f"H∞ design at t = {self.time_s:g} s: γ = {self.gamma:.6g}{opt}, K = "
+                f"[{', '.join(f'{v:.6g}' for v in r.K[0])}], ‖T_zw‖∞ = {r.closed_loop_norm.value:.6g}")
+
+    def __repr__(self) -> str:
+        return f"PitchDesign({self.summary()})"
+
 
 def design_pitch_autopilot(
-    coefficients: Mapping[str, float],
+    vehicle,
     *,
     time_s: float,
     gamma: float | None = None,
@@ -44,10 +114,21 @@ def design_pitch_autopilot(
 ) -> PitchDesign:
     """Design ``u = -K x̂`` on the Eq. 11 plant with ``T_zw`` from ``w`` to ``z``.
 
-    ``gamma=None`` searches the optimal γ; a given γ that cannot be met raises
+    ``vehicle``: a :class:`~lvhinf.vehicle.table.CoefficientTable` (frozen at
+    ``time_s``) or a mapping of frozen coefficients. ``gamma=None`` searches
+    the optimal γ; a given γ that cannot be met raises
     :class:`~lvhinf.errors.InfeasibleError` with the optimum's bracket.
+
+    >>> import lvhinf
+    >>> design = lvhinf.design_pitch_autopilot(lvhinf.reference_vehicle(), time_s=60.0, gamma=20.0)
+    >>> [round(k, 4) for k in design.K[0]]  # the paper's Eq. 15: 1.4141, 1.5804, 0.0024
+    [1.4141, 1.5804, 0.0024]
+    >>> design.certificate.holds
+    True
     """
-    plant = tracking_error_plant(coefficients)
+    if not isinstance(weights, PitchWeights):
+        raise InputError(f"weights must be PitchWeights; got {type(weights).__name__}")
+    plant = tracking_error_plant(coefficients_at(vehicle, time_s))
     C1, D12 = weights.matrices()
     result = hinf_state_feedback(plant.A, plant.Bw, plant.B, C1, D12, gamma=gamma, rtol=rtol)
     return PitchDesign(

@@ -36,36 +36,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvhinf._validate import as_matrix, readonly
+from lvhinf._validate import readonly
+from lvhinf.control.controllers import Controller, as_controller
 from lvhinf.errors import InputError
 from lvhinf.vehicle.actuators import RateGyro, Servo
 from lvhinf.vehicle.body import STATE_NAMES, tracking_error_plant
 from lvhinf.vehicle.drift import DRIFT_STATES, drift_plant
+from lvhinf.vehicle.equations import FORMS
 
-__all__ = ["LinearController", "ActuatorLoop", "actuator_loop", "frozen_closed_loop", "MODEL_STATES", "static_gain"]
+__all__ = ["ActuatorLoop", "actuator_loop", "frozen_closed_loop", "MODEL_STATES"]
 
 #: Named states of each plant form (the static gain's columns, in order).
 MODEL_STATES = {"body": tuple(STATE_NAMES), "drift": tuple(DRIFT_STATES)}
-
-
-@dataclass(frozen=True)
-class LinearController:
-    """``ẋk = Ak xk + Bk y``, ``u = Ck xk + Dk y`` (u: the actuator command)."""
-
-    Ak: np.ndarray
-    Bk: np.ndarray
-    Ck: np.ndarray
-    Dk: np.ndarray
-
-    @property
-    def n_inputs(self) -> int:
-        return self.Dk.shape[1]
-
-
-def static_gain(K, n_states: int = 3) -> LinearController:
-    """The static law ``u = -K y`` as a :class:`LinearController`."""
-    K = as_matrix(K, "K", rows=1, cols=n_states)
-    return LinearController(np.zeros((0, 0)), np.zeros((0, n_states)), np.zeros((1, 0)), readonly(-K))
 
 
 @dataclass(frozen=True)
@@ -84,19 +66,26 @@ class ActuatorLoop:
         return self.A - g * self.B @ self.C
 
 
-def _controller(controller, n_y: int) -> LinearController:
-    if isinstance(controller, LinearController):
-        c = controller
-        nk = c.Ak.shape[0]
-        shapes = {"Ak": (nk, nk), "Bk": (nk, n_y), "Ck": (1, nk), "Dk": (1, n_y)}
-        for name, shape in shapes.items():
-            if np.shape(getattr(c, name)) != shape:
-                raise InputError(
-                    f"controller {name} has shape {np.shape(getattr(c, name))}; expected {shape} "
-                    f"(the controller sees {n_y} measured states and commands one actuator)"
-                )
-        return c
-    return static_gain(controller, n_y)
+def _controller(controller, measurements: tuple[str, ...], time_s: float | None) -> Controller:
+    """The controller frozen at ``time_s``, its matrices on the loop's full
+    measurement vector (columns of measurements it does not use are zero)."""
+    c = as_controller(controller, measurements=measurements)
+    unknown = [m for m in c.measurements if m not in measurements]
+    if unknown:
+        raise InputError(f"controller {c.name!r} uses measurement(s) {', '.join(unknown)}; this loop measures "
+                         f"{', '.join(measurements)}")
+    if c.per_flight:
+        raise InputError("a per-flight batch of gains has no single loop; analyse one flight's gain")
+    if time_s is None and (c.times is not None or c.dk_of_t is not None):
+        raise InputError(f"controller {c.name!r} is scheduled in time: give time_s")
+    frozen = c.at(0.0 if time_s is None else time_s)
+    cols = [measurements.index(m) for m in c.measurements]
+    nk, ny = frozen.n_states, len(measurements)
+    Bk = np.zeros((nk, ny))
+    Dk = np.zeros((1, ny))
+    Bk[:, cols] = frozen.Bk[0]
+    Dk[:, cols] = frozen.Dk[0]
+    return frozen.Ak[0], Bk, frozen.Ck[0], Dk
 
 
 def actuator_loop(
@@ -111,7 +100,9 @@ def actuator_loop(
     """The loop broken at the actuator command at one frozen flight time.
 
     ``controller``: a gain K (1 x n on :data:`MODEL_STATES` of ``model``,
-    u = -K y) or a :class:`LinearController`. ``servo``/``gyro``: include
+    u = -K y, the gyro-measured rate in place of the true one), a
+    :class:`~lvhinf.control.controllers.Controller` (frozen at ``time_s``),
+    a design, or a python-control ``StateSpace``. ``servo``/``gyro``: include
     their linear dynamics (None: δ = δc, the controller sees the true rate).
     """
     if model not in MODEL_STATES:
@@ -126,7 +117,7 @@ def actuator_loop(
         rate_row = np.array([[0.0, 0.0, 0.0, 1.0]])
     names = list(MODEL_STATES[model])
     n_p = Ap.shape[0]
-    k = _controller(controller, n_p)
+    Ak, Bk, Ck, Dk = _controller(controller, FORMS[model].measurements, time_s)
     blocks = [("plant", n_p)]
     if servo is not None:
         blocks.append(("servo", 1))
@@ -134,7 +125,7 @@ def actuator_loop(
         blocks.append(("gyro", 2))
         if model == "body":
             blocks.append(("int_e_m", 1))
-    nk = k.Ak.shape[0]
+    nk = Ak.shape[0]
     blocks.append(("controller", nk))
     index, start = {}, 0
     for name, size in blocks:
@@ -178,10 +169,10 @@ def actuator_loop(
         names.insert(n_p, "delta")
     # Controller and the loop output -u.
     K_ = index["controller"]
-    A[K_, :] += k.Bk @ M
-    A[K_, K_] += k.Ak
-    C = -(k.Dk @ M)
-    C[:, K_] -= k.Ck
+    A[K_, :] += Bk @ M
+    A[K_, K_] += Ak
+    C = -(Dk @ M)
+    C[:, K_] -= Ck
     names += [f"xk{i + 1}" for i in range(nk)]
     if model == "body" and gyro is not None:
         # Restrict to the invariant subspace ∫e = ∫e_m - (2ζ/ωn) q_m - q̇_m / ωn² (module docstring).
@@ -205,7 +196,7 @@ def actuator_loop(
 
 def frozen_closed_loop(
     coefficients: Mapping[str, float], K, *, servo: Servo | None = None, gyro: RateGyro | None = None,
-    model: str = "body",
+    model: str = "body", time_s: float | None = None,
 ) -> np.ndarray:
     """Closed-loop state matrix of ``u = -K y`` at one flight time.
 
@@ -216,4 +207,4 @@ def frozen_closed_loop(
     """
     if gyro is not None and servo is None:
         raise InputError("frozen_closed_loop: the loop with the gyro needs the servo (pass servo= with gyro=)")
-    return actuator_loop(coefficients, K, model=model, servo=servo, gyro=gyro).closed()
+    return actuator_loop(coefficients, K, model=model, servo=servo, gyro=gyro, time_s=time_s).closed()

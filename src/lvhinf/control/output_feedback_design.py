@@ -6,8 +6,8 @@ n_vz] (the paper's disturbances and two sensor noises), z = [C x̂; u] (the
 design weights), y = [e + σ_e n_e, vz + σ_vz n_vz]. The default noise levels
 (σ_e = 1e-3 rad/s, σ_vz = 0.1 m/s) are a documented choice, not the paper's
 (it has none). The controller is returned both as the synthesis result and as
-a :class:`~lvhinf.control.loop.LinearController` on the body-form measurement
-[∫e_m, e_m, vz] (the ∫e_m column unused), to fly and to analyse.
+a :class:`~lvhinf.control.controllers.Controller` on the named measurements
+(e_m, vz) that it was designed for, to fly and to analyse.
 """
 
 from __future__ import annotations
@@ -17,22 +17,43 @@ from dataclasses import dataclass
 import numpy as np
 
 from lvhinf._validate import as_positive_float
-from lvhinf.control.design import DEFAULT_WEIGHTS
-from lvhinf.control.loop import LinearController
+from lvhinf.control.controllers import Controller, state_space
+from lvhinf.control.design import DEFAULT_WEIGHTS, Certificate, coefficients_at
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.output_feedback import OutputFeedbackResult, hinf_output_feedback
 from lvhinf.vehicle.body import tracking_error_plant
 
-__all__ = ["PitchOutputFeedback", "pitch_output_feedback", "pitch_generalized_plant"]
+__all__ = ["PitchOutputFeedback", "pitch_output_feedback", "pitch_generalized_plant", "MEASUREMENTS"]
+
+#: What the output-feedback controller sees (y of the generalised plant, noise-free in flight).
+MEASUREMENTS = ("e_m", "vz")
 
 
 @dataclass(frozen=True)
 class PitchOutputFeedback:
     time_s: float
     result: OutputFeedbackResult
-    controller: LinearController
+    controller: Controller
     noise_e: float
     noise_vz: float
+
+    @property
+    def gamma(self) -> float:
+        return self.result.gamma
+
+    @property
+    def certificate(self) -> Certificate:
+        norm = self.result.closed_loop_norm
+        return Certificate(self.gamma, "closed-loop ‖T_zw‖∞ of the generalised plant by level sets", float(norm.upper),
+                           (self.time_s,), bool(norm.upper <= self.gamma))
+
+    def summary(self) -> str:
+        r = self.result
+        return (f"H∞ output feedback at t = {self.time_s:g} s ({self.controller.n_states} states, on e_m and vz): "
+                f"γ = {r.gamma:.4g}, γ* in [{r.gamma_lower:.4g}, {r.gamma_opt:.4g}]")
+
+    def __repr__(self) -> str:
+        return f"PitchOutputFeedback({self.summary()})"
 
 
 def pitch_generalized_plant(coefficients, *, weights: PitchWeights = DEFAULT_WEIGHTS, noise_e: float = 1e-3,
@@ -49,12 +70,13 @@ def pitch_generalized_plant(coefficients, *, weights: PitchWeights = DEFAULT_WEI
     return p.A, B1, p.B, C1, C2, D11, D12, D21
 
 
-def pitch_output_feedback(coefficients, *, time_s: float, gamma: float | None = None,
+def pitch_output_feedback(vehicle, *, time_s: float, gamma: float | None = None,
                           weights: PitchWeights = DEFAULT_WEIGHTS, noise_e: float = 1e-3,
                           noise_vz: float = 0.1) -> PitchOutputFeedback:
-    plant = pitch_generalized_plant(coefficients, weights=weights, noise_e=noise_e, noise_vz=noise_vz)
+    """The output-feedback design at ``time_s`` (a table, frozen there, or frozen coefficients)."""
+    plant = pitch_generalized_plant(coefficients_at(vehicle, time_s), weights=weights, noise_e=noise_e,
+                                    noise_vz=noise_vz)
     r = hinf_output_feedback(*plant, gamma=gamma)
-    # Measurement [∫e_m, e_m, vz]: the controller uses the last two.
-    Bk = np.hstack([np.zeros((r.Bk.shape[0], 1)), r.Bk])
-    Dk = np.hstack([np.zeros((1, 1)), r.Dk])
-    return PitchOutputFeedback(float(time_s), r, LinearController(r.Ak, Bk, r.Ck, Dk), noise_e, noise_vz)
+    controller = state_space(r.Ak, r.Bk, r.Ck, r.Dk, measurements=MEASUREMENTS, name="output_feedback",
+                             description=f"H∞ output feedback designed at t = {float(time_s):g} s on e_m and vz")
+    return PitchOutputFeedback(float(time_s), r, controller, noise_e, noise_vz)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from lvhinf._validate import readonly
-from lvhinf.control.controllers import PaperLTV, StaticGain
+from lvhinf.control.controllers import Controller, paper_ltv, static_gain
 from lvhinf.control.weights import PitchWeights
 from lvhinf.vehicle.table import CoefficientTable
 
@@ -65,11 +65,12 @@ PAPER_WEIGHTS = {
 }
 
 
-def paper_lti_controller() -> StaticGain:
+def paper_lti_controller() -> Controller:
     """Eq. 15 as a static gain."""
-    return StaticGain(PAPER_K_LTI, name="lti")
+    return static_gain(PAPER_K_LTI, name="lti", description="the paper's LTI gain (Eq. 15, designed at t = 60 s)")
 
 
-def paper_ltv_controller(table: CoefficientTable) -> PaperLTV:
+def paper_ltv_controller(table: CoefficientTable) -> Controller:
     """Eq. 13 with the Eq. 12 X∞ and B(t) of ``table``."""
-    return PaperLTV(PAPER_X_LTV, table, name="ltv")
+    return paper_ltv(PAPER_X_LTV, table, name="ltv",
+                     description="the paper's LTV law K(t) = B(t)ᵀ X∞ (Eqs. 12-13, X∞ from t = 100 s)")

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvhinf.control.controllers import ScheduledGain
-from lvhinf.control.design import DEFAULT_WEIGHTS
+from lvhinf.control.controllers import Controller, scheduled_gain
+from lvhinf.control.design import DEFAULT_WEIGHTS, Certificate
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.interp import uniform_interpolant
 from lvhinf.core.rde import RdeSolution, hinf_rde, rde_optimal_gamma
@@ -30,9 +30,25 @@ __all__ = ["RdeDesign", "rde_design"]
 class RdeDesign:
     gamma: float  # the RDE is bounded at this level (the controller's design level)
     gamma_lower: float | None  # the RDE escapes here (None when gamma was given)
+    gamma_upper: float | None  # the smallest level the bisection found bounded (None when gamma was given)
     solution: RdeSolution
-    controller: ScheduledGain  # K(t) = B(t)ᵀ X(t) on the solution's grid
+    controller: Controller  # K(t) = B(t)ᵀ X(t) on the solution's grid
     weights: PitchWeights
+
+    @property
+    def certificate(self) -> Certificate:
+        s = self.solution
+        return Certificate(self.gamma, "the H∞ Riccati differential equation stays bounded and ⪰ 0 on the horizon",
+                           float(s.max_norm), (float(s.times[0]), float(s.times[-1])), bool(s.exists))
+
+    def summary(self) -> str:
+        bracket = ("" if self.gamma_lower is None else
+                   f", finite-horizon γ* in [{self.gamma_lower:.4g}, {self.gamma_upper:.4g}]")
+        return (f"RDE time-varying H∞ over {self.solution.times[0]:g}-{self.solution.times[-1]:g} s: "
+                f"γ = {self.gamma:.4g}{bracket}")
+
+    def __repr__(self) -> str:
+        return f"RdeDesign({self.summary()})"
 
 
 def rde_design(table, *, gamma: float | None = None, weights: PitchWeights = DEFAULT_WEIGHTS,
@@ -59,12 +75,14 @@ def rde_design(table, *, gamma: float | None = None, weights: PitchWeights = DEF
         lower, upper, _ = rde_optimal_gamma(A, B1, B, Q, R, t0, tf, rtol=rtol, t_eval=t_eval)
         gamma = upper * 1.01
     else:
-        lower = None
+        lower = upper = None
     sol = hinf_rde(A, B1, B, Q, R, gamma, t0, tf, t_eval=t_eval)
     if not sol.exists:
         raise InputError(f"the RDE escapes at t = {sol.escape_time:.4g} s for gamma = {gamma:.6g}: that level is "
                          "infeasible on this horizon (rde_design(gamma=None) finds the smallest feasible one)")
     Bt = plant.B(sol.times)[:, :, 0]  # (n, 3)
     K = np.einsum("ti,tij->tj", Bt, sol.X) / R[0, 0]
-    return RdeDesign(gamma=float(gamma), gamma_lower=lower, solution=sol,
-                     controller=ScheduledGain(sol.times, K, name="rde"), weights=weights)
+    controller = scheduled_gain(sol.times, K, name="rde",
+                                description=f"finite-horizon (RDE) time-varying H∞ state feedback, gamma {gamma:.4g}")
+    return RdeDesign(gamma=float(gamma), gamma_lower=lower, gamma_upper=upper, solution=sol, controller=controller,
+                     weights=weights)

@@ -4,7 +4,7 @@ At each design time the frozen-time plant gets its own optimal-γ design
 (:func:`~lvhinf.control.design.design_pitch_autopilot`, certified), so γ*(t)
 is a curve and each time has a gain K_i. The scheduled controller
 interpolates the gains *linearly in time* between design points
-(:class:`~lvhinf.control.controllers.ScheduledGain`): the gains are smooth
+(:func:`~lvhinf.control.controllers.scheduled_gain`): the gains are smooth
 where the plant is (each K_i is a continuous function of the coefficients
 away from γ*, and every design is 1 % above its γ*), and linear interpolation
 never overshoots the neighbouring gains. That is an argument, not a proof, so
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvhinf.control.controllers import ScheduledGain
-from lvhinf.control.design import DEFAULT_WEIGHTS, design_pitch_autopilot
+from lvhinf.control.controllers import Controller, scheduled_gain
+from lvhinf.control.design import DEFAULT_WEIGHTS, Certificate, design_pitch_autopilot
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import closed_loop_state_feedback
 from lvhinf.core.norms import hinf_norm_peak
@@ -46,7 +46,7 @@ class GammaCurve:
 class ScheduleCheck:
     """The interpolated schedule on a finer grid."""
 
-    controller: ScheduledGain
+    controller: Controller
     curve: GammaCurve
     check_times: np.ndarray
     max_real_pole: np.ndarray  # frozen-time closed loop of the interpolated gain
@@ -54,6 +54,28 @@ class ScheduleCheck:
     neighbour_gamma: np.ndarray  # max γ of the two neighbouring designs
     all_stable: bool
     worst_ratio: float  # max norm / neighbour_gamma
+
+    @property
+    def gamma(self) -> float:
+        """The largest frozen-time ‖T_zw‖∞ of the interpolated schedule over
+        the check grid: the level the schedule as flown is certified at
+        (inf if a frozen loop is unstable somewhere)."""
+        return float(np.max(self.norm))
+
+    @property
+    def certificate(self) -> Certificate:
+        return Certificate(self.gamma, "frozen-time ‖T_zw‖∞ of the interpolated gain by level sets, on a grid "
+                           "finer than the design grid", float(np.max(self.norm)),
+                           tuple(float(t) for t in self.check_times), bool(self.all_stable))
+
+    def summary(self) -> str:
+        return (f"H∞ schedule of {self.curve.times.size} optimal designs {self.curve.times[0]:g}-"
+                f"{self.curve.times[-1]:g} s; interpolation checked at {self.check_times.size} times: "
+                f"{'stable' if self.all_stable else 'UNSTABLE somewhere'}, ‖T_zw‖∞ at most {self.gamma:.4g} "
+                f"({self.worst_ratio:.3f} x the neighbouring designs' γ)")
+
+    def __repr__(self) -> str:
+        return f"ScheduleCheck({self.summary()})"
 
 
 def _checked_times(table, times, name) -> np.ndarray:
@@ -85,7 +107,8 @@ def scheduled_design(table, design_times, *, weights: PitchWeights = DEFAULT_WEI
                      rtol: float = 1e-4) -> ScheduleCheck:
     """Optimal designs at ``design_times``, linearly interpolated, checked between them."""
     curve = optimal_gamma_curve(table, design_times, weights=weights, rtol=rtol)
-    controller = ScheduledGain(curve.times, curve.K, name="scheduled")
+    controller = scheduled_gain(curve.times, curve.K, name="scheduled",
+                                description="optimal-γ H∞ state feedback on a time grid, linear in between")
     if curve.times.size > 1:
         step = check_step_s or float(np.min(np.diff(curve.times))) / 4.0
     else:

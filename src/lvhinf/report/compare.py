@@ -1,44 +1,23 @@
-"""The paper's two laws beside the designs a robust-control engineer would
-compare them with, on the same flights.
-
-Controllers: the paper's LTI gain (Eq. 15) and LTV law (Eqs. 12-13); the
-gain-scheduled H∞ state feedback (optimal designs every 2 s, linear in
-between, checked in between); the RDE-based time-varying H∞ state feedback
-over the flight; and an LTI H∞ output-feedback controller designed at 60 s
-that sees only the gyro-measured rate error and a noisy vz. Scenarios: the
-paper-style disturbances, and a jet-stream wind with a 1-cos gust. For each:
-tracking errors, peak δ and δ̇, time on the rate limit, margins along the
-flight (servo + gyro) and the frozen-time ‖T_zw‖∞ along the flight.
-"""
+"""Rendering of the five-controller comparison
+(:class:`~lvhinf.studies.comparison.Comparison`): the figures, the rows of
+its table (CSV and ``--json``), the design notes, the verdict sentences and
+the text summary of ``lvhinf compare``. Nothing here computes a result: the
+sentences are chosen from the verdict fields of the comparison."""
 
 from __future__ import annotations
 
 import csv
-import time
-from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from lvhinf.analysis.margins import FlightMargins, margins_along_flight
-from lvhinf.control.design import DEFAULT_WEIGHTS
-from lvhinf.control.loop import LinearController
-from lvhinf.control.output_feedback_design import pitch_generalized_plant, pitch_output_feedback
-from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
-from lvhinf.control.rde_design import rde_design
-from lvhinf.control.schedule import scheduled_design
-from lvhinf.core.hinf import closed_loop_state_feedback
-from lvhinf.core.norms import hinf_norm_peak
-from lvhinf.core.output_feedback import closed_loop_output_feedback
+from lvhinf.analysis.margins import format_intervals
 from lvhinf.report._common import save
-from lvhinf.sim import SimulationConfig, simulate
-from lvhinf.sim.dynamic import simulate_dynamic
-from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
-from lvhinf.vehicle.body import tracking_error_plant
-from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
-from lvhinf.vehicle.reference import nominal_normal_wind, reference_vehicle
+from lvhinf.studies.common import LOSS_OF_CONTROL_DEG
+from lvhinf.studies.comparison import Comparison, ComparisonVerdict
 
-__all__ = ["Comparison", "compare_controllers", "comparison_rows", "tracking_figure", "gamma_figure", "write_gamma_csv",
-           "LABELS", "SCENARIOS", "METRICS"]
+__all__ = ["comparison_rows", "notes", "verdict_text", "write_rows_csv", "to_json", "text_summary",
+           "tracking_figure", "gamma_figure", "write_gamma_csv", "LABELS", "SCENARIOS", "METRICS", "WORST_PM_NOTE"]
 
 LABELS = {
     "paper_lti": "paper LTI (Eq. 15)",
@@ -55,167 +34,192 @@ METRICS = (
     ("peak_delta_deg", "peak δ [deg]"),
     ("peak_delta_rate_deg_s", "peak δ̇ [deg/s]"),
     ("time_at_rate_limit_s", "on rate limit [s]"),
-    ("loss_of_control_s", "pitch error > 10° at [s]"),
+    ("loss_of_control_s", f"pitch error > {LOSS_OF_CONTROL_DEG:g}° at [s]"),
     ("diverged_at_s", "diverged at [s]"),
 )
+#: What "worst PM" means in the tables (FlightMargins.worst_index is the definition).
+WORST_PM_NOTE = ("worst PM: smallest rigid-body phase margin where the frozen loop (servo + gyro) is stable "
+                 "(FlightMargins.worst)")
 
 
-@dataclass(frozen=True)
-class Comparison:
-    flights: dict  # (controller, scenario) -> summary dict (+ "t", "e", "int_e" histories)
-    margins: dict  # controller -> FlightMargins
-    frozen_times: np.ndarray
-    frozen_norm: dict  # controller -> ‖T_zw(t)‖∞ (inf where the frozen loop is unstable)
-    design_gamma: dict  # controller -> the γ it was designed at (None for the paper's)
-    gamma_curve: object = None  # GammaCurve of the schedule's designs: γ*(t)
-    notes: dict = field(default_factory=dict)
-    timings_s: dict = field(default_factory=dict)
-
-
-def _frozen_norms(table, controller, times, of=None):
-    """‖T_zw(t)‖∞ on the design model; ``of``: the output-feedback design whose
-    generalised plant (with its noise levels) the controller was made for."""
-    C1, D12 = DEFAULT_WEIGHTS.matrices()
-    out = []
-    for t in times:
-        p = tracking_error_plant(table.at(t))
-        if isinstance(controller, LinearController):
-            plant = pitch_generalized_plant(table.at(t), noise_e=of.noise_e, noise_vz=of.noise_vz)
-            cl = closed_loop_output_feedback(*plant, controller.Ak, controller.Bk[:, 1:], controller.Ck,
-                                             controller.Dk[:, 1:])
-        else:
-            K = controller.gains(np.array([t]))[0:1]
-            cl = closed_loop_state_feedback(p.A, p.Bw, p.B, C1, D12, np.zeros((4, 2)), K)
-        out.append(hinf_norm_peak(*cl).upper)
-    return np.array(out)
-
-
-def _kernel_flight(table, controller, disturbance):
-    result = simulate(table, controller, disturbance=disturbance, config=SimulationConfig(t_end_s=table.span[1]))
-    s = result.summary.flight()
-    h = result.histories
-    s.update(t=result.t, e=h["e"][:, 0], int_e=h["int_e"][:, 0])
-    return s
-
-
-def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool = False) -> Comparison:
-    """Design, fly and analyse the five controllers (``quick``: coarser grids)."""
-    table = reference_vehicle() if table is None else table
-    timings = {}
-    start = time.perf_counter()
-    schedule = scheduled_design(table, np.arange(table.span[0], table.span[1] + 1e-9, 2.0))
-    rde = rde_design(table, dt_s=1.0 if quick else 0.5)
-    of = pitch_output_feedback(table.at(60.0), time_s=60.0)
-    timings["designs"] = time.perf_counter() - start
-    controllers = {
-        "paper_lti": paper_lti_controller(),
-        "paper_ltv": paper_ltv_controller(table),
-        "scheduled": schedule.controller,
-        "rde": rde.controller,
-        "output_feedback": of.controller,
-    }
-    design_gamma = {"paper_lti": 20.0, "paper_ltv": 7.8, "scheduled": None, "rde": rde.gamma,
-                    "output_feedback": of.result.gamma}
-    disturbances = {"paper": PaperDisturbance(),
-                    "wind": WindDisturbance(table, nominal_normal_wind(t_end_s=table.span[1]))}
-    start = time.perf_counter()
-    flights = {}
-    for key, c in controllers.items():
-        for scenario, w in disturbances.items():
-            if isinstance(c, LinearController):
-                d = simulate_dynamic(table, c, disturbance=w, t_span=table.span)
-                flights[(key, scenario)] = {**d["summary"], "t": d["t"], "e": d["e"], "int_e": d["int_e"]}
-            else:
-                flights[(key, scenario)] = _kernel_flight(table, c, w)
-            f = flights[(key, scenario)]
-            lost = np.flatnonzero(np.abs(np.asarray(f["int_e"])) > np.radians(10.0))
-            f["loss_of_control_s"] = float(np.asarray(f["t"])[lost[0]]) if lost.size else None
-    timings["flights"] = time.perf_counter() - start
-    start = time.perf_counter()
-    step = 10.0 if quick else margin_step_s
-    grid = np.arange(table.span[0], table.span[1] + 1e-9, step)
-    margins: dict[str, FlightMargins] = {
-        key: margins_along_flight(table, c, grid, servo=PAPER_SERVO, gyro=PAPER_GYRO) for key, c in controllers.items()
-    }
-    timings["margins"] = time.perf_counter() - start
-    start = time.perf_counter()
-    frozen_times = np.arange(table.span[0], table.span[1] + 1e-9, 10.0 if quick else 5.0)
-    frozen = {key: _frozen_norms(table, c, frozen_times, of) for key, c in controllers.items()}
-    timings["frozen_norms"] = time.perf_counter() - start
-    notes = {
-        "scheduled": f"interpolation checked every 0.5 s: frozen loop stable {schedule.all_stable}, "
-                     f"norm at most {schedule.worst_ratio:.3f} x the neighbouring designs' gamma",
-        "rde": f"RDE bounded on the flight down to gamma {rde.gamma_lower:.4g}; designed at {rde.gamma:.4g}; "
-               "X(tf) = 0, so the gains fade at the end of the horizon",
-        "output_feedback": f"designed at t = 60 s (gamma* in [{of.result.gamma_lower:.4g}, {of.result.gamma_opt:.4g}]), "
-                           f"sensor noise {of.noise_e:g} rad/s on e and {of.noise_vz:g} m/s on vz",
-    }
-    return Comparison(flights=flights, margins=margins, frozen_times=frozen_times, frozen_norm=frozen,
-                      design_gamma=design_gamma, gamma_curve=schedule.curve, notes=notes, timings_s=timings)
-
-
-def comparison_rows(c) -> list[dict]:
-    """One row per (controller, scenario): flight figures, worst margins, γ."""
+def comparison_rows(c: Comparison) -> list[dict]:
+    """One row per (controller, scenario): flight figures, worst margins, γ
+    (the rows of the CSV and of ``lvhinf compare --json``)."""
     rows = []
-    for key in LABELS:
-        fm = c.margins[key]
-        pm = fm.series("rigid_pm_deg")[fm.stable]
-        worst_pm = float(np.nanmin(pm)) if np.isfinite(pm).any() else None
-        max_norm = float(np.max(c.frozen_norm[key]))
-        for scenario in SCENARIOS:
-            f = c.flights[(key, scenario)]
-            rows.append({"controller": key, "scenario": scenario, **{m: f[m] for m, _ in METRICS},
-                         "worst_rigid_pm_deg": worst_pm,
+    for key, o in c.controllers.items():
+        fm = o.margins
+        for scenario in c.scenarios:
+            f = o.flights[scenario].figures
+            rows.append({"controller": key, "scenario": scenario, **{m: getattr(f, m) for m, _ in METRICS},
+                         "worst_rigid_pm_deg": o.worst_rigid_pm.value,
                          "frozen_unstable_s": [list(iv) for iv in fm.violations.get("stable", [])],
                          "margin_violations": {fm.requirements.describe(k): [list(iv) for iv in v]
                                                for k, v in fm.violations.items()},
-                         "max_frozen_hinf_norm": max_norm, "design_gamma": c.design_gamma[key]})
+                         "max_frozen_hinf_norm": o.max_frozen_norm, "design_gamma": o.design_gamma})
     return rows
 
 
-def tracking_figure(c, path):
+def notes(c: Comparison) -> dict:
+    """One line on each designed controller, from the design facts."""
+    s, r, of = c.schedule, c.rde, c.output_feedback
+    rde_lower = ("RDE bounded on the flight down to gamma "
+                 f"{r.gamma_lower:.4g}; " if r.gamma_lower is not None else "gamma given; ")
+    return {
+        "scheduled": f"interpolation checked every {s.check_step_s:g} s: frozen loop stable {s.all_stable}, "
+                     f"norm at most {s.worst_ratio:.3f} x the neighbouring designs' gamma",
+        "rde": f"{rde_lower}designed at {r.gamma:.4g}; X(tf) = 0, so the gains fade at the end of the horizon",
+        "output_feedback": f"designed at t = {of.time_s:g} s (gamma* in [{of.gamma_lower:.4g}, {of.gamma_opt:.4g}]), "
+                           f"sensor noise {of.noise_e:g} rad/s on e and {of.noise_vz:g} m/s on vz",
+    }
+
+
+def _names(keys) -> str:
+    labels = [LABELS[k] for k in keys]
+    return labels[0] if len(labels) == 1 else ", ".join(labels[:-1]) + " and " + labels[-1]
+
+
+def _verb(keys, singular: str, plural: str) -> str:
+    return singular if len(keys) == 1 else plural
+
+
+def verdict_text(v: ComparisonVerdict) -> str:
+    """The conclusions of the comparison, each sentence chosen by a verdict field."""
+    fixed = v.fixed_lost + v.fixed_kept
+    if fixed and not v.fixed_kept:
+        lead = "Both" if len(fixed) == 2 else ("The" if len(fixed) == 1 else "All")
+        noun = "design" if len(fixed) == 1 else "designs"
+        first = (f"{lead} fixed LTI {noun} ({_names(fixed)}) {_verb(fixed, 'loses', 'lose')} the vehicle: "
+                 "one gain cannot hold this flight.")
+    elif fixed and not v.fixed_lost:
+        first = (f"The fixed LTI {'design' if len(fixed) == 1 else 'designs'} ({_names(fixed)}) "
+                 f"{_verb(fixed, 'keeps', 'keep')} the vehicle: one gain can hold this flight.")
+    elif fixed:
+        first = (f"Of the fixed LTI designs, {_names(v.fixed_lost)} {_verb(v.fixed_lost, 'loses', 'lose')} the "
+                 f"vehicle and {_names(v.fixed_kept)} {_verb(v.fixed_kept, 'keeps', 'keep')} it.")
+    else:
+        first = ""
+    if v.varying_kept and not v.varying_lost:
+        second = "The time-varying laws fly it"
+    elif v.varying_lost and not v.varying_kept:
+        second = "The time-varying laws lose it too"
+    else:
+        second = (f"Of the time-varying laws, {_names(v.varying_kept)} {_verb(v.varying_kept, 'flies', 'fly')} it "
+                  f"and {_names(v.varying_lost)} {_verb(v.varying_lost, 'loses', 'lose')} it")
+    pm = v.schedule_worst_pm.value
+    pm_text = "no stable time" if pm is None else f"{pm:.3g}°"
+    need = "" if v.pm_requirement_deg is None else f" (requirement {v.pm_requirement_deg:g}°)"
+    how = "does so" if "scheduled" in v.varying_kept else "loses the vehicle"
+    second += (f"; the optimal-γ schedule {how} with a rigid PM down to {pm_text}{need} and deflection rates up "
+               f"to {v.schedule_peak_rate_deg_s:.3g} deg/s (limit {v.rate_limit_deg_s:.3g})")
+    if v.optimal_gamma_not_best:
+        why = []
+        if not v.schedule_meets_pm:
+            why.append("its worst PM misses the requirement")
+        if v.best_pm_kept not in (None, "scheduled"):
+            why.append(f"{LABELS[v.best_pm_kept]} keeps the vehicle with a worst PM of {v.best_pm_kept_deg:.3g}°")
+        second += ", so the optimal γ for these weights is not the best autopilot here (" + "; ".join(why) + ")."
+    else:
+        second += ", and it has the largest worst PM of the laws that keep the vehicle."
+    return " ".join(s for s in (first, second) if s)
+
+
+def write_rows_csv(rows: list[dict], path: Path) -> Path:
+    with Path(path).open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return Path(path)
+
+
+def to_json(c: Comparison, rows: list[dict], files: dict) -> dict:
+    """The ``lvhinf compare --json`` object; ``files``: figure, csv, gamma_figure, gamma_csv paths."""
+    v = c.verdict
+    return {"rows": rows, "notes": notes(c), "figure": str(files["figure"]), "csv": str(files["csv"]),
+            "timings_s": c.timings_s,
+            "gamma_curve": {"times_s": c.gamma_curve.times.tolist(), "gamma_lower": c.gamma_curve.gamma_lower.tolist(),
+                            "gamma_opt": c.gamma_curve.gamma_opt.tolist()},
+            "gamma_figure": str(files["gamma_figure"]), "gamma_csv": str(files["gamma_csv"]),
+            "verdicts": {"fixed_lost": list(v.fixed_lost), "fixed_kept": list(v.fixed_kept),
+                         "varying_lost": list(v.varying_lost), "varying_kept": list(v.varying_kept),
+                         "schedule_meets_pm": v.schedule_meets_pm,
+                         "optimal_gamma_not_best": v.optimal_gamma_not_best, "text": verdict_text(v)}}
+
+
+def text_summary(c: Comparison, rows: list[dict], files: dict) -> str:
+    """The text ``lvhinf compare`` prints."""
+    head = f"{'controller':28s} {'scenario':7s} " + " ".join(f"{label:>14s}" for _, label in METRICS) + \
+        f" {'worst PM':>9s} {'max ‖T‖∞':>9s}"
+    lines = [head]
+    for r in rows:
+        lost = r["diverged_at_s"] is not None
+
+        def cell(m, v, lost=lost):
+            if lost and m not in ("loss_of_control_s", "diverged_at_s"):
+                return "diverged"
+            return "-" if v is None else format(v, ".4g")
+
+        cells = " ".join(f"{cell(m, r[m]):>14s}" for m, _ in METRICS)
+        pm = "-" if r["worst_rigid_pm_deg"] is None else f"{r['worst_rigid_pm_deg']:.3g}"
+        lines.append(f"{LABELS[r['controller']]:28s} {r['scenario']:7s} {cells} {pm:>9s} {r['max_frozen_hinf_norm']:9.3g}")
+    lines += ["", f"{WORST_PM_NOTE}; max ‖T‖∞: the largest frozen-time closed-loop norm with the design weights "
+              "(inf: unstable somewhere).",
+              "A diverged flight's figures are those of a lost vehicle (see 'diverged at')."]
+    lines += [f"{LABELS[k]}: {v}" for k, v in notes(c).items()]
+    violated = [f"{LABELS[k]}: " + ", ".join(f"{o.margins.requirements.describe(name)} {format_intervals(iv)}"
+                                             for name, iv in o.margins.violations.items())
+                for k, o in c.controllers.items() if o.margins.violations]
+    lines.append("margin requirements violated (frozen loop, servo + gyro): " + ("; ".join(violated) or "none"))
+    g = c.gamma_curve
+    k = int(np.argmax(g.gamma_opt))
+    lines.append(f"optimal γ*(t): {g.gamma_opt.min():.4g} to {g.gamma_opt.max():.4g} (largest at t = {g.times[k]:g} s)")
+    lines.append(verdict_text(c.verdict))
+    lines += [f"figures: {files['figure']}, {files['gamma_figure']}", f"tables: {files['csv']}, {files['gamma_csv']}"]
+    return "\n".join(lines)
+
+
+def tracking_figure(c: Comparison, path):
     import matplotlib.pyplot as plt
 
-
+    limit = LOSS_OF_CONTROL_DEG
     fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), sharex=True, constrained_layout=True)
-    for col, scenario in enumerate(SCENARIOS):
-        for k, key in enumerate(LABELS):
-            f = c.flights[(key, scenario)]
-            t, e, ie = np.asarray(f["t"]), np.degrees(f["e"]), np.degrees(f["int_e"])
-            lost = np.flatnonzero(np.abs(ie) > 10.0)  # loss of control: pitch error beyond 10 deg
-            keep = t < t[lost[0]] if lost.size else np.ones_like(t, bool)
+    for col, scenario in enumerate(c.scenarios):
+        for k, key in enumerate(c.controllers):
+            f = c.flight(key, scenario)
+            t, e, ie = f.t, np.degrees(f.e), np.degrees(f.pitch_error)
+            lost = f.figures.loss_of_control_s
+            keep = t < lost if lost is not None else np.ones_like(t, bool)
             axes[0, col].plot(t[keep], e[keep], color=f"C{k}", lw=1.0, label=LABELS[key])
             axes[1, col].plot(t[keep], ie[keep], color=f"C{k}", lw=1.0, label=LABELS[key])
-            if lost.size:  # mark the loss of control in this scenario's panels
-                y = float(np.sign(ie[lost[0]]) * 10.0)
-                axes[1, col].plot(t[lost[0]], y, "x", color=f"C{k}", ms=9, mew=2)
-                axes[1, col].annotate(f"lost {t[lost[0]]:.0f} s", (t[lost[0]], y), textcoords="offset points",
+            if lost is not None:  # mark the loss of control in this scenario's panels
+                i = min(int(np.searchsorted(t, lost)), t.size - 1)
+                y = float(np.sign(ie[i]) * limit)
+                axes[1, col].plot(lost, y, "x", color=f"C{k}", ms=9, mew=2)
+                axes[1, col].annotate(f"lost {lost:.0f} s", (lost, y), textcoords="offset points",
                                       xytext=(4, -12 if y > 0 else 6), fontsize=7, color=f"C{k}")
         axes[0, col].set_title(SCENARIOS[scenario], fontsize=10)
         axes[0, col].set_ylim(-2.0, 2.0)
-        axes[1, col].set_ylim(-12.0, 12.0)
+        axes[1, col].set_ylim(-1.2 * limit, 1.2 * limit)
         axes[1, col].set_xlabel("flight time [s]")
     axes[0, 0].set_ylabel(r"pitch-rate error $e$ [deg/s]")
     axes[1, 0].set_ylabel(r"pitch error $\theta_c - \theta$ [deg]")
     for ax in axes.flat:
         ax.grid(alpha=0.3)
     axes[0, 1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    fig.suptitle("Five pitch autopilots on the reference vehicle (a flight is drawn until its pitch error passes "
-                 "10°, marked x)", fontsize=10)
+    fig.suptitle(f"Five pitch autopilots on the reference vehicle (a flight is drawn until its pitch error passes "
+                 f"{limit:g}°, marked x)", fontsize=10)
     return save(fig, path)
 
 
-def gamma_figure(c, path):
+def gamma_figure(c: Comparison, path):
     """γ*(t) of the frozen-time plants, and the frozen-time ‖T_zw‖∞ of each controller."""
     import matplotlib.pyplot as plt
-
 
     g = c.gamma_curve
     fig, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
     ax.fill_between(g.times, g.gamma_lower, g.gamma_opt, color="0.6", alpha=0.6)
     ax.plot(g.times, g.gamma_opt, color="black", lw=1.6, label=r"optimal $\gamma^*(t)$ (state feedback)")
-    for k, key in enumerate(LABELS):
-        norm = np.where(np.isfinite(c.frozen_norm[key]), c.frozen_norm[key], np.nan)
+    for k, (key, o) in enumerate(c.controllers.items()):
+        norm = np.where(np.isfinite(o.frozen_norm), o.frozen_norm, np.nan)
         ax.plot(c.frozen_times, norm, "o-", color=f"C{k}", ms=3, lw=0.9, label=f"{LABELS[key]}: frozen ‖T_zw‖∞")
     ax.set_yscale("log")
     ax.set_xlabel("flight time [s]")
@@ -227,12 +231,12 @@ def gamma_figure(c, path):
     return save(fig, path)
 
 
-def write_gamma_csv(c, path):
+def write_gamma_csv(c: Comparison, path):
     g = c.gamma_curve
-    with path.open("w", newline="") as handle:
+    with Path(path).open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["time [s]", "gamma_lower [-]", "gamma_opt [-]", "gamma_design [-]", "K_int_e", "K_e", "K_vz"])
         for i, t in enumerate(g.times):
             writer.writerow([f"{t:g}", repr(float(g.gamma_lower[i])), repr(float(g.gamma_opt[i])),
                              repr(float(g.gamma[i]))] + [repr(float(v)) for v in g.K[i]])
-    return path
+    return Path(path)

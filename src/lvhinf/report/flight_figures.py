@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lvhinf.report._common import save as _save  # noqa: E402
+from lvhinf.studies.common import flight_from_result  # noqa: E402
 
 __all__ = ["flight_figure", "comparison_figure", "frozen_stability_figure"]
 
@@ -35,10 +36,10 @@ def flight_figure(result, path, *, title: str, flight: int = 0) -> Path:
         ax.grid(alpha=0.3)
     diverged = result.summary.flight(flight)["diverged_at_s"]
     if diverged is not None:
-        # Scale the axes to the flight before control is lost (pitch error
-        # beyond 10°, or 10 s before the blow-up), so it stays readable.
-        lost = np.flatnonzero(np.abs(h["theta_c"] - h["theta"]) > np.radians(10.0))
-        calm = t < (t[lost[0]] if lost.size else diverged - 10.0)
+        # Scale the axes to the flight before control is lost (the one
+        # definition of the studies; else 10 s before the blow-up), so it stays readable.
+        lost = flight_from_result(result, flight).figures.loss_of_control_s
+        calm = t < (lost if lost is not None else diverged - 10.0)
         for ax, keys in ((a1, ("theta", "theta_c")), (a2, ("e",)), (a3, ("delta_c", "delta"))):
             ax.axvline(diverged, color="red", lw=0.8)
             if np.any(calm):

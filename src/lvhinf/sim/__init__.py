@@ -1,4 +1,4 @@
-"""Closed-loop time simulation of the pitch autopilot, single and batched."""
+"""Closed-loop flights: one compiled kernel for every controller and both plant forms."""
 
 from lvhinf.sim.closed_loop import FlightSummary, SimulationConfig, SimulationResult, simulate
 

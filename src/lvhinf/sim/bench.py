@@ -1,15 +1,22 @@
-"""Throughput of the closed-loop simulator beside two baselines on the same loop.
+"""Throughput of the one flight kernel, each figure beside a baseline run in
+the same process on the same closed loop (plant Eq. 11 with the reference
+vehicle's time-varying coefficients, servo with rate limit, rate gyro,
+paper-style disturbance scaled per flight):
 
-Baselines, run in the same process on the same closed loop (plant Eq. 11 with
-the reference vehicle's time-varying coefficients, servo with rate limit,
-rate gyro, paper LTV law, paper-style disturbance):
+* the kernel before the redesign (:mod:`lvhinf.sim._baseline_kernel`, a
+  3-entry gain, one flight per thread) on the identical workload;
+* python-control's ``input_output_response`` and a plain
+  ``scipy.integrate.solve_ivp`` loop, one flight at a time (slow enough that
+  they fly a shorter horizon; rates are in simulated flight-seconds per
+  wall-second, so horizons compare);
+* DGEMM (NumPy's matrix product) measured in the same run: the achieved
+  GFLOP/s of the kernel (operations counted by
+  :func:`lvhinf.sim.kernel.flops_per_step`) as a fraction of it.
 
-* python-control's ``input_output_response`` on an equivalent nonlinear I/O
-  system (``control.nlsys``), one flight at a time;
-* a plain ``scipy.integrate.solve_ivp`` loop (RK45, default tolerances).
-
-Both are slow enough that they fly a shorter horizon; every rate is expressed
-in simulated flight-seconds per wall-second, so horizons compare.
+Cases: the paper's LTV law (a static gain scheduled by formula), batched; the
+H∞ output-feedback design (a dynamic controller, its own case with
+``"controller": "dynamic"``); one flight's set-up (the inputs on the stage
+grid); memory for a large batch.
 """
 
 from __future__ import annotations
@@ -22,31 +29,29 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from lvhinf.control.paper import paper_ltv_controller
+from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.closed_loop import SimulationConfig, simulate
 from lvhinf.vehicle.disturbances import PaperDisturbance
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
-__all__ = ["run_benchmark", "FLOPS_PER_STEP"]
-
-#: Floating-point operations per RK4 step per flight, counted from the kernel:
-#: 4 stages x (12 input scalings + 31 right-hand side + 6 servo) + 7 x 8 for the
-#: stage combinations and update + about 20 for the on-the-fly summary.
-FLOPS_PER_STEP = 4 * (12 + 31 + 6) + 7 * 8 + 20
+__all__ = ["run_benchmark"]
 
 
 @dataclass(frozen=True)
 class Case:
     method: str
+    controller: str  # "static" or "dynamic"
     flights: int
     horizon_s: float
     wall_s: float
     flight_seconds_per_s: float
     flights_per_s: float  # at the 150 s flight length
     peak_memory_mb: float | None = None
+    gflops: float | None = None
 
 
-def _loop_functions(table, controller, disturbance, gyro=True):
-    """Scalar right-hand side shared by the two baselines."""
+def _loop_functions(table, controller, disturbance):
+    """Scalar right-hand side shared by the two SciPy/python-control baselines."""
     servo_tau, rate_limit = 0.1, math.radians(25.0)
     wn, zeta = 80 * math.pi, 0.25
     prog = DEFAULT_PROGRAM
@@ -78,63 +83,140 @@ def _time(fn) -> float:
     return time.perf_counter() - t0
 
 
+def _baseline_kernel(table, controller, disturbance, scale, config):
+    """The pre-redesign kernel on the same flights (its own packing, as its caller did)."""
+    from lvhinf.sim import _baseline_kernel as old
+
+    n_steps = int(round((config.t_end_s - config.t_start_s) / config.dt_s))
+    dt = (config.t_end_s - config.t_start_s) / n_steps
+    tg = config.t_start_s + 0.5 * dt * np.arange(2 * n_steps + 1)
+    tg[-1] = config.t_end_s
+    names = ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")
+    coeff = np.ascontiguousarray(np.stack([table.values(k, tg) for k in names]))
+    p = DEFAULT_PROGRAM
+    q = np.ascontiguousarray(np.stack([p.rate(tg), p.rate_derivative(tg), p.angle_change(tg)]))
+    gains = np.ascontiguousarray(controller.gains(tg))
+    dist = np.ascontiguousarray(np.asarray(disturbance(tg))[:, None, :])
+    N = scale.shape[0]
+
+    def run():
+        summary = np.zeros((N, 7))
+        summary[:, 6] = np.nan
+        g = config.rate_gyro
+        old.run(coeff, np.ones((7, N)), q, np.ascontiguousarray(p.attitude(tg)), gains, False, dist, False,
+                np.ascontiguousarray(scale), n_steps, dt, float(tg[0]), True, g.wn2, g.two_zeta_wn,
+                config.servo.time_constant_s, config.servo.rate_limit, config.servo.position_limit, 1, 0,
+                np.zeros((1, 1, 14)), summary, 1e6)
+        return summary
+
+    return run
+
+
 def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
-    """Measure and return the cases, ratios and the arithmetic-limit estimate."""
+    """Measure and return the cases, the ratios and the arithmetic figures."""
     import scipy.integrate as si
 
+    from lvhinf.control.output_feedback_design import pitch_output_feedback
+    from lvhinf.vehicle.loop import PitchLoop
     from lvhinf.vehicle.reference import reference_vehicle
 
     table = reference_vehicle()
     controller = paper_ltv_controller(table)
+    dynamic = pitch_output_feedback(table, time_s=60.0).controller
     disturbance = PaperDisturbance()
     flight_s = 150.0
     config = SimulationConfig(t_end_s=flight_s, record_flights=0)
     steps = round(flight_s / config.dt_s)
-    simulate(table, controller, disturbance=disturbance, config=SimulationConfig(t_end_s=1.0))  # compile
+    short = SimulationConfig(t_end_s=1.0, record_flights=0)
+    for c in (controller, dynamic):  # compile (or load) before timing
+        simulate(table, c, disturbance=disturbance, disturbance_scale=np.ones((40, 2)), config=short)
+    static_flops = _kernel.flops_per_step(0, 0)["total"]
+    dynamic_flops = _kernel.flops_per_step(0, dynamic.n_states)["total"]
     cases = []
-    sizes = (1, 100, 1000) if quick else (1, 100, 10_000)
-    for n in sizes:
-        rng = np.random.default_rng(n)
-        scale = 1.0 + 0.2 * rng.standard_normal((n, 2))
+
+    def batch(c, n, flops, label, kind):
+        scale = 1.0 + 0.2 * np.random.default_rng(n).standard_normal((n, 2))
         tracemalloc.start()
-        wall = _time(lambda: simulate(table, controller, disturbance=disturbance, disturbance_scale=scale,
-                                      config=config, progress=progress))
+        wall = _time(lambda: simulate(table, c, disturbance=disturbance, disturbance_scale=scale, config=config,
+                                      progress=progress))
         peak = tracemalloc.get_traced_memory()[1] / 1e6
         tracemalloc.stop()
-        cases.append(Case("lvhinf (compiled RK4, batched)", n, flight_s, wall, n * flight_s / wall, n / wall, peak))
+        case = Case(label, kind, n, flight_s, wall, n * flight_s / wall, n / wall, peak,
+                    n * steps * flops / wall / 1e9)
+        cases.append(case)
+        return case
+
+    sizes = (1, 100, 1000) if quick else (1, 100, 10_000)
+    static = [batch(controller, n, static_flops, "lvhinf kernel (batched RK4)", "static") for n in sizes]
+    n_cmp = 500 if quick else 2000
+    scale = 1.0 + 0.2 * np.random.default_rng(n_cmp).standard_normal((n_cmp, 2))
+    old_run = _baseline_kernel(table, controller, disturbance, scale, config)
+    old_run()  # compile or load
+    pairs = []
+    for _ in range(2 if quick else 3):  # interleaved, so a noisy machine hits both alike
+        new_wall = _time(lambda: simulate(table, controller, disturbance=disturbance, disturbance_scale=scale,
+                                          config=config))
+        old_wall = _time(old_run)
+        pairs.append((new_wall, old_wall))
+    new_wall, old_wall = min(pairs, key=lambda p: p[0] + p[1])
+    cases.append(Case("lvhinf kernel, same flights as the baseline", "static", n_cmp, flight_s, new_wall,
+                      n_cmp * flight_s / new_wall, n_cmp / new_wall, None, n_cmp * steps * static_flops / new_wall / 1e9))
+    cases.append(Case("kernel before the redesign (baseline)", "static", n_cmp, flight_s, old_wall,
+                      n_cmp * flight_s / old_wall, n_cmp / old_wall))
+    n_dyn = 200 if quick else 2000
+    dyn = batch(dynamic, n_dyn, dynamic_flops, f"lvhinf kernel, {dynamic.n_states}-state output feedback", "dynamic")
+    static_same = batch(controller, n_dyn, static_flops, "lvhinf kernel, static gain (same batch)", "static")
+
+    # One flight's set-up: the loop's inputs and the controller's matrices on the stage grid.
+    loop = PitchLoop(table, disturbance=disturbance)
+    tg = 0.5 * config.dt_s * np.arange(2 * steps + 1)
+    tg[-1] = flight_s
+    setup_s = min(_time(lambda: (loop.stage_inputs(tg), controller.matrices(tg))) for _ in range(3))
 
     horizon = 2.0 if quick else 10.0
     t0, t1 = 60.0, 60.0 + horizon
     rhs = _loop_functions(table, controller, disturbance)
     x0 = [0, 0, 0, 0, float(DEFAULT_PROGRAM.rate(t0)), 0, 0]
     wall = _time(lambda: si.solve_ivp(rhs, (t0, t1), x0))
-    cases.append(Case("scipy solve_ivp loop (RK45)", 1, horizon, wall, horizon / wall, horizon / wall / flight_s))
+    cases.append(Case("scipy solve_ivp loop (RK45)", "static", 1, horizon, wall, horizon / wall,
+                      horizon / wall / flight_s))
     try:
         import control
 
         sys = control.nlsys(lambda t, x, u, params: rhs(t, x), None, states=7, inputs=0, outputs=7)
         T = np.arange(t0, t1 + 1e-9, 0.05)
         wall = _time(lambda: control.input_output_response(sys, T, 0, x0))
-        cases.append(Case("python-control input_output_response", 1, horizon, wall, horizon / wall,
+        cases.append(Case("python-control input_output_response", "static", 1, horizon, wall, horizon / wall,
                           horizon / wall / flight_s))
     except ImportError:
         pass
 
-    best = max(c.flight_seconds_per_s for c in cases if c.method.startswith("lvhinf"))
-    single = next(c.flight_seconds_per_s for c in cases if c.method.startswith("lvhinf") and c.flights == 1)
-    baseline = {c.method: c.flight_seconds_per_s for c in cases if not c.method.startswith("lvhinf")}
+    best = max(static, key=lambda c: c.flight_seconds_per_s)
+    single = static[0]
+    baseline = {c.method: c.flight_seconds_per_s for c in cases if c.method.startswith(("scipy", "python-control"))}
     a = np.random.default_rng(0).standard_normal((1500, 1500))
     gemm = 2 * 1500**3 / min(_time(lambda: a @ a) for _ in range(3))
-    achieved = best / config.dt_s * FLOPS_PER_STEP
+    large = static[-1]
     return {
         "cases": [asdict(c) for c in cases],
-        "ratio_vs_python_control": best / baseline.get("python-control input_output_response", float("nan")),
-        "ratio_vs_solve_ivp": best / baseline["scipy solve_ivp loop (RK45)"],
-        "ratio_single_vs_python_control": single / baseline.get("python-control input_output_response", float("nan")),
-        "flops_per_step_per_flight": FLOPS_PER_STEP,
-        "achieved_gflops": achieved / 1e9,
+        "ratio_vs_old_kernel": old_wall / new_wall,
+        "ratio_vs_python_control": best.flight_seconds_per_s / baseline.get("python-control input_output_response",
+                                                                            float("nan")),
+        "ratio_vs_solve_ivp": best.flight_seconds_per_s / baseline["scipy solve_ivp loop (RK45)"],
+        "ratio_single_vs_python_control": single.flight_seconds_per_s / baseline.get(
+            "python-control input_output_response", float("nan")),
+        "dynamic_vs_static_flight_rate": dyn.flights_per_s / static_same.flights_per_s,
+        "dynamic_controller_states": dynamic.n_states,
+        "flops_per_step_per_flight": static_flops,
+        "flops_per_step_per_flight_dynamic": dynamic_flops,
+        "flop_count": _kernel.flops_per_step.__doc__.split("\n\n")[0].replace("\n", " "),
+        "achieved_gflops": best.gflops,
         "dgemm_gflops": gemm / 1e9,
-        "fraction_of_dgemm": achieved / gemm,
+        "fraction_of_dgemm": best.gflops * 1e9 / gemm,
+        "setup_one_flight_ms": 1e3 * setup_s,
+        "large_batch_flights": large.flights,
+        "large_batch_peak_memory_mb": large.peak_memory_mb,
         "steps_per_flight": steps,
         "dt_s": config.dt_s,
+        "block": _kernel.BLOCK,
     }

@@ -1,13 +1,12 @@
-"""Closed-loop flight of the pitch autopilot through the atmospheric phase.
+"""Closed-loop flights of any controller on either plant form, single or batched.
 
-Loop (per flight; N flights are integrated together, vectorised over N):
+Loop (per flight; N flights are integrated together by :mod:`lvhinf.sim.kernel`):
 
-    plant      Eq. 11, time-varying:  x̂ = [∫e, e, vz],  u = δ
+    plant      body form, paper Eq. 11 (x̂ = [∫e, e, vz]), or the drift form ([z, ż, θ, q])
     servo      δ̇ = sat((δc - δ)/τ) with rate (and position) limits — nonlinear
-    gyro       q_m'' = ωn² (q - q_m) - 2ζωn q_m',  q = qc - e   (or ideal: q_m = q)
-    controller integrates the measured error e_m = qc - q_m; δc = -K(t) [∫e_m, e_m, vz]
-
-State (7 per flight): [∫e, e, vz, δ, q_m, q_m', ∫e_m].
+    gyro       q_m'' = ωn² (q - q_m) - 2ζωn q_m'   (or ideal: q_m = q)
+    controller ẋk = Ak(t) xk + Bk(t) y, δc = Ck(t) xk + Dk(t) y on the named
+               measurements y (body: ∫e_m, e_m = qc - q_m, vz; drift: z, ż, θ, q_m)
 
 Numerics: classical fixed-step RK4. The gyro's poles (|λ| = 80π ≈ 251 rad/s,
 ζ = 0.25) set the step: RK4 is stable for |λ dt| ≲ 2.8 and its error per step
@@ -16,9 +15,9 @@ figures within 1e-6 (relative) of an adaptive DOP853 reference at rtol 1e-10
 when the rate limit is inactive (tests/sim). The servo's saturation makes the
 right-hand side only Lipschitz where the limit engages; RK4 then loses order
 locally, and the tests state the agreement with a tight adaptive reference in
-that case too. Every time-varying quantity (coefficients, command, gains) is
-evaluated once on the RK4 stage grid (t, t + dt/2, t + dt) before the loop,
-so the loop itself is a few dozen vector operations per stage.
+that case too. Every time-varying quantity (coefficients, command, controller
+matrices) is evaluated once on the RK4 stage grid (t, t + dt/2, t + dt) before
+the loop (:meth:`lvhinf.vehicle.loop.PitchLoop.stage_inputs`).
 
 Memory: states and running summaries are O(N); histories are kept, decimated
 to ``record_dt_s``, only for the first ``record_flights`` flights.
@@ -29,25 +28,33 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import asdict, dataclass, field
+import time
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from lvhinf.control.controllers import Controller
+from lvhinf.control.controllers import Controller, as_controller
 from lvhinf.errors import InputError
+from lvhinf.sim import kernel as _kernel
+from lvhinf.sim.columns import FORM_HISTORIES, HISTORY, HISTORY_UNITS, SUMMARY
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
+from lvhinf.vehicle.loop import PitchLoop
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
-from lvhinf.vehicle.table import PITCH, CoefficientTable
+from lvhinf.vehicle.table import CoefficientTable, DriftTable
 
-__all__ = ["SimulationConfig", "SimulationResult", "FlightSummary", "simulate", "HISTORY_NAMES"]
+__all__ = ["SimulationConfig", "SimulationResult", "FlightSummary", "simulate", "HISTORY_NAMES",
+           "DIVERGENCE_LIMIT", "LOSS_OF_CONTROL_DEG"]
 
-COEFFS = tuple(PITCH)  # Zv, Zq, Ztheta, Zdelta, Mv, Mq, Mdelta
-HISTORY_NAMES = (
-    "theta", "theta_c", "q", "q_c", "q_measured", "e", "int_e", "vz", "alpha",
-    "delta_c", "delta", "delta_dot", "w1", "w2",
-)
+#: Histories of the body form (the drift form's are in FORM_HISTORIES["drift"]).
+HISTORY_NAMES = FORM_HISTORIES["body"]
+
+#: A state beyond this (rad, rad/s, m/s) means the loop diverged.
+DIVERGENCE_LIMIT = 1e6
+#: Pitch error (body: θc - θ; drift: θ) beyond which a flight counts as a loss
+#: of control (its states blow up only seconds later).
+LOSS_OF_CONTROL_DEG = 10.0
 
 
 @dataclass(frozen=True)
@@ -64,10 +71,17 @@ class SimulationConfig:
     record_flights: int | None = None  # None: all flights if N <= 16, else none
 
     def __post_init__(self) -> None:
-        if not (self.dt_s > 0 and math.isfinite(self.dt_s)):
+        for name in ("t_start_s", "t_end_s", "dt_s", "record_dt_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise InputError(f"{name} must be a finite number; got {value!r}")
+        if not self.dt_s > 0:
             raise InputError(f"dt_s must be a positive number; got {self.dt_s!r}")
         if not self.t_end_s > self.t_start_s:
             raise InputError(f"t_end_s ({self.t_end_s}) must be after t_start_s ({self.t_start_s})")
+        if (self.t_end_s - self.t_start_s) / self.dt_s > 5e7:
+            raise InputError(f"{(self.t_end_s - self.t_start_s) / self.dt_s:.3g} steps of dt_s = {self.dt_s} s: "
+                             "more than 5e7 steps per flight; use a longer step or a shorter span")
         if self.gyro and self.rate_gyro.natural_frequency_rad_s * self.dt_s > 1.5:
             raise InputError(
                 f"dt_s = {self.dt_s} s is too long for the gyro (ωn dt = "
@@ -76,11 +90,21 @@ class SimulationConfig:
             )
         if self.record_dt_s < self.dt_s:
             raise InputError("record_dt_s must be at least dt_s")
+        if self.record_flights is not None and not (isinstance(self.record_flights, int) and self.record_flights >= 0):
+            raise InputError(f"record_flights must be a non-negative integer or None; got {self.record_flights!r}")
+
+
+_DEG = 180.0 / math.pi
 
 
 @dataclass(frozen=True)
 class FlightSummary:
-    """Per-flight figures (arrays of length N; angles in degrees at this edge)."""
+    """Per-flight figures (arrays of length N; angles in degrees at this edge).
+
+    Body form: rate error e = qc - q, pitch error θc - θ. Drift form: the
+    deviations q and θ, normal velocity the drift rate ż. ``diverged_at_s`` and
+    ``loss_of_control_s`` are NaN where it did not happen; ``peak_alpha_deg``
+    is NaN where the table has no V column."""
 
     rms_rate_error_deg_s: np.ndarray
     peak_rate_error_deg_s: np.ndarray
@@ -88,17 +112,56 @@ class FlightSummary:
     peak_delta_deg: np.ndarray
     peak_delta_rate_deg_s: np.ndarray
     time_at_rate_limit_s: np.ndarray
-    diverged_at_s: np.ndarray  # NaN: the flight stayed bounded
+    diverged_at_s: np.ndarray
+    loss_of_control_s: np.ndarray
+    peak_normal_velocity_m_s: np.ndarray
+    peak_alpha_deg: np.ndarray
+
+    @classmethod
+    def from_kernel(cls, summary: np.ndarray, span_s: float) -> FlightSummary:
+        col = {name: summary[:, j] for j, name in enumerate(SUMMARY)}
+        return cls(
+            rms_rate_error_deg_s=np.sqrt(col["integral_e2"] / span_s) * _DEG,
+            peak_rate_error_deg_s=col["peak_rate_error"] * _DEG,
+            peak_pitch_error_deg=col["peak_pitch_error"] * _DEG,
+            peak_delta_deg=col["peak_delta"] * _DEG,
+            peak_delta_rate_deg_s=col["peak_delta_rate"] * _DEG,
+            time_at_rate_limit_s=col["time_at_rate_limit"].copy(),
+            diverged_at_s=col["diverged_at"].copy(),
+            loss_of_control_s=col["loss_of_control_at"].copy(),
+            peak_normal_velocity_m_s=col["peak_normal_velocity"].copy(),
+            peak_alpha_deg=col["peak_alpha"] * _DEG,
+        )
+
+    @property
+    def n_flights(self) -> int:
+        return int(self.peak_delta_deg.size)
 
     def flight(self, i: int = 0) -> dict:
-        """Flight i's figures; ``diverged_at_s`` is None when it stayed bounded."""
+        """Flight i's figures; ``diverged_at_s`` / ``loss_of_control_s`` /
+        ``peak_alpha_deg`` are None where they do not exist."""
+        if not -self.n_flights <= i < self.n_flights:
+            raise InputError(f"flight {i} does not exist: the batch has {self.n_flights} flights")
         out = {k: float(v[i]) for k, v in asdict(self).items()}
-        if math.isnan(out["diverged_at_s"]):
-            out["diverged_at_s"] = None
+        for k in ("diverged_at_s", "loss_of_control_s", "peak_alpha_deg"):
+            if math.isnan(out[k]):
+                out[k] = None
         return out
 
+    def __repr__(self) -> str:
+        n = self.n_flights
+        lost = int(np.sum(np.isfinite(self.loss_of_control_s)))
+        if n == 1:
+            f = self.flight(0)
+            tail = (f"LOST at {f['loss_of_control_s']:.2f} s" if f["loss_of_control_s"] is not None else "in control")
+            return (f"FlightSummary(RMS e {f['rms_rate_error_deg_s']:.4g} deg/s, peak pitch error "
+                    f"{f['peak_pitch_error_deg']:.4g} deg, peak δ {f['peak_delta_deg']:.4g} deg, peak δ̇ "
+                    f"{f['peak_delta_rate_deg_s']:.4g} deg/s, {tail})")
+        return (f"FlightSummary({n} flights: peak pitch error median {np.median(self.peak_pitch_error_deg):.4g} "
+                f"deg, max {np.max(self.peak_pitch_error_deg):.4g} deg; {lost} lost control)")
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, repr=False)
 class SimulationResult:
     """Histories (decimated, recorded flights) and the summary of every flight."""
 
@@ -107,22 +170,33 @@ class SimulationResult:
     summary: FlightSummary | None = None
     n_flights: int = 1
     config: SimulationConfig | None = None
+    form: str = "body"
+    controller_name: str = ""
+    timings_s: dict = field(default_factory=dict)  # "setup" (inputs on the stage grid), "kernel"
+
+    def __repr__(self) -> str:
+        rec = next(iter(self.histories.values())).shape[1] if self.histories else 0
+        return (f"SimulationResult({self.controller_name!r} on the {self.form} form, {self.n_flights} flight(s) "
+                f"{self.t[0]:g}-{self.t[-1]:g} s, {rec} recorded; {self.summary!r})")
+
+    def summary_text(self) -> str:
+        """One line (the summary's repr)."""
+        return repr(self.summary)
 
     def write_csv(self, path, flight: int = 0) -> Path:
         """One recorded flight's histories as CSV (SI units, rad)."""
+        from lvhinf._files import atomic_write_text
+
         if not self.histories:
             raise InputError("no histories were recorded (record_flights = 0)")
-        path = Path(path)
+        n_rec = next(iter(self.histories.values())).shape[1]
+        if not 0 <= flight < n_rec:
+            raise InputError(f"flight {flight} was not recorded ({n_rec} recorded)")
         names = list(self.histories)
-        units = {"theta": "rad", "theta_c": "rad", "q": "rad/s", "q_c": "rad/s", "q_measured": "rad/s",
-                 "e": "rad/s", "int_e": "rad", "vz": "m/s", "alpha": "rad", "delta_c": "rad", "delta": "rad",
-                 "delta_dot": "rad/s", "w1": "m/s^2", "w2": "rad/s^2"}
-        with path.open("w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["time [s]"] + [f"{n} [{units[n]}]" for n in names])
-            for k, t in enumerate(self.t):
-                writer.writerow([f"{t:.6f}"] + [repr(float(self.histories[n][k, flight])) for n in names])
-        return path
+        lines = [",".join(["time [s]"] + [f"{n} [{HISTORY_UNITS[n]}]" for n in names])]
+        for k, t in enumerate(self.t):
+            lines.append(",".join([f"{t:.6f}"] + [repr(float(self.histories[n][k, flight])) for n in names]))
+        return atomic_write_text(Path(path), "\n".join(lines) + "\n")
 
     def write_npz(self, path) -> Path:
         path = Path(path)
@@ -135,36 +209,61 @@ class SimulationResult:
         return self.summary.flight(flight)
 
     def write_json(self, path, flight: int | None = 0) -> Path:
-        path = Path(path)
-        path.write_text(json.dumps(self.summary_json(flight), indent=1))
-        return path
+        from lvhinf._files import atomic_write_text
+
+        text = json.dumps(self.summary_json(flight), indent=1, allow_nan=False, default=_nan_to_none)
+        return atomic_write_text(Path(path), text)
 
 
-def _flight_count(*candidates: int | None) -> int:
-    sizes = {c for c in candidates if c is not None and c != 1}
-    if len(sizes) > 1:
-        raise InputError(f"the batch sizes disagree: {sorted(sizes)} (dispersion, gains, disturbance, n_flights)")
-    return sizes.pop() if sizes else 1
+def _nan_to_none(value):  # pragma: no cover - json default hook
+    return None
 
 
-#: A state beyond this (rad, rad/s, m/s) means the loop diverged.
-DIVERGENCE_LIMIT = 1e6
+def _flight_count(**candidates: int | None) -> int:
+    sizes = {name: c for name, c in candidates.items() if c is not None and c != 1}
+    if len(set(sizes.values())) > 1:
+        said = ", ".join(f"{name} {size}" for name, size in sizes.items())
+        raise InputError(f"the batch sizes disagree: {said}")
+    return next(iter(sizes.values())) if sizes else 1
 
-#: Largest per-flight disturbance array accepted (bytes); beyond it use one
-#: common profile with ``disturbance_scale`` per flight.
-MAX_DISTURBANCE_BYTES = 2 * 1024**3
+
+def _per_flight(value, name: str, cols: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    value = np.asarray(value, float)
+    if value.ndim != 2 or value.shape[1] != cols or not np.all(np.isfinite(value)):
+        raise InputError(f"{name} must be a finite (N, {cols}) array; got shape {value.shape}")
+    return value
+
+
+def _plain(a) -> np.ndarray:
+    # One compiled signature: every array a writable C-contiguous float64 copy
+    # (read-only or strided views would each trigger a new compilation).
+    return np.array(a, dtype=np.float64, order="C", copy=True)
+
+
+def _loop(vehicle, program, disturbance, config: SimulationConfig) -> PitchLoop:
+    if isinstance(vehicle, PitchLoop):
+        if disturbance is not None:
+            raise InputError("give the disturbance in the PitchLoop or as disturbance=, not both")
+        return vehicle
+    if not isinstance(vehicle, (CoefficientTable, DriftTable)):
+        raise InputError(f"simulate: the vehicle must be a CoefficientTable, a DriftTable or a PitchLoop; got "
+                         f"{type(vehicle).__name__} (the frozen coefficients of one time cannot be flown)")
+    return PitchLoop(vehicle, servo=config.servo, gyro=config.rate_gyro if config.gyro else None, program=program,
+                     disturbance=disturbance)
 
 
 def simulate(
-    table: CoefficientTable,
-    controller: Controller,
+    vehicle,
+    controller,
     *,
     program: PitchProgram = DEFAULT_PROGRAM,
     disturbance: Callable[[np.ndarray], np.ndarray] | None = None,
     disturbance_scale: np.ndarray | None = None,
     dispersion: np.ndarray | None = None,
     n_flights: int | None = None,
-    config: SimulationConfig = SimulationConfig(),
+    config: SimulationConfig | None = None,
     progress: bool = False,
     chunk_size: int = 1024,
 ) -> SimulationResult:
@@ -172,19 +271,27 @@ def simulate(
 
     Parameters
     ----------
-    table : CoefficientTable
-        The vehicle (its grid must cover the simulated interval).
-    controller : Controller
-        Gains for the law δc = -K(t) x̂m (one schedule, or one gain per flight).
+    vehicle : CoefficientTable, DriftTable or PitchLoop
+        The vehicle (its grid must cover the simulated interval), or a whole
+        loop description (then its servo, gyro, program and disturbance are
+        used, not the config's).
+    controller : Controller, design, python-control StateSpace or gain
+        Anything :func:`~lvhinf.control.controllers.as_controller` accepts;
+        a design is flown as returned (its ``.controller``).
     disturbance : callable, optional
-        ``w(t)`` for an array of times (T,) -> (T, 2) (all flights) or
-        (T, N, 2) (per flight): w1 on the vz row, w2 on the error row of Eq. 11.
+        ``w(t)`` for an array of times: body form (T,) -> (T, 2) (all flights)
+        or (T, N, 2) (per flight), w1 on the vz row, w2 on the error row of
+        Eq. 11; drift form the wind angle αw (T,) or (T, N).
     disturbance_scale : (N, 2) array_like, optional
-        Per-flight factors on w1 and w2 (a dispersed common profile).
-    dispersion : (N, 7) array_like, optional
-        Per-flight factors on Zv, Zq, Ztheta, Zdelta, Mv, Mq, Mdelta.
+        Per-flight factors on the two disturbance channels.
+    dispersion : (N, n_coefficients) array_like, optional
+        Per-flight factors on the coefficients (body: Zv, Zq, Ztheta, Zdelta,
+        Mv, Mq, Mdelta; drift: V, A6, K1, a1, a3, a4).
     n_flights : int, optional
         Batch size when nothing else sets it.
+    config : SimulationConfig, optional
+        Time grid, recording, and (for a table) the servo and gyro. The drift
+        form's default starts at 1 s (the Greensite file has V = 0 at 0 s).
     progress : bool
         A progress bar (tqdm, on stderr) over chunks of ``chunk_size`` flights.
     chunk_size : int
@@ -195,105 +302,120 @@ def simulate(
     SimulationResult
         Summaries of all N flights; histories of the recorded ones.
     """
-    from lvhinf.sim import _kernel
-
+    started = time.perf_counter()
+    if config is None:
+        config = SimulationConfig(t_start_s=1.0) if isinstance(getattr(vehicle, "vehicle", vehicle), DriftTable) \
+            else SimulationConfig()
+    if not isinstance(config, SimulationConfig):
+        raise InputError(f"config must be a SimulationConfig; got {type(config).__name__}")
+    if not (isinstance(chunk_size, int) and chunk_size >= 1):
+        raise InputError(f"chunk_size must be a positive integer; got {chunk_size!r}")
+    loop = _loop(vehicle, program, disturbance, config)
+    form = loop.form
+    ctrl = as_controller(controller, measurements=form.measurements)
+    unknown = [m for m in ctrl.measurements if m not in form.measurements]
+    if unknown:
+        raise InputError(f"controller {ctrl.name!r} uses measurement(s) {', '.join(unknown)}; the {form.name} "
+                         f"loop measures {', '.join(form.measurements)}")
     cfg = config
     n_steps = int(round((cfg.t_end_s - cfg.t_start_s) / cfg.dt_s))
     dt = (cfg.t_end_s - cfg.t_start_s) / n_steps
     tg = cfg.t_start_s + 0.5 * dt * np.arange(2 * n_steps + 1)
     tg[-1] = cfg.t_end_s  # no round-off past the table's last time
-    coeff = np.ascontiguousarray(np.stack([table.values(name, tg) for name in COEFFS]))  # (7, T)
-
-    def batch(value, name, cols):
-        if value is None:
-            return None
-        value = np.asarray(value, float)
-        if value.ndim != 2 or value.shape[1] != cols or not np.all(np.isfinite(value)):
-            raise InputError(f"{name} must be a finite (N, {cols}) array; got shape {value.shape}")
-        return value
-
-    dispersion = batch(dispersion, "dispersion", 7)
-    disturbance_scale = batch(disturbance_scale, "disturbance_scale", 2)
-    if disturbance is None:
-        dist = np.zeros((tg.size, 1, 2))
-    else:
-        dist = np.asarray(disturbance(tg), float)
-        if dist.shape == (tg.size, 2):
-            dist = dist[:, None, :]
-        elif not (dist.ndim == 3 and dist.shape[0] == tg.size and dist.shape[2] == 2):
-            raise InputError(
-                f"the disturbance must return (T, 2) or (T, N, 2) for T = {tg.size} times; got {dist.shape}"
-            )
-        if not np.all(np.isfinite(dist)):
-            raise InputError("the disturbance returned non-finite values")
-        if dist.nbytes > MAX_DISTURBANCE_BYTES:
-            raise InputError(
-                f"a per-flight disturbance of {dist.nbytes / 1e9:.1f} GB is too large; "
-                "give one common profile and disturbance_scale per flight"
-            )
-    gains = np.ascontiguousarray(controller.gains(tg), dtype=float)
+    stage = loop.stage_inputs(tg)
+    nc = len(form.coefficients)
+    dispersion = _per_flight(dispersion, "dispersion", nc)
+    disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", 2 if form.name == "body" else 1)
+    if disturbance_scale is not None and disturbance_scale.shape[1] == 1:
+        disturbance_scale = np.hstack([disturbance_scale, np.ones_like(disturbance_scale)])
+    if n_flights is not None and not (isinstance(n_flights, (int, np.integer)) and n_flights >= 1):
+        raise InputError(f"n_flights must be a positive integer; got {n_flights!r}")
     N = _flight_count(
-        None if dispersion is None else dispersion.shape[0],
-        gains.shape[0] if controller.per_flight else None,
-        dist.shape[1] if dist.shape[1] > 1 else None,
-        None if disturbance_scale is None else disturbance_scale.shape[0],
-        n_flights,
+        dispersion=None if dispersion is None else dispersion.shape[0],
+        controller=ctrl.n_flights,
+        disturbance=stage.disturbance.shape[1] if stage.disturbance.shape[1] > 1 else None,
+        disturbance_scale=None if disturbance_scale is None else disturbance_scale.shape[0],
+        n_flights=None if n_flights is None else int(n_flights),
     )
-    factors = np.ones((7, N)) if dispersion is None else np.ascontiguousarray(np.broadcast_to(dispersion, (N, 7)).T)
-    scale = np.ones((N, 2)) if disturbance_scale is None else np.ascontiguousarray(np.broadcast_to(disturbance_scale, (N, 2)))
-    q = np.ascontiguousarray(np.stack([program.rate(tg), program.rate_derivative(tg), program.angle_change(tg)]))
-    theta_c = program.attitude(tg)
+    factors = np.ones((nc, N)) if dispersion is None else np.broadcast_to(dispersion, (N, nc)).T
+    scale = np.ones((N, 2)) if disturbance_scale is None else np.broadcast_to(disturbance_scale, (N, 2))
+    # The controller's matrices on the loop's full measurement vector (zero
+    # columns for measurements it does not use), on the stage grid.
+    Ak, Bk, Ck, Dk = ctrl.matrices(tg)
+    cols = [form.measurements.index(m) for m in ctrl.measurements]
+    ny = len(form.measurements)
+    constant = ctrl.times is None and ctrl.dk_of_t is None
+    TA = 1 if constant else tg.size
+    cA = Ak[:TA]
+    cB = np.zeros((TA, ctrl.n_states, ny))
+    cB[:, :, cols] = Bk[:TA]
+    cC = Ck[:TA, 0, :]
+    if ctrl.per_flight:
+        cD = np.zeros((1, ny, N))
+        cD[0, cols, :] = np.broadcast_to(Dk[:, 0, :], (N, len(cols))).T
+    else:
+        cD = np.zeros((TA, ny, 1))
+        cD[:, cols, 0] = Dk[:TA, 0, :]
+    servo, gyro = loop.servo, loop.gyro
+    use_gyro = gyro is not None
+    if use_gyro and gyro.natural_frequency_rad_s * dt > 1.5:
+        raise InputError(f"dt_s = {dt:g} s is too long for the loop's gyro (ωn dt = "
+                         f"{gyro.natural_frequency_rad_s * dt:.2f} > 1.5)")
+    g = gyro if use_gyro else PAPER_GYRO
     record = (N if N <= 16 else 0) if cfg.record_flights is None else min(cfg.record_flights, N)
     every = max(1, int(round(cfg.record_dt_s / dt)))
     n_rec = n_steps // every + 1
-    hist = np.zeros((max(record, 1), n_rec, len(HISTORY_NAMES)))
-    summary = np.zeros((N, 7))
-    summary[:, 6] = np.nan
-    servo, gyro = cfg.servo, cfg.rate_gyro
-    # One compiled signature: every array a writable C-contiguous float64 copy
-    # (read-only or strided views would each trigger a new compilation).
-    def plain(a):
-        return np.array(a, dtype=np.float64, order="C", copy=True)
-
-    coeff, factors, q, theta_c, gains, dist, scale = map(plain, (coeff, factors, q, theta_c, gains, dist, scale))
-    per_flight_gain = bool(controller.per_flight)
-    per_flight_dist = bool(dist.shape[1] > 1)
+    hist = np.zeros((max(record, 1), n_rec, len(HISTORY)))
+    summary = np.zeros((N, len(SUMMARY)))
+    per_flight_dist = stage.disturbance.shape[1] > 1
+    full = dict(
+        form=int(form.code), use_gyro=bool(use_gyro), n_steps=int(n_steps), dt=float(dt), t0=float(tg[0]),
+        coeff=_plain(stage.coefficients), ref=_plain(stage.reference), theta_c=_plain(stage.attitude_command),
+        speed=_plain(stage.speed), cA=_plain(cA), cB=_plain(cB), cC=_plain(cC), every=int(every),
+        divergence_limit=float(DIVERGENCE_LIMIT), loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
+    )
+    per_flight = dict(
+        tau=np.full(N, servo.time_constant_s), rate_limit=np.full(N, servo.rate_limit),
+        position_limit=np.full(N, servo.position_limit), wn2=np.full(N, g.wn2), two_zeta_wn=np.full(N, g.two_zeta_wn),
+    )
     chunks = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
+    timings = {"setup": time.perf_counter() - started}
+    started = time.perf_counter()
     bar = None
     if progress and len(chunks) > 1:
         from tqdm import tqdm
 
         bar = tqdm(total=N, unit="flight", desc="simulating", leave=False)
-    for a, b in chunks:
-        n_rec_here = max(0, min(record - a, b - a))
-        _kernel.run(
-            coeff, plain(factors[:, a:b]), q, theta_c,
-            plain(gains[a:b]) if per_flight_gain else gains, per_flight_gain,
-            plain(dist[:, a:b]) if per_flight_dist else dist, per_flight_dist, plain(scale[a:b]),
-            int(n_steps), float(dt), float(tg[0]), bool(cfg.gyro), gyro.natural_frequency_rad_s**2,
-            2.0 * gyro.damping * gyro.natural_frequency_rad_s, servo.time_constant_s,
-            float(servo.rate_limit), float(servo.position_limit), int(every), int(n_rec_here),
-            hist[a:a + max(n_rec_here, 1)] if n_rec_here else hist[:1], summary[a:b],
-            float(DIVERGENCE_LIMIT),
-        )
+    try:
+        for a, b in chunks:
+            n_rec_here = max(0, min(record - a, b - a))
+            inputs = _kernel.KernelInputs(
+                **full,
+                factors=_plain(factors[:, a:b]),
+                dist=_plain(stage.disturbance[:, a:b] if per_flight_dist else stage.disturbance),
+                dist_scale=_plain(scale[a:b]),
+                **{k: _plain(v[a:b]) for k, v in per_flight.items()},
+                cD=_plain(cD[:, :, a:b] if ctrl.per_flight else cD),
+                n_record=int(n_rec_here),
+            )
+            chunk_hist = hist[a:a + n_rec_here] if n_rec_here else np.zeros((1, n_rec, len(HISTORY)))
+            chunk_summary = np.zeros((b - a, len(SUMMARY)))
+            _kernel.fly(inputs, chunk_summary, chunk_hist)
+            summary[a:b] = chunk_summary
+            if bar is not None:
+                bar.update(b - a)
+    finally:
         if bar is not None:
-            bar.update(b - a)
-    if bar is not None:
-        bar.close()
+            bar.close()
+    timings["kernel"] = time.perf_counter() - started
     span = n_steps * dt
-    deg = 180.0 / math.pi
-    result_summary = FlightSummary(
-        rms_rate_error_deg_s=np.sqrt(summary[:, 0] / span) * deg,
-        peak_rate_error_deg_s=summary[:, 1] * deg,
-        peak_pitch_error_deg=summary[:, 2] * deg,
-        peak_delta_deg=summary[:, 3] * deg,
-        peak_delta_rate_deg_s=summary[:, 4] * deg,
-        time_at_rate_limit_s=summary[:, 5],
-        diverged_at_s=summary[:, 6],
-    )
     t_rec = tg[0] + dt * every * np.arange(n_rec)
     for n in range(record):  # nothing was integrated after a divergence
-        if not math.isnan(summary[n, 6]):
-            hist[n, t_rec > summary[n, 6]] = np.nan
-    histories = {name: np.ascontiguousarray(hist[:record, :, j].T) for j, name in enumerate(HISTORY_NAMES)} if record else {}
-    return SimulationResult(t=t_rec, histories=histories, summary=result_summary, n_flights=N, config=cfg)
+        diverged = summary[n, SUMMARY.index("diverged_at")]
+        if not math.isnan(diverged):
+            hist[n, t_rec > diverged] = np.nan
+    names = FORM_HISTORIES[form.name]
+    histories = ({name: np.ascontiguousarray(hist[:record, :, HISTORY.index(name)].T) for name in names}
+                 if record else {})
+    return SimulationResult(t=t_rec, histories=histories, summary=FlightSummary.from_kernel(summary, span),
+                            n_flights=N, config=cfg, form=form.name, controller_name=ctrl.name, timings_s=timings)

@@ -18,10 +18,37 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, vectorize
 
 from lvhinf.errors import InputError
 
-__all__ = ["Servo", "RateGyro", "PAPER_SERVO", "PAPER_GYRO"]
+__all__ = ["Servo", "RateGyro", "PAPER_SERVO", "PAPER_GYRO", "servo_rate", "gyro_rhs"]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def servo_rate(delta, command, tau, rate_limit, position_limit):
+    """δ̇ of the limited servo: the one law that every flight and analysis uses
+    (the compiled kernel inlines it; :meth:`Servo.derivative` vectorises it).
+
+    Written with selects rather than branches, so that the kernel's loop over
+    a block of flights compiles to SIMD code."""
+    rate = (command - delta) / tau
+    rate = rate_limit if rate > rate_limit else rate
+    rate = -rate_limit if rate < -rate_limit else rate
+    # Bitwise & and | (not `and`/`or`): no short-circuit branches.
+    outward = ((delta >= position_limit) & (rate > 0.0)) | ((delta <= -position_limit) & (rate < 0.0))
+    return 0.0 if outward else rate
+
+
+@vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+def _servo_rate_ufunc(delta, command, tau, rate_limit, position_limit):
+    return servo_rate(delta, command, tau, rate_limit, position_limit)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def gyro_rhs(rate, measured, measured_dot, wn2, two_zeta_wn):
+    """(d/dt q_m, d²/dt² q_m) of the rate gyro ωn²/(s² + 2ζωn s + ωn²) (Eq. 8)."""
+    return measured_dot, wn2 * (rate - measured) - two_zeta_wn * measured_dot
 
 
 @dataclass(frozen=True)
@@ -51,14 +78,11 @@ class Servo:
         return math.inf if self.position_limit_deg is None else math.radians(self.position_limit_deg)
 
     def derivative(self, delta, command):
-        """δ̇ with the limits applied (arrays broadcast: batched flights)."""
-        rate = np.clip((np.asarray(command) - np.asarray(delta)) / self.time_constant_s, -self.rate_limit, self.rate_limit)
-        lim = self.position_limit
-        if math.isfinite(lim):
-            delta = np.asarray(delta)
-            outward = ((delta >= lim) & (rate > 0)) | ((delta <= -lim) & (rate < 0))
-            rate = np.where(outward, 0.0, rate)
-        return rate
+        """δ̇ with the limits applied (arrays broadcast: batched flights);
+        the same compiled law the simulation flies (:func:`servo_rate`)."""
+        out = _servo_rate_ufunc(np.asarray(delta, float), np.asarray(command, float), self.time_constant_s,
+                                self.rate_limit, self.position_limit)
+        return out[()] if isinstance(out, np.ndarray) and out.ndim == 0 else out
 
     def linear(self):
         """(A, B, C, D) of the linear part 1/(τ s + 1), for analysis."""
@@ -73,9 +97,26 @@ class RateGyro:
     natural_frequency_rad_s: float = 80.0 * math.pi
     damping: float = 0.25
 
+    def __post_init__(self) -> None:
+        w, z = self.natural_frequency_rad_s, self.damping
+        if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+            raise InputError(f"rate gyro: natural_frequency_rad_s must be > 0; got {w!r}")
+        if not (isinstance(z, (int, float)) and math.isfinite(z) and z > 0):
+            raise InputError(f"rate gyro: damping must be > 0; got {z!r}")
+
+    @property
+    def wn2(self) -> float:
+        """ωn² (rad²/s²), as the kernel takes it."""
+        return self.natural_frequency_rad_s**2
+
+    @property
+    def two_zeta_wn(self) -> float:
+        """2ζωn (rad/s), as the kernel takes it."""
+        return 2.0 * self.damping * self.natural_frequency_rad_s
+
     def state_space(self):
         """(A, B, C, D) with state [measured rate, its derivative]."""
-        w, z = self.natural_frequency_rad_s, self.damping
+        w, z = self.natural_frequency_rad_s, self.damping  # the matrix form of gyro_rhs
         A = np.array([[0.0, 1.0], [-w * w, -2.0 * z * w]])
         B = np.array([[0.0], [w * w]])
         C = np.array([[1.0, 0.0]])

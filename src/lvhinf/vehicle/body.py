@@ -9,6 +9,8 @@ With ``e = qc - q`` (Eq. 9) and the state ``x̂ = [∫e, e, vz]``:
     Bw = [[0, 0], [0, 1], [1, 0]]   (w1 on the vz row, w2 on the error row),
 
 and the command-driven term ``r(t) = [0, q̇c - Mq qc, Zq qc + Zθ ∫qc]ᵀ``.
+The equation itself is written once, in :mod:`lvhinf.vehicle.equations`; the
+matrices here are read off it.
 """
 
 from __future__ import annotations
@@ -20,11 +22,12 @@ import numpy as np
 
 from lvhinf._validate import readonly
 from lvhinf.errors import InputError
+from lvhinf.vehicle.equations import BODY, linear_matrices
 
 __all__ = ["TrackingErrorPlant", "tracking_error_plant", "STATE_NAMES"]
 
 #: State names of x̂, as used by gains on named states.
-STATE_NAMES = ("int_e", "e", "vz")
+STATE_NAMES = BODY.states
 
 
 @dataclass(frozen=True)
@@ -50,14 +53,5 @@ def _coefficient(coefficients: Mapping[str, float], name: str) -> float:
 
 def tracking_error_plant(coefficients: Mapping[str, float]) -> TrackingErrorPlant:
     """Build the Eq. 11 matrices from a coefficient mapping (keys Zv ... Mdelta)."""
-    c = {name: _coefficient(coefficients, name) for name in ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")}
-    A = np.array(
-        [
-            [0.0, 1.0, 0.0],
-            [0.0, c["Mq"], -c["Mv"]],
-            [-c["Ztheta"], -c["Zq"], c["Zv"]],
-        ]
-    )
-    B = np.array([[0.0], [-c["Mdelta"]], [c["Zdelta"]]])
-    Bw = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    A, B, Bw = linear_matrices(BODY, [_coefficient(coefficients, name) for name in BODY.coefficients])
     return TrackingErrorPlant(readonly(A), readonly(B), readonly(Bw))

@@ -47,6 +47,9 @@ YAW = {"Zr": "m/s", "Zdelta_r": "m/s^2", "Mvy": "1/(m s)", "Mr": "1/s", "Mdelta_
 YAW_DEFAULTS = {"Zr": "Zq", "Zdelta_r": "Zdelta", "Mvy": "Mv", "Mr": "Mq", "Mdelta_r": "Mdelta"}
 #: Roll channel (Eq. 6 row 5): no axisymmetric default.
 ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
+#: Optional flight condition: the speed V, for the angle of attack α = vz / V
+#: (Zq equals V only for a vehicle whose Zq has no other term).
+CONDITION = {"V": "m/s"}
 
 
 def non_increasing(time: np.ndarray) -> tuple[int, str] | None:
@@ -199,7 +202,7 @@ class CoefficientTable(TimeTable):
     """
 
     REQUIRED: ClassVar[Mapping[str, str]] = PITCH
-    OPTIONAL: ClassVar[Mapping[str, str]] = {**YAW, **ROLL}
+    OPTIONAL: ClassVar[Mapping[str, str]] = {**YAW, **ROLL, **CONDITION}
     KIND: ClassVar[str] = "coefficient table"
 
     def at(self, t: float) -> Mapping[str, float]:

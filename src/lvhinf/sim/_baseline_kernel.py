@@ -1,4 +1,9 @@
-"""The compiled time loop (numba): RK4 over every flight, summaries on the fly.
+"""The kernel as it was before the one-kernel redesign (issue 11), kept only
+as the same-process baseline of ``lvhinf bench``: a static or scheduled
+3-entry gain on the body-form loop, one flight per thread, 23 positional
+arguments. Nothing else flies with it; :mod:`lvhinf.sim.kernel` is the kernel.
+
+The compiled time loop (numba): RK4 over every flight, summaries on the fly.
 
 Flights are independent, so the outer loop runs over flights in parallel and
 each flight's 7 states stay in registers through its whole time loop. All
@@ -8,17 +13,8 @@ i + 1 for t + dt/2, i + 2 for t + dt).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 from numba import njit, prange
-
-
-def compiled_before() -> bool:
-    """Whether numba's on-disk cache of this kernel exists (a heuristic: the
-    first simulation on a new install spends about half a minute compiling)."""
-    cache = Path(__file__).resolve().parent / "__pycache__"
-    return any(cache.glob("_kernel.run-*.nbi"))
 
 
 @njit(cache=True, inline="always")

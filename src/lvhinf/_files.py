@@ -1,0 +1,45 @@
+"""Atomic file writes: a file is written to a temporary name beside its
+destination and renamed, so an interrupted run never leaves a half-written
+file under the final name."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from lvhinf.errors import InputError
+
+__all__ = ["atomic_write_text", "atomic_write", "check_writable"]
+
+
+def atomic_write(path: Path, write: Callable[[Path], object]) -> Path:
+    """Call ``write(tmp)`` on a temporary file in ``path``'s folder, then rename it to ``path``."""
+    path = Path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror}") from None
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def check_writable(folder: Path, option: str = "--out") -> None:
+    """Raise InputError now, before any work, if files cannot be created in ``folder``."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".lvhinf-write-check.", dir=folder)
+    except OSError as exc:
+        raise InputError(f"{option} {folder}: cannot write there ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(tmp)

@@ -1,0 +1,45 @@
+"""Names of the kernel's summary and history columns, said once.
+
+The compiled kernel writes column ``SUMMARY.index(name)`` (the integer
+constants below are what it compiles in); the result objects read them by
+the same names. Both plant forms share the columns: in the body form the
+"rate error" is e = qc - q and the "pitch error" ∫e = θc - θ; in the drift form
+they are the deviations q and θ from the nominal trajectory (the command is
+zero), and the normal velocity is the drift rate ż.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SUMMARY", "HISTORY", "HISTORY_UNITS", "FORM_HISTORIES"]
+
+#: Per-flight running figures, SI units (rad, rad/s, m/s, s).
+SUMMARY = (
+    "integral_e2",  # ∫ e² dt over the flown span (trapezoid on the step grid)
+    "peak_rate_error",
+    "peak_pitch_error",
+    "peak_delta",
+    "peak_delta_rate",
+    "time_at_rate_limit",
+    "diverged_at",  # flight time the states left the divergence limit (NaN: stayed bounded)
+    "loss_of_control_at",  # first step time with |pitch error| above the loss limit (NaN: never)
+    "peak_normal_velocity",
+    "peak_alpha",  # |vz| / V, body form with V in the table (NaN otherwise)
+    "flown_s",  # span integrated before the end or the divergence
+)
+S_INTEGRAL_E2, S_PEAK_E, S_PEAK_PITCH, S_PEAK_DELTA, S_PEAK_DELTA_RATE, S_T_LIMIT, S_DIVERGED, S_LOST, S_PEAK_VN, \
+    S_PEAK_ALPHA, S_FLOWN = range(len(SUMMARY))
+
+#: Recorded histories (decimated), SI units; per form only the columns of
+#: :data:`FORM_HISTORIES` are meaningful.
+HISTORY = ("theta", "theta_c", "q", "q_c", "q_measured", "e", "int_e", "vz", "alpha", "delta_c", "delta",
+           "delta_dot", "w1", "w2", "z", "zdot", "alpha_w")
+H_THETA, H_THETA_C, H_Q, H_QC, H_QM, H_E, H_INT_E, H_VZ, H_ALPHA, H_DELTA_C, H_DELTA, H_DELTA_DOT, H_W1, H_W2, \
+    H_Z, H_ZDOT, H_ALPHA_W = range(len(HISTORY))
+HISTORY_UNITS = {"theta": "rad", "theta_c": "rad", "q": "rad/s", "q_c": "rad/s", "q_measured": "rad/s", "e": "rad/s",
+                 "int_e": "rad", "vz": "m/s", "alpha": "rad", "delta_c": "rad", "delta": "rad", "delta_dot": "rad/s",
+                 "w1": "m/s^2", "w2": "rad/s^2", "z": "m", "zdot": "m/s", "alpha_w": "rad"}
+FORM_HISTORIES = {
+    "body": ("theta", "theta_c", "q", "q_c", "q_measured", "e", "int_e", "vz", "alpha", "delta_c", "delta",
+             "delta_dot", "w1", "w2"),
+    "drift": ("theta", "q", "q_measured", "z", "zdot", "delta_c", "delta", "delta_dot", "alpha_w"),
+}

@@ -1,0 +1,419 @@
+"""The compiled flight kernel (numba): any controller, either plant form, a
+batch of flights, fixed-step RK4, summaries on the fly.
+
+Per flight the state is ``[plant (3 body / 4 drift), δ, q_m, q̇_m, ∫e_m,
+controller xk]``. The plant equation, the servo law and the gyro are the
+compiled functions of :mod:`lvhinf.vehicle.equations` and
+:mod:`lvhinf.vehicle.actuators`, inlined here; the controller is the
+time-scheduled state space of :mod:`lvhinf.control.controllers`, its matrices
+given on the stage grid (or constant, or one static gain per flight).
+
+Layout: flights are processed in blocks of :data:`BLOCK`, blocks in parallel.
+Inside a block every quantity is an array over the block's flights (structure
+of arrays) and every inner loop runs over those flights with selects instead
+of branches, so the compiler emits SIMD code. There is no fast-math: each
+flight's arithmetic is the same IEEE sequence whichever lane or block it
+falls in, so a flight's results do not depend on the batch around it (campaign
+results are identical whatever the chunking).
+
+A flight whose state leaves ±``divergence_limit`` (or turns NaN) is stopped:
+its divergence time is recorded, its state zeroed and its summaries frozen.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from pathlib import Path
+
+import numpy as np
+from numba import njit, prange
+
+from lvhinf.sim.columns import (
+    H_ALPHA, H_ALPHA_W, H_DELTA, H_DELTA_C, H_DELTA_DOT, H_E, H_INT_E, H_Q, H_QC, H_QM, H_THETA, H_THETA_C, H_VZ,
+    H_W1, H_W2, H_Z, H_ZDOT, S_DIVERGED, S_FLOWN, S_INTEGRAL_E2, S_LOST, S_PEAK_ALPHA, S_PEAK_DELTA,
+    S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_PITCH, S_PEAK_VN, S_T_LIMIT,
+)
+from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
+from lvhinf.vehicle.equations import body_rhs, drift_rhs
+
+__all__ = ["KernelInputs", "fly", "BLOCK", "compiled_before"]
+
+#: Flights per block: a multiple of the SIMD width, small enough that a
+#: block's working set (about 40 arrays of BLOCK doubles) stays in L1.
+BLOCK = 8
+
+#: The kernel's inputs, by name (numba compiles a named tuple of arrays).
+KernelInputs = namedtuple("KernelInputs", [
+    "form",  # 0: body (Eq. 11), 1: drift
+    "use_gyro",  # False: the controller sees the true rate
+    "n_steps", "dt", "t0",
+    "coeff",  # (n_coefficients, T) on the stage grid t0 + (dt/2) i
+    "factors",  # (n_coefficients, N) per-flight factors on the coefficients
+    "ref",  # (3, T): qc, q̇c, ∫qc
+    "theta_c",  # (T,)
+    "speed",  # (T,) V for α (NaN: unknown)
+    "dist",  # (T, M, 2), M = 1 or N
+    "dist_scale",  # (N, 2)
+    "tau", "rate_limit", "position_limit", "wn2", "two_zeta_wn",  # (N,) servo and gyro per flight
+    "cA", "cB", "cC",  # (TA, nk, nk), (TA, nk, ny), (TA, nk); TA = 1 (constant) or T
+    "cD",  # (TD, ny, ND); TD = 1 or T, ND = 1 or N (one static gain per flight)
+    "every", "n_record",  # histories: every `every` steps for the first n_record flights
+    "divergence_limit", "loss_limit",
+])
+
+
+def compiled_before() -> bool:
+    """Whether numba's on-disk cache of this kernel exists (a heuristic: the
+    first flight on a new install spends up to a minute compiling)."""
+    cache = Path(__file__).resolve().parent / "__pycache__"
+    return any(cache.glob("kernel.fly-*.nbi"))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sel_max(a, b):
+    return b if b > a else a
+
+
+# Rows of a block's work array (one allocation, BLOCK columns: one per flight).
+# Every row offset is a compile-time constant and every inner loop runs over
+# exactly BLOCK flights, so the compiler can prove the rows disjoint and
+# vectorise without run-time alias checks.
+NX = 8  # loop states: plant (3 body / 4 drift), δ, q_m, q̇_m, ∫e_m (drift: the last unused)
+R_X, R_Y, R_K1, R_K2, R_K3, R_K4 = 0, 8, 16, 24, 32, 40
+R_W = 48  # 2 disturbance channels
+R_M = 50  # 4 measurements
+R_U = 54  # the command δc
+R_UK = 55  # Ck xk, the controller-state part of δc
+R_D = 56  # 4 entries of Dk
+R_TAU, R_RL, R_PL, R_WN2, R_TZW = 60, 61, 62, 63, 64
+R_F = 65  # 7 coefficient factors
+R_DS = 72  # 2 disturbance scales
+R_ALIVE, R_BAD = 74, 75
+R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(76, 87)
+N_ROWS = 87
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _derivatives(inp, i, rx, rk, G, XK, KK):
+    """G[rk:rk+8] = f(G[rx:rx+8]) at stage index i (and KK = f of the controller
+    states XK); fills the measurement rows R_M and the command row R_U."""
+    nk = inp.cA.shape[1]
+    ny = inp.cD.shape[1]
+    ia = i if inp.cA.shape[0] > 1 else 0
+    gyro = inp.use_gyro
+    for b in range(BLOCK):
+        G[R_UK, b] = 0.0
+    for m in range(nk):
+        cm = inp.cC[ia, m]
+        for b in range(BLOCK):
+            G[R_UK, b] += cm * XK[m, b]
+    coeff = inp.coeff
+    if inp.form == 0:
+        qc, qcd, iqc = inp.ref[0, i], inp.ref[1, i], inp.ref[2, i]
+        c0, c1, c2, c3 = coeff[0, i], coeff[1, i], coeff[2, i], coeff[3, i]
+        c4, c5, c6 = coeff[4, i], coeff[5, i], coeff[6, i]
+        for b in range(BLOCK):
+            int_e, e, vz, delta = G[rx, b], G[rx + 1, b], G[rx + 2, b], G[rx + 3, b]
+            e_m = qc - G[rx + 4, b] if gyro else e
+            y0 = G[rx + 6, b]
+            G[R_M, b] = y0
+            G[R_M + 1, b] = e_m
+            G[R_M + 2, b] = vz
+            u = G[R_UK, b] + G[R_D, b] * y0
+            u += G[R_D + 1, b] * e_m
+            u += G[R_D + 2, b] * vz
+            G[R_U, b] = u
+            d0, d1, d2 = body_rhs(c0 * G[R_F, b], c1 * G[R_F + 1, b], c2 * G[R_F + 2, b], c3 * G[R_F + 3, b],
+                                  c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], c6 * G[R_F + 6, b],
+                                  int_e, e, vz, delta, G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
+            G[rk, b] = d0
+            G[rk + 1, b] = d1
+            G[rk + 2, b] = d2
+            G[rk + 3, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
+            g0, g1 = gyro_rhs(qc - e, G[rx + 4, b], G[rx + 5, b], G[R_WN2, b], G[R_TZW, b])
+            G[rk + 4, b] = g0 if gyro else 0.0
+            G[rk + 5, b] = g1 if gyro else 0.0
+            G[rk + 6, b] = e_m
+            G[rk + 7, b] = 0.0
+    else:
+        c0, c1, c2, c3, c4, c5 = coeff[0, i], coeff[1, i], coeff[2, i], coeff[3, i], coeff[4, i], coeff[5, i]
+        for b in range(BLOCK):
+            z, zd, th, q, delta = G[rx, b], G[rx + 1, b], G[rx + 2, b], G[rx + 3, b], G[rx + 4, b]
+            q_m = G[rx + 5, b] if gyro else q
+            G[R_M, b] = z
+            G[R_M + 1, b] = zd
+            G[R_M + 2, b] = th
+            G[R_M + 3, b] = q_m
+            u = G[R_UK, b] + G[R_D, b] * z
+            u += G[R_D + 1, b] * zd
+            u += G[R_D + 2, b] * th
+            u += G[R_D + 3, b] * q_m
+            G[R_U, b] = u
+            d0, d1, d2, d3 = drift_rhs(c0 * G[R_F, b], c1 * G[R_F + 1, b], c2 * G[R_F + 2, b], c3 * G[R_F + 3, b],
+                                       c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], z, zd, th, q, delta, G[R_W, b])
+            G[rk, b] = d0
+            G[rk + 1, b] = d1
+            G[rk + 2, b] = d2
+            G[rk + 3, b] = d3
+            G[rk + 4, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
+            g0, g1 = gyro_rhs(q, G[rx + 5, b], G[rx + 6, b], G[R_WN2, b], G[R_TZW, b])
+            G[rk + 5, b] = g0 if gyro else 0.0
+            G[rk + 6, b] = g1 if gyro else 0.0
+            G[rk + 7, b] = 0.0
+    # The controller's states: ẋk = Ak xk + Bk y.
+    for m in range(nk):
+        for b in range(BLOCK):
+            KK[m, b] = 0.0
+        for l in range(nk):
+            aml = inp.cA[ia, m, l]
+            for b in range(BLOCK):
+                KK[m, b] += aml * XK[l, b]
+        for j in range(ny):
+            bmj = inp.cB[ia, m, j]
+            for b in range(BLOCK):
+                KK[m, b] += bmj * G[R_M + j, b]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _stage_inputs(inp, i, a, last, G, per_flight_gain):
+    """The disturbance (and a time-varying gain) at stage i into the work array."""
+    if inp.dist.shape[1] > 1:
+        for j in range(2):
+            for b in range(BLOCK):
+                G[R_W + j, b] = inp.dist[i, min(a + b, last), j] * G[R_DS + j, b]
+    else:
+        for j in range(2):
+            wj = inp.dist[i, 0, j]
+            for b in range(BLOCK):
+                G[R_W + j, b] = wj * G[R_DS + j, b]
+    if inp.cD.shape[0] > 1 and not per_flight_gain:
+        for j in range(inp.cD.shape[1]):
+            dj = inp.cD[i, j, 0]
+            for b in range(BLOCK):
+                G[R_D + j, b] = dj
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rk_point(G, XK, YK, KK, rk, h, nk):
+    """Y = X + h K (loop states and controller states)."""
+    for s in range(NX):
+        for b in range(BLOCK):
+            G[R_Y + s, b] = G[R_X + s, b] + h * G[rk + s, b]
+    for m in range(nk):
+        for b in range(BLOCK):
+            YK[m, b] = XK[m, b] + h * KK[m, b]
+
+
+@njit(cache=True, error_model="numpy")
+def _fly_block(inp, a, nb, summary, hist):
+    body = inp.form == 0
+    nk = inp.cA.shape[1]
+    ny = inp.cD.shape[1]
+    dt, t0 = inp.dt, inp.t0
+    last = inp.factors.shape[1] - 1  # flights past the batch's end pad the block (copies of the last one)
+    G = np.zeros((N_ROWS, BLOCK))
+    XK = np.zeros((nk, BLOCK))
+    YK = np.zeros((nk, BLOCK))
+    KK1 = np.zeros((nk, BLOCK))
+    KK2 = np.zeros((nk, BLOCK))
+    KK3 = np.zeros((nk, BLOCK))
+    KK4 = np.zeros((nk, BLOCK))
+    for b in range(BLOCK):
+        n = min(a + b, last)
+        G[R_TAU, b] = inp.tau[n]
+        G[R_RL, b] = inp.rate_limit[n]
+        G[R_PL, b] = inp.position_limit[n]
+        G[R_WN2, b] = inp.wn2[n]
+        G[R_TZW, b] = inp.two_zeta_wn[n]
+        for j in range(inp.factors.shape[0]):
+            G[R_F + j, b] = inp.factors[j, n]
+        G[R_DS, b] = inp.dist_scale[n, 0]
+        G[R_DS + 1, b] = inp.dist_scale[n, 1]
+        G[R_ALIVE, b] = 1.0
+        G[R_LOST, b] = np.nan
+        G[R_DIV, b] = np.nan
+    per_flight_gain = inp.cD.shape[2] > 1
+    for j in range(ny):
+        for b in range(BLOCK):
+            G[R_D + j, b] = inp.cD[0, j, min(a + b, last) if per_flight_gain else 0]
+    i_delta = 3 if body else 4
+    if body and inp.use_gyro:
+        for b in range(BLOCK):
+            G[R_X + 4, b] = inp.ref[0, 0]  # the gyro at rest on the initial command
+    n_alive = nb
+    limit = inp.divergence_limit
+    for k in range(inp.n_steps + 1):
+        i = 2 * k
+        t = t0 + k * dt
+        # Observe the state at the step boundary (K1 = f(x) serves the first stage too).
+        _stage_inputs(inp, i, a, last, G, per_flight_gain)
+        _derivatives(inp, i, R_X, R_K1, G, XK, KK1)
+        V = inp.speed[i]
+        inv_v = 1.0 / V if V > 1.0 else 0.0
+        ro = 1 if body else 3  # rate error row
+        rp = 0 if body else 2  # pitch error row
+        rv = 2 if body else 1  # normal velocity row
+        for b in range(BLOCK):
+            live = G[R_ALIVE, b]
+            rate_err = G[R_X + ro, b]
+            pitch_err = G[R_X + rp, b]
+            vn = abs(G[R_X + rv, b])
+            ddot = G[R_K1 + i_delta, b]
+            G[R_PE, b] = _sel_max(G[R_PE, b], live * abs(rate_err))
+            G[R_PP, b] = _sel_max(G[R_PP, b], live * abs(pitch_err))
+            G[R_PD, b] = _sel_max(G[R_PD, b], live * abs(G[R_X + i_delta, b]))
+            G[R_PDD, b] = _sel_max(G[R_PDD, b], live * abs(ddot))
+            G[R_PVN, b] = _sel_max(G[R_PVN, b], live * vn)
+            G[R_PA, b] = _sel_max(G[R_PA, b], live * vn * inv_v)
+            e2 = rate_err * rate_err
+            if k > 0:
+                G[R_SE2, b] += live * (0.5 * (e2 + G[R_E2P, b]) * dt)
+                G[R_TL, b] += live * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
+            G[R_E2P, b] = e2
+            first_loss = (live > 0.0) & (abs(pitch_err) > inp.loss_limit) & math.isnan(G[R_LOST, b])
+            G[R_LOST, b] = t if first_loss else G[R_LOST, b]
+        if k % inp.every == 0:
+            r = k // inp.every
+            for b in range(min(nb, inp.n_record - a)):
+                if G[R_ALIVE, b] != 0.0:
+                    _record(inp, hist, a + b, r, i, body, G, b, i_delta, V)
+        if k == inp.n_steps or n_alive == 0:
+            break
+        _rk_point(G, XK, YK, KK1, R_K1, 0.5 * dt, nk)
+        _stage_inputs(inp, i + 1, a, last, G, per_flight_gain)
+        _derivatives(inp, i + 1, R_Y, R_K2, G, YK, KK2)
+        _rk_point(G, XK, YK, KK2, R_K2, 0.5 * dt, nk)
+        _derivatives(inp, i + 1, R_Y, R_K3, G, YK, KK3)
+        _rk_point(G, XK, YK, KK3, R_K3, dt, nk)
+        _stage_inputs(inp, i + 2, a, last, G, per_flight_gain)
+        _derivatives(inp, i + 2, R_Y, R_K4, G, YK, KK4)
+        for s in range(NX):
+            for b in range(BLOCK):
+                G[R_X + s, b] += dt / 6.0 * (G[R_K1 + s, b] + 2.0 * G[R_K2 + s, b] + 2.0 * G[R_K3 + s, b]
+                                             + G[R_K4 + s, b])
+        for m in range(nk):
+            for b in range(BLOCK):
+                XK[m, b] += dt / 6.0 * (KK1[m, b] + 2.0 * KK2[m, b] + 2.0 * KK3[m, b] + KK4[m, b])
+        for b in range(BLOCK):
+            lim = G[R_PL, b]
+            d = G[R_X + i_delta, b]
+            G[R_X + i_delta, b] = lim if d > lim else (-lim if d < -lim else d)
+        # A diverging loop (a gain that does not stabilise the vehicle at this
+        # time) is stopped and flagged, not integrated into inf/NaN.
+        for b in range(BLOCK):
+            G[R_BAD, b] = 0.0
+        for s in range(NX):
+            for b in range(BLOCK):
+                G[R_BAD, b] = G[R_BAD, b] if abs(G[R_X + s, b]) < limit else 1.0  # NaN is out of bounds too
+        for m in range(nk):
+            for b in range(BLOCK):
+                G[R_BAD, b] = G[R_BAD, b] if abs(XK[m, b]) < limit else 1.0
+        n_bad = 0.0
+        for b in range(nb):
+            n_bad += G[R_BAD, b] * G[R_ALIVE, b]
+        if n_bad > 0.0:
+            for b in range(nb):
+                if G[R_BAD, b] * G[R_ALIVE, b] > 0.0:
+                    G[R_DIV, b] = t0 + (k + 1) * dt
+                    G[R_ALIVE, b] = 0.0
+                    n_alive -= 1
+                    for s in range(NX):
+                        G[R_X + s, b] = 0.0
+                    for m in range(nk):
+                        XK[m, b] = 0.0
+    for b in range(nb):
+        n = a + b
+        summary[n, S_INTEGRAL_E2] = G[R_SE2, b]
+        summary[n, S_PEAK_E] = G[R_PE, b]
+        summary[n, S_PEAK_PITCH] = G[R_PP, b]
+        summary[n, S_PEAK_DELTA] = G[R_PD, b]
+        summary[n, S_PEAK_DELTA_RATE] = G[R_PDD, b]
+        summary[n, S_T_LIMIT] = G[R_TL, b]
+        summary[n, S_DIVERGED] = G[R_DIV, b]
+        summary[n, S_LOST] = G[R_LOST, b]
+        summary[n, S_PEAK_VN] = G[R_PVN, b]
+        summary[n, S_PEAK_ALPHA] = G[R_PA, b] if not math.isnan(inp.speed[0]) else np.nan
+        div = G[R_DIV, b]
+        summary[n, S_FLOWN] = (div - t0) if not math.isnan(div) else inp.n_steps * dt
+
+
+@njit(cache=True, error_model="numpy")
+def _record(inp, hist, n, r, i, body, G, b, i_delta, V):
+    X = G[R_X:R_X + NX]
+    hist[n, r, H_DELTA_C] = G[R_U, b]
+    hist[n, r, H_DELTA] = X[i_delta, b]
+    hist[n, r, H_DELTA_DOT] = G[R_K1 + i_delta, b]
+    if body:
+        qc = inp.ref[0, i]
+        hist[n, r, H_THETA] = inp.theta_c[i] - X[0, b]
+        hist[n, r, H_THETA_C] = inp.theta_c[i]
+        hist[n, r, H_Q] = qc - X[1, b]
+        hist[n, r, H_QC] = qc
+        hist[n, r, H_QM] = X[4, b] if inp.use_gyro else qc - X[1, b]
+        hist[n, r, H_E] = X[1, b]
+        hist[n, r, H_INT_E] = X[0, b]
+        hist[n, r, H_VZ] = X[2, b]
+        hist[n, r, H_ALPHA] = X[2, b] / V if V > 1.0 else (0.0 if not math.isnan(V) else np.nan)
+        hist[n, r, H_W1] = G[R_W, b]
+        hist[n, r, H_W2] = G[R_W + 1, b]
+    else:
+        hist[n, r, H_Z] = X[0, b]
+        hist[n, r, H_ZDOT] = X[1, b]
+        hist[n, r, H_THETA] = X[2, b]
+        hist[n, r, H_Q] = X[3, b]
+        hist[n, r, H_QM] = X[5, b] if inp.use_gyro else X[3, b]
+        hist[n, r, H_ALPHA_W] = G[R_W, b]
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def fly(inp, summary, hist):
+    """Fly every flight of ``inp``; ``summary`` (N, len(SUMMARY)) and ``hist``
+    (n_record, n_rec, len(HISTORY)) are filled in place."""
+    N = inp.factors.shape[1]
+    n_blocks = (N + BLOCK - 1) // BLOCK
+    for blk in prange(n_blocks):
+        a = blk * BLOCK
+        _fly_block(inp, a, min(BLOCK, N - a), summary, hist)
+
+
+def flops_per_step(form: int, n_controller_states: int, gyro: bool = True) -> dict:
+    """Floating-point operations the kernel performs per flight per RK4 step,
+    counted from the code above (an add, subtract, multiply, divide, negation,
+    comparison or absolute value is one operation; loads, stores and the
+    selects that replace branches are not counted). Returns the breakdown.
+
+    Per right-hand-side evaluation (four per step): the coefficient factors
+    (7 body / 6 drift multiplies), the disturbance scaling (2), the
+    measurement and the command (body: 1 + 6; drift: 8), the plant equation
+    (body Eq. 11: 22; drift: 14, with its division by V), the servo law
+    (subtract, divide, four comparisons, two negations: 8), the gyro (5); and
+    the controller: Ck xk (2 nk) and ẋk = Ak xk + Bk y (2 nk (nk + ny)).
+    Per step: three RK4 stage points (2 per state), the update (7 per state),
+    the position clamp (2), the divergence test (2 per state) and the
+    on-the-fly summary (about 35: peaks, the trapezoidal ∫e², the time on the
+    rate limit, the loss-of-control test).
+    """
+    body = form == 0
+    nk = int(n_controller_states)
+    ny = 3 if body else 4
+    ns = 8 + nk
+    rhs = {
+        "coefficients": 7 if body else 6,
+        "disturbance": 2,
+        "measurement_and_command": 7 if body else 8,
+        "plant": 22 if body else 14,
+        "servo": 8,
+        "gyro": 5 if gyro else 0,
+        "controller": 2 * nk + 2 * nk * (nk + ny),
+    }
+    per_rhs = sum(rhs.values())
+    step = {
+        "right_hand_sides": 4 * per_rhs,
+        "stage_points": 3 * 2 * ns,
+        "update": 7 * ns,
+        "clamp": 2,
+        "divergence_test": 2 * ns,
+        "summary": 35,
+    }
+    return {"per_rhs": rhs, "per_step": step, "total": sum(step.values())}

@@ -1,0 +1,182 @@
+"""The numbers of ``lvhinf reproduce`` and ``lvhinf compare`` against the golden
+files captured from the code before the studies/kernel redesign.
+
+Source of the expected numbers: tests/data/golden/reproduce.json.gz and
+compare.json.gz, written by tests/data/golden/capture.py at commit 43e7e53
+(the one exception to "no copies of code output in tests": they are the
+reference the redesign is held to). File paths and timings are not compared.
+A mismatch in a flight number may come from the simulation kernel rather than
+the studies: the message names the JSON path of the first differing number.
+
+Two documented exceptions to the 1e-9 rule, both where the old code was the
+less exact one:
+
+* loss of control: the old code took the first *recorded* sample (every
+  0.05 s) beyond 10°; the kernel now reports the first integration step
+  (2 ms). So the golden time is the kernel's rounded up to the record grid:
+  new <= golden < new + 0.05 s.
+* the output-feedback flights: the old code flew the dynamic controller with
+  SciPy's RK45 at rtol 1e-7 (max step 10 ms); the one kernel flies it with the
+  same RK4 as every other law (2 ms; within 1e-6 of DOP853 at rtol 1e-10,
+  tests/sim/test_dynamic.py; on this flight, 0-22 s, to 3e-9). The old path
+  was the less exact one: on the way to losing the vehicle (an unstable loop
+  amplifies every error) it drifts from both by up to 3e-4. They agree to
+  OF_RTOL (and OF_ATOL on histories near zero), their histories over the
+  first OF_HISTORY_S seconds (later the loop is on its way to instability and
+  the old path's error grows by orders of magnitude). Both flights diverge: the old path
+  stopped at the event time and divided its RMS by the span flown, the kernel
+  flags the step and divides by the whole flight, as it does for every law;
+  the golden RMS is converted to that span and the divergence time compared
+  to the step. The figures of a blown-up flight (RMS, peaks: set by the last
+  steps of an exponential growth, so by where each integrator stopped) agree
+  to OF_BLOWUP_RTOL.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lvhinf.cli.main import _json_safe
+
+GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden"
+RTOL = 1e-9
+RECORD_DT_S = 0.05
+OF_RTOL = 1e-3
+OF_ATOL = 1e-6
+OF_BLOWUP_RTOL = 1e-3
+OF_HISTORY_S = 20.0
+#: The histories the capture script stored (NaN after a divergence written as 1e300).
+HISTORY_NAMES = ("e", "int_e", "vz", "delta", "delta_dot", "delta_c", "q_measured")
+
+
+def _load(name: str) -> dict:
+    with gzip.open(GOLDEN / name, "rt", encoding="utf-8") as handle:
+        return json.load(handle)
+
+
+def _tolerance(path: str) -> tuple[float, float]:
+    if "output_feedback" not in path:
+        return RTOL, 0.0
+    blowup = path.startswith("rows[") and path.rsplit("/", 1)[-1].startswith(("rms_", "peak_"))
+    return (OF_BLOWUP_RTOL if blowup else OF_RTOL), OF_ATOL
+
+
+def _old_dynamic_rows_on_the_kernel_span(rows: list, span_s: float) -> list:
+    """The golden output-feedback rows with the RMS on the whole flight's span
+    and the path tag that selects the old path's tolerance (module docstring)."""
+    out = []
+    for row in rows:
+        if row["controller"] == "output_feedback":
+            row = dict(row)
+            if row["diverged_at_s"] is not None:
+                row["rms_rate_error_deg_s"] *= math.sqrt(row["diverged_at_s"] / span_s)
+        out.append(row)
+    return out
+
+
+def assert_matches(expected, actual, path: str = "") -> None:
+    """Every number of ``expected`` in ``actual`` to RTOL (see the module
+    docstring for the two exceptions); keys only ``actual`` has are ignored."""
+    if ("output_feedback" in path and path.endswith("diverged_at_s") and isinstance(expected, float)
+            and isinstance(actual, float)):
+        assert abs(actual - expected) <= 0.002 + 1e-9, f"{path}: {actual!r}, golden {expected!r} (to the 2 ms step)"
+        return
+    if path.endswith("loss_of_control_s") and isinstance(expected, (int, float)) and isinstance(actual, (int, float)):
+        assert actual <= expected + 1e-9 < actual + RECORD_DT_S + 2e-9, \
+            f"{path}: {actual!r} is not the golden {expected!r} (on the 0.05 s record grid) to the step"
+        return
+    if isinstance(expected, dict):
+        assert isinstance(actual, dict), f"{path}: expected a mapping, got {type(actual).__name__}"
+        for key, value in expected.items():
+            assert key in actual, f"{path}/{key}: missing"
+            assert_matches(value, actual[key], f"{path}/{key}")
+    elif isinstance(expected, list):
+        assert isinstance(actual, (list, tuple)), f"{path}: expected a list, got {type(actual).__name__}"
+        assert len(actual) == len(expected), f"{path}: length {len(actual)}, golden {len(expected)}"
+        for i, (e, a) in enumerate(zip(expected, actual, strict=True)):
+            assert_matches(e, a, f"{path}[{i}]")
+    elif isinstance(expected, bool) or expected is None or isinstance(expected, str):
+        assert actual == expected, f"{path}: {actual!r}, golden {expected!r}"
+    else:
+        assert isinstance(actual, (int, float)) and not isinstance(actual, bool), f"{path}: {actual!r} is no number"
+        rtol, atol = _tolerance(path)
+        assert math.isclose(actual, expected, rel_tol=rtol, abs_tol=atol), f"{path}: {actual!r}, golden {expected!r}"
+
+
+def _history(values) -> list:
+    return np.nan_to_num(np.asarray(values, float), nan=1e300).tolist()
+
+
+@pytest.fixture(scope="module")
+def reproduction_payload():
+    from lvhinf.report.reproduction_report import ReportFiles, to_json
+    from lvhinf.studies.reproduction import reproduce
+
+    rep = reproduce()
+    payload = _json_safe(to_json(rep, ReportFiles(figures=[], tables=[], report=Path("report.md"))))
+    payload["histories"] = {
+        f"{key}/{which}": {name: _history(getattr(f, which).result.histories[name][:, 0]) for name in HISTORY_NAMES}
+        for key, f in rep.flights.items() for which in ("full", "window")
+    }
+    return payload
+
+
+@pytest.mark.parametrize("part", ["designs", "simulations", "margins", "frozen_unstable_intervals_s", "cross_checks",
+                                  "histories"])
+def test_reproduce_numbers_are_the_golden_ones(reproduction_payload, part):
+    golden = _load("reproduce.json.gz")
+    assert set(golden) == {"designs", "simulations", "margins", "frozen_unstable_intervals_s", "cross_checks",
+                           "histories"}  # the parametrisation covers the whole file
+    assert_matches(golden[part], reproduction_payload[part], part)
+
+
+def test_the_comparison_checker_sees_a_difference():
+    with pytest.raises(AssertionError, match="a/b"):
+        assert_matches({"a": {"b": 1.0}}, {"a": {"b": 1.0 + 1e-6}})
+    with pytest.raises(AssertionError, match="missing"):
+        assert_matches({"a": None}, {})
+
+
+def test_compare_numbers_are_the_golden_ones():
+    from lvhinf.report.compare import comparison_rows, notes
+    from lvhinf.studies.comparison import compare_controllers
+
+    golden = _load("compare.json.gz")
+    c = compare_controllers()
+    g = c.gamma_curve
+    actual = _json_safe({
+        "rows": comparison_rows(c),
+        "notes": notes(c),
+        "gamma_curve": {"times_s": g.times.tolist(), "gamma_lower": g.gamma_lower.tolist(),
+                        "gamma_opt": g.gamma_opt.tolist(), "gamma": g.gamma.tolist(), "K": g.K.tolist()},
+        "frozen_norm": {k: o.frozen_norm.tolist() for k, o in c.controllers.items()},
+        "margins": {k: {name: o.margins.series(name).tolist() for name in
+                        ("rigid_pm_deg", "rigid_gm_db", "aero_gm_db", "delay_margin_s", "disk_alpha")}
+                    | {"stable": o.margins.stable.tolist()} for k, o in c.controllers.items()},
+        "design_gamma": {k: o.design_gamma for k, o in c.controllers.items()},
+        "flight_histories": {f"{k}/{s}": {"t": f.t.tolist(), "e": f.e.tolist(), "int_e": f.pitch_error.tolist()}
+                             for k, o in c.controllers.items() for s, f in o.flights.items()},
+    })
+    assert set(golden) == set(actual)
+    golden["rows"] = _old_dynamic_rows_on_the_kernel_span(golden["rows"], span_s=150.0)
+    for i, row in enumerate(golden["rows"]):
+        assert_matches(row, actual["rows"][i], f"rows[{i}:{row['controller']}:{row['scenario']}]")
+    # The old dynamic path's histories end where it stopped; the kernel's go on
+    # to the end of the flight with NaN after the divergence.
+    for key, history in golden["flight_histories"].items():
+        if key.startswith("output_feedback/"):
+            flown = len(history["t"])
+            rest = actual["flight_histories"][key]
+            assert all(v is None for v in rest["e"][flown + 1:]), f"{key}: numbers after the divergence"
+            early = sum(1 for t in history["t"] if t <= OF_HISTORY_S)
+            actual["flight_histories"][key] = {name: values[:early] for name, values in rest.items()}
+            golden["flight_histories"][key] = {name: values[:early] for name, values in history.items()}
+    for part in golden:
+        if part != "rows":
+            assert_matches(golden[part], actual[part], part)
