@@ -223,14 +223,11 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     lines = [f"margins along the flight, {fm.times[0]:g}-{fm.times[-1]:g} s at {fm.times.size} times ({what})"]
     for name, unit in (("aero_gm_db", "dB"), ("rigid_gm_db", "dB"), ("rigid_pm_deg", "deg"), ("delay_margin_s", "s"),
                        ("disk_alpha", "")):
-        s = fm.series(name)
-        s[~fm.stable] = np.nan  # an unstable loop has no margins
-        finite = s[np.isfinite(s)]
-        if finite.size:
-            k = int(np.nanargmin(np.abs(s))) if name == "aero_gm_db" else int(np.nanargmin(s))
-            lines.append(f"  {name:15s} worst {s[k]:.4g} {unit} at t = {fm.times[k]:g} s")
+        worst = fm.worst(name)  # the one definition: stable times only (FlightMargins.worst_index)
+        if worst is not None:
+            lines.append(f"  {name:15s} worst {worst:.4g} {unit} at t = {fm.worst_time_s(name):g} s")
         else:
-            lines.append(f"  {name:15s} none on the grid")
+            lines.append(f"  {name:15s} none where the frozen loop is stable")
     lines.append("  violations: " + ("none" if not fm.violations else "; ".join(
         f"{fm.requirements.describe(k)} {format_intervals(v)}" for k, v in fm.violations.items())))
     lines += [f"figure: {fig}", f"table: {csv_path}"]

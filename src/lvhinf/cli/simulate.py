@@ -4,19 +4,17 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 
 
 from lvhinf.cli._paths import non_negative_int, output_dir
 
-from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
 from lvhinf.sim import SimulationConfig, simulate
+from lvhinf.studies.laws import LAWS, built_in_law
 from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
 from lvhinf.vehicle.io import read_table
 
-CONTROLLERS = {
-    "lti": "the paper's LTI gain (Eq. 15, designed at t = 60 s)",
-    "ltv": "the paper's LTV law K(t) = B(t)ᵀ X (Eqs. 12-13, X from t = 100 s)",
-}
+CONTROLLERS = {name: law.description for name, law in LAWS.items()}
 
 
 def add_parser(sub) -> None:
@@ -50,8 +48,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.report.flight_figures import flight_figure
     from lvhinf.vehicle.reference import reference_vehicle
 
+    from lvhinf._files import check_writable
+
+    out = output_dir(args.out)
+    check_writable(out)  # before the work, not after it
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
-    controller = paper_lti_controller() if args.controller == "lti" else paper_ltv_controller(table)
+    controller, gamma, certificate = built_in_law(args.controller, table)
     disturbance = {
         "paper": lambda: PaperDisturbance(),
         "wind": lambda: _wind_disturbance(table),
@@ -65,20 +67,23 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     t0, t1 = table.span
     config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
     result = simulate(table, controller, disturbance=disturbance, config=config)
-    out = output_dir(args.out)
     csv_path = result.write_csv(out / f"flight_{args.controller}.csv")
     json_path = result.write_json(out / f"summary_{args.controller}.json")
     fig = flight_figure(result, out / f"flight_{args.controller}.png",
-                        title=f"{args.controller.upper()} autopilot: {CONTROLLERS[args.controller]}")
+                        title=textwrap.fill(f"{args.controller} autopilot: {CONTROLLERS[args.controller]}", 90))
     summary = result.summary.flight()
-    payload = {"controller": args.controller, "disturbance": args.disturbance, "summary": summary,
+    payload = {"controller": args.controller, "gamma": gamma, "certificate": certificate,
+               "disturbance": args.disturbance, "summary": summary,
                "t_start_s": config.t_start_s, "t_end_s": config.t_end_s,
                "histories": str(csv_path), "summary_file": str(json_path), "figure": str(fig)}
     lines = [f"{args.controller.upper()} autopilot, {args.disturbance} disturbance, "
              f"{'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s, "
              f"flight {config.t_start_s:g}-{config.t_end_s:g} s"
-             + ("" if (config.t_start_s, config.t_end_s) == (0.0, 150.0) else " (the table's span)")]
+             + ("" if (config.t_start_s, config.t_end_s) == (0.0, 150.0) else " (the table's span)"),
+             f"  controller: {controller!r}; {certificate}"]
     lines += [f"  {k:24s} {v if v is None else f'{v:.6g}'}" for k, v in summary.items()]
+    if summary["loss_of_control_s"] is not None:
+        lines.append(f"  LOST: the pitch error passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
     if summary["diverged_at_s"] is not None:
         lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the gain does not stabilise the vehicle)")
     lines += [f"histories: {csv_path}", f"figure: {fig}"]

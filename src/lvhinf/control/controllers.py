@@ -221,10 +221,13 @@ def paper_ltv(X, table, *, name: str = "ltv", description: str = "") -> Controll
 
     def dk_of_t(t):
         t = np.asarray(t, float)
-        B = np.zeros((t.size, 3))
-        B[:, 1] = -table.values("Mdelta", t)
-        B[:, 2] = table.values("Zdelta", t)
-        return -(B @ X)[:, None, :]
+        Md, Zd = table.values_many(("Mdelta", "Zdelta"), t)
+        # Bᵀ X column by column (B's first entry is 0): a matrix product of a
+        # (T, 3) by a (3, 3) costs more in the library than these products.
+        Dk = np.empty((t.size, 1, 3))
+        for j in range(3):
+            Dk[:, 0, j] = -((-Md) * X[1, j] + Zd * X[2, j])
+        return Dk
 
     return Controller(BODY.measurements, np.zeros((1, 0, 0)), np.zeros((1, 0, 3)), np.zeros((1, 1, 0)),
                       dk_of_t(np.array([table.span[0]])), name=name, description=description, dk_of_t=dk_of_t)

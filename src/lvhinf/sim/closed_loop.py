@@ -237,9 +237,10 @@ def _per_flight(value, name: str, cols: int) -> np.ndarray | None:
 
 
 def _plain(a) -> np.ndarray:
-    # One compiled signature: every array a writable C-contiguous float64 copy
-    # (read-only or strided views would each trigger a new compilation).
-    return np.array(a, dtype=np.float64, order="C", copy=True)
+    # One compiled signature: every array writable, aligned, C-contiguous
+    # float64 (read-only or strided views would each trigger a new
+    # compilation); copied only where it is not already so.
+    return np.require(a, dtype=np.float64, requirements=("C", "A", "W"))
 
 
 def _loop(vehicle, program, disturbance, config: SimulationConfig) -> PitchLoop:

@@ -80,7 +80,7 @@ def _sel_max(a, b):
 # exactly BLOCK flights, so the compiler can prove the rows disjoint and
 # vectorise without run-time alias checks.
 NX = 8  # loop states: plant (3 body / 4 drift), δ, q_m, q̇_m, ∫e_m (drift: the last unused)
-R_X, R_Y, R_K1, R_K2, R_K3, R_K4 = 0, 8, 16, 24, 32, 40
+R_X, R_K1, R_K2, R_K3, R_K4 = 0, 16, 24, 32, 40  # rows 8-15 spare
 R_W = 48  # 2 disturbance channels
 R_M = 50  # 4 measurements
 R_U = 54  # the command δc
@@ -95,28 +95,41 @@ N_ROWS = 87
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _derivatives(inp, i, rx, rk, G, XK, KK):
-    """G[rk:rk+8] = f(G[rx:rx+8]) at stage index i (and KK = f of the controller
-    states XK); fills the measurement rows R_M and the command row R_U."""
+def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
+    """G[rk:rk+8] = f(x + h G[rin:rin+8]) at stage index i, x = G[R_X:R_X+8]
+    (the RK4 stage point formed on the fly, never stored), and KK = f of the
+    controller states YK = XK + h KIN; fills the measurement rows R_M and the
+    command row R_U."""
     nk = inp.cA.shape[1]
     ny = inp.cD.shape[1]
     ia = i if inp.cA.shape[0] > 1 else 0
-    gyro = inp.use_gyro
+    # The gyro switch as factors, not branches: a branch inside the loop would
+    # split it and keep it scalar. (With the gyro: 1 x a + 0 x b = a exactly.)
+    g_on = 1.0 if inp.use_gyro else 0.0
+    g_off = 1.0 - g_on
+    for m in range(nk):
+        for b in range(BLOCK):
+            YK[m, b] = XK[m, b] + h * KIN[m, b]
     for b in range(BLOCK):
         G[R_UK, b] = 0.0
     for m in range(nk):
         cm = inp.cC[ia, m]
         for b in range(BLOCK):
-            G[R_UK, b] += cm * XK[m, b]
+            G[R_UK, b] += cm * YK[m, b]
     coeff = inp.coeff
     if inp.form == 0:
         qc, qcd, iqc = inp.ref[0, i], inp.ref[1, i], inp.ref[2, i]
         c0, c1, c2, c3 = coeff[0, i], coeff[1, i], coeff[2, i], coeff[3, i]
         c4, c5, c6 = coeff[4, i], coeff[5, i], coeff[6, i]
         for b in range(BLOCK):
-            int_e, e, vz, delta = G[rx, b], G[rx + 1, b], G[rx + 2, b], G[rx + 3, b]
-            e_m = qc - G[rx + 4, b] if gyro else e
-            y0 = G[rx + 6, b]
+            int_e = G[R_X, b] + h * G[rin, b]
+            e = G[R_X + 1, b] + h * G[rin + 1, b]
+            vz = G[R_X + 2, b] + h * G[rin + 2, b]
+            delta = G[R_X + 3, b] + h * G[rin + 3, b]
+            q_m = G[R_X + 4, b] + h * G[rin + 4, b]
+            q_md = G[R_X + 5, b] + h * G[rin + 5, b]
+            y0 = G[R_X + 6, b] + h * G[rin + 6, b]
+            e_m = g_on * (qc - q_m) + g_off * e
             G[R_M, b] = y0
             G[R_M + 1, b] = e_m
             G[R_M + 2, b] = vz
@@ -131,16 +144,22 @@ def _derivatives(inp, i, rx, rk, G, XK, KK):
             G[rk + 1, b] = d1
             G[rk + 2, b] = d2
             G[rk + 3, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
-            g0, g1 = gyro_rhs(qc - e, G[rx + 4, b], G[rx + 5, b], G[R_WN2, b], G[R_TZW, b])
-            G[rk + 4, b] = g0 if gyro else 0.0
-            G[rk + 5, b] = g1 if gyro else 0.0
+            g0, g1 = gyro_rhs(qc - e, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
+            G[rk + 4, b] = g_on * g0
+            G[rk + 5, b] = g_on * g1
             G[rk + 6, b] = e_m
             G[rk + 7, b] = 0.0
     else:
         c0, c1, c2, c3, c4, c5 = coeff[0, i], coeff[1, i], coeff[2, i], coeff[3, i], coeff[4, i], coeff[5, i]
         for b in range(BLOCK):
-            z, zd, th, q, delta = G[rx, b], G[rx + 1, b], G[rx + 2, b], G[rx + 3, b], G[rx + 4, b]
-            q_m = G[rx + 5, b] if gyro else q
+            z = G[R_X, b] + h * G[rin, b]
+            zd = G[R_X + 1, b] + h * G[rin + 1, b]
+            th = G[R_X + 2, b] + h * G[rin + 2, b]
+            q = G[R_X + 3, b] + h * G[rin + 3, b]
+            delta = G[R_X + 4, b] + h * G[rin + 4, b]
+            g_state = G[R_X + 5, b] + h * G[rin + 5, b]
+            g_rate = G[R_X + 6, b] + h * G[rin + 6, b]
+            q_m = g_on * g_state + g_off * q
             G[R_M, b] = z
             G[R_M + 1, b] = zd
             G[R_M + 2, b] = th
@@ -157,9 +176,9 @@ def _derivatives(inp, i, rx, rk, G, XK, KK):
             G[rk + 2, b] = d2
             G[rk + 3, b] = d3
             G[rk + 4, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
-            g0, g1 = gyro_rhs(q, G[rx + 5, b], G[rx + 6, b], G[R_WN2, b], G[R_TZW, b])
-            G[rk + 5, b] = g0 if gyro else 0.0
-            G[rk + 6, b] = g1 if gyro else 0.0
+            g0, g1 = gyro_rhs(q, g_state, g_rate, G[R_WN2, b], G[R_TZW, b])
+            G[rk + 5, b] = g_on * g0
+            G[rk + 6, b] = g_on * g1
             G[rk + 7, b] = 0.0
     # The controller's states: ẋk = Ak xk + Bk y.
     for m in range(nk):
@@ -168,7 +187,7 @@ def _derivatives(inp, i, rx, rk, G, XK, KK):
         for l in range(nk):
             aml = inp.cA[ia, m, l]
             for b in range(BLOCK):
-                KK[m, b] += aml * XK[l, b]
+                KK[m, b] += aml * YK[l, b]
         for j in range(ny):
             bmj = inp.cB[ia, m, j]
             for b in range(BLOCK):
@@ -192,17 +211,6 @@ def _stage_inputs(inp, i, a, last, G, per_flight_gain):
             dj = inp.cD[i, j, 0]
             for b in range(BLOCK):
                 G[R_D + j, b] = dj
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _rk_point(G, XK, YK, KK, rk, h, nk):
-    """Y = X + h K (loop states and controller states)."""
-    for s in range(NX):
-        for b in range(BLOCK):
-            G[R_Y + s, b] = G[R_X + s, b] + h * G[rk + s, b]
-    for m in range(nk):
-        for b in range(BLOCK):
-            YK[m, b] = XK[m, b] + h * KK[m, b]
 
 
 @njit(cache=True, error_model="numpy")
@@ -248,14 +256,17 @@ def _fly_block(inp, a, nb, summary, hist):
         t = t0 + k * dt
         # Observe the state at the step boundary (K1 = f(x) serves the first stage too).
         _stage_inputs(inp, i, a, last, G, per_flight_gain)
-        _derivatives(inp, i, R_X, R_K1, G, XK, KK1)
+        # h = 0 on the state itself: f(x) exactly (x + 0 x = x for finite x).
+        _derivatives(inp, i, R_X, 0.0, R_K1, G, XK, XK, YK, KK1)
         V = inp.speed[i]
         inv_v = 1.0 / V if V > 1.0 else 0.0
         ro = 1 if body else 3  # rate error row
         rp = 0 if body else 2  # pitch error row
         rv = 2 if body else 1  # normal velocity row
+        after_start = 1.0 if k > 0 else 0.0  # the integrals start after the first sample
         for b in range(BLOCK):
             live = G[R_ALIVE, b]
+            counted = live * after_start
             rate_err = G[R_X + ro, b]
             pitch_err = G[R_X + rp, b]
             vn = abs(G[R_X + rv, b])
@@ -267,9 +278,8 @@ def _fly_block(inp, a, nb, summary, hist):
             G[R_PVN, b] = _sel_max(G[R_PVN, b], live * vn)
             G[R_PA, b] = _sel_max(G[R_PA, b], live * vn * inv_v)
             e2 = rate_err * rate_err
-            if k > 0:
-                G[R_SE2, b] += live * (0.5 * (e2 + G[R_E2P, b]) * dt)
-                G[R_TL, b] += live * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
+            G[R_SE2, b] += counted * (0.5 * (e2 + G[R_E2P, b]) * dt)
+            G[R_TL, b] += counted * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
             G[R_E2P, b] = e2
             first_loss = (live > 0.0) & (abs(pitch_err) > inp.loss_limit) & math.isnan(G[R_LOST, b])
             G[R_LOST, b] = t if first_loss else G[R_LOST, b]
@@ -280,14 +290,11 @@ def _fly_block(inp, a, nb, summary, hist):
                     _record(inp, hist, a + b, r, i, body, G, b, i_delta, V)
         if k == inp.n_steps or n_alive == 0:
             break
-        _rk_point(G, XK, YK, KK1, R_K1, 0.5 * dt, nk)
         _stage_inputs(inp, i + 1, a, last, G, per_flight_gain)
-        _derivatives(inp, i + 1, R_Y, R_K2, G, YK, KK2)
-        _rk_point(G, XK, YK, KK2, R_K2, 0.5 * dt, nk)
-        _derivatives(inp, i + 1, R_Y, R_K3, G, YK, KK3)
-        _rk_point(G, XK, YK, KK3, R_K3, dt, nk)
+        _derivatives(inp, i + 1, R_K1, 0.5 * dt, R_K2, G, XK, KK1, YK, KK2)
+        _derivatives(inp, i + 1, R_K2, 0.5 * dt, R_K3, G, XK, KK2, YK, KK3)
         _stage_inputs(inp, i + 2, a, last, G, per_flight_gain)
-        _derivatives(inp, i + 2, R_Y, R_K4, G, YK, KK4)
+        _derivatives(inp, i + 2, R_K3, dt, R_K4, G, XK, KK3, YK, KK4)
         for s in range(NX):
             for b in range(BLOCK):
                 G[R_X + s, b] += dt / 6.0 * (G[R_K1 + s, b] + 2.0 * G[R_K2 + s, b] + 2.0 * G[R_K3 + s, b]

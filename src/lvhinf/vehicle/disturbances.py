@@ -39,9 +39,13 @@ __all__ = [
 
 
 def _bump(t, start, duration):
-    """1 - cos pulse of unit height on [start, start + duration]."""
-    s = np.clip((np.asarray(t, float) - start) / duration, 0.0, 1.0)
-    return 0.5 * (1.0 - np.cos(2.0 * math.pi * s))
+    """1 - cos pulse of unit height on [start, start + duration] (zero
+    outside; the cosine is evaluated only inside, where it is not 1)."""
+    s = (np.asarray(t, float) - start) / duration
+    out = np.zeros(s.shape)
+    inside = (s > 0.0) & (s < 1.0)
+    out[inside] = 0.5 * (1.0 - np.cos(2.0 * math.pi * s[inside]))
+    return out
 
 
 @dataclass(frozen=True)

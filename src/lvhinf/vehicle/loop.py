@@ -90,11 +90,13 @@ class PitchLoop:
         """Every time-varying input on the grid ``t`` (checked finite)."""
         t = np.asarray(t, float)
         table = self.vehicle
-        coeff = np.stack([table.values(name, t) for name in self.form.coefficients])
+        has_speed = "V" in table.columns and "V" not in self.form.coefficients
+        names = self.form.coefficients + (("V",) if has_speed else ())
+        values = table.values_many(names, t)
+        coeff = values[:len(self.form.coefficients)]
         if self.form is BODY:
-            p = self.program
-            reference = np.stack([p.rate(t), p.rate_derivative(t), p.angle_change(t)])
-            theta_c = p.attitude(t)
+            qc, qc_dot, change, theta_c = self.program.profile(t)
+            reference = np.stack([qc, qc_dot, change])
         else:
             slow = coeff[0] <= 1.0
             if np.any(slow):
@@ -102,8 +104,10 @@ class PitchLoop:
                                  "(start the flight later, e.g. t_start_s = 1 for the Greensite file)")
             reference = np.zeros((3, t.size))
             theta_c = np.zeros(t.size)
-        if "V" in table.columns:
-            speed = table.values("V", t)
+        if has_speed:
+            speed = values[-1]
+        elif "V" in table.columns:
+            speed = coeff[self.form.coefficients.index("V")]
         else:
             speed = np.full(t.size, math.nan)
         return StageInputs(coeff, reference, theta_c, speed, self._disturbance(t))

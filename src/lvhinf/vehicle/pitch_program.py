@@ -49,33 +49,46 @@ class PitchProgram:
         sigma = np.clip((t - self.t_vertical_s) / self.t_ramp_s, 0.0, 1.0)
         u = np.maximum(t - self.t_vertical_s - self.t_ramp_s, 0.0)
         decaying = t > self.t_vertical_s + self.t_ramp_s
-        return t, sigma, u, decaying
+        return sigma, u, decaying
+
+    def profile(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(qc, q̇c, ∫qc, θc) at the times ``t``, in rad/s, rad/s², rad, rad,
+        with the phase split and the exponential shared (a flight's set-up
+        evaluates the program on 150,000 stage times).
+
+        Vertical rise and pitch-over ramp, σ = clip((t - t_v)/t_r, 0, 1):
+        qc = q (3σ² - 2σ³), q̇c = 6 q σ (1 - σ)/t_r, ∫qc = q t_r (σ³ - σ⁴/2);
+        decay, u = t - t_v - t_r > 0: qc = q (1 + u/τ) e^{-u/τ},
+        q̇c = -q (u/τ²) e^{-u/τ}, ∫qc = q (t_r/2 + τ (2 - (2 + u/τ) e^{-u/τ})).
+
+        The expressions are kept as first written: the reference vehicle's
+        trajectory integrates the program, and an optimal-γ design 1 % above
+        γ* moves by 0.3 % when its coefficients move by 1e-14."""
+        sigma, u, decaying = self._phases(t)
+        tau, ramp_s = self.tau_s, self.t_ramp_s
+        decay = np.exp(-u / tau)
+        s2, s3, s4 = sigma**2, sigma**3, sigma**4
+        rate = self._q * np.where(decaying, (1 + u / tau) * decay, 3 * s2 - 2 * s3)
+        rate_dot = self._q * np.where(decaying, -(u / tau**2) * decay, 6 * sigma * (1 - sigma) / ramp_s)
+        change = self._q * np.where(decaying, ramp_s / 2 + tau * (2 - (2 + u / tau) * decay),
+                                    ramp_s * (s3 - s4 / 2))
+        return rate, rate_dot, change, math.radians(self.theta0_deg) + change
 
     def rate(self, t):
         """qc(t), rad/s."""
-        _, sigma, u, decaying = self._phases(t)
-        ramp = 3 * sigma**2 - 2 * sigma**3
-        decay = (1 + u / self.tau_s) * np.exp(-u / self.tau_s)
-        return self._q * np.where(decaying, decay, ramp)
+        return self.profile(t)[0]
 
     def rate_derivative(self, t):
         """q̇c(t), rad/s²."""
-        _, sigma, u, decaying = self._phases(t)
-        ramp = 6 * sigma * (1 - sigma) / self.t_ramp_s
-        decay = -(u / self.tau_s**2) * np.exp(-u / self.tau_s)
-        return self._q * np.where(decaying, decay, ramp)
+        return self.profile(t)[1]
 
     def angle_change(self, t):
         """∫₀ᵗ qc dτ, rad."""
-        _, sigma, u, decaying = self._phases(t)
-        ramp = self.t_ramp_s * (sigma**3 - sigma**4 / 2)
-        tau = self.tau_s
-        decay = self.t_ramp_s / 2 + tau * (2 - (2 + u / tau) * np.exp(-u / tau))
-        return self._q * np.where(decaying, decay, ramp)
+        return self.profile(t)[2]
 
     def attitude(self, t):
         """θc(t) = θ0 + ∫qc, rad."""
-        return math.radians(self.theta0_deg) + self.angle_change(t)
+        return self.profile(t)[3]
 
 
 DEFAULT_PROGRAM = PitchProgram()

@@ -22,6 +22,7 @@ from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import PchipInterpolator
 
 from lvhinf._validate import readonly
@@ -50,6 +51,37 @@ ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
 #: Optional flight condition: the speed V, for the angle of attack α = vz / V
 #: (Zq equals V only for a vehicle whose Zq has no other term).
 CONDITION = {"V": "m/s"}
+
+
+@njit(cache=True, error_model="numpy")
+def _piecewise_cubic(x, c, y, t, out):
+    """out[j, p] = the cubic piece of column j at t[p], c of shape
+    (4, len(x) - 1, k) as :class:`scipy.interpolate.PPoly` holds it, summed
+    in SciPy's order (Σ c[3-m] s^m, the powers accumulated), so the numbers
+    are SciPy's bit for bit; y (k, n)
+    the stored values, which a grid time returns bit for bit; t is clipped to
+    the grid. A sorted t (a flight's stage grid) walks the intervals forward
+    instead of searching each time."""
+    n = x.size
+    i = 0
+    previous = -np.inf
+    for p in range(t.size):
+        tp = t[p]
+        if tp < previous:
+            i = 0
+        previous = tp
+        while i < n - 2 and x[i + 1] <= tp:
+            i += 1
+        if tp == x[i] or tp == x[i + 1]:
+            g = i if tp == x[i] else i + 1
+            for j in range(c.shape[2]):
+                out[j, p] = y[j, g]
+        else:
+            s = tp - x[i]
+            s2 = s * s
+            s3 = s2 * s
+            for j in range(c.shape[2]):
+                out[j, p] = ((c[3, i, j] + c[2, i, j] * s) + c[1, i, j] * s2) + c[0, i, j] * s3
 
 
 def non_increasing(time: np.ndarray) -> tuple[int, str] | None:
@@ -145,27 +177,44 @@ class TimeTable:
                 "(no extrapolation)"
             )
 
-    def _interpolant(self, name: str):
-        if name not in self._interpolants:
-            self._interpolants[name] = PchipInterpolator(self.time, self.columns[name], extrapolate=False)
-        return self._interpolants[name]
-
     def values(self, name: str, t) -> np.ndarray:
         """Column ``name`` at the times ``t`` (array_like), exact on grid times."""
-        if name not in self.columns:
-            raise InputError(f"{self.KIND}: no column {name!r}; have {sorted(self.columns)}")
         t = np.asarray(t, dtype=float)
-        self._check_times(t.ravel())
+        return self.values_many((name,), t.ravel())[0].reshape(t.shape)
+
+    def values_many(self, names, t) -> np.ndarray:
+        """Columns ``names`` at the times ``t`` (1-D), stacked (len(names), T):
+        the same numbers as :meth:`values` column by column, with the time
+        search and the interpolant shared (a flight's set-up evaluates a
+        dozen columns on 300,000 stage times)."""
+        names = tuple(names)
+        for name in names:
+            if name not in self.columns:
+                raise InputError(f"{self.KIND}: no column {name!r}; have {sorted(self.columns)}")
+        t = np.asarray(t, dtype=float).ravel()
+        self._check_times(t)
         tc = np.clip(t, *self.span)
-        if self.interpolation == "linear":
-            out = np.interp(tc, self.time, self.columns[name])
-        else:
-            out = self._interpolant(name)(tc)
-        # Grid times return the stored value bit for bit.
-        k = np.searchsorted(self.time, tc)
-        k = np.clip(k, 0, self.time.size - 1)
-        on_grid = self.time[k] == tc
-        return np.where(on_grid, self.columns[name][k], out)
+        stored = np.stack([self.columns[name] for name in names])  # (k, n)
+        if self.interpolation == "pchip":
+            out = np.empty((len(names), tc.size))
+            _piecewise_cubic(self.time, self._pchip_coefficients(names), stored, tc, out)
+            return out
+        out = np.stack([np.interp(tc, self.time, row) for row in stored])
+        k = np.clip(np.searchsorted(self.time, tc), 0, self.time.size - 1)
+        on_grid = np.flatnonzero(self.time[k] == tc)
+        out[:, on_grid] = stored[:, k[on_grid]]  # grid times return the stored value bit for bit
+        return out
+
+    def _pchip_coefficients(self, names: tuple[str, ...]) -> np.ndarray:
+        """The shape-preserving cubic pieces of the columns (SciPy's PCHIP),
+        (4, n - 1, len(names)), computed once per set of columns."""
+        missing = [name for name in names if name not in self._interpolants]
+        if missing:
+            stacked = np.stack([self.columns[name] for name in missing], axis=1)
+            c = PchipInterpolator(self.time, stacked, axis=0, extrapolate=False).c
+            for j, name in enumerate(missing):
+                self._interpolants[name] = np.ascontiguousarray(c[:, :, j])
+        return np.ascontiguousarray(np.stack([self._interpolants[name] for name in names], axis=2))
 
     def at(self, t: float) -> Mapping[str, float]:
         """Every column at time ``t`` (s), as a read-only mapping."""
@@ -191,8 +240,14 @@ class TimeTable:
     def __len__(self) -> int:
         return int(self.time.size)
 
+    def __repr__(self) -> str:
+        lo, hi = self.span
+        source = self.source if len(self.source) <= 80 else self.source[:77] + "..."
+        return (f"{type(self).__name__}({self.KIND}, {lo:g}-{hi:g} s, {self.time.size} rows, {self.interpolation}; "
+                f"columns {', '.join(self.columns)}; source {source!r})")
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, repr=False)
 class CoefficientTable(TimeTable):
     """Body-axis coefficients of paper Eq. 6 against flight time.
 
@@ -234,7 +289,7 @@ DRIFT_OPTIONAL = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class DriftTable(TimeTable):
     """Greensite drift-form coefficients (V, A6, K1, a1, a3, a4, ...) against time."""
 
