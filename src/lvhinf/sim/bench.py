@@ -209,7 +209,7 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
         "dynamic_controller_states": dynamic.n_states,
         "flops_per_step_per_flight": static_flops,
         "flops_per_step_per_flight_dynamic": dynamic_flops,
-        "flop_count": _kernel.flops_per_step.__doc__.split("\n\n")[0].replace("\n", " "),
+        "flop_count": " ".join(_kernel.flops_per_step.__doc__.split("\n\n")[0].split()),
         "achieved_gflops": best.gflops,
         "dgemm_gflops": gemm / 1e9,
         "fraction_of_dgemm": best.gflops * 1e9 / gemm,

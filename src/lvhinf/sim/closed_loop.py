@@ -401,7 +401,7 @@ def simulate(
             )
             chunk_hist = hist[a:a + n_rec_here] if n_rec_here else np.zeros((1, n_rec, len(HISTORY)))
             chunk_summary = np.zeros((b - a, len(SUMMARY)))
-            _kernel.fly(inputs, chunk_summary, chunk_hist)
+            _kernel.run(inputs, chunk_summary, chunk_hist)
             summary[a:b] = chunk_summary
             if bar is not None:
                 bar.update(b - a)

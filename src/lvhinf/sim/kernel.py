@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from contextlib import contextmanager
 from pathlib import Path
 
+import numba.core.config as _numba_config
 import numpy as np
 from numba import njit, prange
 
@@ -37,11 +39,11 @@ from lvhinf.sim.columns import (
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import body_rhs, drift_rhs
 
-__all__ = ["KernelInputs", "fly", "BLOCK", "compiled_before"]
+__all__ = ["KernelInputs", "run", "fly", "BLOCK", "compiled_before", "flops_per_step"]
 
 #: Flights per block: a multiple of the SIMD width, small enough that a
-#: block's working set (about 40 arrays of BLOCK doubles) stays in L1.
-BLOCK = 8
+#: block's work array (87 rows of BLOCK doubles, 22 kB) stays in L1.
+BLOCK = 32
 
 #: The kernel's inputs, by name (numba compiles a named tuple of arrays).
 KernelInputs = namedtuple("KernelInputs", [
@@ -371,6 +373,30 @@ def _record(inp, hist, n, r, i, body, G, b, i_delta, V):
         hist[n, r, H_Q] = X[3, b]
         hist[n, r, H_QM] = X[5, b] if inp.use_gyro else X[3, b]
         hist[n, r, H_ALPHA_W] = G[R_W, b]
+
+
+@contextmanager
+def _slp_vectorizer():
+    """LLVM's SLP vectorizer on while the kernel compiles. numba leaves it
+    off by default; the kernel's inner loops run over a fixed BLOCK of
+    flights, which the compiler unrolls, and only the SLP vectorizer turns
+    that straight-line code into SIMD (about 3x the flight rate here). The
+    flag is read when a function is compiled and restored at once, so no other
+    numba code of the process is affected; a kernel loaded from numba's cache
+    is not recompiled."""
+    before = _numba_config.SLP_VECTORIZE
+    _numba_config.SLP_VECTORIZE = 1
+    try:
+        yield
+    finally:
+        _numba_config.SLP_VECTORIZE = before
+
+
+def run(inp: KernelInputs, summary: np.ndarray, hist: np.ndarray) -> None:
+    """Fly every flight of ``inp`` (see :func:`fly`), compiling with the SLP
+    vectorizer on if the kernel is not in the cache yet."""
+    with _slp_vectorizer():
+        fly(inp, summary, hist)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
