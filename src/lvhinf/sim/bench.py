@@ -21,7 +21,6 @@ grid); memory for a large batch.
 
 from __future__ import annotations
 
-import math
 import time
 import tracemalloc
 from dataclasses import asdict, dataclass
@@ -31,7 +30,9 @@ import numpy as np
 from lvhinf.control.paper import paper_ltv_controller
 from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.closed_loop import SimulationConfig, simulate
+from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.disturbances import PaperDisturbance
+from lvhinf.vehicle.equations import BODY, body_rhs
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
 __all__ = ["run_benchmark"]
@@ -50,29 +51,22 @@ class Case:
     gflops: float | None = None
 
 
-def _loop_functions(table, controller, disturbance):
-    """Scalar right-hand side shared by the two SciPy/python-control baselines."""
-    servo_tau, rate_limit = 0.1, math.radians(25.0)
-    wn, zeta = 80 * math.pi, 0.25
+def _loop_functions(table, controller, disturbance, servo, gyro):
+    """Scalar right-hand side for the two SciPy/python-control baselines: the
+    same compiled equations (Eq. 11, servo, gyro), called one state at a time."""
     prog = DEFAULT_PROGRAM
 
     def rhs(t, x):
-        c = [float(table.values(k, t)) for k in ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")]
-        Zv, Zq, Zt, Zd, Mv, Mq, Md = c
-        qc, qcd, iqc = float(prog.rate(t)), float(prog.rate_derivative(t)), float(prog.angle_change(t))
+        c = [float(table.values(k, t)) for k in BODY.coefficients]
+        qc, qcd, iqc = (float(v) for v in prog.profile(t)[:3])
         w1, w2 = disturbance(np.array([t]))[0]
         K = controller.gains(np.array([t]))[0]
         e_m = qc - x[4]
         dc = -(K[0] * x[6] + K[1] * e_m + K[2] * x[2])
-        return [
-            x[1],
-            Mq * x[1] - Mv * x[2] - Md * x[3] + qcd - Mq * qc + w2,
-            -Zt * x[0] - Zq * x[1] + Zv * x[2] + Zd * x[3] + Zq * qc + Zt * iqc + w1,
-            min(max((dc - x[3]) / servo_tau, -rate_limit), rate_limit),
-            x[5],
-            wn * wn * ((qc - x[1]) - x[4]) - 2 * zeta * wn * x[5],
-            e_m,
-        ]
+        d0, d1, d2 = body_rhs(*c, x[0], x[1], x[2], x[3], w1, w2, qc, qcd, iqc)
+        rate = servo_rate(x[3], dc, servo.time_constant_s, servo.rate_limit, servo.position_limit)
+        g0, g1 = gyro_rhs(qc - x[1], x[4], x[5], gyro.wn2, gyro.two_zeta_wn)
+        return [d0, d1, d2, rate, g0, g1, e_m]
 
     return rhs
 
@@ -91,8 +85,7 @@ def _baseline_kernel(table, controller, disturbance, scale, config):
     dt = (config.t_end_s - config.t_start_s) / n_steps
     tg = config.t_start_s + 0.5 * dt * np.arange(2 * n_steps + 1)
     tg[-1] = config.t_end_s
-    names = ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")
-    coeff = np.ascontiguousarray(np.stack([table.values(k, tg) for k in names]))
+    coeff = np.ascontiguousarray(table.values_many(BODY.coefficients, tg))
     p = DEFAULT_PROGRAM
     q = np.ascontiguousarray(np.stack([p.rate(tg), p.rate_derivative(tg), p.angle_change(tg)]))
     gains = np.ascontiguousarray(controller.gains(tg))
@@ -175,7 +168,7 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
 
     horizon = 2.0 if quick else 10.0
     t0, t1 = 60.0, 60.0 + horizon
-    rhs = _loop_functions(table, controller, disturbance)
+    rhs = _loop_functions(table, controller, disturbance, config.servo, config.rate_gyro)
     x0 = [0, 0, 0, 0, float(DEFAULT_PROGRAM.rate(t0)), 0, 0]
     wall = _time(lambda: si.solve_ivp(rhs, (t0, t1), x0))
     cases.append(Case("scipy solve_ivp loop (RK45)", "static", 1, horizon, wall, horizon / wall,

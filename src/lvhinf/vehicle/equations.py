@@ -31,7 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["PlantForm", "BODY", "DRIFT", "FORMS", "body_rhs", "drift_rhs", "linear_matrices"]
+from lvhinf.vehicle.table import DRIFT as DRIFT_COLUMNS
+from lvhinf.vehicle.table import PITCH
+
+__all__ = ["PlantForm", "BODY", "DRIFT", "FORMS", "body_rhs", "drift_rhs", "linear_matrices", "body_matrices"]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -63,10 +66,10 @@ class PlantForm:
 
 
 #: Paper Eq. 11. The controller sees ∫e_m, e_m = qc - q_m (gyro) and vz.
-BODY = PlantForm("body", ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta"), ("int_e", "e", "vz"),
+BODY = PlantForm("body", tuple(PITCH), ("int_e", "e", "vz"),
                  ("int_e_m", "e_m", "vz"), ("w1", "w2"), 0)
 #: Greensite's drift form. The controller sees z, ż, θ and the gyro's q_m.
-DRIFT = PlantForm("drift", ("V", "A6", "K1", "a1", "a3", "a4"), ("z", "zdot", "theta", "q"),
+DRIFT = PlantForm("drift", tuple(DRIFT_COLUMNS), ("z", "zdot", "theta", "q"),
                   ("z", "zdot", "theta", "q_m"), ("alpha_w",), 1)
 FORMS = {"body": BODY, "drift": DRIFT}
 
@@ -89,3 +92,44 @@ def linear_matrices(form: PlantForm, coefficients) -> tuple[np.ndarray, np.ndarr
     Bw = np.column_stack([_evaluate(form, c, np.zeros(n), 0.0, np.eye(nw)[j]) for j in range(nw)])
     # + 0.0 turns the -0.0 of a product with a zero state into +0.0.
     return A + 0.0, B + 0.0, Bw + 0.0
+
+
+def _body_basis() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. 11 is linear in its coefficients: A(c) = A0 + Σ c_k A_k, B(c) = Σ c_k B_k,
+    and r(c) = Σ c_k R_k [qc, q̇c, ∫qc]; the pieces read off :func:`body_rhs`."""
+    n = len(BODY.coefficients)
+    A0 = linear_matrices(BODY, np.zeros(n))[0]
+    A = np.stack([linear_matrices(BODY, np.eye(n)[k])[0] - A0 for k in range(n)])
+    B = np.stack([linear_matrices(BODY, np.eye(n)[k])[1] for k in range(n)])
+    R = np.zeros((n, 3, 3))  # coefficient k, state row, reference component (qc, q̇c, ∫qc)
+    for k in range(n):
+        c = np.eye(n)[k]
+        for j in range(3):
+            ref = np.eye(3)[j]
+            R[k, :, j] = np.array(body_rhs(*c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *ref))
+    R0 = np.zeros((3, 3))
+    for j in range(3):
+        R0[:, j] = np.array(body_rhs(*np.zeros(n), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, *np.eye(3)[j]))
+    return A0, A, B, R - R0[None], R0
+
+
+_BASIS = None
+
+
+def body_matrices(coefficients: np.ndarray, reference: np.ndarray | None = None):
+    """A(t) (T, 3, 3), B(t) (T, 3, 1) and, given ``reference`` (3, T) = (qc, q̇c,
+    ∫qc), r(t) (T, 3) of Eq. 11 for coefficients (7, T): every time at once,
+    from the one equation (:func:`body_rhs`). The entries are exact: each is a
+    single coefficient (or 1, or a product with the command), as in Eq. 11."""
+    global _BASIS
+    if _BASIS is None:
+        _BASIS = _body_basis()
+    A0, Ak, Bk, Rk, R0 = _BASIS
+    c = np.asarray(coefficients, float)
+    A = A0[None] + np.einsum("kt,kij->tij", c, Ak)
+    B = np.einsum("kt,kij->tij", c, Bk)
+    if reference is None:
+        return A + 0.0, B + 0.0
+    ref = np.asarray(reference, float)
+    r = np.einsum("ij,jt->ti", R0, ref) + np.einsum("kt,kij,jt->ti", c, Rk, ref)
+    return A + 0.0, B + 0.0, r + 0.0

@@ -13,11 +13,12 @@ from __future__ import annotations
 from types import MappingProxyType
 
 from lvhinf.errors import InputError
+from lvhinf.vehicle.table import PITCH
 
 __all__ = ["PAPER_DESIGN_POINTS", "COEFFICIENT_NAMES", "paper_coefficients"]
 
 #: Names of the pitch-channel coefficients, in the order of the paper's tables.
-COEFFICIENT_NAMES = ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")
+COEFFICIENT_NAMES = tuple(PITCH)
 
 _TABLE_1 = {  # t = 100 s
     "Zv": -0.0020551,

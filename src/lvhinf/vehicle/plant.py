@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lvhinf.vehicle.body import TrackingErrorPlant, tracking_error_plant
+from lvhinf.vehicle.equations import BODY, body_matrices, linear_matrices
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import CoefficientTable
 
@@ -25,43 +26,34 @@ class TimeVaryingPlant:
 
     ``r(t) = [0, q̇c - Mq qc, Zq qc + Zθ ∫qc]``; all methods take arrays of
     times and return stacked matrices, so a simulator can evaluate a whole
-    grid at once.
+    grid at once. The matrices come from the one equation
+    (:func:`lvhinf.vehicle.equations.body_matrices`).
     """
 
     table: CoefficientTable
     program: PitchProgram = DEFAULT_PROGRAM
 
+    def _coefficients(self, t) -> np.ndarray:
+        t = np.asarray(t, float)
+        return self.table.values_many(BODY.coefficients, t.ravel()), t.shape
+
     def coefficients(self, t) -> dict[str, np.ndarray]:
-        return {name: self.table.values(name, t) for name in self.table.REQUIRED}
+        c, shape = self._coefficients(t)
+        return {name: c[k].reshape(shape) for k, name in enumerate(BODY.coefficients)}
 
     def A(self, t) -> np.ndarray:
-        c = self.coefficients(t)
-        t = np.asarray(t, float)
-        out = np.zeros(t.shape + (3, 3))
-        out[..., 0, 1] = 1.0
-        out[..., 1, 1] = c["Mq"]
-        out[..., 1, 2] = -c["Mv"]
-        out[..., 2, 0] = -c["Ztheta"]
-        out[..., 2, 1] = -c["Zq"]
-        out[..., 2, 2] = c["Zv"]
-        return out
+        c, shape = self._coefficients(t)
+        return body_matrices(c)[0].reshape(shape + (3, 3))
 
     def B(self, t) -> np.ndarray:
-        c = self.coefficients(t)
-        t = np.asarray(t, float)
-        out = np.zeros(t.shape + (3, 1))
-        out[..., 1, 0] = -c["Mdelta"]
-        out[..., 2, 0] = c["Zdelta"]
-        return out
+        c, shape = self._coefficients(t)
+        return body_matrices(c)[1].reshape(shape + (3, 1))
 
     @property
     def Bw(self) -> np.ndarray:
-        return np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+        return linear_matrices(BODY, np.zeros(len(BODY.coefficients)))[2]
 
     def r(self, t) -> np.ndarray:
-        c = self.coefficients(t)
-        qc = self.program.rate(t)
-        out = np.zeros(np.shape(t) + (3,))
-        out[..., 1] = self.program.rate_derivative(t) - c["Mq"] * qc
-        out[..., 2] = c["Zq"] * qc + c["Ztheta"] * self.program.angle_change(t)
-        return out
+        c, shape = self._coefficients(t)
+        qc, qc_dot, change, _ = self.program.profile(np.asarray(t, float).ravel())
+        return body_matrices(c, np.stack([qc, qc_dot, change]))[2].reshape(shape + (3,))
