@@ -28,7 +28,8 @@ BASE_MODULES = ("errors", "_validate", "_files")
 #: Top-level modules that may import anything.
 TOP_MODULES = ("__init__", "__main__")
 #: Names that may be imported from the top-level package by any layer: the
-#: version string is metadata, not a layer (lvhinf/__init__.py imports core only).
+#: version string is metadata, not a layer (lvhinf/__init__.py imports only core eagerly;
+#: its workflow names from the higher layers are imported on first access).
 TOP_LEVEL_NAMES = {"__version__"}
 #: Known violations in modules the layer owners still have to move, as
 #: (importing module, imported module) -> why it is tolerated for now. Each

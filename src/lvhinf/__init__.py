@@ -1,4 +1,24 @@
-"""lvhinf: robust H∞ autopilot design, analysis and simulation for launch vehicles."""
+"""lvhinf: robust H∞ autopilot design, analysis and simulation for launch vehicles.
+
+The notebook workflow (DESIGN.md, "Public contract") in top-level names::
+
+    import lvhinf
+    vehicle = lvhinf.reference_vehicle()
+    design = lvhinf.design_pitch_autopilot(vehicle, time_s=60.0, gamma=20.0)
+    flight = lvhinf.simulate(vehicle, design)
+    margins = lvhinf.margins_at(vehicle, design, time_s=60.0)
+    design.controller.to_statespace(60.0)   # python-control, the [control] extra
+
+``import lvhinf`` itself loads only the numerical core (NumPy, SciPy). The
+workflow names above live in the vehicle, control, sim and analysis layers,
+which need numba (compiled plant equations and the flight kernel) and, for
+the reference vehicle, the atmosphere: they are imported on first access of
+the name (PEP 562 module ``__getattr__``), not by ``import lvhinf``.
+"""
+
+from __future__ import annotations
+
+import importlib as _importlib
 
 from lvhinf.core.hinf import StateFeedbackResult, hinf_state_feedback
 from lvhinf.core.norms import NormResult, h2_norm, hinf_norm, hinf_norm_peak
@@ -13,7 +33,33 @@ from lvhinf.errors import (
 
 __version__ = "0.1.0"
 
+#: Top-level name -> the module that defines it, imported on first access.
+_LAZY = {
+    "reference_vehicle": "lvhinf.vehicle",
+    "read_table": "lvhinf.vehicle.io",
+    "read_greensite": "lvhinf.vehicle.io",
+    "design_pitch_autopilot": "lvhinf.control.design",
+    "PitchDesign": "lvhinf.control.design",
+    "Controller": "lvhinf.control.controllers",
+    "simulate": "lvhinf.sim.closed_loop",
+    "SimulationConfig": "lvhinf.sim.closed_loop",
+    "margins_at": "lvhinf.analysis.margins",
+    "margins_along_flight": "lvhinf.analysis.margins",
+}
+
 __all__ = [
+    # the notebook workflow (imported on first use)
+    "reference_vehicle",
+    "read_table",
+    "read_greensite",
+    "design_pitch_autopilot",
+    "PitchDesign",
+    "Controller",
+    "simulate",
+    "SimulationConfig",
+    "margins_at",
+    "margins_along_flight",
+    # the numerical core
     "hinf_state_feedback",
     "StateFeedbackResult",
     "hinf_output_feedback",
@@ -29,3 +75,16 @@ __all__ = [
     "NumericalError",
     "__version__",
 ]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'lvhinf' has no attribute {name!r}")
+    value = getattr(_importlib.import_module(module), name)
+    globals()[name] = value  # later accesses skip this hook
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -166,3 +166,61 @@ def test_docstring_examples_run():
 def test_rtol_below_double_precision_is_refused():
     with pytest.raises(InputError, match="below 1e-12"):
         hinf_norm_peak([[-1.0]], [[1.0]], [[1.0]], rtol=1e-17)
+
+
+# --- a python-control StateSpace in place of (A, B, C, D) ---------------------
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_statespace_argument_against_python_control_linfnorm(seed):
+    """hinf_norm(sys) and hinf_norm_peak(sys) on a python-control StateSpace
+    (D ≠ 0 in half the cases) agree with python-control's own linfnorm
+    (SLICOT AB13DD through slycot) and with the matrix call."""
+    rng = np.random.default_rng(7000 + seed)
+    n, m, p = int(rng.integers(1, 9)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+    A, B, C, D = random_stable(seed + 300, n, m, p)
+    sys = control.ss(A, B, C, D)
+    ref_value, ref_freq = control.linfnorm(sys, tol=1e-10)
+    assert hinf_norm(sys) == hinf_norm(A, B, C, D)
+    assert hinf_norm(sys) == pytest.approx(float(ref_value), rel=1e-6)
+    r = hinf_norm_peak(sys, rtol=1e-10)
+    assert r.value <= float(ref_value) * (1 + 1e-6) and float(ref_value) <= r.upper * (1 + 1e-6)
+    if math.isfinite(r.peak_frequency) and math.isfinite(float(ref_freq)):
+        # Both peaks reach the norm (the frequencies of a flat peak may differ).
+        assert sigma_max(A, B, C, D, float(ref_freq)) == pytest.approx(r.value, rel=1e-6)
+    assert h2_norm(control.ss(A, B, C, 0 * D)) == pytest.approx(control.norm(control.ss(A, B, C, 0 * D), 2),
+                                                                rel=1e-9)
+
+
+def test_statespace_argument_against_a_dense_sweep_of_python_control():
+    """The resonance 1/(s² + 0.2 s + 1) in series with a lag, swept by
+    python-control's own frequency response."""
+    sys = control.ss(control.tf([1.0], [1.0, 0.2, 1.0]) * control.tf([5.0], [1.0, 5.0]))
+    r = hinf_norm_peak(sys)
+    coarse = np.abs(sys(1j * np.concatenate([[0.0], np.geomspace(1e-3, 1e3, 2001)])))
+    assert np.max(coarse) <= r.upper
+    fine_w = np.linspace(0.9, 1.1, 20001)  # around the resonance, steps of 1e-5 rad/s
+    fine = np.abs(sys(1j * fine_w))
+    assert r.value == pytest.approx(float(np.max(fine)), rel=1e-8)
+    assert r.upper >= np.max(fine)
+    assert r.peak_frequency == pytest.approx(fine_w[np.argmax(fine)], abs=1e-4)
+
+
+def test_statespace_special_cases():
+    # A static gain (no states): σ̄(D), at infinite frequency.
+    gain = control.ss([], [], [], [[3.0, 4.0]])
+    assert hinf_norm(gain) == pytest.approx(5.0, rel=1e-15)
+    assert hinf_norm_peak(gain).peak_frequency == math.inf
+    # An unstable StateSpace: inf, as for matrices.
+    assert hinf_norm(control.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]])) == math.inf
+    # A discrete-time one is refused, by name.
+    stable = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    with pytest.raises(InputError, match="discrete-time"):
+        hinf_norm(control.c2d(stable, 0.1))
+    with pytest.raises(InputError, match="discrete-time"):
+        hinf_norm_peak(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], True))
+    # A system and matrices at once, or too few matrices.
+    with pytest.raises(InputError, match="not both"):
+        hinf_norm(stable, [[1.0]])
+    with pytest.raises(InputError, match=r"needs the matrices \(A, B, C\[, D\]\)"):
+        hinf_norm([[-1.0]])

@@ -158,7 +158,7 @@ class MarginsAt:
 
         return (f"{at}rigid PM {g(m.rigid_pm_deg, 'deg')}, rigid GM {g(m.rigid_gm_db, 'dB')}, aero GM "
                 f"{g(m.aero_gm_db, 'dB')}, delay margin {g(m.delay_margin_s, 's')}, disk α "
-                f"{g(None if m.disk is None else m.disk.alpha, '')}")
+                f"{g(None if m.disk is None else m.disk.alpha, '').strip()}")
 
     def __repr__(self) -> str:
         return f"MarginsAt({self.summary()})"
@@ -209,6 +209,24 @@ class FlightMargins:
     margins: tuple[LoopMargins, ...]
     requirements: MarginRequirements
     violations: dict = field(default_factory=dict)  # requirement -> list of (start, end) times
+
+    def summary(self) -> str:
+        """One line: the grid, where the frozen loop is unstable, the worst
+        margins (at stable times) and the requirements violated."""
+        t = self.times
+        grid = f"{t.size} times {t[0]:g}-{t[-1]:g} s" if t.size > 1 else f"t = {t[0]:g} s"
+        unstable = intervals(t, ~self.stable)
+        parts = [f"unstable at {format_intervals(unstable)}" if unstable else "stable throughout"]
+        for name, label, unit in (("rigid_pm_deg", "rigid PM", "deg"), ("rigid_gm_db", "rigid GM", "dB"),
+                                  ("delay_margin_s", "delay margin", "s")):
+            i = self.worst_index(name)
+            if i is not None:
+                parts.append(f"worst {label} {self.series(name)[i]:.3g} {unit} at {t[i]:g} s")
+        failed = ", ".join(sorted(self.violations)) if self.violations else "none"
+        return f"margins at {grid}: {'; '.join(parts)}; requirements failed: {failed}"
+
+    def __repr__(self) -> str:
+        return f"FlightMargins({self.summary()})"
 
     def series(self, name: str) -> np.ndarray:
         """One margin along the flight (NaN where it does not exist); ``name``

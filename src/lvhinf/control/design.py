@@ -38,21 +38,26 @@ class Certificate:
     gamma: float
     method: str
     achieved: float
-    times_s: tuple[float, ...]
+    times_s: tuple[float, ...]  # the checked times, or (start, end) of a horizon
     holds: bool
-
+    horizon: bool = False  # times_s is a horizon (t0, tf), checked throughout
     def __str__(self) -> str:
         where = (f"at t = {self.times_s[0]:g} s" if len(self.times_s) == 1 else
+                 f"on the horizon {self.times_s[0]:g}-{self.times_s[1]:g} s" if self.horizon else
                  f"at {len(self.times_s)} times {self.times_s[0]:g}-{self.times_s[-1]:g} s")
         verdict = "holds" if self.holds else "DOES NOT HOLD"
         return f"γ = {self.gamma:.6g} {verdict} {where}: {self.method}, largest {self.achieved:.6g}"
+
+    def __repr__(self) -> str:
+        return f"Certificate({self})"
 
 
 def coefficients_at(vehicle, time_s) -> Mapping[str, float]:
     """The frozen body-form coefficients of a table at ``time_s``, or a mapping as is."""
     if isinstance(vehicle, DriftTable):
         raise InputError("the pitch autopilot design works on the body-form model (paper Eq. 11); a drift-form "
-                         "table has no Eq. 11 coefficients")
+                         "table (Greensite) has no Eq. 11 coefficients: give a CoefficientTable (read_table) or "
+                         "a mapping of Zv, Zq, Ztheta, Zdelta, Mv, Mq, Mdelta")
     if isinstance(vehicle, CoefficientTable):
         if time_s is None or not math.isfinite(float(time_s)):
             raise InputError(f"time_s must be a finite flight time; got {time_s!r}")
@@ -104,10 +109,23 @@ class PitchDesign:
         return f"PitchDesign({self.summary()})"
 
 
+def _design_time(time_s) -> float:
+    if time_s is None:
+        raise InputError("design_pitch_autopilot needs time_s: the flight time (s) to design at (a vehicle table "
+                         "is frozen there; frozen coefficients are labelled with it)")
+    try:
+        t = float(time_s)
+    except (TypeError, ValueError):
+        raise InputError(f"time_s must be a flight time in seconds; got {time_s!r}") from None
+    if not math.isfinite(t):
+        raise InputError(f"time_s must be a finite flight time; got {time_s!r}")
+    return t
+
+
 def design_pitch_autopilot(
     vehicle,
     *,
-    time_s: float,
+    time_s: float | None = None,
     gamma: float | None = None,
     weights: PitchWeights = DEFAULT_WEIGHTS,
     rtol: float = 1e-4,
@@ -115,19 +133,24 @@ def design_pitch_autopilot(
     """Design ``u = -K x̂`` on the Eq. 11 plant with ``T_zw`` from ``w`` to ``z``.
 
     ``vehicle``: a :class:`~lvhinf.vehicle.table.CoefficientTable` (frozen at
-    ``time_s``) or a mapping of frozen coefficients. ``gamma=None`` searches
-    the optimal γ; a given γ that cannot be met raises
+    ``time_s``) or a mapping of frozen coefficients (``time_s`` then labels
+    the design). ``time_s`` is required (s); a drift-form table, a missing or
+    non-finite time, a time outside the table raise
+    :class:`~lvhinf.errors.InputError`. ``gamma=None`` searches the optimal
+    γ; a given γ that cannot be met raises
     :class:`~lvhinf.errors.InfeasibleError` with the optimum's bracket.
 
     >>> import lvhinf
     >>> design = lvhinf.design_pitch_autopilot(lvhinf.reference_vehicle(), time_s=60.0, gamma=20.0)
-    >>> [round(k, 4) for k in design.K[0]]  # the paper's Eq. 15: 1.4141, 1.5804, 0.0024
-    [1.4141, 1.5804, 0.0024]
+    >>> design.K.round(4).tolist()  # the paper's Eq. 15: 1.4141, 1.5804, 0.0024
+    [[1.4141, 1.5804, 0.0024]]
     >>> design.certificate.holds
     True
     """
     if not isinstance(weights, PitchWeights):
         raise InputError(f"weights must be PitchWeights; got {type(weights).__name__}")
+    if not isinstance(vehicle, DriftTable):  # a drift-form table: coefficients_at names that first
+        time_s = _design_time(time_s)
     plant = tracking_error_plant(coefficients_at(vehicle, time_s))
     C1, D12 = weights.matrices()
     result = hinf_state_feedback(plant.A, plant.Bw, plant.B, C1, D12, gamma=gamma, rtol=rtol)

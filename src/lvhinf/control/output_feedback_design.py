@@ -49,8 +49,10 @@ class PitchOutputFeedback:
 
     def summary(self) -> str:
         r = self.result
+        given = r.gamma_lower == 0.0 and r.gamma_opt == r.gamma and r.backoff == 0.0
+        bracket = " (given)" if given else f", γ* in [{r.gamma_lower:.4g}, {r.gamma_opt:.4g}]"
         return (f"H∞ output feedback at t = {self.time_s:g} s ({self.controller.n_states} states, on e_m and vz): "
-                f"γ = {r.gamma:.4g}, γ* in [{r.gamma_lower:.4g}, {r.gamma_opt:.4g}]")
+                f"γ = {r.gamma:.4g}{bracket}")
 
     def __repr__(self) -> str:
         return f"PitchOutputFeedback({self.summary()})"

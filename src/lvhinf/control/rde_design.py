@@ -39,7 +39,7 @@ class RdeDesign:
     def certificate(self) -> Certificate:
         s = self.solution
         return Certificate(self.gamma, "the H∞ Riccati differential equation stays bounded and ⪰ 0 on the horizon",
-                           float(s.max_norm), (float(s.times[0]), float(s.times[-1])), bool(s.exists))
+                           float(s.max_norm), (float(s.times[0]), float(s.times[-1])), bool(s.exists), horizon=True)
 
     def summary(self) -> str:
         bracket = ("" if self.gamma_lower is None else

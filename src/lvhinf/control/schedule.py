@@ -41,6 +41,11 @@ class GammaCurve:
     K: np.ndarray  # (n, 3), u = -K x̂
     weights: PitchWeights
 
+    def __repr__(self) -> str:
+        return (f"GammaCurve({self.times.size} optimal designs {self.times[0]:g}-{self.times[-1]:g} s: γ* from "
+                f"{np.min(self.gamma_opt):.4g} to {np.max(self.gamma_opt):.4g}, gains designed at γ from "
+                f"{np.min(self.gamma):.4g} to {np.max(self.gamma):.4g})")
+
 
 @dataclass(frozen=True)
 class ScheduleCheck:

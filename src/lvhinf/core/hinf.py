@@ -23,6 +23,7 @@ import numpy as np
 
 from lvhinf._validate import as_matrix, as_positive_float, readonly
 from lvhinf.core import assumptions
+from lvhinf.core._format import brief_matrix
 from lvhinf.core.norms import NormResult, hinf_norm_peak
 from lvhinf.core.riccati import RiccatiSolution, hinf_care, lqr_care
 from lvhinf.errors import InfeasibleError, InputError, NumericalError
@@ -77,6 +78,15 @@ class StateFeedbackResult:
     riccati: RiccatiSolution
     iterations: int
     backoff: float
+
+    def __repr__(self) -> str:
+        if self.iterations:
+            level = (f"γ = {self.gamma:.6g} ({100 * self.backoff:.3g} % above γ*, γ* in "
+                     f"[{self.gamma_lower:.6g}, {self.gamma_opt:.6g}])")
+        else:
+            level = f"γ = {self.gamma:.6g} (given)"
+        return (f"StateFeedbackResult({level}, ‖T_zw‖∞ ≤ {self.closed_loop_norm.upper:.6g}, "
+                f"K {brief_matrix(self.K, digits=6)})")
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ import numpy as np
 import scipy.optimize as so
 
 from lvhinf._validate import as_matrix
+from lvhinf.core._format import count
 from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
 from lvhinf.errors import InputError
 
@@ -97,6 +98,18 @@ class LoopMargins:
     delay_margin_s: float | None  # the smallest over all gain crossings
     disk: DiskMargin | None  # None when the closed loop is unstable
     frequency_range: tuple[float, float]
+
+    def __repr__(self) -> str:
+        if not self.stable:
+            return f"LoopMargins(closed loop UNSTABLE, {count(len(self.crossings), 'crossing')})"
+
+        def g(v, unit):
+            return "none" if v is None else f"{v:.4g} {unit}"
+
+        disk = "none" if self.disk is None else f"{self.disk.alpha:.4g}"
+        return (f"LoopMargins(stable, rigid PM {g(self.rigid_pm_deg, 'deg')}, rigid GM {g(self.rigid_gm_db, 'dB')}, "
+                f"aero GM {g(self.aero_gm_db, 'dB')}, delay margin {g(self.delay_margin_s, 's')}, disk α {disk}, "
+                f"{count(len(self.crossings), 'crossing')})")
 
 
 def _checked_loop(A, B, C, D):

@@ -25,6 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from lvhinf._validate import as_matrix, as_positive_float
+from lvhinf.core._format import count
 from lvhinf.errors import InputError, NumericalError
 
 __all__ = [
@@ -75,6 +76,35 @@ class NormResult:
     upper: float
     peak_frequency: float
     iterations: int
+
+    def __repr__(self) -> str:
+        where = ("at ω = ∞" if math.isinf(self.peak_frequency) else "unstable" if math.isnan(self.peak_frequency)
+                 else f"at ω = {self.peak_frequency:.6g} rad/s")
+        return (f"NormResult(value={self.value:.10g}, upper={self.upper:.10g}, {where}, "
+                f"{count(self.iterations, 'iteration')})")
+
+
+def _is_system(obj) -> bool:
+    """Duck typing for a state-space object such as python-control's
+    ``StateSpace`` (core does not import python-control)."""
+    return all(hasattr(obj, k) for k in ("A", "B", "C", "D", "ninputs", "noutputs"))
+
+
+def _unpack(A, B, C, D, where: str):
+    """``(A, B, C, D)`` from four matrices or from a state-space object in ``A``."""
+    if not _is_system(A):
+        if B is None or C is None:
+            raise InputError(f"{where} needs the matrices (A, B, C[, D]) or one state-space object with "
+                             "A, B, C, D (a python-control StateSpace)")
+        return A, B, C, D
+    if B is not None or C is not None or D is not None:
+        raise InputError(f"{where}: give a state-space object alone, or the matrices (A, B, C[, D]), not both")
+    dt = getattr(A, "dt", 0)
+    if dt is not None and dt is not False and dt != 0:
+        raise InputError(f"{where}: the system is discrete-time (dt = {dt!r}); this norm is of continuous-time "
+                         "systems (dt = 0)")
+    sys = A
+    return np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D)
 
 
 def _check_system(A, B, C, D):
@@ -163,14 +193,17 @@ def _initial_frequency(A: np.ndarray) -> float:
     return float(np.abs(poles[int(np.argmax(weight))]))
 
 
-def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
+def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResult:
     """H∞ norm of a stable continuous-time system, with its peak frequency.
 
     ``‖G‖∞ = sup_ω σ̄(C (jωI - A)^-1 B + D)`` for Hurwitz A; ``inf`` otherwise.
 
     Parameters
     ----------
-    A : (n, n) array_like
+    A : (n, n) array_like, or a state-space object
+        The state matrix, or the whole system as an object with attributes
+        ``A, B, C, D, ninputs, noutputs`` (a python-control ``StateSpace``,
+        continuous-time) given alone.
     B : (n, m) array_like
     C : (p, n) array_like
     D : (p, m) array_like, optional
@@ -188,7 +221,7 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
     Raises
     ------
     InputError
-        Shapes that do not fit, NaN or inf entries.
+        Shapes that do not fit, NaN or inf entries, a discrete-time system.
     NumericalError
         The level-set iteration did not converge.
 
@@ -201,7 +234,7 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
     where σ̄ is evaluated exactly. If no midpoint exceeds γ, none of those
     intervals exists and ``γ`` is an upper bound.
     """
-    A, B, C, D = _check_system(A, B, C, D)
+    A, B, C, D = _check_system(*_unpack(A, B, C, D, "hinf_norm_peak"))
     rtol = as_positive_float(rtol, "rtol")
     if rtol < 1e-12:
         raise InputError(f"rtol = {rtol!r} is below 1e-12: the bounds cannot be separated in double precision")
@@ -264,11 +297,13 @@ def hinf_norm_peak(A, B, C, D=None, *, rtol: float = 1e-9) -> NormResult:
     )
 
 
-def hinf_norm(A, B, C, D=None) -> float:
+def hinf_norm(A, B=None, C=None, D=None) -> float:
     """H∞ norm of ``G(s) = C (sI - A)^-1 B + D``; ``inf`` if A is not Hurwitz.
 
-    See :func:`hinf_norm_peak` for the method, the peak frequency and the
-    certified upper bound.
+    ``hinf_norm(A, B, C, D)`` or ``hinf_norm(sys)`` with ``sys`` a
+    continuous-time python-control ``StateSpace`` (or any object with
+    ``A, B, C, D, ninputs, noutputs``). See :func:`hinf_norm_peak` for the
+    method, the peak frequency and the certified upper bound.
 
     Examples
     --------
@@ -280,16 +315,17 @@ def hinf_norm(A, B, C, D=None) -> float:
     >>> bool(np.isclose(hinf_norm(A, B, C), 1 / (0.2 * np.sqrt(1 - 0.01))))
     True
     """
-    return hinf_norm_peak(A, B, C, D).value
+    return hinf_norm_peak(*_unpack(A, B, C, D, "hinf_norm")).value
 
 
-def h2_norm(A, B, C, D=None) -> float:
+def h2_norm(A, B=None, C=None, D=None) -> float:
     """H2 norm ``sqrt(trace(C P Cᵀ))`` with ``A P + P Aᵀ + B Bᵀ = 0``.
 
     ``inf`` when A is not Hurwitz or D is nonzero (the impulse response then
-    has infinite energy).
+    has infinite energy). Takes the matrices or one continuous-time
+    state-space object, as :func:`hinf_norm`.
     """
-    A, B, C, D = _check_system(A, B, C, D)
+    A, B, C, D = _check_system(*_unpack(A, B, C, D, "h2_norm"))
     if D.size and np.any(D != 0.0):
         return math.inf
     if A.shape[0] == 0 or B.shape[1] == 0 or C.shape[0] == 0:

@@ -40,6 +40,7 @@ import numpy as np
 
 from lvhinf._validate import as_matrix, as_positive_float, readonly
 from lvhinf.core import assumptions
+from lvhinf.core._format import brief_matrix, count
 from lvhinf.core.hinf import DEFAULT_BACKOFF, hinf_state_feedback
 from lvhinf.core.norms import NormResult, hinf_norm_peak
 from lvhinf.core.riccati import hinf_care
@@ -66,6 +67,15 @@ class OutputFeedbackResult:
     closed_loop_poles: np.ndarray
     iterations: int
     backoff: float
+
+    def __repr__(self) -> str:
+        nk, ny = self.Bk.shape
+        given = self.gamma_lower == 0.0 and self.gamma_opt == self.gamma and self.backoff == 0.0
+        bracket = " (given)" if given else f", γ* in [{self.gamma_lower:.6g}, {self.gamma_opt:.6g}]"
+        return (f"OutputFeedbackResult(γ = {self.gamma:.6g}{bracket}, "
+                f"‖T_zw‖∞ ≤ {self.closed_loop_norm.upper:.6g}, "
+                f"controller: {count(nk, 'state')}, {count(ny, 'measurement')}, {count(self.Ck.shape[0], 'command')}, "
+                f"ρ(XY) = {self.spectral_radius:.4g}, Dk {brief_matrix(self.Dk)})")
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,12 @@ class RdeSolution:
     max_norm: float
     min_eig: float  # smallest eigenvalue of X over the horizon, relative to max_norm
 
+    def __repr__(self) -> str:
+        verdict = ("bounded and ⪰ 0" if self.exists else
+                   f"escapes at t = {self.escape_time:g} s" if self.escape_time is not None else "fails")
+        return (f"RdeSolution(γ = {self.gamma:.6g} over {self.times[0]:g}-{self.times[-1]:g} s on {self.times.size} "
+                f"points, n = {self.X.shape[-1]}: {verdict}, max ‖X‖ {self.max_norm:.4g})")
+
 
 def _sym(v, n):
     X = v.reshape(n, n)

@@ -39,6 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from lvhinf._validate import readonly
+from lvhinf.core._format import brief_matrix
 from lvhinf.core.norms import is_hurwitz, stability_margin
 from lvhinf.errors import InfeasibleError, NumericalError
 
@@ -99,6 +100,11 @@ class RiccatiSolution:
     closed_loop_poles: np.ndarray
     stability_margin: float
     cond: float
+
+    def __repr__(self) -> str:
+        return (f"RiccatiSolution(γ = {self.gamma:.6g}, n = {self.X.shape[0]}, residual {self.residual:.2g}, "
+                f"λmin(X)/‖X‖ {self.min_eig:.2g}, stability margin {self.stability_margin:.4g}, "
+                f"cond {self.cond:.3g}, K {brief_matrix(self.K)})")
 
 
 def _residual_terms(A, B, Q, R, S, X):
