@@ -64,14 +64,25 @@ class PitchProgram:
         The expressions are kept as first written: the reference vehicle's
         trajectory integrates the program, and an optimal-γ design 1 % above
         γ* moves by 0.3 % when its coefficients move by 1e-14."""
-        sigma, u, decaying = self._phases(t)
+        shape = np.shape(t)
+        sigma, u, decaying = self._phases(np.atleast_1d(np.asarray(t, dtype=float)).ravel())
         tau, ramp_s = self.tau_s, self.t_ramp_s
-        decay = np.exp(-u / tau)
-        s2, s3, s4 = sigma**2, sigma**3, sigma**4
-        rate = self._q * np.where(decaying, (1 + u / tau) * decay, 3 * s2 - 2 * s3)
-        rate_dot = self._q * np.where(decaying, -(u / tau**2) * decay, 6 * sigma * (1 - sigma) / ramp_s)
-        change = self._q * np.where(decaying, ramp_s / 2 + tau * (2 - (2 + u / tau) * decay),
-                                    ramp_s * (s3 - s4 / 2))
+        rate, rate_dot, change = np.empty(sigma.shape), np.empty(sigma.shape), np.empty(sigma.shape)
+        # Each branch only where it applies (what np.where would keep), with the
+        # same element-wise operations: the same numbers, a third of the work.
+        ud = u[decaying]
+        decay = np.exp(-ud / tau)
+        rate[decaying] = (1 + ud / tau) * decay
+        rate_dot[decaying] = -(ud / tau**2) * decay
+        change[decaying] = ramp_s / 2 + tau * (2 - (2 + ud / tau) * decay)
+        ramping = ~decaying
+        sr = sigma[ramping]
+        s2, s3, s4 = sr**2, sr**3, sr**4
+        rate[ramping] = 3 * s2 - 2 * s3
+        rate_dot[ramping] = 6 * sr * (1 - sr) / ramp_s
+        change[ramping] = ramp_s * (s3 - s4 / 2)
+        rate, rate_dot, change = (self._q * v for v in (rate, rate_dot, change))
+        rate, rate_dot, change = (v.reshape(shape) for v in (rate, rate_dot, change))
         return rate, rate_dot, change, math.radians(self.theta0_deg) + change
 
     def rate(self, t):
