@@ -186,3 +186,41 @@ def test_angle_of_attack_uses_the_speed_of_the_table(table):
     no_speed = type(table)(table.time, columns, {k: table.units[k] for k in columns}, table.interpolation)
     r2 = simulate(no_speed, paper_ltv(X_PAPER, no_speed), disturbance=short_pulses(0.01), config=cfg)
     assert np.all(np.isnan(r2.histories["alpha"])) and r2.summary.flight()["peak_alpha_deg"] is None
+
+
+def test_per_flight_actuators_equal_the_loop_with_those_values(table):
+    """A per-flight servo time constant, rate limit and gyro flies exactly as a
+    loop built with those values; a thrust misalignment m is trimmed by the
+    servo (δ settles near -m on a calm frozen plant)."""
+    from lvhinf.vehicle.actuators import RateGyro, Servo
+
+    cfg = SimulationConfig(t_start_s=60.0, t_end_s=63.0)
+    ctrl = paper_ltv(X_PAPER, table)
+    tau, rate, wn, zeta = np.array([0.1, 0.15]), np.radians([25.0, 18.0]), np.array([251.0, 200.0]), np.array([0.25, 0.4])
+    batch = simulate(table, ctrl, disturbance=short_pulses(0.05), config=cfg, n_flights=2,
+                     actuators={"servo_time_constant_s": tau, "rate_limit_rad_s": rate,
+                                "gyro_frequency_rad_s": wn, "gyro_damping": zeta})
+    for i in range(2):
+        loop_cfg = SimulationConfig(t_start_s=60.0, t_end_s=63.0,
+                                    servo=Servo(time_constant_s=float(tau[i]), rate_limit_deg_s=float(np.degrees(rate[i]))),
+                                    rate_gyro=RateGyro(float(wn[i]), float(zeta[i])))
+        alone = simulate(table, ctrl, disturbance=short_pulses(0.05), config=loop_cfg).summary.flight()
+        for name, value in alone.items():
+            if value is None:
+                assert batch.summary.flight(i)[name] is None, name
+            else:
+                assert batch.summary.flight(i)[name] == pytest.approx(value, rel=1e-12, abs=1e-15), name
+    frozen = table.frozen(60.0)
+    m = np.radians(0.2)
+    calm = SimulationConfig(t_start_s=0.0, t_end_s=40.0)
+    base = simulate(frozen, paper_ltv(X_PAPER, frozen), config=calm).histories["delta"][-1, 0]
+    shift = [simulate(frozen, paper_ltv(X_PAPER, frozen), config=calm, actuators={"misalignment_rad": k * m})
+             .histories["delta"][-1, 0] - base for k in (1.0, 2.0)]
+    # Away from the rate limit the loop is linear in the misalignment, and the
+    # servo takes out most of it (the rest is trimmed by the normal force).
+    assert shift[1] == pytest.approx(2.0 * shift[0], rel=1e-6)
+    assert -1.0 < shift[0] / m < -0.5
+    with pytest.raises(InputError, match="servo_time_constant_s.*flight 1"):
+        simulate(table, ctrl, n_flights=2, actuators={"servo_time_constant_s": [0.1, -0.1]}, config=cfg)
+    with pytest.raises(InputError, match="unknown key"):
+        simulate(table, ctrl, actuators={"servo_tau": 0.1}, config=cfg)

@@ -29,6 +29,7 @@ import csv
 import json
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Callable
@@ -236,6 +237,35 @@ def _per_flight(value, name: str, cols: int) -> np.ndarray | None:
     return value
 
 
+#: Per-flight actuator parameters simulate accepts, and whether each must be > 0.
+ACTUATOR_KEYS = {"servo_time_constant_s": True, "rate_limit_rad_s": True, "gyro_frequency_rad_s": True,
+                 "gyro_damping": True, "misalignment_rad": False}
+
+
+def _actuators(actuators, N: int, use_gyro: bool, dt: float) -> dict:
+    if actuators is None:
+        return {}
+    unknown = sorted(set(actuators) - set(ACTUATOR_KEYS))
+    if unknown:
+        raise InputError(f"actuators: unknown key(s) {', '.join(unknown)}; known: {', '.join(ACTUATOR_KEYS)}")
+    out = {}
+    for key, value in actuators.items():
+        v = np.asarray(value, dtype=float)
+        if v.ndim == 0:
+            v = np.full(N, float(v))
+        if v.shape != (N,):
+            raise InputError(f"actuators[{key!r}] must have one value per flight ({N}); got shape {v.shape}")
+        if not np.all(np.isfinite(v)) or (ACTUATOR_KEYS[key] and not np.all(v > 0)):
+            k = int(np.argmax(~np.isfinite(v) | ((v <= 0) if ACTUATOR_KEYS[key] else False)))
+            raise InputError(f"actuators[{key!r}] flight {k}: {v[k]!r} is not a "
+                             f"{'positive' if ACTUATOR_KEYS[key] else 'finite'} number")
+        out[key] = v
+    if use_gyro and "gyro_frequency_rad_s" in out and np.max(out["gyro_frequency_rad_s"]) * dt > 1.5:
+        raise InputError(f"actuators['gyro_frequency_rad_s'] up to {np.max(out['gyro_frequency_rad_s']):g} rad/s is "
+                         f"too fast for dt = {dt:g} s (ωn dt > 1.5)")
+    return out
+
+
 def _plain(a) -> np.ndarray:
     # One compiled signature: every array writable, aligned, C-contiguous
     # float64 (read-only or strided views would each trigger a new
@@ -267,6 +297,7 @@ def simulate(
     config: SimulationConfig | None = None,
     progress: bool = False,
     chunk_size: int = 1024,
+    actuators: Mapping[str, np.ndarray] | None = None,
 ) -> SimulationResult:
     """Fly the closed loop; N flights at once when any input is batched.
 
@@ -297,6 +328,11 @@ def simulate(
         A progress bar (tqdm, on stderr) over chunks of ``chunk_size`` flights.
     chunk_size : int
         Flights per compiled call; bounds the working memory of per-flight inputs.
+    actuators : mapping of (N,) arrays, optional
+        Per-flight servo, gyro and thrust parameters, each key optional:
+        ``servo_time_constant_s``, ``rate_limit_rad_s``, ``gyro_frequency_rad_s``,
+        ``gyro_damping``, ``misalignment_rad`` (a thrust misalignment: the
+        plant sees δ + misalignment). Missing keys take the loop's values.
 
     Returns
     -------
@@ -375,9 +411,17 @@ def simulate(
         speed=_plain(stage.speed), cA=_plain(cA), cB=_plain(cB), cC=_plain(cC), every=int(every),
         divergence_limit=float(DIVERGENCE_LIMIT), loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
     )
+    act = _actuators(actuators, N, use_gyro, dt)
+    wn = act.get("gyro_frequency_rad_s", np.full(N, g.natural_frequency_rad_s))
+    zeta = act.get("gyro_damping", np.full(N, g.damping))
     per_flight = dict(
-        tau=np.full(N, servo.time_constant_s), rate_limit=np.full(N, servo.rate_limit),
-        position_limit=np.full(N, servo.position_limit), wn2=np.full(N, g.wn2), two_zeta_wn=np.full(N, g.two_zeta_wn),
+        tau=act.get("servo_time_constant_s", np.full(N, servo.time_constant_s)),
+        rate_limit=act.get("rate_limit_rad_s", np.full(N, servo.rate_limit)),
+        position_limit=np.full(N, servo.position_limit),
+        wn2=wn**2 if "gyro_frequency_rad_s" in act else np.full(N, g.wn2),
+        two_zeta_wn=2.0 * zeta * wn if ("gyro_frequency_rad_s" in act or "gyro_damping" in act)
+        else np.full(N, g.two_zeta_wn),
+        delta_bias=act.get("misalignment_rad", np.zeros(N)),
     )
     chunks = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
     timings = {"setup": time.perf_counter() - started}

@@ -42,7 +42,7 @@ from lvhinf.vehicle.equations import body_rhs, drift_rhs
 __all__ = ["KernelInputs", "run", "fly", "BLOCK", "compiled_before", "flops_per_step"]
 
 #: Flights per block: a multiple of the SIMD width, small enough that a
-#: block's work array (87 rows of BLOCK doubles, 22 kB) stays in L1.
+#: block's work array (88 rows of BLOCK doubles, 22 kB) stays in L1.
 BLOCK = 32
 
 #: The kernel's inputs, by name (numba compiles a named tuple of arrays).
@@ -58,6 +58,7 @@ KernelInputs = namedtuple("KernelInputs", [
     "dist",  # (T, M, 2), M = 1 or N
     "dist_scale",  # (N, 2)
     "tau", "rate_limit", "position_limit", "wn2", "two_zeta_wn",  # (N,) servo and gyro per flight
+    "delta_bias",  # (N,) thrust misalignment: the plant sees δ + bias (rad)
     "cA", "cB", "cC",  # (TA, nk, nk), (TA, nk, ny), (TA, nk); TA = 1 (constant) or T
     "cD",  # (TD, ny, ND); TD = 1 or T, ND = 1 or N (one static gain per flight)
     "every", "n_record",  # histories: every `every` steps for the first n_record flights
@@ -93,7 +94,8 @@ R_F = 65  # 7 coefficient factors
 R_DS = 72  # 2 disturbance scales
 R_ALIVE, R_BAD = 74, 75
 R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(76, 87)
-N_ROWS = 87
+R_DB = 87  # misalignment (a deflection bias the plant sees)
+N_ROWS = 88
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -141,7 +143,7 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             G[R_U, b] = u
             d0, d1, d2 = body_rhs(c0 * G[R_F, b], c1 * G[R_F + 1, b], c2 * G[R_F + 2, b], c3 * G[R_F + 3, b],
                                   c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], c6 * G[R_F + 6, b],
-                                  int_e, e, vz, delta, G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
+                                  int_e, e, vz, delta + G[R_DB, b], G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
             G[rk, b] = d0
             G[rk + 1, b] = d1
             G[rk + 2, b] = d2
@@ -172,7 +174,8 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             u += G[R_D + 3, b] * q_m
             G[R_U, b] = u
             d0, d1, d2, d3 = drift_rhs(c0 * G[R_F, b], c1 * G[R_F + 1, b], c2 * G[R_F + 2, b], c3 * G[R_F + 3, b],
-                                       c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], z, zd, th, q, delta, G[R_W, b])
+                                       c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], z, zd, th, q, delta + G[R_DB, b],
+                                       G[R_W, b])
             G[rk, b] = d0
             G[rk + 1, b] = d1
             G[rk + 2, b] = d2
@@ -236,6 +239,7 @@ def _fly_block(inp, a, nb, summary, hist):
         G[R_PL, b] = inp.position_limit[n]
         G[R_WN2, b] = inp.wn2[n]
         G[R_TZW, b] = inp.two_zeta_wn[n]
+        G[R_DB, b] = inp.delta_bias[n]
         for j in range(inp.factors.shape[0]):
             G[R_F + j, b] = inp.factors[j, n]
         G[R_DS, b] = inp.dist_scale[n, 0]
