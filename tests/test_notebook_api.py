@@ -280,3 +280,14 @@ def test_results_print_as_one_short_line(vehicle, design, optimal):
     # A batch summary is one line too.
     batch = lvhinf.simulate(vehicle, np.vstack([design.K, optimal.K]), config=lvhinf.SimulationConfig(t_end_s=5.0))
     assert "2 flights" in one_line(batch.summary)
+
+
+@pytest.mark.parametrize("bad", ["abc", None, {"K": 1}, [[1.0, 2.0]]])
+def test_a_controller_that_is_not_one_is_named(bad):
+    import lvhinf
+
+    vehicle = lvhinf.reference_vehicle()
+    with pytest.raises(lvhinf.InputError, match="controller|K"):
+        lvhinf.margins_at(vehicle, bad, time_s=60.0)
+    with pytest.raises(lvhinf.InputError, match="controller|K"):
+        lvhinf.simulate(vehicle, bad)

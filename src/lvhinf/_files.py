@@ -11,7 +11,7 @@ from pathlib import Path
 
 from lvhinf.errors import InputError
 
-__all__ = ["atomic_write_text", "atomic_write", "check_writable"]
+__all__ = ["atomic_write_text", "atomic_write", "check_writable", "json_safe"]
 
 
 def atomic_write(path: Path, write: Callable[[Path], object]) -> Path:
@@ -43,3 +43,23 @@ def check_writable(folder: Path, option: str = "--out") -> None:
         raise InputError(f"{option} {folder}: cannot write there ({exc.strerror})") from None
     os.close(fd)
     os.unlink(tmp)
+
+
+def json_safe(value):
+    """Strict JSON: NaN and ±inf become null (a margin that does not exist, an
+    unstable loop's norm); numpy scalars and arrays become numbers and lists."""
+    import math
+
+    import numpy as np
+
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    return value

@@ -113,3 +113,24 @@ def test_bad_json_files(tmp_path):
 def test_missing_file():
     with pytest.raises(InputError, match="no such file"):
         read_table("does/not/exist.csv")
+
+
+def test_binary_empty_device_and_bom_files(tmp_path):
+    from lvhinf.vehicle import read_table, write_csv
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    binary = tmp_path / "bin.csv"
+    binary.write_bytes(b"time [s],Zv\n\xc7\x00\xff")
+    with pytest.raises(InputError, match=r"bin.csv: byte 12 \(line 2\) is 0xc7, not UTF-8"):
+        read_table(binary)
+    empty = tmp_path / "empty.json"
+    empty.write_bytes(b"")
+    with pytest.raises(InputError, match="empty.json: the file is empty"):
+        read_table(empty)
+    with pytest.raises(InputError, match="not a regular file"):
+        read_table("/dev/null")
+    # A UTF-8 byte-order mark (as spreadsheet programs write) is accepted.
+    plain = write_csv(reference_vehicle(), tmp_path / "v.csv")
+    bom = tmp_path / "bom.csv"
+    bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert read_table(bom).at(60.0)["Zv"] == read_table(plain).at(60.0)["Zv"]

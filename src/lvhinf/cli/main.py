@@ -10,13 +10,15 @@ import sys
 from collections.abc import Sequence
 
 from lvhinf import __version__
-from lvhinf.cli import bench, compare, design, margins, reproduce, simulate, vehicle
+from lvhinf._files import json_safe
+from lvhinf.cli import bench, campaign, compare, design, margins, reproduce, simulate, vehicle
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError
 
 # Exit codes: 2 is argparse's own for a bad command line; input errors share it.
 EXIT_ERROR = 1
 EXIT_INPUT = 2
 EXIT_INFEASIBLE = 3
+EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports it
 
 _COMMANDS = {
     "reproduce": reproduce,
@@ -26,6 +28,7 @@ _COMMANDS = {
     "compare": compare,
     "vehicle": vehicle,
     "bench": bench,
+    "campaign": campaign,
 }
 
 
@@ -41,15 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _json_safe(value):
-    """Strict JSON: NaN and ±inf become null (a margin that does not exist, an unstable loop's norm)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    return value
+#: Kept for callers of the former private name.
+_json_safe = json_safe
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -57,6 +53,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         payload, text = _COMMANDS[args.command].run(args)
+    except KeyboardInterrupt:
+        print(f"lvhinf {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SystemExit as exc:  # a command that said how it was interrupted
+        if exc.code == EXIT_INTERRUPTED:
+            return EXIT_INTERRUPTED
+        raise
     except LvhinfError as exc:
         code = EXIT_INFEASIBLE if isinstance(exc, InfeasibleError) else (
             EXIT_INPUT if isinstance(exc, (InputError, ValueError)) else EXIT_ERROR
@@ -69,7 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"lvhinf {args.command}: error: {exc}", file=sys.stderr)
         return code
     try:
-        print(json.dumps(_json_safe(payload), allow_nan=False) if args.json else text)
+        print(json.dumps(json_safe(payload), allow_nan=False) if args.json else text)
         sys.stdout.flush()
     except BrokenPipeError:
         # The reader (e.g. `| head`) closed the pipe: not an error of ours.

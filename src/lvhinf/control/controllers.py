@@ -272,7 +272,10 @@ def as_controller(obj, *, measurements: Sequence[str] = BODY.measurements) -> Co
         if getattr(obj, "dt", 0) not in (0, None):
             raise InputError("the StateSpace is discrete-time; the loop is continuous-time")
         return state_space(obj.A, obj.B, obj.C, obj.D, measurements=names, name="statespace")
+    if obj is None or isinstance(obj, (str, bytes, dict)):
+        raise InputError(f"controller: expected a Controller, a design, a python-control StateSpace or a gain array "
+                         f"on {', '.join(measurements)}; got {type(obj).__name__} {obj!r:.60}")
     try:
         return static_gain(obj, measurements=measurements)
-    except InputError as exc:
-        raise InputError(f"not a controller, a design, a StateSpace or a gain: {exc}") from None
+    except (InputError, TypeError, ValueError) as exc:
+        raise InputError(f"controller: not a controller, a design, a StateSpace or a gain: {exc}") from None

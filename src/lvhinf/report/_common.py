@@ -11,9 +11,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def save(fig, path) -> Path:
-    """Write ``fig`` as PNG at ``path`` (folders created) and close it."""
+    """Write ``fig`` as PNG at ``path`` (folders created) and close it; the
+    file is written to a temporary name and renamed (never half a PNG)."""
+    from lvhinf._files import atomic_write
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    finally:
+        plt.close(fig)
     return path

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf import __version__
+from lvhinf._files import atomic_write_text
 from lvhinf.analysis.margins import format_intervals, intervals
 from lvhinf.report.flight_figures import comparison_figure, flight_figure, frozen_stability_figure
 from lvhinf.report.margin_figures import flight_margins_figure
@@ -52,6 +53,8 @@ REPORT_SECTIONS = (
     "7. Deviations and notes",
     "Files",
 )
+#: Added by ``lvhinf reproduce`` when it runs the campaigns (``--campaign-flights``, default 200).
+CAMPAIGN_SECTION = "9. The paper's laws through a dispersion campaign"
 #: Added by ``lvhinf reproduce --compare``.
 COMPARE_SECTION = "8. Beyond the paper: five autopilots on the same flights"
 _NAMES = ("int_e", "e", "vz")
@@ -146,7 +149,48 @@ def _simulation_rows(rep: Reproduction):
     return keys, rows
 
 
-def write_reproduction(rep: Reproduction, out: Path, comparison=None) -> ReportFiles:
+def _campaign_markdown(campaigns: dict, out: Path, figures: dict) -> str:
+    """The section of the paper's laws through a default dispersion campaign;
+    every conclusion chosen from the campaigns' fields."""
+    from lvhinf.report.campaign_report import _envelope_figure
+
+    first = next(iter(campaigns.values()))
+    conf = f"{100 * first.spec.confidence:g} %"
+    L = [CAMPAIGN_SECTION, "",
+         f"Both laws flown through the default dispersion campaign of `lvhinf campaign` ({first.spec.n} Monte Carlo "
+         f"flights each, seed {first.spec.seed}; {len(first.spec.dispersions.parameters)} dispersed parameters: "
+         f"{', '.join(first.spec.dispersions.names)}), against the default requirements.", "",
+         "| law | flights failing a requirement | success lower bound | lost control | P99.73 peak pitch error "
+         "[deg] | P99.73 peak δ [deg] | strongest driver |", "|---|---:|---:|---:|---:|---:|---|"]
+    for key, r in campaigns.items():
+        lost = next((x.failures for x in r.requirements if x.name == "loss_of_control"), None)
+        d = r.drivers[0] if r.drivers else None
+        pp, pd = r.percentiles["peak_pitch_error_deg"]["p99_73"], r.percentiles["peak_delta_deg"]["p99_73"]
+        L.append(f"| {_LABEL[key]} | {r.flights_failed} of {r.flights_completed} | "
+                 f"{100 * r.success_lower_bound:.2f} % | {'—' if lost is None else lost} | {_g(pp, 4)} | {_g(pd, 4)} | "
+                 + (f"{d.parameter} on {d.metric} (ρ {d.spearman:+.2f})" if d else "—") + " |")
+        figures[f"campaign_{key}"] = _envelope_figure(r, out / "figures" / f"campaign_envelopes_{key}.png")
+    L.append("")
+    met = [k for k, r in campaigns.items() if r.target_met]
+    if met:
+        L.append(f"The 99.73 % target is shown at {conf} confidence for: {', '.join(_LABEL[k] for k in met)}.")
+    else:
+        L.append(f"Neither law shows the 99.73 % success target at {conf} confidence (with no failure that takes at "
+                 f"least {first.runs_needed_no_failure} flights).")
+    fewer = min(campaigns, key=lambda k: campaigns[k].flights_failed)
+    others = [k for k in campaigns if k != fewer]
+    if others and campaigns[fewer].flights_failed < campaigns[others[0]].flights_failed:
+        L.append(f"The {_LABEL[fewer]} law fails fewer flights ({campaigns[fewer].flights_failed} against "
+                 f"{campaigns[others[0]].flights_failed}).")
+    elif others:
+        L.append(f"Both laws fail the same number of flights ({campaigns[fewer].flights_failed}).")
+    L += ["", *(f"![campaign {k}]({figures[f'campaign_{k}'].relative_to(out)})" for k in campaigns), "",
+          "Each campaign's folder (`campaign_lti/`, `campaign_ltv/`) holds its own report, figures and flights; "
+          "`lvhinf campaign` runs any law with other dispersions, requirements, sampling or on Dask.", ""]
+    return "\n".join(L)
+
+
+def write_reproduction(rep: Reproduction, out: Path, comparison=None, campaigns: dict | None = None) -> ReportFiles:
     out = Path(out)
     fig_dir = out / "figures"
     table = rep.table
@@ -184,11 +228,13 @@ def write_reproduction(rep: Reproduction, out: Path, comparison=None) -> ReportF
         tables.append(write_gamma_csv(comparison, out / "gamma_along_flight.csv"))
         extra = _compare_markdown(comparison, figures["compare_tracking"].relative_to(out),
                                   figures["compare_gamma"].relative_to(out))
+    if campaigns:
+        extra += _campaign_markdown(campaigns, out, figures)
     report = out / "report.md"
     text = _markdown(rep, {k: p.relative_to(out) for k, p in figures.items()}, [p.relative_to(out) for p in tables])
     if extra:
         text = text.replace("## Files\n", extra + "## Files\n")
-    report.write_text(text, encoding="utf-8")
+    atomic_write_text(report, text)
     return ReportFiles(figures=list(figures.values()), tables=tables, report=report)
 
 

@@ -205,7 +205,9 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
         "dynamic_controller_states": dynamic.n_states,
         "flops_per_step_per_flight": static_flops,
         "flops_per_step_per_flight_dynamic": dynamic_flops,
-        "flop_count": " ".join(_kernel.flops_per_step.__doc__.split("\n\n")[0].split()),
+        "flop_count": "operations counted from the kernel's code (add, subtract, multiply, divide, negation, "
+                      "comparison, absolute value: one each; loads, stores and selects not counted), "
+                      "lvhinf.sim.kernel.flops_per_step",
         "achieved_gflops": best.gflops,
         "dgemm_gflops": gemm / 1e9,
         "fraction_of_dgemm": best.gflops * 1e9 / gemm,

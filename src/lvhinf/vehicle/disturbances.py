@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from numba import njit, prange
 
 from lvhinf.errors import InputError
 
@@ -35,6 +36,7 @@ __all__ = [
     "wind_angle",
     "WindDisturbance",
     "sampled",
+    "dispersed_wind",
 ]
 
 
@@ -192,3 +194,41 @@ class WindDisturbance:
     def __call__(self, t) -> np.ndarray:
         t = np.asarray(t, float)
         return wind_to_disturbance(self.normal_wind(t), self.table.values("Zv", t), self.table.values("Mv", t))
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _dispersed_wind(t, altitude, sin_theta, Zv, Mv, scale, shift, amplitude, start, duration, f_zv, f_mv,
+                    peak_speed, peak_altitude, out):
+    for i in prange(t.size):  # times outer: out[i, :, :] is contiguous
+        for k in range(scale.size):
+            h = max(altitude[i] - shift[k], 0.0) / peak_altitude
+            vw = scale[k] * (peak_speed * h * math.exp(1.0 - h))
+            s = (t[i] - start[k]) / duration
+            if s > 0.0 and s < 1.0:
+                vw += amplitude[k] * (0.5 * (1.0 - math.cos(2.0 * math.pi * s)))
+            vw *= sin_theta[i]
+            out[i, k, 0] = -Zv[i] * f_zv[k] * vw
+            out[i, k, 1] = Mv[i] * f_mv[k] * vw
+
+
+def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift_m, gust_amplitude_m_s,
+                   gust_start_s, gust_duration_s: float = 2.0, Zv_factor=None, Mv_factor=None,
+                   profile: WindProfile | None = None) -> np.ndarray:
+    """Eq. 11's w (T, m, 2) of m flights, each with its own wind: the normal
+    wind vw⊥ = (s W(h - Δh) + A·(1 - cos gust from t_g)) sin θ along the
+    nominal trajectory (:class:`WindProfile`, :class:`Gust`, the body axis at
+    θ above the horizontal), w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's
+    (dispersed) Zv and Mv. Compiled: a campaign builds it for every flight on
+    the stage grid."""
+    profile = WindProfile() if profile is None else profile
+    t = np.ascontiguousarray(t, dtype=float)
+    per = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), np.shape(scale)))
+           for v in (scale, altitude_shift_m, gust_amplitude_m_s, gust_start_s)]
+    m = per[0].size
+    fz = np.ones(m) if Zv_factor is None else np.ascontiguousarray(Zv_factor, dtype=float)
+    fm = np.ones(m) if Mv_factor is None else np.ascontiguousarray(Mv_factor, dtype=float)
+    out = np.empty((t.size, m, 2))
+    _dispersed_wind(t, np.ascontiguousarray(altitude_m, dtype=float), np.ascontiguousarray(np.sin(attitude_rad)),
+                    np.ascontiguousarray(Zv, dtype=float), np.ascontiguousarray(Mv, dtype=float), *per,
+                    float(gust_duration_s), fz, fm, float(profile.peak_speed_m_s), float(profile.peak_altitude_m), out)
+    return out

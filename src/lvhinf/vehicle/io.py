@@ -18,6 +18,7 @@ is defined in (no conversion is done).
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import re
@@ -37,9 +38,28 @@ def _existing_file(path) -> Path:
     path = Path(path)
     if path.is_dir():
         raise InputError(f"{path}: is a folder, not a file")
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"{path}: no such file")
+    if not path.is_file():
+        raise InputError(f"{path}: is not a regular file (a device, a pipe or a socket); give a table file")
     return path
+
+
+def _text(path: Path) -> str:
+    """The file as text: UTF-8 (a byte-order mark is accepted); any other
+    encoding, a binary file or an empty one is an error that says where."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
+    if not raw.strip():
+        raise InputError(f"{path}: the file is empty")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise InputError(f"{path}: byte {exc.start} (line {line}) is 0x{raw[exc.start]:02x}, not UTF-8 text; save the "
+                         "file as UTF-8 (a binary file is not a table)") from None
 
 
 def _number(text: str, where: str) -> float:
@@ -73,19 +93,19 @@ def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
     source = ""
     header = None
     rows: list[tuple[int, list[str]]] = []
-    with path.open(newline="", encoding="utf-8") as handle:
-        for lineno, line in enumerate(csv.reader(handle), start=1):
-            if not line or not "".join(line).strip():
-                continue
-            if line[0].lstrip().startswith("#"):
-                text = ",".join(line).lstrip("# ").strip()
-                if text.lower().startswith("source:"):
-                    source = text.split(":", 1)[1].strip()
-                continue
-            if header is None:
-                header = (lineno, line)
-            else:
-                rows.append((lineno, line))
+    text = _text(path)
+    for lineno, line in enumerate(csv.reader(io.StringIO(text, newline="")), start=1):
+        if not line or not "".join(line).strip():
+            continue
+        if line[0].lstrip().startswith("#"):
+            comment = ",".join(line).lstrip("# ").strip()
+            if comment.lower().startswith("source:"):
+                source = comment.split(":", 1)[1].strip()
+            continue
+        if header is None:
+            header = (lineno, line)
+        else:
+            rows.append((lineno, line))
     if header is None:
         raise InputError(f"{path}: no header row (expected 'time [s],Zv [1/s],...')")
     hline, cells = header
@@ -133,7 +153,7 @@ def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
 
 def _read_json(path: Path, kind, interpolation: str) -> TimeTable:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     if not isinstance(doc, dict) or "time" not in doc or "columns" not in doc:
@@ -187,7 +207,7 @@ def read_greensite(path, *, interpolation: str = "linear") -> DriftTable:
     path = _existing_file(path)
     known = {**DriftTable.REQUIRED, **DriftTable.OPTIONAL}
     rows: dict[str, tuple[int, np.ndarray]] = {}
-    for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+    for lineno, line in enumerate(_text(path).splitlines(), start=1):
         parts = line.split()
         if not parts or parts[0].startswith("#"):
             continue

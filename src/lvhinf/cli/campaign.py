@@ -1,0 +1,97 @@
+"""``lvhinf campaign``: a Monte Carlo dispersion campaign of one autopilot,
+in this process or on Dask; resumable; report, figures, CSV and JSON."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from lvhinf.cli._paths import non_negative_int, output_dir
+from lvhinf.errors import InputError
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: must be at least 1")
+    return value
+
+
+def _confidence(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"{value}: a confidence lies in (0, 1), e.g. 0.9")
+    return value
+
+
+def add_parser(sub) -> None:
+    from lvhinf.studies.dispersions import SAMPLINGS
+    from lvhinf.studies.laws import LAWS
+
+    p = sub.add_parser(
+        "campaign", help="Monte Carlo dispersion campaign of an autopilot (resumable; in-process or Dask)",
+        description="Fly N dispersed flights of a built-in autopilot (aerodynamic, thrust, servo, gyro, "
+        "misalignment and wind dispersions; the built-in default or a TOML file), check each against the "
+        "requirements, and report the success probability with its Clopper-Pearson lower bound, percentiles, "
+        "failure drivers and the worst flights. The run folder keeps one Parquet file per chunk: the same "
+        "command again resumes an interrupted run.")
+    p.add_argument("--controller", choices=sorted(LAWS), required=True,
+                   help="; ".join(f"{k}: {v.description}" for k, v in LAWS.items()))
+    p.add_argument("--n", type=_positive_int, help="number of flights (a vertex run: all corners, the default)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the sampling (default 0)")
+    p.add_argument("--dispersions", metavar="FILE", help="dispersion file (TOML; default: the built-in set)")
+    p.add_argument("--requirements", metavar="FILE", help="requirements file (TOML; default: the built-in set)")
+    p.add_argument("--sampling", choices=SAMPLINGS, default="mc", help="Monte Carlo (default), Latin hypercube, "
+                   "scrambled Sobol, or the vertices of the ±kσ box")
+    p.add_argument("--confidence", type=_confidence, default=0.9, help="confidence of the bounds (default 0.9)")
+    p.add_argument("--chunk", type=_positive_int, default=256, help="flights per chunk (default 256)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_int, help="start a local Dask cluster of W processes")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
+    p.add_argument("--out", required=True, help="run folder (created; the same folder resumes a run)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.report.campaign_report import summary_lines, to_json, write_campaign_report
+    from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
+    from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, n_vertices, read_dispersions
+    from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, read_requirements
+
+    dispersions = read_dispersions(args.dispersions) if args.dispersions else DEFAULT_DISPERSIONS
+    requirements = read_requirements(args.requirements) if args.requirements else DEFAULT_REQUIREMENTS
+    n = args.n
+    if n is None:
+        if args.sampling != "vertices":
+            raise InputError("--n is required (the number of flights), except for --sampling vertices")
+        n = n_vertices(dispersions)
+    spec = CampaignSpec(controller=args.controller, n=n, seed=args.seed, sampling=args.sampling,
+                        dispersions=dispersions, requirements=requirements, confidence=args.confidence,
+                        chunk=args.chunk)
+    out = output_dir(args.out)
+    state = {"saved": 0}
+
+    def saved(k, total):
+        state["saved"], state["total"] = k, total
+
+    try:
+        result_run = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
+                                  progress=not args.json and sys.stderr.isatty(), on_chunk=saved)
+    except KeyboardInterrupt:
+        from lvhinf.studies.campaign import _chunk_path
+
+        stored = sum(1 for k in range(spec.n_chunks) if _chunk_path(out, k).exists())
+        print(f"interrupted: {stored} of {spec.n_chunks} chunks saved; run the same command to resume",
+              file=sys.stderr)
+        raise SystemExit(130) from None
+    result = summarize(out, spec)
+    files = write_campaign_report(result, out, result_run)
+    payload = to_json(result, result_run, files)
+    lines = summary_lines(result, result_run) + [f"report: {files['report']}", f"summary: {files['summary']}"]
+    return payload, "\n".join(lines)

@@ -1,0 +1,196 @@
+"""A campaign's report: Markdown, figures (PNG), the flights as CSV and the
+JSON summary, all from a :class:`~lvhinf.studies.campaign.CampaignResult`.
+Every sentence that states a conclusion is chosen from its fields."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf._files import atomic_write_text, json_safe
+from lvhinf.report._common import save
+from lvhinf.studies.campaign import HISTORIES, METRICS, CampaignResult, CampaignRun
+
+__all__ = ["write_campaign_report", "to_json", "summary_lines"]
+
+_LABELS = {"pitch_error_deg": "|pitch error| [deg]", "delta_deg": "δ [deg]", "delta_rate_deg_s": "|δ̇| [deg/s]"}
+_HIST = (("peak_pitch_error_deg", "peak_pitch_error_deg", "peak |pitch error| [deg]"),
+         ("peak_delta_deg", "peak_delta_deg", "peak |δ| [deg]"),
+         ("peak_delta_rate_deg_s", "peak_delta_rate_deg_s", "peak |δ̇| [deg/s]"))
+
+
+def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict | None = None) -> dict:
+    """The ``lvhinf campaign --json`` object."""
+    spec = result.spec
+    out = {
+        "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling,
+        "flights_completed": result.flights_completed, "flights_failed": result.flights_failed,
+        "success_lower_bound": result.success_lower_bound, "confidence": spec.confidence,
+        "target_success": 0.9973, "target_met": result.target_met,
+        "runs_needed_for_target_with_no_failure": result.runs_needed_no_failure,
+        "requirements": {r.name: {"description": r.description, "failures": r.failures, "successes": r.successes,
+                                  "success_lower_bound": r.success_lower_bound} for r in result.requirements},
+        "percentiles": result.percentiles,
+        "drivers": [{"parameter": d.parameter, "metric": d.metric, "spearman": d.spearman, "p_value": d.p_value}
+                    for d in result.drivers[:20]],
+        "worst_flights": list(result.worst),
+        "spec_hash": spec.digest(),
+    }
+    if run is not None:
+        out.update(chunks_run=run.chunks_run, chunks_skipped=run.chunks_skipped, chunks=spec.n_chunks,
+                   wall_s=run.wall_s, executor=run.executor, workers=run.workers)
+    if files:
+        out.update({k: str(v) for k, v in files.items()})
+    return out
+
+
+def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> list[str]:
+    spec = result.spec
+    conf = f"{100 * spec.confidence:g} %"
+    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}), "
+             f"dispersions: {spec.dispersions.source}"]
+    if run is not None:
+        lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
+                     f"{run.workers} worker(s), {run.wall_s:.1f} s)")
+    lines.append(f"  {result.flights_failed} of {result.flights_completed} flights fail a requirement; the success "
+                 f"probability is at least {100 * result.success_lower_bound:.2f} % at {conf} confidence "
+                 f"(Clopper–Pearson)")
+    if result.target_met:
+        lines.append(f"  the 99.73 % target is shown at {conf} confidence")
+    else:
+        lines.append(f"  the 99.73 % target is NOT shown at {conf} confidence (it needs at least "
+                     f"{result.runs_needed_no_failure} flights with no failure)")
+    for r in result.requirements:
+        lines.append(f"    {r.description:58s} {r.failures:6d} fail   success >= {100 * r.success_lower_bound:.2f} %")
+    if result.drivers:
+        d = result.drivers[0]
+        lines.append(f"  strongest driver: {d.parameter} on {d.metric} (Spearman ρ {d.spearman:+.2f})")
+    return lines
+
+
+def _envelope_figure(result: CampaignResult, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    t = result.history_t_s
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True, constrained_layout=True)
+    for ax, h in zip(axes, HISTORIES, strict=True):
+        env = result.envelopes[h]
+        if h == "delta_deg":
+            ax.fill_between(t, env["min"], env["max"], color="C0", alpha=0.15, label="min-max")
+        else:
+            ax.fill_between(t, 0, env["max"], color="C0", alpha=0.15, label="max")
+        for q, style in (("p50", "-"), ("p95", "--"), ("p99.73", ":")):
+            ax.plot(t, env[q], style, color="C0", lw=1.2, label=q.upper().replace("P", "P"))
+        ax.set_ylabel(_LABELS[h])
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", fontsize=8, ncols=4)
+    axes[-1].set_xlabel("flight time [s]")
+    fig.suptitle(f"{result.spec.controller}: percentile envelopes over {result.flights_completed} dispersed "
+                 "flights (NaN after a divergence left out)", fontsize=10)
+    return save(fig, path)
+
+
+def _histogram_figure(result: CampaignResult, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    req = result.spec.requirements
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+    for ax, (metric, rname, label) in zip(axes, _HIST, strict=True):
+        v = result.columns[metric]
+        v = v[np.isfinite(v)]
+        ax.hist(np.minimum(v, np.percentile(v, 99.9) * 1.5) if v.size else v, bins=40, color="C0", alpha=0.8)
+        limit = getattr(req, rname, None)
+        if limit is not None:
+            ax.axvline(limit, color="C3", lw=1.5, label=f"requirement {limit:g}")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("flights")
+    fig.suptitle(f"{result.spec.controller}: distributions over {result.flights_completed} flights", fontsize=10)
+    return save(fig, path)
+
+
+def _driver_figure(result: CampaignResult, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
+    top = result.drivers[:12]
+    axes[0].barh([f"{d.parameter} → {d.metric.replace('peak_', '')}" for d in top][::-1],
+                 [d.spearman for d in top][::-1], color=["C3" if d.spearman > 0 else "C0" for d in top][::-1])
+    axes[0].set_xlabel("Spearman rank correlation")
+    axes[0].axvline(0, color="k", lw=0.8)
+    axes[0].tick_params(axis="y", labelsize=7)
+    axes[0].grid(alpha=0.3)
+    if top:
+        d = top[0]
+        x, y = result.columns[f"param_{d.parameter}"], result.columns[d.metric]
+        failed = ~np.ones(x.size, bool)
+        for name, ok in result.spec.requirements.passes(result.columns).items():
+            failed |= ~ok
+        axes[1].scatter(x[~failed], y[~failed], s=8, color="C0", label="meets every requirement")
+        axes[1].scatter(x[failed], y[failed], s=8, color="C3", label="fails a requirement")
+        axes[1].set_xlabel(d.parameter)
+        axes[1].set_ylabel(d.metric)
+        axes[1].legend(fontsize=8)
+        axes[1].grid(alpha=0.3)
+    fig.suptitle("Failure drivers: rank correlation of each dispersed parameter with each metric; the strongest "
+                 "pair", fontsize=10)
+    return save(fig, path)
+
+
+def _flights_csv(result: CampaignResult, path: Path) -> Path:
+    cols = result.columns
+    params = [f"param_{p}" for p in result.spec.dispersions.names]
+    names = ["flight"] + list(METRICS) + params
+    lines = [",".join(names)]
+    for i in range(result.flights_completed):
+        row = [str(int(cols["flight"][i]))]
+        for n in names[1:]:
+            v = float(cols[n][i])
+            row.append("" if not np.isfinite(v) else repr(v))
+        lines.append(",".join(row))
+    return atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | None = None) -> dict:
+    """report.md, figures, flights.csv and summary.json (written last) in ``folder``."""
+    folder = Path(folder)
+    files = {
+        "envelopes_figure": _envelope_figure(result, folder / "envelopes.png"),
+        "histograms_figure": _histogram_figure(result, folder / "histograms.png"),
+        "drivers_figure": _driver_figure(result, folder / "drivers.png"),
+        "flights_csv": _flights_csv(result, folder / "flights.csv"),
+    }
+    spec = result.spec
+    md = [f"# Dispersion campaign: {spec.controller}", "",
+          *(f"{line.strip()}  " for line in summary_lines(result, run)), "",
+          "## Requirements", "", "| requirement | failures | success lower bound |", "|---|---:|---:|"]
+    md += [f"| {r.description} | {r.failures} | {100 * r.success_lower_bound:.3f} % |" for r in result.requirements]
+    md += ["", f"Lower bounds are one-sided Clopper–Pearson at {100 * spec.confidence:g} % confidence. A flight "
+           "that loses control fails every requirement.", "", "## Percentiles", "",
+           "| metric | P50 | P95 | P99.73 | max |", "|---|---:|---:|---:|---:|"]
+    for m, p in result.percentiles.items():
+        cells = ["—" if v is None else f"{v:.4g}" for v in (p["p50"], p["p95"], p["p99_73"], p["max"])]
+        md.append(f"| {m} | " + " | ".join(cells) + " |")
+    md += ["", "![envelopes](envelopes.png)", "", "![histograms](histograms.png)", "", "## Failure drivers", "",
+           "| parameter | metric | Spearman ρ | p-value |", "|---|---|---:|---:|"]
+    md += [f"| {d.parameter} | {d.metric} | {d.spearman:+.3f} | {d.p_value:.2g} |" for d in result.drivers[:12]]
+    md += ["", "![drivers](drivers.png)", "", "## Worst flights (largest peak pitch error)", "",
+           "| flight | peak pitch error [deg] | fails | " + " | ".join(spec.dispersions.names) + " |",
+           "|" + "---|" * (3 + len(spec.dispersions.names))]
+    for w in result.worst:
+        md.append(f"| {w['flight']} | {w['peak_pitch_error_deg']:.4g} | {', '.join(w['failed']) or '—'} | "
+                  + " | ".join(f"{w[p]:.4g}" for p in spec.dispersions.names) + " |")
+    md += ["", "## Dispersions", "", "| parameter | distribution |", "|---|---|"]
+    for p in spec.dispersions.parameters:
+        what = (f"normal σ {p.sigma:g}" + (f", truncated at {p.truncate_sigma:g}σ" if p.truncate_sigma else "")
+                if p.distribution == "normal" else f"uniform [{p.low:g}, {p.high:g}]" if p.distribution == "uniform"
+                else f"lognormal σ(log) {p.sigma:g}")
+        md.append(f"| {p.name} ({p.kind}) | {what} |")
+    files["report"] = atomic_write_text(folder / "report.md", "\n".join(md) + "\n")
+    payload = to_json(result, run, files)
+    files["summary"] = atomic_write_text(folder / "summary.json", json.dumps(json_safe(payload), indent=1,
+                                                                               allow_nan=False))
+    return files

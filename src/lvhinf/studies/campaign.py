@@ -1,0 +1,501 @@
+"""Monte Carlo dispersion campaigns: many dispersed flights of one autopilot,
+on one machine or a Dask cluster, stored so that a run can resume.
+
+A campaign is a :class:`CampaignSpec` (the law, N, the seed, the sampling,
+the dispersions and the requirements). Its flights are cut into chunks of
+``chunk`` flights; a chunk is the unit of work and of storage:
+
+* :func:`fly_chunk` flies flights ``start..stop-1`` anywhere (in this
+  process, or on a Dask worker) from the spec alone. A flight's dispersed
+  parameters depend on (seed, flight index) only (:mod:`.dispersions`), and
+  the kernel's arithmetic on a flight does not depend on its batch, so the
+  results are identical whatever the chunking, the workers or how often the
+  run was interrupted.
+* The run folder holds ``manifest.json`` (the spec, its hash, the versions)
+  and ``chunks/chunk-NNNNN.parquet``, each written to a temporary name and
+  renamed. Running the same spec into the same folder skips the chunks that
+  exist and flies the rest; a different spec is refused. ``summary.json`` is
+  written last, when every chunk is there.
+
+The disturbance of each flight is the along-trajectory normal wind of the
+reference vehicle (jet-stream profile scaled and shifted in altitude, a 1-cos
+gust of dispersed amplitude and time), turned into Eq. 11's w with the
+flight's own (dispersed) Zv and Mv.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import platform
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf.errors import InputError
+from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, DispersionSet, dispersion_set, n_vertices, sample
+from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
+
+__all__ = ["CampaignSpec", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks"]
+
+#: Flight-summary metrics stored per flight (FlightSummary names).
+METRICS = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
+           "peak_delta_rate_deg_s", "time_at_rate_limit_s", "diverged_at_s", "loss_of_control_s", "peak_alpha_deg")
+#: Histories stored per flight for the percentile envelopes (every this many s).
+HISTORY_STEP_S = 1.0
+HISTORIES = ("pitch_error_deg", "delta_deg", "delta_rate_deg_s")
+#: Flights per kernel call inside a chunk: each carries its own wind on the
+#: stage grid (2.4 MB a flight), so a sub-batch bounds the memory; two of the
+#: kernel's blocks, so that both cores fly.
+SUB_BATCH = 64
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    controller: str
+    n: int
+    seed: int
+    sampling: str = "mc"
+    dispersions: DispersionSet = DEFAULT_DISPERSIONS
+    requirements: Requirements = DEFAULT_REQUIREMENTS
+    confidence: float = 0.9
+    chunk: int = 256
+    t_end_s: float = 150.0
+
+    def __post_init__(self) -> None:
+        from lvhinf.studies.laws import LAWS
+
+        if self.controller not in LAWS:
+            raise InputError(f"controller {self.controller!r}; the built-in laws are {', '.join(LAWS)}")
+        for name in ("n", "seed", "chunk"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "seed" else 1):
+                raise InputError(f"{name} must be a whole number >= {0 if name == 'seed' else 1}; got {value!r}")
+        if self.n > 10_000_000:
+            raise InputError(f"n = {self.n}: above 10^7 flights; split the campaign")
+        if self.sampling == "vertices" and self.n != n_vertices(self.dispersions):
+            raise InputError(f"a vertex run of these {len(self.dispersions.parameters)} parameters has "
+                             f"{n_vertices(self.dispersions)} flights; give n = {n_vertices(self.dispersions)}")
+        if not 0.0 < self.confidence < 1.0:
+            raise InputError(f"confidence must lie in (0, 1); got {self.confidence!r}")
+        if not (isinstance(self.t_end_s, (int, float)) and 1.0 <= self.t_end_s <= 150.0):
+            raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
+
+    @property
+    def n_chunks(self) -> int:
+        return (self.n + self.chunk - 1) // self.chunk
+
+    def chunk_bounds(self, k: int) -> tuple[int, int]:
+        return k * self.chunk, min((k + 1) * self.chunk, self.n)
+
+    def as_dict(self) -> dict:
+        return {"controller": self.controller, "n": self.n, "seed": self.seed, "sampling": self.sampling,
+                "dispersions": self.dispersions.as_dict(), "requirements": self.requirements.as_dict(),
+                "confidence": self.confidence, "chunk": self.chunk, "t_end_s": self.t_end_s}
+
+    def to_json(self) -> str:
+        return json.dumps(self.as_dict(), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> CampaignSpec:
+        d = json.loads(text)
+        disp = d["dispersions"]
+        return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
+                   dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
+                   requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
+                   t_end_s=d["t_end_s"])
+
+    def digest(self) -> str:
+        """What a resumed run must match (the dispersions' source file name does not count)."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=2)
+def _vehicle():
+    from lvhinf.vehicle.reference import reference_flight, reference_vehicle
+
+    return reference_vehicle(), reference_flight()
+
+
+@lru_cache(maxsize=8)
+def _law(name: str):
+    from lvhinf.studies.laws import built_in_law
+
+    table, _ = _vehicle()
+    return built_in_law(name, table)
+
+
+def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray):
+    """The flights' disturbance w(t) (T, m, 2): normal wind along the nominal
+    trajectory, w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's Zv, Mv
+    (:func:`lvhinf.vehicle.disturbances.dispersed_wind`)."""
+    from lvhinf.vehicle.disturbances import Gust, dispersed_wind
+    from lvhinf.vehicle.equations import BODY
+    from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+
+    m = factors.shape[0]
+    gust = Gust()
+    zv, mv = BODY.coefficients.index("Zv"), BODY.coefficients.index("Mv")
+
+    def w(t):
+        t = np.asarray(t, float)
+        Zv, Mv = table.values_many(("Zv", "Mv"), t)
+        return dispersed_wind(t, np.interp(t, flight.t, flight.altitude), DEFAULT_PROGRAM.attitude(t), Zv, Mv,
+                              scale=params.get("wind_scale", np.ones(m)),
+                              altitude_shift_m=params.get("wind_altitude_shift_m", np.zeros(m)),
+                              gust_amplitude_m_s=params.get("gust_amplitude_m_s", np.full(m, gust.amplitude_m_s)),
+                              gust_start_s=gust.start_s + params.get("gust_time_s", np.zeros(m)),
+                              gust_duration_s=gust.duration_s, Zv_factor=factors[:, zv], Mv_factor=factors[:, mv])
+
+    return w
+
+
+def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = False) -> dict[str, np.ndarray]:
+    """Fly flights start..stop-1 of the campaign; columns of one chunk file."""
+    from lvhinf.sim import SimulationConfig, simulate
+    from lvhinf.vehicle.equations import BODY
+
+    if single_thread:  # a Dask worker with one thread: numba's threads would oversubscribe the cores
+        import numba
+
+        numba.set_num_threads(1)
+    spec = CampaignSpec.from_json(spec_json)
+    table, flight = _vehicle()
+    controller, _, _ = _law(spec.controller)
+    values = sample(spec.dispersions, n=spec.n, seed=spec.seed, method=spec.sampling, start=start, stop=stop)
+    names = spec.dispersions.names
+    params = {name: values[:, j] for j, name in enumerate(names)}
+    m = stop - start
+    factors = np.ones((m, len(BODY.coefficients)))
+    for j, c in enumerate(BODY.coefficients):
+        if c in params:
+            factors[:, j] = params[c]
+    servo, gyro = SimulationConfig().servo, SimulationConfig().rate_gyro
+    actuators = {
+        "servo_time_constant_s": servo.time_constant_s * params.get("servo_time_constant", np.ones(m)),
+        "rate_limit_rad_s": servo.rate_limit * params.get("servo_rate_limit", np.ones(m)),
+        "gyro_frequency_rad_s": gyro.natural_frequency_rad_s * params.get("gyro_frequency", np.ones(m)),
+        "gyro_damping": gyro.damping * params.get("gyro_damping", np.ones(m)),
+        "misalignment_rad": np.radians(params.get("misalignment_deg", np.zeros(m))),
+    }
+    config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=HISTORY_STEP_S, record_flights=SUB_BATCH)
+    out: dict[str, list] = {name: [] for name in METRICS + HISTORIES}
+    for a in range(0, m, SUB_BATCH):
+        b = min(a + SUB_BATCH, m)
+        result = simulate(table, controller, disturbance=_wind(table, flight, {k: v[a:b] for k, v in params.items()},
+                                                              factors[a:b]),
+                          dispersion=factors[a:b], actuators={k: v[a:b] for k, v in actuators.items()},
+                          config=config, n_flights=b - a)
+        for name in METRICS:
+            out[name].append(getattr(result.summary, name))
+        h = result.histories
+        out["pitch_error_deg"].append(np.degrees(h["int_e"]).T)
+        out["delta_deg"].append(np.degrees(h["delta"]).T)
+        out["delta_rate_deg_s"].append(np.degrees(h["delta_dot"]).T)
+    columns = {"flight": np.arange(start, stop)}
+    columns.update({f"param_{name}": values[:, j] for j, name in enumerate(names)})
+    columns.update({name: np.concatenate(out[name]) for name in METRICS + HISTORIES})
+    columns["history_t_s"] = np.asarray(result.t)
+    return columns
+
+
+# -- storage -----------------------------------------------------------------
+
+def _chunk_path(folder: Path, k: int) -> Path:
+    return folder / "chunks" / f"chunk-{k:05d}.parquet"
+
+
+def _write_chunk(folder: Path, k: int, columns: dict[str, np.ndarray]) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from lvhinf._files import atomic_write
+
+    t = columns["history_t_s"]
+    arrays, fields_ = [], []
+    for name, value in columns.items():
+        if name == "history_t_s":
+            continue
+        if value.ndim == 2:
+            arr = pa.FixedSizeListArray.from_arrays(pa.array(value.ravel()), value.shape[1])
+        else:
+            arr = pa.array(value)
+        arrays.append(arr)
+        fields_.append(name)
+    table = pa.Table.from_arrays(arrays, names=fields_).replace_schema_metadata(
+        {"history_t_s": json.dumps(t.tolist())})
+    atomic_write(_chunk_path(folder, k), lambda tmp: pq.write_table(table, tmp))
+
+
+def read_chunks(folder: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Every stored flight of a run folder, sorted by flight index, and the history times."""
+    import pyarrow.parquet as pq
+
+    files = sorted((Path(folder) / "chunks").glob("chunk-*.parquet"))
+    if not files:
+        raise InputError(f"{folder}: no chunk files (is this a campaign folder?)")
+    tables = [pq.read_table(f) for f in files]
+    t = np.array(json.loads(tables[0].schema.metadata[b"history_t_s"]))
+    columns: dict[str, np.ndarray] = {}
+    for name in tables[0].column_names:
+        parts = []
+        for tab in tables:
+            col = tab.column(name).combine_chunks()
+            if hasattr(col, "flatten") and col.type.__class__.__name__ == "FixedSizeListType":
+                parts.append(np.asarray(col.flatten()).reshape(len(col), col.type.list_size))
+            else:
+                parts.append(np.asarray(col.to_numpy(zero_copy_only=False), float))
+        columns[name] = np.concatenate(parts)
+    order = np.argsort(columns["flight"], kind="stable")
+    return {k: v[order] for k, v in columns.items()}, t
+
+
+def _versions() -> dict:
+    import numba
+    import scipy
+
+    from lvhinf import __version__
+
+    return {"lvhinf": __version__, "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
+            "python": platform.python_version()}
+
+
+def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
+    """Create or check the run folder; the chunks still to fly."""
+    from lvhinf._files import atomic_write_text, check_writable
+
+    folder.mkdir(parents=True, exist_ok=True)
+    check_writable(folder)
+    (folder / "chunks").mkdir(exist_ok=True)
+    manifest = folder / "manifest.json"
+    if manifest.exists():
+        try:
+            old = json.loads(manifest.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{manifest}: unreadable ({exc}); use a new --out folder") from None
+        if old.get("spec_hash") != spec.digest():
+            raise InputError(f"{folder} holds a different campaign (spec {old.get('spec_hash')}, this one "
+                             f"{spec.digest()}): give a new --out folder to start a new run, or the same options "
+                             "as before to resume it")
+    else:
+        atomic_write_text(manifest, json.dumps({"spec_hash": spec.digest(), "spec": spec.as_dict(),
+                                                "versions": _versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                                                "chunks": spec.n_chunks}, indent=1))
+    return [k for k in range(spec.n_chunks) if not _chunk_path(folder, k).exists()]
+
+
+@dataclass
+class CampaignRun:
+    """How the execution went (the results are read back from the folder)."""
+
+    folder: Path
+    spec: CampaignSpec
+    chunks_run: int = 0
+    chunks_skipped: int = 0
+    wall_s: float = 0.0
+    executor: str = "in-process"
+    workers: int = 1
+    timings: dict = field(default_factory=dict)
+
+
+def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, scheduler: str | None = None,
+                 progress: bool = False, on_chunk: Callable[[int, int], None] | None = None) -> CampaignRun:
+    """Fly every chunk not yet in ``folder`` (in this process, on a new local
+    Dask cluster of ``workers`` processes, or on the cluster at ``scheduler``)."""
+    folder = Path(folder)
+    todo = _prepare_folder(folder, spec)
+    run = CampaignRun(folder, spec, chunks_skipped=spec.n_chunks - len(todo))
+    started = time.perf_counter()
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+
+        bar = tqdm(total=spec.n, initial=sum(spec.chunk_bounds(k)[1] - spec.chunk_bounds(k)[0]
+                                             for k in range(spec.n_chunks) if k not in todo),
+                   unit="flight", desc="campaign", leave=False)
+
+    def done(k, columns):
+        _write_chunk(folder, k, columns)
+        run.chunks_run += 1
+        if bar is not None:
+            bar.update(len(columns["flight"]))
+        if on_chunk is not None:
+            on_chunk(run.chunks_run + run.chunks_skipped, spec.n_chunks)
+
+    spec_json = spec.to_json()
+    try:
+        if workers is None and scheduler is None:
+            for k in todo:
+                done(k, fly_chunk(spec_json, *spec.chunk_bounds(k)))
+        else:
+            _run_dask(spec, spec_json, todo, done, workers, scheduler, run)
+    finally:
+        if bar is not None:
+            bar.close()
+        run.wall_s = time.perf_counter() - started
+    return run
+
+
+def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:  # pragma: no cover - dask is a dependency
+        raise InputError("--workers/--scheduler need Dask distributed (pip install distributed)") from None
+    if scheduler is not None:
+        client, cluster = Client(scheduler, timeout="30s"), None
+        run.executor = f"dask scheduler {scheduler}"
+    else:
+        if not (isinstance(workers, int) and 1 <= workers <= 256):
+            raise InputError(f"--workers must be a whole number in 1..256; got {workers!r}")
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+        run.executor = "dask LocalCluster"
+    try:
+        run.workers = len(client.scheduler_info().get("workers", {})) or (workers or 1)
+        limit = 2 * max(run.workers, 1)  # bounded submission: a few chunks per worker in flight
+        queue = list(todo)
+        futures = {}
+
+        def submit(k):
+            a, b = spec.chunk_bounds(k)
+            f = client.submit(fly_chunk, spec_json, a, b, single_thread=True, key=f"chunk-{spec.digest()}-{k}",
+                              retries=2)
+            futures[f] = k
+            return f
+
+        pending = as_completed([submit(queue.pop(0)) for _ in range(min(limit, len(queue)))])
+        for future in pending:
+            k = futures.pop(future)
+            done(k, future.result())
+            if queue:
+                pending.add(submit(queue.pop(0)))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# -- results -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RequirementOutcome:
+    name: str
+    description: str
+    failures: int
+    successes: int
+    success_lower_bound: float  # Clopper–Pearson, one-sided, at the campaign's confidence
+
+
+@dataclass(frozen=True)
+class Driver:
+    """Rank correlation of a dispersed parameter with a metric."""
+
+    parameter: str
+    metric: str
+    spearman: float
+    p_value: float
+
+
+@dataclass(frozen=True, eq=False)
+class CampaignResult:
+    """Everything a campaign report states; its verdicts are fields."""
+
+    spec: CampaignSpec
+    flights_completed: int
+    flights_failed: int  # failing any requirement
+    success_lower_bound: float  # all requirements together
+    requirements: tuple[RequirementOutcome, ...]
+    percentiles: dict  # metric -> {"p50", "p95", "p99_73", "max"}
+    drivers: tuple[Driver, ...]  # sorted by |ρ|, strongest first
+    worst: tuple[dict, ...]  # the worst flights (largest peak pitch error) with their parameters
+    runs_needed_no_failure: int  # for 99.73 % at the confidence
+    target_met: bool  # success lower bound >= 99.73 %
+    history_t_s: np.ndarray = field(repr=False)
+    envelopes: dict = field(repr=False)  # history -> percentile -> (T,) array
+    columns: dict = field(repr=False)
+
+    def summary(self) -> str:
+        return (f"{self.spec.controller}: {self.flights_completed} flights, {self.flights_failed} failing a "
+                f"requirement; success >= {100 * self.success_lower_bound:.3f} % at {100 * self.spec.confidence:g} % "
+                f"confidence")
+
+    def __repr__(self) -> str:
+        return f"CampaignResult({self.summary()})"
+
+
+TARGET_SUCCESS = 0.9973
+
+
+def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
+    """The statistics of a complete run folder (every chunk present)."""
+    from scipy import stats
+
+    from lvhinf.studies.requirements import clopper_pearson_lower, percentiles, runs_needed
+
+    folder = Path(folder)
+    if spec is None:
+        spec = _spec_of(folder)
+    missing = [k for k in range(spec.n_chunks) if not _chunk_path(folder, k).exists()]
+    if missing:
+        raise InputError(f"{folder}: {len(missing)} of {spec.n_chunks} chunks are missing; run the campaign again "
+                         "to complete it")
+    cols, t = read_chunks(folder)
+    n = int(cols["flight"].size)
+    if n != spec.n or not np.array_equal(cols["flight"], np.arange(n)):
+        raise InputError(f"{folder}: the chunks hold {n} flights, not the campaign's {spec.n} (a damaged folder)")
+    req = spec.requirements
+    passes = req.passes(cols)
+    every = np.ones(n, bool)
+    outcomes = []
+    for name, ok in passes.items():
+        every &= ok
+        k = int(ok.sum())
+        outcomes.append(RequirementOutcome(name, req.describe(name), n - k, k,
+                                           clopper_pearson_lower(k, n, spec.confidence)))
+    successes = int(every.sum())
+    lower = clopper_pearson_lower(successes, n, spec.confidence)
+    pct = {m: percentiles(cols[m]) for m in METRICS if m not in ("diverged_at_s", "loss_of_control_s")}
+    drivers = []
+    for pname in spec.dispersions.names:
+        x = cols[f"param_{pname}"]
+        for metric in ("peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s"):
+            y = cols[metric]
+            if np.ptp(x) == 0 or np.ptp(y) == 0:
+                continue
+            rho, p = stats.spearmanr(x, y)
+            drivers.append(Driver(pname, metric, float(rho), float(p)))
+    drivers.sort(key=lambda d: -abs(d.spearman))
+    order = np.argsort(-np.nan_to_num(cols["peak_pitch_error_deg"], nan=np.inf), kind="stable")[:10]
+    worst = tuple({"flight": int(cols["flight"][i]), "peak_pitch_error_deg": float(cols["peak_pitch_error_deg"][i]),
+                   "failed": [name for name, ok in passes.items() if not ok[i]],
+                   **{p: float(cols[f"param_{p}"][i]) for p in spec.dispersions.names}} for i in order)
+    envelopes = {}
+    for h in HISTORIES:
+        values = np.abs(cols[h]) if h != "delta_deg" else cols[h]
+        finite = np.where(np.isfinite(values), values, np.nan)
+        with warnings.catch_warnings():  # a time after every flight diverged has no envelope: NaN, not a warning
+            warnings.simplefilter("ignore", RuntimeWarning)
+            envelopes[h] = {f"p{q:g}": np.nanpercentile(finite, q, axis=0) for q in (50.0, 95.0, 99.73)}
+            envelopes[h]["max"] = np.nanmax(finite, axis=0)
+            if h == "delta_deg":
+                envelopes[h]["min"] = np.nanmin(finite, axis=0)
+    return CampaignResult(spec=spec, flights_completed=n, flights_failed=n - successes, success_lower_bound=lower,
+                          requirements=tuple(outcomes), percentiles=pct, drivers=tuple(drivers), worst=worst,
+                          runs_needed_no_failure=runs_needed(TARGET_SUCCESS, spec.confidence, 0),
+                          target_met=lower >= TARGET_SUCCESS, history_t_s=t, envelopes=envelopes, columns=cols)
+
+
+def _spec_of(folder: Path) -> CampaignSpec:
+    manifest = Path(folder) / "manifest.json"
+    try:
+        d = json.loads(manifest.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{manifest}: not a campaign folder's manifest ({exc})") from None
+    return CampaignSpec.from_json(json.dumps(d["spec"]))

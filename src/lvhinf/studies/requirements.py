@@ -1,0 +1,142 @@
+"""Flight requirements of a campaign, and the statistics a requirement is
+accepted on (NASA practice, Hanson & Beard, NASA/TP-2010-216447: "met in at
+least y % of cases with c % confidence", sized by order statistics).
+
+File format (TOML; every key optional, a missing one keeps its default,
+``false`` or a negative number is not allowed: leave a key out to keep it)::
+
+    peak_pitch_error_deg = 6.0     # |θc - θ| at most this over the flight
+    peak_delta_deg = 6.0           # |δ|
+    peak_delta_rate_deg_s = 20.0   # |δ̇| (the servo's own limit is 25 deg/s)
+    time_at_rate_limit_s = 1.0     # time the servo spends on its rate limit
+    loss_of_control = true         # no flight may lose control (pitch error > 10°)
+    peak_alpha_deg = 6.0           # |α| where the vehicle table has V
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from lvhinf.errors import InputError
+
+__all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "clopper_pearson_lower", "runs_needed",
+           "percentiles", "PERCENTILES"]
+
+#: Percentiles every campaign metric is summarised by (99.73: the 3σ level).
+PERCENTILES = (50.0, 95.0, 99.73, 100.0)
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """Per-flight limits (degrees at this edge); None switches one off."""
+
+    peak_pitch_error_deg: float | None = 6.0
+    peak_delta_deg: float | None = 6.0
+    peak_delta_rate_deg_s: float | None = 20.0
+    time_at_rate_limit_s: float | None = 1.0
+    loss_of_control: bool = True
+    peak_alpha_deg: float | None = None
+
+    #: Requirement -> the flight-summary metric it limits.
+    METRICS = {"peak_pitch_error_deg": "peak_pitch_error_deg", "peak_delta_deg": "peak_delta_deg",
+               "peak_delta_rate_deg_s": "peak_delta_rate_deg_s", "time_at_rate_limit_s": "time_at_rate_limit_s",
+               "peak_alpha_deg": "peak_alpha_deg"}
+
+    def active(self) -> tuple[str, ...]:
+        names = [k for k in self.METRICS if getattr(self, k) is not None]
+        return tuple(names + (["loss_of_control"] if self.loss_of_control else []))
+
+    def describe(self, name: str) -> str:
+        if name == "loss_of_control":
+            return "no loss of control (pitch error beyond 10°, or divergence)"
+        unit = name.rsplit("_", 1)[-1] if not name.endswith("_deg_s") else "deg/s"
+        unit = {"deg": "deg", "s": "s"}.get(unit, unit)
+        return f"{name.removesuffix('_deg_s').removesuffix('_deg').removesuffix('_s')} <= {getattr(self, name):g} {unit}"
+
+    def passes(self, metrics: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Per requirement, per flight: met (True) or not. A flight that lost
+        control fails every requirement (its figures are those of a lost vehicle)."""
+        lost = np.isfinite(np.asarray(metrics["loss_of_control_s"], float)) | \
+            np.isfinite(np.asarray(metrics["diverged_at_s"], float))
+        out = {}
+        for name in self.active():
+            if name == "loss_of_control":
+                out[name] = ~lost
+            else:
+                values = np.asarray(metrics[self.METRICS[name]], float)
+                out[name] = ~lost & (values <= getattr(self, name))
+        return out
+
+    def as_dict(self) -> dict:
+        return {k: v for k, v in asdict(self).items()}
+
+
+def read_requirements(path) -> Requirements:
+    """A requirements file (TOML); errors name the file and the key."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the requirements file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: byte {exc.start} is not UTF-8 (the file must be UTF-8 text)") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    known = set(Requirements.__dataclass_fields__)
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise InputError(f"{path}: unknown requirement(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+    values = {}
+    for key, value in doc.items():
+        if key == "loss_of_control":
+            if not isinstance(value, bool):
+                raise InputError(f"{path}: loss_of_control must be true or false; got {value!r}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{path}: {key} must be a number >= 0 (leave it out to keep the default); got {value!r}")
+        values[key] = value if isinstance(value, bool) else float(value)
+    return Requirements(**values)
+
+
+DEFAULT_REQUIREMENTS = Requirements()
+
+
+def clopper_pearson_lower(successes: int, n: int, confidence: float = 0.9) -> float:
+    """One-sided Clopper–Pearson lower bound of the success probability: the
+    smallest p that ``successes`` of ``n`` do not rule out at ``confidence``."""
+    if not (0 < confidence < 1):
+        raise InputError(f"confidence must lie in (0, 1); got {confidence!r}")
+    if not (0 <= successes <= n) or n < 1:
+        raise InputError(f"need 0 <= successes <= n and n >= 1; got {successes} of {n}")
+    if successes == 0:
+        return 0.0
+    return float(stats.beta.ppf(1.0 - confidence, successes, n - successes + 1))
+
+
+def runs_needed(success_probability: float, confidence: float = 0.9, failures: int = 0) -> int:
+    """Fewest runs for which ``failures`` failures still show the success
+    probability at ``confidence`` (order statistics: 99.73 % at 90 % with no
+    failure needs 852 runs)."""
+    if not (0 < success_probability < 1):
+        raise InputError(f"success probability must lie in (0, 1); got {success_probability!r}")
+    n = max(failures + 1, int(math.ceil(math.log(1 - confidence) / math.log(success_probability))))
+    while clopper_pearson_lower(n - failures, n, confidence) < success_probability:
+        n += 1 if n < 1000 else max(1, n // 1000)
+    while n > failures + 1 and clopper_pearson_lower(n - 1 - failures, n - 1, confidence) >= success_probability:
+        n -= 1
+    return n
+
+
+def percentiles(values: np.ndarray) -> dict[str, float | None]:
+    """P50, P95, P99.73 and the maximum (numpy's linear interpolation) of the finite values."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    names = ("p50", "p95", "p99_73", "max")
+    if v.size == 0:
+        return dict.fromkeys(names)
+    return {name: float(x) for name, x in zip(names, np.percentile(v, PERCENTILES), strict=True)}

@@ -1,0 +1,243 @@
+"""Dispersion campaigns: statistics against SciPy and NumPy, the samplers'
+distributions, results independent of chunking, workers and interruptions,
+and named errors for malformed files."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from lvhinf.errors import InputError
+from lvhinf.studies.campaign import CampaignSpec, read_chunks, run_campaign, summarize
+from lvhinf.studies.dispersions import (
+    DEFAULT_DISPERSIONS,
+    dispersion_set,
+    n_vertices,
+    read_dispersions,
+    sample,
+)
+from lvhinf.studies.requirements import (
+    Requirements,
+    clopper_pearson_lower,
+    percentiles,
+    read_requirements,
+    runs_needed,
+)
+
+SHORT = 20.0  # campaign flights end here in the tests (the statistics do not care)
+
+
+@pytest.mark.parametrize(("k", "n", "confidence"), [(0, 10, 0.9), (7, 10, 0.9), (1998, 2000, 0.9), (852, 852, 0.9),
+                                                     (40, 50, 0.95), (5, 5, 0.5)])
+def test_clopper_pearson_against_scipy_binomtest(k, n, confidence):
+    # binomtest's two-sided exact interval at level 2c - 1 has the one-sided bound at c as its low end.
+    expected = stats.binomtest(k, n).proportion_ci(confidence_level=2 * confidence - 1, method="exact").low
+    assert clopper_pearson_lower(k, n, confidence) == pytest.approx(expected, rel=1e-10, abs=1e-15)
+
+
+def test_runs_needed_by_order_statistics():
+    """NASA/TP-2010-216447 (Hanson & Beard): 99.73 % at 90 % confidence needs
+    852 runs with no failure; 2,000 runs allow 2 failures."""
+    assert runs_needed(0.9973, 0.9, 0) == 852
+    n2 = runs_needed(0.9973, 0.9, 2)
+    assert n2 <= 2000
+    assert clopper_pearson_lower(n2 - 2, n2, 0.9) >= 0.9973 > clopper_pearson_lower(n2 - 3, n2 - 1, 0.9)
+
+
+def test_percentiles_against_numpy():
+    v = np.random.default_rng(2).normal(size=37)
+    p = percentiles(np.append(v, np.nan))
+    assert [p["p50"], p["p95"], p["p99_73"], p["max"]] == list(np.percentile(v, [50, 95, 99.73, 100]))
+    assert percentiles(np.array([np.nan]))["max"] is None
+
+
+def test_each_distribution_has_its_moments_and_the_correlation_holds():
+    disp = dispersion_set([
+        {"name": "Zv", "distribution": "normal", "sigma": 0.1},
+        {"name": "Mv", "distribution": "normal", "sigma": 0.2},
+        {"name": "Mq", "distribution": "normal", "sigma": 0.1, "truncate_sigma": 1.5},
+        {"name": "wind_scale", "distribution": "lognormal", "sigma": 0.3},
+        {"name": "gust_time_s", "distribution": "uniform", "low": -5.0, "high": 15.0},
+    ], [{"between": ["Zv", "Mv"], "rho": -0.6}])
+    n = 40_000
+    x = sample(disp, n=n, seed=5)
+    for j, p in enumerate(disp.parameters):
+        mean, std = p.mean_and_std()
+        assert abs(x[:, j].mean() - mean) < 4 * std / np.sqrt(n), p.name
+        assert x[:, j].std() == pytest.approx(std, rel=0.03), p.name
+    assert np.corrcoef(x[:, 0], x[:, 1])[0, 1] == pytest.approx(-0.6, abs=0.02)
+    k = 1.5 * 0.1
+    assert x[:, 2].min() >= 1 - k and x[:, 2].max() <= 1 + k  # truncated at 1.5 σ
+    assert x[:, 4].min() >= -5.0 and x[:, 4].max() <= 15.0
+
+
+@pytest.mark.parametrize("method", ["mc", "sobol", "lhs"])
+def test_a_flights_parameters_do_not_depend_on_the_chunk(method):
+    full = sample(DEFAULT_DISPERSIONS, n=256, seed=9, method=method)
+    assert np.array_equal(sample(DEFAULT_DISPERSIONS, n=256, seed=9, method=method, start=100, stop=140), full[100:140])
+    if method == "mc":  # and not on the campaign's size either
+        assert np.array_equal(sample(DEFAULT_DISPERSIONS, n=1000, seed=9, start=0, stop=256), full)
+
+
+def test_latin_hypercube_is_stratified():
+    disp = dispersion_set([{"name": "gust_time_s", "distribution": "uniform", "low": 0.0, "high": 1.0},
+                           {"name": "wind_altitude_shift_m", "distribution": "uniform", "low": 0.0, "high": 1.0}])
+    x = sample(disp, n=50, seed=1, method="lhs")
+    for j in range(2):
+        assert sorted(np.floor(x[:, j] * 50).astype(int)) == list(range(50))
+
+
+def test_vertices_are_the_nominal_and_every_corner():
+    disp = dispersion_set([{"name": "Zv", "distribution": "normal", "sigma": 0.1, "truncate_sigma": 2.0},
+                           {"name": "gust_time_s", "distribution": "uniform", "low": -5.0, "high": 5.0},
+                           {"name": "misalignment_deg", "distribution": "normal", "sigma": 0.15}])
+    x = sample(disp, n=n_vertices(disp), seed=0, method="vertices")
+    assert x.shape == (9, 3) and np.array_equal(x[0], [1.0, 0.0, 0.0])
+    corners = {tuple(np.round(row, 12)) for row in x[1:]}
+    assert corners == {(a, b, c) for a in (0.8, 1.2) for b in (-5.0, 5.0) for c in (-0.45, 0.45)}
+    with pytest.raises(InputError, match="9 flights"):
+        sample(disp, n=10, seed=0, method="vertices")
+
+
+def _spec(n=48, chunk=16, **kw):
+    return CampaignSpec(controller="ltv", n=n, seed=3, chunk=chunk, t_end_s=SHORT, **kw)
+
+
+def _columns(folder):
+    cols, _ = read_chunks(folder)
+    return cols
+
+
+def test_results_are_identical_across_chunk_sizes_and_a_resumed_run(tmp_path):
+    run_campaign(_spec(chunk=16), tmp_path / "a")
+    run_campaign(_spec(chunk=48), tmp_path / "b")
+    a, b = _columns(tmp_path / "a"), _columns(tmp_path / "b")
+    assert set(a) == set(b) and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    # Remove a chunk (as if the run had stopped there) and run again: only it is flown.
+    (tmp_path / "a" / "chunks" / "chunk-00001.parquet").unlink()
+    again = run_campaign(_spec(chunk=16), tmp_path / "a")
+    assert (again.chunks_run, again.chunks_skipped) == (1, 2)
+    c = _columns(tmp_path / "a")
+    assert all(np.array_equal(a[k], c[k], equal_nan=True) for k in a)
+
+
+def test_a_killed_run_resumes_to_the_same_results(tmp_path):
+    """The process dies (SIGKILL) after its second chunk: no half-written chunk
+    is left, and the same command completes the run with identical results."""
+    folder = tmp_path / "killed"
+    spec = _spec(n=64, chunk=16)
+    script = textwrap.dedent(f"""
+        import os, signal
+        from lvhinf.studies.campaign import CampaignSpec, run_campaign
+        spec = CampaignSpec.from_json({spec.to_json()!r})
+        def crash(saved, total):
+            if saved == 2:
+                os.kill(os.getpid(), signal.SIGKILL)
+        run_campaign(spec, {str(folder)!r}, on_chunk=crash)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=300)
+    assert proc.returncode == -signal.SIGKILL
+    stored = sorted(p.name for p in (folder / "chunks").iterdir())
+    assert stored == ["chunk-00000.parquet", "chunk-00001.parquet"]  # no temporary file left looking complete
+    assert not (folder / "summary.json").exists()
+    with pytest.raises(InputError, match="2 of 4 chunks are missing"):
+        summarize(folder, spec)
+    resumed = run_campaign(spec, folder)
+    assert (resumed.chunks_run, resumed.chunks_skipped) == (2, 2)
+    run_campaign(spec, tmp_path / "whole")
+    a, b = _columns(folder), _columns(tmp_path / "whole")
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+
+
+def test_two_dask_workers_give_the_in_process_results(tmp_path):
+    spec = _spec(n=32, chunk=8)
+    run_campaign(spec, tmp_path / "local")
+    run = run_campaign(spec, tmp_path / "dask", workers=2)
+    assert run.executor == "dask LocalCluster" and run.chunks_run == 4
+    a, b = _columns(tmp_path / "local"), _columns(tmp_path / "dask")
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+
+
+def test_a_different_spec_in_the_same_folder_is_refused(tmp_path):
+    run_campaign(_spec(n=16, chunk=16), tmp_path / "r")
+    with pytest.raises(InputError, match="holds a different campaign.*new --out"):
+        run_campaign(_spec(n=17, chunk=16), tmp_path / "r")
+
+
+def test_statistics_of_a_campaign(tmp_path):
+    spec = _spec(n=32, chunk=32, requirements=Requirements(peak_pitch_error_deg=1.0, peak_delta_deg=None,
+                                                           peak_delta_rate_deg_s=None, time_at_rate_limit_s=None))
+    run_campaign(spec, tmp_path / "s")
+    r = summarize(tmp_path / "s", spec)
+    cols = r.columns
+    ok = cols["peak_pitch_error_deg"] <= 1.0
+    assert r.flights_completed == 32 and r.flights_failed == int((~ok).sum())
+    assert r.success_lower_bound == pytest.approx(clopper_pearson_lower(int(ok.sum()), 32, 0.9))
+    assert r.percentiles["peak_pitch_error_deg"]["max"] == pytest.approx(np.max(cols["peak_pitch_error_deg"]))
+    top = r.drivers[0]
+    rho = stats.spearmanr(cols[f"param_{top.parameter}"], cols[top.metric])[0]
+    assert top.spearman == pytest.approx(rho) and all(abs(d.spearman) <= abs(top.spearman) for d in r.drivers)
+    assert r.worst[0]["peak_pitch_error_deg"] == pytest.approx(np.max(cols["peak_pitch_error_deg"]))
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[[parameter]]\nname = 'Zv'\ndistribution = 'normal'\n", "needs sigma"),
+    ("[[parameter]]\nname = 'Cna'\ndistribution = 'normal'\nsigma = 0.1\n", "'Cna' is not a dispersable"),
+    ("[[parameter]]\nname = 'Zv'\ndistribution = 'gauss'\nsigma = 0.1\n", "distribution 'gauss'"),
+    ("[[parameter]]\nname = 'Zv'\ndistribution = 'normal'\nsigma = -1\n", "sigma must be > 0"),
+    ("[[parameter]]\nname = 'gust_time_s'\ndistribution = 'uniform'\nlow = 3\nhigh = 1\n", "low < high"),
+    ("[[parameter]]\nname = 'Zv'\ndistribution = 'normal'\nsigma = 0.1\n[[correlation]]\nbetween = ['Zv', 'Mv']\n"
+     "rho = 0.5\n", "two different dispersed parameters"),
+    ("parameter = 3\n", "needs at least one"),
+    ("[[parameter]\n", "not valid TOML"),
+    ("[[parameter]]\nname = 'Zv'\ndistribution = 'normal'\nsigma = 0.1\ncolour = 'red'\n", "unknown key.*colour"),
+])
+def test_malformed_dispersion_files_are_named(tmp_path, text, message):
+    path = tmp_path / "d.toml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=message) as err:
+        read_dispersions(path)
+    assert str(path) in str(err.value)
+
+
+def test_malformed_requirement_files_are_named(tmp_path):
+    path = tmp_path / "r.toml"
+    for text, message in (("peak_delta_deg = -1\n", "peak_delta_deg must be a number >= 0"),
+                          ("loss_of_control = 1\n", "loss_of_control must be true or false"),
+                          ("peak_q = 3\n", "unknown requirement.*peak_q"),
+                          ("\xff\n", "not UTF-8")):
+        path.write_bytes(text.encode("latin-1"))
+        with pytest.raises(InputError, match=message) as err:
+            read_requirements(path)
+        assert str(path) in str(err.value)
+    path.write_text("peak_delta_deg = 8\n")
+    assert read_requirements(path).peak_delta_deg == 8.0 and read_requirements(path).peak_pitch_error_deg == 6.0
+
+
+def test_cli_campaign_json_and_resume(tmp_path, capsys):
+    from lvhinf.cli.main import main
+
+    out = tmp_path / "cli"
+    dfile = tmp_path / "d.toml"
+    dfile.write_text("[[parameter]]\nname = 'wind_scale'\ndistribution = 'normal'\nsigma = 0.2\n")
+    args = ["campaign", "--controller", "lti", "--n", "20", "--chunk", "10", "--dispersions", str(dfile),
+            "--out", str(out), "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    for key in ("flights_completed", "flights_failed", "success_lower_bound", "confidence", "chunks_run",
+                "chunks_skipped", "requirements"):
+        assert key in first
+    assert first["flights_completed"] == 20 and first["chunks_run"] == 2
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["chunks_skipped"] == 2 and again["chunks_run"] == 0
+    assert again["success_lower_bound"] == first["success_lower_bound"]
+    assert (out / "report.md").exists() and (out / "summary.json").exists()
