@@ -181,7 +181,10 @@ def test_statistics_of_a_campaign(tmp_path):
     ok = cols["peak_pitch_error_deg"] <= 1.0
     assert r.flights_completed == 32 and r.flights_failed == int((~ok).sum())
     assert r.success_lower_bound == pytest.approx(clopper_pearson_lower(int(ok.sum()), 32, 0.9))
+    kept = ~(np.isfinite(cols["loss_of_control_s"]) | np.isfinite(cols["diverged_at_s"]))
+    assert kept.all()  # a 20-s flight of the LTV law stays in control
     assert r.percentiles["peak_pitch_error_deg"]["max"] == pytest.approx(np.max(cols["peak_pitch_error_deg"]))
+    assert r.percentiles["peak_delta_deg"]["p95"] == pytest.approx(np.percentile(cols["peak_delta_deg"], 95))
     top = r.drivers[0]
     rho = stats.spearmanr(cols[f"param_{top.parameter}"], cols[top.metric])[0]
     assert top.spearman == pytest.approx(rho) and all(abs(d.spearman) <= abs(top.spearman) for d in r.drivers)
@@ -241,3 +244,14 @@ def test_cli_campaign_json_and_resume(tmp_path, capsys):
     assert again["chunks_skipped"] == 2 and again["chunks_run"] == 0
     assert again["success_lower_bound"] == first["success_lower_bound"]
     assert (out / "report.md").exists() and (out / "summary.json").exists()
+
+
+def test_lost_flights_are_counted_not_averaged(tmp_path):
+    """The paper's LTI gain loses the vehicle on every 150-s flight: each fails
+    every requirement, and no percentile of a blow-up is reported."""
+    spec = CampaignSpec(controller="lti", n=8, seed=0, chunk=8)
+    run_campaign(spec, tmp_path / "lti")
+    r = summarize(tmp_path / "lti", spec)
+    assert r.flights_failed == 8 and all(x.failures == 8 for x in r.requirements)
+    assert r.percentiles["peak_pitch_error_deg"]["max"] is None
+    assert all(d.metric == "loss_of_control" for d in r.drivers) or not r.drivers

@@ -24,8 +24,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     r["design"] = d
     from lvhinf.studies.campaign_bench import run_campaign_benchmark
 
-    c = run_campaign_benchmark(quick=args.quick)
-    r["campaign"] = c
+    camp = run_campaign_benchmark(quick=args.quick)
+    r["campaign"] = camp
     lines = [f"{'method':46s} {'ctrl':7s} {'flights':>7s} {'horizon s':>9s} {'wall s':>8s} {'flights/s':>10s} "
              f"{'GFLOP/s':>8s} {'peak MB':>8s}"]
     for c in r["cases"]:
@@ -57,9 +57,10 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"its γ* search {d['rde_optimal_gamma_s']:.2f} s (γ* = {d['rde_gamma_opt']:.4g})",
     ]
     lines += [
-        f"campaign of {c['campaign_flights']} dispersed flights (chunks of {c['campaign_chunk']}): "
-        f"{c['in_process_flights_per_s']:.4g} flights/s in-process, {c['dask_2_workers_flights_per_s']:.4g} on a "
-        f"2-worker Dask LocalCluster (overhead {100 * c['dask_overhead']:+.0f} %, cluster start "
-        f"{c['dask_cluster_startup_s']:.1f} s); 10^6 flights in about {c['projected_million_flights_h']:.1f} h here",
+        f"campaign of {camp['campaign_flights']} dispersed flights (chunks of {camp['campaign_chunk']}): "
+        f"{camp['in_process_flights_per_s']:.4g} flights/s in-process, {camp['dask_2_workers_flights_per_s']:.4g} on "
+        f"a 2-worker Dask LocalCluster (overhead {100 * camp['dask_overhead']:+.0f} %, cluster start "
+        f"{camp['dask_cluster_startup_s']:.1f} s); 10^6 flights in about {camp['projected_million_flights_h']:.1f} h "
+        "here",
     ]
     return r, "\n".join(lines)

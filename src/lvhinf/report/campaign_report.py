@@ -87,8 +87,9 @@ def _envelope_figure(result: CampaignResult, path: Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper left", fontsize=8, ncols=4)
     axes[-1].set_xlabel("flight time [s]")
-    fig.suptitle(f"{result.spec.controller}: percentile envelopes over {result.flights_completed} dispersed "
-                 "flights (NaN after a divergence left out)", fontsize=10)
+    lost = int(np.sum(np.isfinite(result.columns["loss_of_control_s"])))
+    fig.suptitle(f"{result.spec.controller}: percentile envelopes over {result.flights_completed} dispersed flights, "
+                 f"each until it loses control ({lost} did: pitch error > 10°)", fontsize=10)
     return save(fig, path)
 
 

@@ -156,12 +156,13 @@ def _campaign_markdown(campaigns: dict, out: Path, figures: dict) -> str:
 
     first = next(iter(campaigns.values()))
     conf = f"{100 * first.spec.confidence:g} %"
-    L = [CAMPAIGN_SECTION, "",
+    L = [f"## {CAMPAIGN_SECTION}", "",
          f"Both laws flown through the default dispersion campaign of `lvhinf campaign` ({first.spec.n} Monte Carlo "
          f"flights each, seed {first.spec.seed}; {len(first.spec.dispersions.parameters)} dispersed parameters: "
          f"{', '.join(first.spec.dispersions.names)}), against the default requirements.", "",
          "| law | flights failing a requirement | success lower bound | lost control | P99.73 peak pitch error "
          "[deg] | P99.73 peak δ [deg] | strongest driver |", "|---|---:|---:|---:|---:|---:|---|"]
+    # Percentiles and drivers are over the flights that stayed in control (a lost flight's figures are a blow-up's).
     for key, r in campaigns.items():
         lost = next((x.failures for x in r.requirements if x.name == "loss_of_control"), None)
         d = r.drivers[0] if r.drivers else None
@@ -184,9 +185,12 @@ def _campaign_markdown(campaigns: dict, out: Path, figures: dict) -> str:
                  f"{campaigns[others[0]].flights_failed}).")
     elif others:
         L.append(f"Both laws fail the same number of flights ({campaigns[fewer].flights_failed}).")
-    L += ["", *(f"![campaign {k}]({figures[f'campaign_{k}'].relative_to(out)})" for k in campaigns), "",
-          "Each campaign's folder (`campaign_lti/`, `campaign_ltv/`) holds its own report, figures and flights; "
-          "`lvhinf campaign` runs any law with other dispersions, requirements, sampling or on Dask.", ""]
+    L += ["", "Percentiles and drivers are over the flights that stayed in control (a lost flight's figures are "
+          "those of a blow-up); \"—\" where none did.", "",
+          *(f"![campaign {k}]({figures[f'campaign_{k}'].relative_to(out)})" for k in campaigns), "",
+          "Each campaign's folder (`campaign_lti/`, `campaign_ltv/`) holds its flights, one Parquet file per chunk "
+          "(a later run resumes or reuses them); `lvhinf campaign --controller ltv --n 200 --out DIR` writes the "
+          "full campaign report, and runs any law with other dispersions, requirements, sampling or on Dask.", ""]
     return "\n".join(L)
 
 

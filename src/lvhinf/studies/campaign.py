@@ -418,7 +418,7 @@ class CampaignResult:
     runs_needed_no_failure: int  # for 99.73 % at the confidence
     target_met: bool  # success lower bound >= 99.73 %
     history_t_s: np.ndarray = field(repr=False)
-    envelopes: dict = field(repr=False)  # history -> percentile -> (T,) array
+    envelopes: dict = field(repr=False)  # history -> percentile -> (T,) array, each flight until its loss of control
     columns: dict = field(repr=False)
 
     def summary(self) -> str:
@@ -461,15 +461,22 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
                                            clopper_pearson_lower(k, n, spec.confidence)))
     successes = int(every.sum())
     lower = clopper_pearson_lower(successes, n, spec.confidence)
-    pct = {m: percentiles(cols[m]) for m in METRICS if m not in ("diverged_at_s", "loss_of_control_s")}
+    # A lost flight's figures are those of a blow-up: the percentiles and the
+    # metric drivers are over the flights that stayed in control; loss of
+    # control itself gets its own driver (rank correlation with the 0/1 outcome).
+    lost = np.isfinite(cols["loss_of_control_s"]) | np.isfinite(cols["diverged_at_s"])
+    kept = ~lost
+    pct = {m: percentiles(cols[m][kept]) for m in METRICS if m not in ("diverged_at_s", "loss_of_control_s")}
     drivers = []
     for pname in spec.dispersions.names:
         x = cols[f"param_{pname}"]
-        for metric in ("peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s"):
-            y = cols[metric]
-            if np.ptp(x) == 0 or np.ptp(y) == 0:
+        targets = [(metric, x[kept], cols[metric][kept])
+                   for metric in ("peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s")]
+        targets.append(("loss_of_control", x, lost.astype(float)))
+        for metric, xs, y in targets:
+            if xs.size < 3 or np.ptp(xs) == 0 or np.ptp(y) == 0:
                 continue
-            rho, p = stats.spearmanr(x, y)
+            rho, p = stats.spearmanr(xs, y)
             drivers.append(Driver(pname, metric, float(rho), float(p)))
     drivers.sort(key=lambda d: -abs(d.spearman))
     order = np.argsort(-np.nan_to_num(cols["peak_pitch_error_deg"], nan=np.inf), kind="stable")[:10]
@@ -477,9 +484,12 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
                    "failed": [name for name, ok in passes.items() if not ok[i]],
                    **{p: float(cols[f"param_{p}"][i]) for p in spec.dispersions.names}} for i in order)
     envelopes = {}
+    # Each flight's history counts until it loses control (after that it is a blow-up's).
+    loss_time = np.where(np.isfinite(cols["loss_of_control_s"]), cols["loss_of_control_s"], np.inf)
+    in_control = t[None, :] <= loss_time[:, None]
     for h in HISTORIES:
         values = np.abs(cols[h]) if h != "delta_deg" else cols[h]
-        finite = np.where(np.isfinite(values), values, np.nan)
+        finite = np.where(np.isfinite(values) & in_control, values, np.nan)
         with warnings.catch_warnings():  # a time after every flight diverged has no envelope: NaN, not a warning
             warnings.simplefilter("ignore", RuntimeWarning)
             envelopes[h] = {f"p{q:g}": np.nanpercentile(finite, q, axis=0) for q in (50.0, 95.0, 99.73)}
