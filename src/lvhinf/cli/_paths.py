@@ -20,11 +20,21 @@ def output_dir(path: str, option: str = "--out") -> Path:
     return out
 
 
-def non_negative_int(text: str) -> int:
+def _whole_number(text: str, smallest: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is negative; a seed is a whole number >= 0")
+    if value < smallest:
+        raise argparse.ArgumentTypeError(f"{value}: must be a whole number >= {smallest}")
     return value
+
+
+def non_negative_int(text: str) -> int:
+    """A whole number >= 0 (a seed, a count that may be zero)."""
+    return _whole_number(text, 0)
+
+
+def positive_int(text: str) -> int:
+    """A whole number >= 1 (a number of flights, of workers)."""
+    return _whole_number(text, 1)

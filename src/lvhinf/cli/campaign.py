@@ -6,18 +6,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from lvhinf.cli._paths import non_negative_int, output_dir
+from lvhinf.cli._paths import non_negative_int, output_dir, positive_int
 from lvhinf.errors import InputError
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value}: must be at least 1")
-    return value
 
 
 def _confidence(text: str) -> float:
@@ -43,16 +33,16 @@ def add_parser(sub) -> None:
         "command again resumes an interrupted run.")
     p.add_argument("--controller", choices=sorted(LAWS), required=True,
                    help="; ".join(f"{k}: {v.description}" for k, v in LAWS.items()))
-    p.add_argument("--n", type=_positive_int, help="number of flights (a vertex run: all corners, the default)")
+    p.add_argument("--n", type=positive_int, help="number of flights (a vertex run: all corners, the default)")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the sampling (default 0)")
     p.add_argument("--dispersions", metavar="FILE", help="dispersion file (TOML; default: the built-in set)")
     p.add_argument("--requirements", metavar="FILE", help="requirements file (TOML; default: the built-in set)")
     p.add_argument("--sampling", choices=SAMPLINGS, default="mc", help="Monte Carlo (default), Latin hypercube, "
                    "scrambled Sobol, or the vertices of the ±kσ box")
     p.add_argument("--confidence", type=_confidence, default=0.9, help="confidence of the bounds (default 0.9)")
-    p.add_argument("--chunk", type=_positive_int, default=256, help="flights per chunk (default 256)")
+    p.add_argument("--chunk", type=positive_int, default=256, help="flights per chunk (default 256)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int, help="start a local Dask cluster of W processes")
+    where.add_argument("--workers", type=positive_int, help="start a local Dask cluster of W processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
     p.add_argument("--out", required=True, help="run folder (created; the same folder resumes a run)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
