@@ -26,7 +26,8 @@ def _whole_number(text: str, smallest: int) -> int:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
     if value < smallest:
-        raise argparse.ArgumentTypeError(f"{value}: must be a whole number >= {smallest}")
+        what = "is negative" if value < 0 else "is too small"
+        raise argparse.ArgumentTypeError(f"{value} {what}; expected a whole number >= {smallest}")
     return value
 
 
