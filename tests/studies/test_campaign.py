@@ -255,3 +255,25 @@ def test_lost_flights_are_counted_not_averaged(tmp_path):
     assert r.flights_failed == 8 and all(x.failures == 8 for x in r.requirements)
     assert r.percentiles["peak_pitch_error_deg"]["max"] is None
     assert all(d.metric == "loss_of_control" for d in r.drivers) or not r.drivers
+
+
+def test_one_flight_flown_again_has_its_stored_summary_bit_for_bit(tmp_path, capsys):
+    from lvhinf.cli.main import main
+    from lvhinf.studies.campaign import METRICS, refly
+
+    spec = _spec(n=40, chunk=40)
+    run_campaign(spec, tmp_path / "c")
+    cols = _columns(tmp_path / "c")
+    for k in (0, 17, 39):
+        _, params, result = refly(tmp_path / "c", k)
+        f = result.summary.flight()
+        for m in METRICS:
+            stored = float(cols[m][k])
+            assert (f[m] is None and np.isnan(stored)) or f[m] == stored, (k, m)
+        assert params["Zv"] == cols["param_Zv"][k]
+        assert result.histories["e"].shape[0] == len(result.t) and result.t[1] - result.t[0] == pytest.approx(0.05)
+    assert main(["simulate", "--campaign", str(tmp_path / "c"), "--flight", "17", "--out", str(tmp_path / "s"),
+                 "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["summary"]["peak_delta_deg"] == float(cols["peak_delta_deg"][17])
+    assert main(["simulate", "--campaign", str(tmp_path / "c"), "--flight", "40", "--out", str(tmp_path / "s")]) == 2

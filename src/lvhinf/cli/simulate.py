@@ -8,6 +8,7 @@ import textwrap
 
 
 from lvhinf.cli._paths import non_negative_int, output_dir
+from lvhinf.errors import InputError
 
 from lvhinf.sim import SimulationConfig, simulate
 from lvhinf.studies.laws import LAWS, built_in_law
@@ -24,8 +25,11 @@ def add_parser(sub) -> None:
         description="Fly the autopilot through the atmospheric phase (servo rate limit and rate gyro "
         "in the loop) and write the histories (CSV), a figure like the paper's Fig. 5/6 and the summary.",
     )
-    p.add_argument("--controller", choices=sorted(CONTROLLERS), required=True,
+    p.add_argument("--controller", choices=sorted(CONTROLLERS),
                    help="; ".join(f"{k}: {v}" for k, v in CONTROLLERS.items()))
+    p.add_argument("--campaign", metavar="DIR", help="re-fly one flight of the campaign in DIR (with --flight): "
+                   "its summary exactly as stored, with full histories and the figure")
+    p.add_argument("--flight", type=non_negative_int, metavar="K", help="the flight index of --campaign")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
     p.add_argument("--disturbance", choices=("paper", "wind", "turbulence", "none"), default="paper",
                    help="paper-style w1/w2 (default); jet-stream wind with a 1-cos gust; the same plus "
@@ -50,8 +54,14 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 
     from lvhinf._files import check_writable
 
+    if (args.campaign is None) != (args.flight is None):
+        raise InputError("--campaign and --flight go together (re-fly flight K of a campaign folder)")
+    if args.campaign is None and args.controller is None:
+        raise InputError("give --controller (a built-in law), or --campaign DIR --flight K")
     out = output_dir(args.out)
     check_writable(out)  # before the work, not after it
+    if args.campaign is not None:
+        return _campaign_flight(args, out)
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
     controller, gamma, certificate = built_in_law(args.controller, table)
     disturbance = {
@@ -86,5 +96,31 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         lines.append(f"  LOST: the pitch error passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
     if summary["diverged_at_s"] is not None:
         lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the gain does not stabilise the vehicle)")
+    lines += [f"histories: {csv_path}", f"figure: {fig}"]
+    return payload, "\n".join(lines)
+
+
+def _campaign_flight(args, out):
+    from lvhinf.report.flight_figures import flight_figure
+    from lvhinf.studies.campaign import refly
+
+    if args.controller or args.vehicle or args.disturbance != "paper" or args.ideal_gyro:
+        raise InputError("--campaign re-flies the campaign's own flight: --controller, --vehicle, --disturbance and "
+                         "--ideal-gyro do not apply")
+    spec, params, result = refly(args.campaign, args.flight)
+    tag = f"campaign_flight_{args.flight}"
+    csv_path = result.write_csv(out / f"{tag}.csv")
+    json_path = result.write_json(out / f"summary_{tag}.json")
+    fig = flight_figure(result, out / f"{tag}.png", title=textwrap.fill(
+        f"flight {args.flight} of the {spec.controller} campaign ({spec.n} flights, seed {spec.seed}): "
+        + ", ".join(f"{k} {v:.3g}" for k, v in params.items()), 80))
+    summary = result.summary.flight()
+    payload = {"campaign": str(args.campaign), "flight": args.flight, "controller": spec.controller,
+               "parameters": params, "summary": summary, "histories": str(csv_path), "summary_file": str(json_path),
+               "figure": str(fig)}
+    lines = [f"flight {args.flight} of the {spec.controller} campaign in {args.campaign} (flown again alone; its "
+             "summary is the stored one)"]
+    lines += [f"  {k:26s} {v:.6g}" for k, v in params.items()]
+    lines += [f"  {k:26s} {v if v is None else f'{v:.6g}'}" for k, v in summary.items()]
     lines += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(lines)

@@ -43,7 +43,8 @@ from lvhinf.errors import InputError
 from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, DispersionSet, dispersion_set, n_vertices, sample
 from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
-__all__ = ["CampaignSpec", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks"]
+__all__ = ["CampaignSpec", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
+           "summarize", "refly"]
 
 #: Flight-summary metrics stored per flight (FlightSummary names).
 METRICS = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
@@ -157,21 +158,13 @@ def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray):
     return w
 
 
-def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = False) -> dict[str, np.ndarray]:
-    """Fly flights start..stop-1 of the campaign; columns of one chunk file."""
-    from lvhinf.sim import SimulationConfig, simulate
+def _flight_inputs(spec: CampaignSpec, start: int, stop: int):
+    """The sampled parameters and what simulate takes for flights start..stop-1."""
+    from lvhinf.sim import SimulationConfig
     from lvhinf.vehicle.equations import BODY
 
-    if single_thread:  # a Dask worker with one thread: numba's threads would oversubscribe the cores
-        import numba
-
-        numba.set_num_threads(1)
-    spec = CampaignSpec.from_json(spec_json)
-    table, flight = _vehicle()
-    controller, _, _ = _law(spec.controller)
     values = sample(spec.dispersions, n=spec.n, seed=spec.seed, method=spec.sampling, start=start, stop=stop)
-    names = spec.dispersions.names
-    params = {name: values[:, j] for j, name in enumerate(names)}
+    params = {name: values[:, j] for j, name in enumerate(spec.dispersions.names)}
     m = stop - start
     factors = np.ones((m, len(BODY.coefficients)))
     for j, c in enumerate(BODY.coefficients):
@@ -185,6 +178,42 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
         "gyro_damping": gyro.damping * params.get("gyro_damping", np.ones(m)),
         "misalignment_rad": np.radians(params.get("misalignment_deg", np.zeros(m))),
     }
+    return values, params, factors, actuators
+
+
+def refly(folder, flight: int, *, record_dt_s: float = 0.05):
+    """Flight ``flight`` of the campaign in ``folder`` flown again alone, with
+    full histories: its summary is the stored one, bit for bit (a flight's
+    inputs come from (seed, flight) alone and its arithmetic not from its batch)."""
+    from lvhinf.sim import SimulationConfig, simulate
+
+    spec = _spec_of(Path(folder))
+    if isinstance(flight, bool) or not isinstance(flight, (int, np.integer)) or not 0 <= flight < spec.n:
+        raise InputError(f"--flight {flight!r}: the campaign in {folder} has flights 0..{spec.n - 1}")
+    table, reference = _vehicle()
+    controller, _, _ = _law(spec.controller)
+    values, params, factors, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
+    config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=record_dt_s, record_flights=1)
+    result = simulate(table, controller, disturbance=_wind(table, reference, params, factors), dispersion=factors,
+                      actuators=actuators, config=config, n_flights=1)
+    return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
+
+
+def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = False) -> dict[str, np.ndarray]:
+    """Fly flights start..stop-1 of the campaign; columns of one chunk file."""
+    from lvhinf.sim import SimulationConfig, simulate
+    from lvhinf.vehicle.equations import BODY
+
+    if single_thread:  # a Dask worker with one thread: numba's threads would oversubscribe the cores
+        import numba
+
+        numba.set_num_threads(1)
+    spec = CampaignSpec.from_json(spec_json)
+    table, flight = _vehicle()
+    controller, _, _ = _law(spec.controller)
+    values, params, factors, actuators = _flight_inputs(spec, start, stop)
+    names = spec.dispersions.names
+    m = stop - start
     config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=HISTORY_STEP_S, record_flights=SUB_BATCH)
     out: dict[str, list] = {name: [] for name in METRICS + HISTORIES}
     for a in range(0, m, SUB_BATCH):
