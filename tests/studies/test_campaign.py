@@ -277,3 +277,25 @@ def test_one_flight_flown_again_has_its_stored_summary_bit_for_bit(tmp_path, cap
     payload = json.loads(capsys.readouterr().out)
     assert payload["summary"]["peak_delta_deg"] == float(cols["peak_delta_deg"][17])
     assert main(["simulate", "--campaign", str(tmp_path / "c"), "--flight", "40", "--out", str(tmp_path / "s")]) == 2
+
+
+def test_margin_dispersion_is_each_flights_own_loop():
+    """Sample k's margins at t are those of its own coefficients, servo and
+    gyro around the law frozen at t (computed here from the sampled values)."""
+    from lvhinf.analysis.margins import margins_at
+    from lvhinf.control.paper import paper_ltv_controller
+    from lvhinf.studies.campaign import margin_dispersion
+    from lvhinf.vehicle.actuators import RateGyro, Servo
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    spec = _spec(n=6)
+    d = margin_dispersion(spec, (15.0,), flights=3)
+    x = dict(zip(spec.dispersions.names, sample(spec.dispersions, n=6, seed=spec.seed)[2], strict=True))
+    table = reference_vehicle()
+    c = {k: v * x.get(k, 1.0) for k, v in table.at(15.0).items()}
+    servo = Servo(time_constant_s=0.1 * x["servo_time_constant"], rate_limit_deg_s=25.0 * x["servo_rate_limit"])
+    gyro = RateGyro(80 * np.pi * x["gyro_frequency"], 0.25 * x["gyro_damping"])
+    ref = margins_at(c, paper_ltv_controller(table), time_s=15.0, servo=servo, gyro=gyro)
+    assert d.values["rigid_pm_deg"][2, 0] == pytest.approx(ref.rigid_pm_deg, rel=1e-9)
+    assert d.values["delay_margin_s"][2, 0] == pytest.approx(ref.delay_margin_s, rel=1e-9)
+    assert d.met.shape == (3, 1)

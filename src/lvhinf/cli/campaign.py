@@ -20,6 +20,16 @@ def _confidence(text: str) -> float:
     return value
 
 
+def _times(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected flight times separated by commas, e.g. 30,60,90") from None
+    if not values or any(not (0.0 <= v <= 150.0) for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: flight times lie in [0, 150] s")
+    return values
+
+
 def add_parser(sub) -> None:
     from lvhinf.studies.dispersions import SAMPLINGS
     from lvhinf.studies.laws import LAWS
@@ -44,6 +54,11 @@ def add_parser(sub) -> None:
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=positive_int, help="start a local Dask cluster of W processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
+    p.add_argument("--margin-times", type=_times, metavar="T1,T2,...",
+                   help="also the margins (servo + gyro) of each sampled flight's frozen loop at these flight times, "
+                   "e.g. 30,60,90 (about 0.1 s per flight and time)")
+    p.add_argument("--margin-samples", type=positive_int, default=100,
+                   help="how many of the campaign's flights the margins are computed for (default 100)")
     p.add_argument("--out", required=True, help="run folder (created; the same folder resumes a run)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -81,7 +96,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
               file=sys.stderr)
         raise SystemExit(130) from None
     result = summarize(out, spec)
-    files = write_campaign_report(result, out, result_run)
-    payload = to_json(result, result_run, files)
+    margins = None
+    if args.margin_times:
+        from lvhinf.studies.campaign import margin_dispersion
+
+        margins = margin_dispersion(spec, args.margin_times, flights=args.margin_samples)
+    files = write_campaign_report(result, out, result_run, margins)
+    payload = to_json(result, result_run, files, margins)
     lines = summary_lines(result, result_run) + [f"report: {files['report']}", f"summary: {files['summary']}"]
     return payload, "\n".join(lines)

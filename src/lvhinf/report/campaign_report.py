@@ -21,7 +21,14 @@ _HIST = (("peak_pitch_error_deg", "peak_pitch_error_deg", "peak |pitch error| [d
          ("peak_delta_rate_deg_s", "peak_delta_rate_deg_s", "peak |δ̇| [deg/s]"))
 
 
-def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict | None = None) -> dict:
+def _margins_json(margins) -> dict:
+    return {"times_s": list(margins.times_s), "flights": margins.flights,
+            "success_lower_bound": list(margins.success_lower_bound),
+            "met": [int(v) for v in margins.met.sum(axis=0)], "percentiles": margins.percentiles}
+
+
+def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict | None = None,
+            margins=None) -> dict:
     """The ``lvhinf campaign --json`` object."""
     spec = result.spec
     out = {
@@ -41,6 +48,8 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     if run is not None:
         out.update(chunks_run=run.chunks_run, chunks_skipped=run.chunks_skipped, chunks=spec.n_chunks,
                    wall_s=run.wall_s, executor=run.executor, workers=run.workers)
+    if margins is not None:
+        out["margins"] = _margins_json(margins)
     if files:
         out.update({k: str(v) for k, v in files.items()})
     return out
@@ -155,7 +164,35 @@ def _flights_csv(result: CampaignResult, path: Path) -> Path:
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | None = None) -> dict:
+def _margin_markdown(margins, confidence: float) -> list[str]:
+    from lvhinf.analysis.margins import MarginRequirements
+
+    req = MarginRequirements()
+    md = ["## Margins of the dispersed loops", "",
+          f"The frozen loop (servo and gyro in it, each flight's own) of the first {margins.flights} flights at "
+          f"each time, against |aero GM| >= {req.aero_gm_db:g} dB, rigid GM >= {req.rigid_gm_db:g} dB and rigid "
+          f"PM >= {req.rigid_pm_deg:g} deg (and stability); each margin checked by the closed-loop poles.", "",
+          "| time [s] | requirements met | success lower bound | rigid PM P50 / min [deg] | gain-increase margin "
+          "min [dB] | gain-reduction margin (worst) [dB] | delay margin min [s] |", "|---:|---:|---:|---:|---:|---:|---:|"]
+    for j, t in enumerate(margins.times_s):
+        vals = margins.values
+        stable = vals["stable"][:, j] > 0
+
+        def low(f):
+            v = vals[f][stable, j]
+            v = v[np.isfinite(v)]
+            return "—" if not v.size else f"{(np.max(v) if f == 'gm_reduction_db' else np.min(v)):.3g}"
+
+        pm = margins.percentiles["rigid_pm_deg"][j]["p50"]
+        md.append(f"| {t:g} | {int(margins.met[:, j].sum())} of {margins.flights} | "
+                  f"{100 * margins.success_lower_bound[j]:.2f} % | {'—' if pm is None else f'{pm:.3g}'} / "
+                  f"{low('rigid_pm_deg')} | {low('gm_increase_db')} | {low('gm_reduction_db')} | "
+                  f"{low('delay_margin_s')} |")
+    md.append("")
+    return md
+
+
+def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | None = None, margins=None) -> dict:
     """report.md, figures, flights.csv and summary.json (written last) in ``folder``."""
     folder = Path(folder)
     files = {
@@ -184,6 +221,8 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
     for w in result.worst:
         md.append(f"| {w['flight']} | {w['peak_pitch_error_deg']:.4g} | {', '.join(w['failed']) or '—'} | "
                   + " | ".join(f"{w[p]:.4g}" for p in spec.dispersions.names) + " |")
+    if margins is not None:
+        md += [""] + _margin_markdown(margins, spec.confidence)
     md += ["", "## Dispersions", "", "| parameter | distribution |", "|---|---|"]
     for p in spec.dispersions.parameters:
         what = (f"normal σ {p.sigma:g}" + (f", truncated at {p.truncate_sigma:g}σ" if p.truncate_sigma else "")
@@ -191,7 +230,7 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
                 else f"lognormal σ(log) {p.sigma:g}")
         md.append(f"| {p.name} ({p.kind}) | {what} |")
     files["report"] = atomic_write_text(folder / "report.md", "\n".join(md) + "\n")
-    payload = to_json(result, run, files)
+    payload = to_json(result, run, files, margins)
     files["summary"] = atomic_write_text(folder / "summary.json", json.dumps(json_safe(payload), indent=1,
                                                                                allow_nan=False))
     return files

@@ -538,3 +538,62 @@ def _spec_of(folder: Path) -> CampaignSpec:
     except (OSError, ValueError) as exc:
         raise InputError(f"{manifest}: not a campaign folder's manifest ({exc})") from None
     return CampaignSpec.from_json(json.dumps(d["spec"]))
+
+
+# -- frequency-domain dispersion ---------------------------------------------
+
+#: Margins stored per (sample, time).
+MARGIN_FIELDS = ("stable", "rigid_pm_deg", "gm_increase_db", "gm_reduction_db", "delay_margin_s", "disk_alpha")
+
+
+@dataclass(frozen=True, eq=False)
+class MarginDispersion:
+    """Margins of the frozen loop (servo and gyro in it) of every sampled
+    flight at each of ``times``, against the margin requirements."""
+
+    times_s: tuple[float, ...]
+    flights: int  # samples analysed (the campaign's first ones)
+    values: dict = field(repr=False)  # field -> (flights, len(times)) array (NaN: does not exist)
+    met: np.ndarray = field(repr=False)  # (flights, len(times)) bool: every margin requirement met
+    success_lower_bound: tuple[float, ...]  # per time, Clopper–Pearson at the campaign's confidence
+    percentiles: dict  # field -> per time {"p50", ...}; of the stable samples
+
+
+def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) -> MarginDispersion:
+    """Margins at ``times`` for the first ``flights`` samples of the campaign
+    (each with its own coefficients, servo and gyro; the controller frozen at
+    the time), checked as every margin of the toolkit is."""
+    from lvhinf.analysis.margins import MarginRequirements, margins_at
+    from lvhinf.studies.requirements import clopper_pearson_lower, percentiles
+    from lvhinf.vehicle.actuators import RateGyro, Servo
+    from lvhinf.vehicle.equations import BODY
+
+    times = tuple(float(t) for t in times)
+    if not times or any(not (0.0 <= t <= spec.t_end_s) for t in times):
+        raise InputError(f"margin times must lie in [0, {spec.t_end_s:g}] s; got {times}")
+    m = spec.n if flights is None else min(int(flights), spec.n)
+    table, _ = _vehicle()
+    controller, _, _ = _law(spec.controller)
+    _, _, factors, act = _flight_inputs(spec, 0, m)
+    req = MarginRequirements()
+    values = {f: np.full((m, len(times)), np.nan) for f in MARGIN_FIELDS}
+    met = np.zeros((m, len(times)), bool)
+    for j, t in enumerate(times):
+        nominal = table.at(t)
+        for k in range(m):
+            c = {name: nominal[name] * factors[k, i] for i, name in enumerate(BODY.coefficients)}
+            servo = Servo(time_constant_s=float(act["servo_time_constant_s"][k]),
+                          rate_limit_deg_s=float(np.degrees(act["rate_limit_rad_s"][k])))
+            gyro = RateGyro(float(act["gyro_frequency_rad_s"][k]), float(act["gyro_damping"][k]))
+            r = margins_at(c, controller.at(t), servo=servo, gyro=gyro)
+            lm = r.margins
+            values["stable"][k, j] = float(lm.stable)
+            for f in MARGIN_FIELDS[1:]:
+                v = (lm.disk.alpha if lm.disk is not None else None) if f == "disk_alpha" else getattr(lm, f)
+                if v is not None:
+                    values[f][k, j] = float(v)
+            met[k, j] = not req.violations(lm)
+    lower = tuple(clopper_pearson_lower(int(met[:, j].sum()), m, spec.confidence) for j in range(len(times)))
+    pct = {f: [percentiles(values[f][values["stable"][:, j] > 0, j]) for j in range(len(times))]
+           for f in MARGIN_FIELDS[1:]}
+    return MarginDispersion(times, m, values, met, lower, pct)
