@@ -299,3 +299,31 @@ def test_margin_dispersion_is_each_flights_own_loop():
     assert d.values["rigid_pm_deg"][2, 0] == pytest.approx(ref.rigid_pm_deg, rel=1e-9)
     assert d.values["delay_margin_s"][2, 0] == pytest.approx(ref.delay_margin_s, rel=1e-9)
     assert d.met.shape == (3, 1)
+
+
+def test_a_worker_killed_during_a_run_costs_only_its_chunk(tmp_path):
+    """A Dask worker process is killed (SIGKILL) while the campaign runs: its
+    chunk is flown again elsewhere and the results are those of an
+    uninterrupted in-process run."""
+    from distributed import Client, LocalCluster
+
+    spec = _spec(n=48, chunk=6)
+    run_campaign(spec, tmp_path / "local")
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = Client(cluster)
+    try:
+        pids = list(client.run(os.getpid).values())
+        killed = []
+
+        def kill_one(saved, total):
+            if saved == 2 and not killed:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+
+        run = run_campaign(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, on_chunk=kill_one)
+        assert killed and run.chunks_run == spec.n_chunks
+    finally:
+        client.close()
+        cluster.close()
+    a, b = _columns(tmp_path / "local"), _columns(tmp_path / "dask")
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
