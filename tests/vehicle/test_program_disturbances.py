@@ -96,3 +96,18 @@ def test_controller_gain_is_minus_dk():
     sched = scheduled_gain([0.0, 10.0], [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
     assert sched.gains(np.array([5.0]))[0, 0] == pytest.approx(5.0)
     assert sched.gains(np.array([20.0]))[0, 0] == 10.0  # constant outside the grid
+
+
+def test_campaign_turbulence_is_the_dryden_filter():
+    """The compiled recursion that campaigns use (shared discretisation, each
+    flight its own noise) against dryden_turbulence with the same noise; the
+    speed rounding of the shared discretisation moves it by under 0.2 %."""
+    from lvhinf.vehicle.disturbances import dryden_discretisation, dryden_realisation, dryden_turbulence
+
+    t = np.arange(0.0, 20.0 + 1e-9, 0.01)
+    speed = np.linspace(300.0, 600.0, t.size)
+    reference = dryden_turbulence(t, speed, sigma_m_s=2.0, rng=np.random.default_rng(3))
+    exact = dryden_realisation(dryden_discretisation(t, speed, speed_step_m_s=1e-9), 2.0, np.random.default_rng(3))
+    assert np.max(np.abs(exact - reference)) < 1e-12 * np.max(np.abs(reference))
+    rounded = dryden_realisation(dryden_discretisation(t, speed), 2.0, np.random.default_rng(3))
+    assert np.max(np.abs(rounded - reference)) < 2e-3 * np.max(np.abs(reference))

@@ -133,10 +133,39 @@ def _law(name: str):
     return built_in_law(name, table)
 
 
-def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray):
+#: The grid of the flights' Dryden turbulence (interpolated to the kernel's stage grid).
+TURBULENCE_STEP_S = 0.01
+
+
+@lru_cache(maxsize=2)
+def _turbulence_filter(t_end_s: float):
+    from lvhinf.vehicle.disturbances import dryden_discretisation
+
+    _, flight = _vehicle()
+    grid = np.arange(0.0, t_end_s + 0.5 * TURBULENCE_STEP_S, TURBULENCE_STEP_S)
+    grid[-1] = min(grid[-1], t_end_s)
+    return grid, dryden_discretisation(grid, np.interp(grid, flight.t, flight.velocity))
+
+
+def _turbulence(spec: CampaignSpec, flights: np.ndarray, sigma: np.ndarray):
+    """Each flight's Dryden turbulence on the turbulence grid (T_turb, m),
+    seeded by (seed, flight index) alone."""
+    from lvhinf.vehicle.disturbances import dryden_realisation
+
+    grid, filt = _turbulence_filter(spec.t_end_s)
+    out = np.zeros((grid.size, flights.size))
+    for j, (k, s) in enumerate(zip(flights, sigma, strict=True)):
+        if s > 0.0:
+            out[:, j] = dryden_realisation(filt, float(s),
+                                           np.random.default_rng(np.random.SeedSequence([spec.seed, int(k), 1])))
+    return grid, out
+
+
+def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, turbulence=None):
     """The flights' disturbance w(t) (T, m, 2): normal wind along the nominal
     trajectory, w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's Zv, Mv
-    (:func:`lvhinf.vehicle.disturbances.dispersed_wind`)."""
+    (:func:`lvhinf.vehicle.disturbances.dispersed_wind`); ``turbulence``:
+    (grid, (T_turb, m)) of each flight's turbulence."""
     from lvhinf.vehicle.disturbances import Gust, dispersed_wind
     from lvhinf.vehicle.equations import BODY
     from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
@@ -153,7 +182,8 @@ def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray):
                               altitude_shift_m=params.get("wind_altitude_shift_m", np.zeros(m)),
                               gust_amplitude_m_s=params.get("gust_amplitude_m_s", np.full(m, gust.amplitude_m_s)),
                               gust_start_s=gust.start_s + params.get("gust_time_s", np.zeros(m)),
-                              gust_duration_s=gust.duration_s, Zv_factor=factors[:, zv], Mv_factor=factors[:, mv])
+                              gust_duration_s=gust.duration_s, Zv_factor=factors[:, zv], Mv_factor=factors[:, mv],
+                              turbulence=turbulence)
 
     return w
 
@@ -194,8 +224,10 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     controller, _, _ = _law(spec.controller)
     values, params, factors, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
     config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=record_dt_s, record_flights=1)
-    result = simulate(table, controller, disturbance=_wind(table, reference, params, factors), dispersion=factors,
-                      actuators=actuators, config=config, n_flights=1)
+    turbulence = (_turbulence(spec, np.array([int(flight)]), params["turbulence_sigma_m_s"])
+                  if "turbulence_sigma_m_s" in params else None)
+    result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence),
+                      dispersion=factors, actuators=actuators, config=config, n_flights=1)
     return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
 
 
@@ -218,8 +250,10 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
     out: dict[str, list] = {name: [] for name in METRICS + HISTORIES}
     for a in range(0, m, SUB_BATCH):
         b = min(a + SUB_BATCH, m)
-        result = simulate(table, controller, disturbance=_wind(table, flight, {k: v[a:b] for k, v in params.items()},
-                                                              factors[a:b]),
+        sub = {k: v[a:b] for k, v in params.items()}
+        turbulence = (_turbulence(spec, np.arange(start + a, start + b), sub["turbulence_sigma_m_s"])
+                      if "turbulence_sigma_m_s" in sub else None)
+        result = simulate(table, controller, disturbance=_wind(table, flight, sub, factors[a:b], turbulence),
                           dispersion=factors[a:b], actuators={k: v[a:b] for k, v in actuators.items()},
                           config=config, n_flights=b - a)
         for name in METRICS:

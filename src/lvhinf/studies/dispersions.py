@@ -70,6 +70,7 @@ PARAMETERS = {
     "wind_altitude_shift_m": ("offset", "jet-stream peak altitude shift, m"),
     "gust_amplitude_m_s": ("offset", "1-cos gust amplitude, m/s (normal to the body)"),
     "gust_time_s": ("offset", "1-cos gust start time shift from its nominal 60 s, s"),
+    "turbulence_sigma_m_s": ("offset", "Dryden turbulence intensity σ, m/s (each flight its own seeded realisation)"),
 }
 DISTRIBUTIONS = {"normal": ("sigma",), "uniform": ("low", "high"), "lognormal": ("sigma",)}
 SAMPLINGS = ("mc", "lhs", "sobol", "vertices")
@@ -251,8 +252,10 @@ def read_dispersions(path) -> DispersionSet:
 
 
 #: The built-in default (typical public levels: aerodynamic coefficients
-#: σ = 10 % truncated at 3σ, thrust 2 %, misalignment 0.15°, wind scale 20 %);
-#: C_Nα drives Zv and Mv together, the thrust Zδ and Mδ.
+#: σ = 10 % truncated at 3σ, thrust 2 %, misalignment 0.15°, wind scale 20 %;
+#: the jet stream's altitude ±2 km, a gust of up to 10 m/s either way between
+#: 40 and 90 s, Dryden turbulence of up to 2 m/s); C_Nα drives Zv and Mv
+#: together, the thrust Zδ and Mδ.
 DEFAULT_DISPERSIONS = dispersion_set(
     [
         {"name": "Zv", "distribution": "normal", "sigma": 0.10, "truncate_sigma": 3.0},
@@ -269,6 +272,7 @@ DEFAULT_DISPERSIONS = dispersion_set(
         {"name": "wind_altitude_shift_m", "distribution": "uniform", "low": -2000.0, "high": 2000.0},
         {"name": "gust_amplitude_m_s", "distribution": "uniform", "low": -10.0, "high": 10.0},
         {"name": "gust_time_s", "distribution": "uniform", "low": -20.0, "high": 30.0},
+        {"name": "turbulence_sigma_m_s", "distribution": "uniform", "low": 0.0, "high": 2.0},
     ],
     [{"between": ["Zv", "Mv"], "rho": 0.8}, {"between": ["Zdelta", "Mdelta"], "rho": 0.9}],
     source="built-in default",

@@ -37,6 +37,8 @@ __all__ = [
     "WindDisturbance",
     "sampled",
     "dispersed_wind",
+    "dryden_discretisation",
+    "dryden_realisation",
 ]
 
 
@@ -196,9 +198,52 @@ class WindDisturbance:
         return wind_to_disturbance(self.normal_wind(t), self.table.values("Zv", t), self.table.values("Mv", t))
 
 
+def dryden_discretisation(t, speed_m_s, *, scale_length_m: float = 533.0, speed_step_m_s: float = 0.5):
+    """The Dryden filter of :func:`dryden_turbulence` at unit σ, discretised
+    over each step of the uniform grid ``t``: (C (S, 2), Φ (S, 2, 2), noise
+    factor (S, 2, 2)). Shared by every flight of a campaign (the output is
+    linear in σ); the speed is rounded to ``speed_step_m_s`` so that the few
+    thousand distinct steps of an ascent are discretised once each."""
+    t = np.asarray(t, float)
+    dt = float(t[1] - t[0])
+    V = np.maximum(np.round(np.asarray(speed_m_s, float) / speed_step_m_s) * speed_step_m_s, 1.0)
+    cache: dict[float, tuple] = {}
+    C = np.empty((t.size, 2))
+    Phi = np.empty((t.size, 2, 2))
+    N = np.empty((t.size, 2, 2))
+    for k, v in enumerate(V):
+        if v not in cache:
+            cache[v] = _dryden_step(float(v), 1.0, scale_length_m, dt)
+        C[k], Phi[k], N[k] = cache[v]
+    return C, Phi, N
+
+
+@njit(cache=True, error_model="numpy")
+def _dryden_recursion(C, Phi, N, noise, out):
+    """out[k] = C_k x_k, x_{k+1} = Φ_k x_k + N_k ξ_k (the filter of
+    :func:`dryden_turbulence`, written once more as compiled code)."""
+    x0 = 0.0
+    x1 = 0.0
+    for k in range(out.size):
+        out[k] = C[k, 0] * x0 + C[k, 1] * x1
+        n0 = N[k, 0, 0] * noise[k, 0] + N[k, 0, 1] * noise[k, 1]
+        n1 = N[k, 1, 0] * noise[k, 0] + N[k, 1, 1] * noise[k, 1]
+        y0 = Phi[k, 0, 0] * x0 + Phi[k, 0, 1] * x1 + n0
+        y1 = Phi[k, 1, 0] * x0 + Phi[k, 1, 1] * x1 + n1
+        x0, x1 = y0, y1
+
+
+def dryden_realisation(discretisation, sigma_m_s: float, rng: np.random.Generator) -> np.ndarray:
+    """One turbulence history on the discretisation's grid, seeded only by ``rng``."""
+    C, Phi, N = discretisation
+    out = np.empty(C.shape[0])
+    _dryden_recursion(C, Phi, N, rng.standard_normal((C.shape[0], 2)), out)
+    return sigma_m_s * out
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _dispersed_wind(t, altitude, sin_theta, Zv, Mv, scale, shift, amplitude, start, duration, f_zv, f_mv,
-                    peak_speed, peak_altitude, out):
+                    peak_speed, peak_altitude, turb_t0, turb_dt, turbulence, out):
     for i in prange(t.size):  # times outer: out[i, :, :] is contiguous
         for k in range(scale.size):
             h = max(altitude[i] - shift[k], 0.0) / peak_altitude
@@ -206,16 +251,23 @@ def _dispersed_wind(t, altitude, sin_theta, Zv, Mv, scale, shift, amplitude, sta
             s = (t[i] - start[k]) / duration
             if s > 0.0 and s < 1.0:
                 vw += amplitude[k] * (0.5 * (1.0 - math.cos(2.0 * math.pi * s)))
-            vw *= sin_theta[i]
+            vw = vw * sin_theta[i]
+            if turbulence.shape[0] > 1:  # each flight's turbulence, linear on its uniform grid
+                x = (t[i] - turb_t0) / turb_dt
+                j = min(max(int(x), 0), turbulence.shape[0] - 2)
+                f = min(max(x - j, 0.0), 1.0)
+                vw += (1.0 - f) * turbulence[j, k] + f * turbulence[j + 1, k]
             out[i, k, 0] = -Zv[i] * f_zv[k] * vw
             out[i, k, 1] = Mv[i] * f_mv[k] * vw
 
 
 def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift_m, gust_amplitude_m_s,
                    gust_start_s, gust_duration_s: float = 2.0, Zv_factor=None, Mv_factor=None,
-                   profile: WindProfile | None = None) -> np.ndarray:
+                   profile: WindProfile | None = None, turbulence=None) -> np.ndarray:
     """Eq. 11's w (T, m, 2) of m flights, each with its own wind: the normal
-    wind vw⊥ = (s W(h - Δh) + A·(1 - cos gust from t_g)) sin θ along the
+    wind vw⊥ = (s W(h - Δh) + A·(1 - cos gust from t_g)) sin θ (+ each flight's
+    turbulence, normal to the body, if given as (grid, (T_grid, m)) on a
+    uniform grid, linear in between) along the
     nominal trajectory (:class:`WindProfile`, :class:`Gust`, the body axis at
     θ above the horizontal), w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's
     (dispersed) Zv and Mv. Compiled: a campaign builds it for every flight on
@@ -228,7 +280,12 @@ def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift
     fz = np.ones(m) if Zv_factor is None else np.ascontiguousarray(Zv_factor, dtype=float)
     fm = np.ones(m) if Mv_factor is None else np.ascontiguousarray(Mv_factor, dtype=float)
     out = np.empty((t.size, m, 2))
+    if turbulence is None:
+        grid, turb = np.zeros(2), np.zeros((1, m))
+    else:
+        grid, turb = np.asarray(turbulence[0], float), np.ascontiguousarray(turbulence[1], dtype=float)
     _dispersed_wind(t, np.ascontiguousarray(altitude_m, dtype=float), np.ascontiguousarray(np.sin(attitude_rad)),
                     np.ascontiguousarray(Zv, dtype=float), np.ascontiguousarray(Mv, dtype=float), *per,
-                    float(gust_duration_s), fz, fm, float(profile.peak_speed_m_s), float(profile.peak_altitude_m), out)
+                    float(gust_duration_s), fz, fm, float(profile.peak_speed_m_s), float(profile.peak_altitude_m),
+                    float(grid[0]), float(grid[1] - grid[0]), turb, out)
     return out
