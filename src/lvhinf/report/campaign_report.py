@@ -192,6 +192,35 @@ def _margin_markdown(margins, confidence: float) -> list[str]:
     return md
 
 
+def _margin_figure(margins, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    from lvhinf.analysis.margins import MarginRequirements
+
+    req = MarginRequirements()
+    panels = (("rigid_pm_deg", "rigid PM [deg]", req.rigid_pm_deg), ("gm_increase_db", "gain-increase margin [dB]",
+              req.rigid_gm_db), ("gm_reduction_db", "gain-reduction margin [dB]", -req.aero_gm_db),
+              ("delay_margin_s", "delay margin [s]", None))
+    fig, axes = plt.subplots(1, len(panels), figsize=(14, 3.8), constrained_layout=True)
+    labels = [f"{t:g} s" for t in margins.times_s]
+    for ax, (name, label, limit) in zip(axes, panels, strict=True):
+        data = []
+        for j in range(len(margins.times_s)):
+            v = margins.values[name][margins.values["stable"][:, j] > 0, j]
+            data.append(v[np.isfinite(v)])
+        ax.boxplot(data, tick_labels=labels, whis=(0, 100))
+        if limit is not None:
+            ax.axhline(limit, color="C3", lw=1.2, label=f"requirement {limit:g}")
+            ax.legend(fontsize=8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    unstable = [int((margins.values["stable"][:, j] == 0).sum()) for j in range(len(margins.times_s))]
+    fig.suptitle(f"Margins of the {margins.flights} first flights' frozen loops (servo + gyro; whiskers: min-max of "
+                 f"the stable ones; unstable: {', '.join(f'{u} at {t:g} s' for u, t in zip(unstable, margins.times_s))})",
+                 fontsize=10)
+    return save(fig, path)
+
+
 def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | None = None, margins=None) -> dict:
     """report.md, figures, flights.csv and summary.json (written last) in ``folder``."""
     folder = Path(folder)
@@ -222,7 +251,8 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
         md.append(f"| {w['flight']} | {w['peak_pitch_error_deg']:.4g} | {', '.join(w['failed']) or '—'} | "
                   + " | ".join(f"{w[p]:.4g}" for p in spec.dispersions.names) + " |")
     if margins is not None:
-        md += [""] + _margin_markdown(margins, spec.confidence)
+        files["margins_figure"] = _margin_figure(margins, folder / "margins.png")
+        md += [""] + _margin_markdown(margins, spec.confidence) + ["![margins](margins.png)", ""]
     md += ["", "## Dispersions", "", "| parameter | distribution |", "|---|---|"]
     for p in spec.dispersions.parameters:
         what = (f"normal σ {p.sigma:g}" + (f", truncated at {p.truncate_sigma:g}σ" if p.truncate_sigma else "")
