@@ -41,6 +41,12 @@ class Certificate:
     times_s: tuple[float, ...]  # the checked times, or (start, end) of a horizon
     holds: bool
     horizon: bool = False  # times_s is a horizon (t0, tf), checked throughout
+    @classmethod
+    def of_norm(cls, gamma: float, plant: str, norm, time_s: float) -> Certificate:
+        """A design at one time, backed by its closed-loop level-set norm."""
+        return cls(float(gamma), f"closed-loop ‖T_zw‖∞ of the {plant} by level sets", float(norm.upper), (float(time_s),),
+                   bool(norm.upper <= gamma))
+
     def __str__(self) -> str:
         where = (f"at t = {self.times_s[0]:g} s" if len(self.times_s) == 1 else
                  f"on the horizon {self.times_s[0]:g}-{self.times_s[1]:g} s" if self.horizon else
@@ -95,9 +101,7 @@ class PitchDesign:
 
     @property
     def certificate(self) -> Certificate:
-        norm = self.result.closed_loop_norm
-        return Certificate(self.gamma, "closed-loop ‖T_zw‖∞ of the design model by level sets", float(norm.upper),
-                           (self.time_s,), bool(norm.upper <= self.gamma))
+        return Certificate.of_norm(self.gamma, "design model", self.result.closed_loop_norm, self.time_s)
 
     def summary(self) -> str:
         r = self.result

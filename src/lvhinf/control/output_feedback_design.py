@@ -43,9 +43,7 @@ class PitchOutputFeedback:
 
     @property
     def certificate(self) -> Certificate:
-        norm = self.result.closed_loop_norm
-        return Certificate(self.gamma, "closed-loop ‖T_zw‖∞ of the generalised plant by level sets", float(norm.upper),
-                           (self.time_s,), bool(norm.upper <= self.gamma))
+        return Certificate.of_norm(self.gamma, "generalised plant", self.result.closed_loop_norm, self.time_s)
 
     def summary(self) -> str:
         r = self.result
