@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if summary["loss_of_control_s"] is not None:
         lines.append(f"  LOST: the pitch error passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
     if summary["diverged_at_s"] is not None:
-        lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the gain does not stabilise the vehicle)")
+        lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the loop does not stabilise the vehicle)")
     lines += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(lines)
 

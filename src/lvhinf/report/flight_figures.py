@@ -34,7 +34,14 @@ def flight_figure(result, path, *, title: str, flight: int = 0) -> Path:
     a3.legend(loc="best", fontsize=8)
     for ax in (a1, a2, a3):
         ax.grid(alpha=0.3)
-    diverged = result.summary.flight(flight)["diverged_at_s"]
+    summary = result.summary.flight(flight)
+    diverged, lost_at = summary["diverged_at_s"], summary["loss_of_control_s"]
+    if lost_at is not None:
+        for ax in (a1, a2, a3):
+            ax.axvline(lost_at, color="darkorange", lw=1.0, ls="--")
+    if lost_at is not None and diverged is None:
+        a1.set_title(f"control lost at t = {lost_at:.1f} s (orange line: pitch error beyond 10°)", fontsize=8,
+                     color="darkorange")
     if diverged is not None:
         # Scale the axes to the flight before control is lost (the one
         # definition of the studies; else 10 s before the blow-up), so it stays readable.
@@ -47,8 +54,9 @@ def flight_figure(result, path, *, title: str, flight: int = 0) -> Path:
                 lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
                 pad = 0.5 * (hi - lo) + 1e-3
                 ax.set_ylim(lo - pad, hi + pad)
-        a1.set_title(f"loop diverged at t = {diverged:.1f} s (red line): the gain does not stabilise the vehicle; "
-                     "axes scaled to the flight before control is lost", fontsize=8, color="red")
+        lost_text = f"control lost at {lost_at:.1f} s (orange), " if lost_at is not None else ""
+        a1.set_title(f"{lost_text}states diverged at {diverged:.1f} s (red): the loop does not stabilise the vehicle\n"
+                     "(axes scaled to the flight before control is lost)", fontsize=8, color="red")
     fig.suptitle(title)
     return _save(fig, path)
 
