@@ -182,10 +182,15 @@ def test_angle_of_attack_uses_the_speed_of_the_table(table):
     assert np.allclose(r.histories["alpha"][:, 0], r.histories["vz"][:, 0] / speed, rtol=1e-12, atol=0)
     assert r.summary.flight()["peak_alpha_deg"] == pytest.approx(
         np.degrees(np.max(np.abs(r.histories["vz"][:, 0]) / speed)), rel=1e-3)
-    columns = {k: v for k, v in table.columns.items() if k != "V"}
+    # q̄α: the kernel's peak (every step) against q̄ |α| on the recorded samples.
+    qa = table.values("qbar", r.t) * np.abs(r.histories["alpha"][:, 0])
+    assert np.max(qa) <= np.radians(r.summary.flight()["peak_qbar_alpha_pa_deg"]) * (1 + 1e-12)
+    assert r.summary.flight()["peak_qbar_alpha_pa_deg"] == pytest.approx(np.degrees(np.max(qa)), rel=1e-3)
+    columns = {k: v for k, v in table.columns.items() if k not in ("V", "qbar")}
     no_speed = type(table)(table.time, columns, {k: table.units[k] for k in columns}, table.interpolation)
     r2 = simulate(no_speed, paper_ltv(X_PAPER, no_speed), disturbance=short_pulses(0.01), config=cfg)
     assert np.all(np.isnan(r2.histories["alpha"])) and r2.summary.flight()["peak_alpha_deg"] is None
+    assert r2.summary.flight()["peak_qbar_alpha_pa_deg"] is None
 
 
 def test_per_flight_actuators_equal_the_loop_with_those_values(table):

@@ -327,3 +327,12 @@ def test_a_worker_killed_during_a_run_costs_only_its_chunk(tmp_path):
         cluster.close()
     a, b = _columns(tmp_path / "local"), _columns(tmp_path / "dask")
     assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+
+
+def test_a_qbar_alpha_requirement_is_checked(tmp_path):
+    spec = _spec(n=16, chunk=16, requirements=Requirements(peak_qbar_alpha_pa_deg=1.0e4))
+    run_campaign(spec, tmp_path / "q")
+    r = summarize(tmp_path / "q", spec)
+    qa = next(x for x in r.requirements if x.name == "peak_qbar_alpha_pa_deg")
+    assert qa.description == "peak_qbar_alpha <= 10000 Pa deg"
+    assert qa.failures == int(np.sum(r.columns["peak_qbar_alpha_pa_deg"] > 1.0e4))

@@ -117,6 +117,7 @@ class FlightSummary:
     loss_of_control_s: np.ndarray
     peak_normal_velocity_m_s: np.ndarray
     peak_alpha_deg: np.ndarray
+    peak_qbar_alpha_pa_deg: np.ndarray  # q̄ |α| (Pa deg), where the table has V and qbar
 
     @classmethod
     def from_kernel(cls, summary: np.ndarray, span_s: float) -> FlightSummary:
@@ -132,6 +133,7 @@ class FlightSummary:
             loss_of_control_s=col["loss_of_control_at"].copy(),
             peak_normal_velocity_m_s=col["peak_normal_velocity"].copy(),
             peak_alpha_deg=col["peak_alpha"] * _DEG,
+            peak_qbar_alpha_pa_deg=col["peak_qbar_alpha"] * _DEG,
         )
 
     @property
@@ -144,7 +146,7 @@ class FlightSummary:
         if not -self.n_flights <= i < self.n_flights:
             raise InputError(f"flight {i} does not exist: the batch has {self.n_flights} flights")
         out = {k: float(v[i]) for k, v in asdict(self).items()}
-        for k in ("diverged_at_s", "loss_of_control_s", "peak_alpha_deg"):
+        for k in ("diverged_at_s", "loss_of_control_s", "peak_alpha_deg", "peak_qbar_alpha_pa_deg"):
             if math.isnan(out[k]):
                 out[k] = None
         return out
@@ -408,7 +410,7 @@ def simulate(
     full = dict(
         form=int(form.code), use_gyro=bool(use_gyro), n_steps=int(n_steps), dt=float(dt), t0=float(tg[0]),
         coeff=_plain(stage.coefficients), ref=_plain(stage.reference), theta_c=_plain(stage.attitude_command),
-        speed=_plain(stage.speed), cA=_plain(cA), cB=_plain(cB), cC=_plain(cC), every=int(every),
+        speed=_plain(stage.speed), qbar=_plain(stage.dynamic_pressure), cA=_plain(cA), cB=_plain(cB), cC=_plain(cC), every=int(every),
         divergence_limit=float(DIVERGENCE_LIMIT), loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
     )
     act = _actuators(actuators, N, use_gyro, dt)

@@ -25,9 +25,10 @@ SUMMARY = (
     "peak_normal_velocity",
     "peak_alpha",  # |vz| / V, body form with V in the table (NaN otherwise)
     "flown_s",  # span integrated before the end or the divergence
+    "peak_qbar_alpha",  # q̄ |α|, Pa rad, body form with V and qbar in the table (NaN otherwise)
 )
 S_INTEGRAL_E2, S_PEAK_E, S_PEAK_PITCH, S_PEAK_DELTA, S_PEAK_DELTA_RATE, S_T_LIMIT, S_DIVERGED, S_LOST, S_PEAK_VN, \
-    S_PEAK_ALPHA, S_FLOWN = range(len(SUMMARY))
+    S_PEAK_ALPHA, S_FLOWN, S_PEAK_QA = range(len(SUMMARY))
 
 #: Recorded histories (decimated), SI units; per form only the columns of
 #: :data:`FORM_HISTORIES` are meaningful.

@@ -34,7 +34,7 @@ from numba import njit, prange
 from lvhinf.sim.columns import (
     H_ALPHA, H_ALPHA_W, H_DELTA, H_DELTA_C, H_DELTA_DOT, H_E, H_INT_E, H_Q, H_QC, H_QM, H_THETA, H_THETA_C, H_VZ,
     H_W1, H_W2, H_Z, H_ZDOT, S_DIVERGED, S_FLOWN, S_INTEGRAL_E2, S_LOST, S_PEAK_ALPHA, S_PEAK_DELTA,
-    S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_PITCH, S_PEAK_VN, S_T_LIMIT,
+    S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_PITCH, S_PEAK_QA, S_PEAK_VN, S_T_LIMIT,
 )
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import body_rhs, drift_rhs
@@ -42,7 +42,7 @@ from lvhinf.vehicle.equations import body_rhs, drift_rhs
 __all__ = ["KernelInputs", "run", "fly", "BLOCK", "compiled_before", "flops_per_step"]
 
 #: Flights per block: a multiple of the SIMD width, small enough that a
-#: block's work array (88 rows of BLOCK doubles, 22 kB) stays in L1.
+#: block's work array (89 rows of BLOCK doubles, 23 kB) stays in L1.
 BLOCK = 32
 
 #: The kernel's inputs, by name (numba compiles a named tuple of arrays).
@@ -55,6 +55,7 @@ KernelInputs = namedtuple("KernelInputs", [
     "ref",  # (3, T): qc, q̇c, ∫qc
     "theta_c",  # (T,)
     "speed",  # (T,) V for α (NaN: unknown)
+    "qbar",  # (T,) dynamic pressure for q̄α (NaN: unknown)
     "dist",  # (T, M, 2), M = 1 or N
     "dist_scale",  # (N, 2)
     "tau", "rate_limit", "position_limit", "wn2", "two_zeta_wn",  # (N,) servo and gyro per flight
@@ -95,7 +96,8 @@ R_DS = 72  # 2 disturbance scales
 R_ALIVE, R_BAD = 74, 75
 R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(76, 87)
 R_DB = 87  # misalignment (a deflection bias the plant sees)
-N_ROWS = 88
+R_PQA = 88  # peak q̄ |α|
+N_ROWS = 89
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -266,6 +268,7 @@ def _fly_block(inp, a, nb, summary, hist):
         _derivatives(inp, i, R_X, 0.0, R_K1, G, XK, XK, YK, KK1)
         V = inp.speed[i]
         inv_v = 1.0 / V if V > 1.0 else 0.0
+        qbar = inp.qbar[i] if inp.qbar[i] > 0.0 else 0.0  # NaN (unknown) counts as 0; the summary says NaN
         ro = 1 if body else 3  # rate error row
         rp = 0 if body else 2  # pitch error row
         rv = 2 if body else 1  # normal velocity row
@@ -283,6 +286,7 @@ def _fly_block(inp, a, nb, summary, hist):
             G[R_PDD, b] = _sel_max(G[R_PDD, b], live * abs(ddot))
             G[R_PVN, b] = _sel_max(G[R_PVN, b], live * vn)
             G[R_PA, b] = _sel_max(G[R_PA, b], live * vn * inv_v)
+            G[R_PQA, b] = _sel_max(G[R_PQA, b], live * vn * inv_v * qbar)
             e2 = rate_err * rate_err
             G[R_SE2, b] += counted * (0.5 * (e2 + G[R_E2P, b]) * dt)
             G[R_TL, b] += counted * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
@@ -347,6 +351,8 @@ def _fly_block(inp, a, nb, summary, hist):
         summary[n, S_LOST] = G[R_LOST, b]
         summary[n, S_PEAK_VN] = G[R_PVN, b]
         summary[n, S_PEAK_ALPHA] = G[R_PA, b] if not math.isnan(inp.speed[0]) else np.nan
+        known = not (math.isnan(inp.speed[0]) or math.isnan(inp.qbar[0]))
+        summary[n, S_PEAK_QA] = G[R_PQA, b] if known else np.nan
         div = G[R_DIV, b]
         summary[n, S_FLOWN] = (div - t0) if not math.isnan(div) else inp.n_steps * dt
 

@@ -48,7 +48,8 @@ __all__ = ["CampaignSpec", "fly_chunk", "run_campaign", "CampaignRun", "METRICS"
 
 #: Flight-summary metrics stored per flight (FlightSummary names).
 METRICS = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
-           "peak_delta_rate_deg_s", "time_at_rate_limit_s", "diverged_at_s", "loss_of_control_s", "peak_alpha_deg")
+           "peak_delta_rate_deg_s", "time_at_rate_limit_s", "diverged_at_s", "loss_of_control_s", "peak_alpha_deg",
+           "peak_qbar_alpha_pa_deg")
 #: Histories stored per flight for the percentile envelopes (every this many s).
 HISTORY_STEP_S = 1.0
 HISTORIES = ("pitch_error_deg", "delta_deg", "delta_rate_deg_s")

@@ -11,6 +11,7 @@ File format (TOML; every key optional, a missing one keeps its default,
     time_at_rate_limit_s = 1.0     # time the servo spends on its rate limit
     loss_of_control = true         # no flight may lose control (pitch error > 10°)
     peak_alpha_deg = 6.0           # |α| where the vehicle table has V
+    peak_qbar_alpha_pa_deg = 1.5e5 # q̄ |α| where the table has V and qbar (off by default)
 """
 
 from __future__ import annotations
@@ -42,11 +43,12 @@ class Requirements:
     time_at_rate_limit_s: float | None = 1.0
     loss_of_control: bool = True
     peak_alpha_deg: float | None = None
+    peak_qbar_alpha_pa_deg: float | None = None
 
     #: Requirement -> the flight-summary metric it limits.
     METRICS = {"peak_pitch_error_deg": "peak_pitch_error_deg", "peak_delta_deg": "peak_delta_deg",
                "peak_delta_rate_deg_s": "peak_delta_rate_deg_s", "time_at_rate_limit_s": "time_at_rate_limit_s",
-               "peak_alpha_deg": "peak_alpha_deg"}
+               "peak_alpha_deg": "peak_alpha_deg", "peak_qbar_alpha_pa_deg": "peak_qbar_alpha_pa_deg"}
 
     def active(self) -> tuple[str, ...]:
         names = [k for k in self.METRICS if getattr(self, k) is not None]
@@ -55,9 +57,10 @@ class Requirements:
     def describe(self, name: str) -> str:
         if name == "loss_of_control":
             return "no loss of control (pitch error beyond 10°, or divergence)"
-        unit = name.rsplit("_", 1)[-1] if not name.endswith("_deg_s") else "deg/s"
-        unit = {"deg": "deg", "s": "s"}.get(unit, unit)
-        return f"{name.removesuffix('_deg_s').removesuffix('_deg').removesuffix('_s')} <= {getattr(self, name):g} {unit}"
+        for suffix, unit in (("_pa_deg", "Pa deg"), ("_deg_s", "deg/s"), ("_deg", "deg"), ("_s", "s")):
+            if name.endswith(suffix):
+                return f"{name.removesuffix(suffix)} <= {getattr(self, name):g} {unit}"
+        return f"{name} <= {getattr(self, name):g}"
 
     def passes(self, metrics: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Per requirement, per flight: met (True) or not. A flight that lost

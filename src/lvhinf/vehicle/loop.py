@@ -39,6 +39,7 @@ class StageInputs:
     reference: np.ndarray  # (3, T): qc, q̇c, ∫qc (body form; zeros in the drift form)
     attitude_command: np.ndarray  # (T,) θc (body form; zeros in the drift form)
     speed: np.ndarray  # (T,) V (NaN where the table has none)
+    dynamic_pressure: np.ndarray  # (T,) q̄ in Pa (NaN where the table has none)
     disturbance: np.ndarray  # (T, M, 2), M = 1 (all flights) or N (per flight); unused channels zero
 
 
@@ -91,7 +92,8 @@ class PitchLoop:
         t = np.asarray(t, float)
         table = self.vehicle
         has_speed = "V" in table.columns and "V" not in self.form.coefficients
-        names = self.form.coefficients + (("V",) if has_speed else ())
+        has_qbar = "qbar" in table.columns
+        names = self.form.coefficients + (("V",) if has_speed else ()) + (("qbar",) if has_qbar else ())
         values = table.values_many(names, t)
         coeff = values[:len(self.form.coefficients)]
         if self.form is BODY:
@@ -104,13 +106,12 @@ class PitchLoop:
                                  "(start the flight later, e.g. t_start_s = 1 for the Greensite file)")
             reference = np.zeros((3, t.size))
             theta_c = np.zeros(t.size)
+        qbar = values[-1] if has_qbar else np.full(t.size, math.nan)
         if has_speed:
-            speed = values[-1]
-        elif "V" in table.columns:
-            speed = coeff[self.form.coefficients.index("V")]
-        else:
+            speed = values[len(self.form.coefficients)]
+        else:  # the drift form's α is not vz / V (it has no vz): not reported
             speed = np.full(t.size, math.nan)
-        return StageInputs(coeff, reference, theta_c, speed, self._disturbance(t))
+        return StageInputs(coeff, reference, theta_c, speed, qbar, self._disturbance(t))
 
     def _disturbance(self, t: np.ndarray) -> np.ndarray:
         if self.disturbance is None:

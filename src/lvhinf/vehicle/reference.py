@@ -320,8 +320,8 @@ def reference_vehicle(*, interpolation: str = "pchip", gravity: str = "paper", d
     flight = reference_flight(dt_s=dt_s, gravity=gravity)
     return CoefficientTable(
         flight.t,
-        {**{name: flight.coefficients[name] for name in PITCH}, "V": flight.velocity},
-        {**PITCH, "V": "m/s"},
+        {**{name: flight.coefficients[name] for name in PITCH}, "V": flight.velocity, "qbar": flight.qbar},
+        {**PITCH, "V": "m/s", "qbar": "Pa"},
         interpolation,
         source="lvhinf reference vehicle (calibrated to Graells & Carrabina, Tables 1-2)",
     )

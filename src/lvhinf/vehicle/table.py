@@ -49,8 +49,9 @@ YAW_DEFAULTS = {"Zr": "Zq", "Zdelta_r": "Zdelta", "Mvy": "Mv", "Mr": "Mq", "Mdel
 #: Roll channel (Eq. 6 row 5): no axisymmetric default.
 ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
 #: Optional flight condition: the speed V, for the angle of attack α = vz / V
-#: (Zq equals V only for a vehicle whose Zq has no other term).
-CONDITION = {"V": "m/s"}
+#: (Zq equals V only for a vehicle whose Zq has no other term), and the
+#: dynamic pressure q̄, for the load indicator q̄α.
+CONDITION = {"V": "m/s", "qbar": "Pa"}
 
 
 @njit(cache=True, error_model="numpy")
