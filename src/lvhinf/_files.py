@@ -7,28 +7,45 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 
 from lvhinf.errors import InputError
 
-__all__ = ["atomic_write_text", "atomic_write", "check_writable", "json_safe"]
+__all__ = ["atomic_write_text", "atomic_write", "atomic_open", "check_writable", "json_safe"]
 
 
-def atomic_write(path: Path, write: Callable[[Path], object]) -> Path:
-    """Call ``write(tmp)`` on a temporary file in ``path``'s folder, then rename it to ``path``."""
-    path = Path(path)
+@contextmanager
+def _temporary_beside(path: Path):
+    """A temporary name in ``path``'s folder, renamed to ``path`` if the block
+    succeeds and removed if it fails (or is interrupted)."""
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror}") from None
     os.close(fd)
     try:
-        write(Path(tmp))
+        yield Path(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write(path: Path, write: Callable[[Path], object]) -> Path:
+    """Call ``write(tmp)`` on a temporary file in ``path``'s folder, then rename it to ``path``."""
+    path = Path(path)
+    with _temporary_beside(path) as tmp:
+        write(tmp)
     return path
+
+
+@contextmanager
+def atomic_open(path, *, newline: str | None = None):
+    """``with atomic_open(path) as handle:`` a UTF-8 text file written to a
+    temporary name and renamed to ``path`` when the block ends without error."""
+    with _temporary_beside(Path(path)) as tmp, tmp.open("w", encoding="utf-8", newline=newline) as handle:
+        yield handle
 
 
 def atomic_write_text(path: Path, text: str) -> Path:

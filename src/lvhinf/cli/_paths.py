@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from lvhinf._files import check_writable
 from lvhinf.errors import InputError
 
 
 def output_dir(path: str, option: str = "--out") -> Path:
-    """The output folder, created if needed; an existing file there is an error."""
+    """The output folder, created if needed and checked writable before any
+    work is done; an existing file there is an error."""
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise InputError(f"{option} {path}: exists and is not a folder")
@@ -17,6 +19,7 @@ def output_dir(path: str, option: str = "--out") -> Path:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"{option} {path}: cannot create the folder ({exc.strerror})") from None
+    check_writable(out, option)
     return out
 
 

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from lvhinf._files import atomic_open
 from lvhinf.cli._paths import output_dir
 from lvhinf.errors import InputError
 
@@ -144,7 +145,12 @@ def _fmt(x, unit="", digits=4):
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
-    from lvhinf.analysis.margins import MarginRequirements, format_intervals, margins_along_flight, margins_at
+    from lvhinf.analysis.margins import (
+        MarginRequirements,
+        format_intervals,
+        margins_along_flight,
+        margins_at,
+    )
     from lvhinf.report.margin_figures import flight_margins_figure, loop_figure
     from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
 
@@ -206,7 +212,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     csv_path = out / f"margins_{tag}.csv"
     names = ("aero_gm_db", "aero_gm_freq", "rigid_gm_db", "rigid_gm_freq", "rigid_pm_deg", "rigid_pm_freq",
              "gm_reduction_db", "gm_increase_db", "delay_margin_s", "disk_alpha")
-    with csv_path.open("w", newline="") as handle:
+    with atomic_open(csv_path, newline="") as handle:
         writer = csv.writer(handle)
         units = {"db": "dB", "freq": "rad/s", "deg": "deg", "_s": "s", "alpha": "-"}
         writer.writerow(["time [s]", "stable"] + [f"{n} [{next(u for k, u in units.items() if n.endswith(k))}]"

@@ -32,6 +32,10 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.studies import reproduction
 
     out = output_dir(args.out)
+    if args.campaign_flights:  # the campaign's spec is checked before the reproduction's work, not after it
+        from lvhinf.studies.campaign import CampaignSpec
+
+        CampaignSpec(controller="ltv", n=args.campaign_flights, seed=0)
     if not _kernel.compiled_before() and not args.json:
         print("lvhinf reproduce: compiling the simulation kernel (first run only, about 30 s)...", file=sys.stderr)
     start = time.perf_counter()

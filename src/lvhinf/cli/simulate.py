@@ -52,14 +52,11 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.report.flight_figures import flight_figure
     from lvhinf.vehicle.reference import reference_vehicle
 
-    from lvhinf._files import check_writable
-
     if (args.campaign is None) != (args.flight is None):
         raise InputError("--campaign and --flight go together (re-fly flight K of a campaign folder)")
     if args.campaign is None and args.controller is None:
         raise InputError("give --controller (a built-in law), or --campaign DIR --flight K")
-    out = output_dir(args.out)
-    check_writable(out)  # before the work, not after it
+    out = output_dir(args.out)  # checked writable before the work
     if args.campaign is not None:
         return _campaign_flight(args, out)
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lvhinf._files import atomic_open
 from lvhinf.analysis.margins import format_intervals
 from lvhinf.report._common import save
 from lvhinf.studies.common import LOSS_OF_CONTROL_DEG
@@ -124,7 +125,7 @@ def verdict_text(v: ComparisonVerdict) -> str:
 
 
 def write_rows_csv(rows: list[dict], path: Path) -> Path:
-    with Path(path).open("w", newline="") as handle:
+    with atomic_open(path, newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
@@ -233,7 +234,7 @@ def gamma_figure(c: Comparison, path):
 
 def write_gamma_csv(c: Comparison, path):
     g = c.gamma_curve
-    with Path(path).open("w", newline="") as handle:
+    with atomic_open(path, newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["time [s]", "gamma_lower [-]", "gamma_opt [-]", "gamma_design [-]", "K_int_e", "K_e", "K_vz"])
         for i, t in enumerate(g.times):

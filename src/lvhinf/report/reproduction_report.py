@@ -17,11 +17,19 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf import __version__
-from lvhinf._files import atomic_write_text
+from lvhinf._files import atomic_open, atomic_write_text
 from lvhinf.analysis.margins import format_intervals, intervals
-from lvhinf.report.flight_figures import comparison_figure, flight_figure, frozen_stability_figure
+from lvhinf.report.flight_figures import (
+    comparison_figure,
+    flight_figure,
+    frozen_stability_figure,
+)
 from lvhinf.report.margin_figures import flight_margins_figure
-from lvhinf.report.vehicle_figures import coefficient_figure, disturbance_figure, pitch_program_figure
+from lvhinf.report.vehicle_figures import (
+    coefficient_figure,
+    disturbance_figure,
+    pitch_program_figure,
+)
 from lvhinf.studies.common import LOSS_OF_CONTROL_DEG, Flight
 from lvhinf.studies.reproduction import (
     DETERMINED_RTOL,
@@ -79,7 +87,7 @@ class ReportFiles:
 
 
 def _write_csv(path: Path, header, rows) -> Path:
-    with path.open("w", newline="") as handle:
+    with atomic_open(path, newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(header)
         writer.writerows(rows)
@@ -731,7 +739,14 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
 
 
 def _compare_markdown(c, tracking_fig, gamma_fig) -> str:
-    from lvhinf.report.compare import LABELS, METRICS, SCENARIOS, comparison_rows, notes, verdict_text
+    from lvhinf.report.compare import (
+        LABELS,
+        METRICS,
+        SCENARIOS,
+        comparison_rows,
+        notes,
+        verdict_text,
+    )
 
     L = [f"## {COMPARE_SECTION}\n",
          "The designs a robust-control engineer would compare the paper's with (`lvhinf compare`): a gain-scheduled "

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lvhinf._files import atomic_open, atomic_write_text
 from lvhinf.errors import InputError
 from lvhinf.vehicle.table import CoefficientTable, DriftTable, TimeTable, non_increasing
 
@@ -173,7 +174,7 @@ def write_csv(table: TimeTable, path) -> Path:
     """Write ``table`` as CSV with a unit-bearing header; returns the path."""
     path = Path(path)
     names = list(table.columns)
-    with path.open("w", newline="", encoding="utf-8") as handle:
+    with atomic_open(path, newline="") as handle:
         handle.write(f"# source: {table.source}\n" if table.source else "")
         writer = csv.writer(handle)
         writer.writerow(["time [s]"] + [f"{n} [{table.units[n]}]" for n in names])
@@ -191,7 +192,7 @@ def write_json(table: TimeTable, path) -> Path:
         "units": dict(table.units),
         "columns": {n: v.tolist() for n, v in table.columns.items()},
     }
-    path.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    atomic_write_text(path, json.dumps(doc, indent=1))
     return path
 
 
