@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lvhinf.cli.main import _json_safe
+from lvhinf._files import json_safe as _json_safe
 
 GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden"
 RTOL = 1e-9

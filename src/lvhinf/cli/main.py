@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -42,10 +41,6 @@ def build_parser() -> argparse.ArgumentParser:
     for module in _COMMANDS.values():
         module.add_parser(sub)
     return parser
-
-
-#: Kept for callers of the former private name.
-_json_safe = json_safe
 
 
 def main(argv: Sequence[str] | None = None) -> int:

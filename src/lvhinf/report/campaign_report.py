@@ -135,10 +135,9 @@ def _driver_figure(result: CampaignResult, path: Path) -> Path:
     axes[0].grid(alpha=0.3)
     if top:
         d = top[0]
-        x, y = result.columns[f"param_{d.parameter}"], result.columns[d.metric]
-        failed = ~np.ones(x.size, bool)
-        for name, ok in result.spec.requirements.passes(result.columns).items():
-            failed |= ~ok
+        x = result.columns[f"param_{d.parameter}"]
+        y = result.lost.astype(float) if d.metric == "loss_of_control" else result.columns[d.metric]
+        failed = result.failed
         axes[1].scatter(x[~failed], y[~failed], s=8, color="C0", label="meets every requirement")
         axes[1].scatter(x[failed], y[failed], s=8, color="C3", label="fails a requirement")
         axes[1].set_xlabel(d.parameter)
@@ -175,12 +174,8 @@ def _margin_markdown(margins, confidence: float) -> list[str]:
           "| time [s] | requirements met | success lower bound | rigid PM P50 / min [deg] | gain-increase margin "
           "min [dB] | gain-reduction margin (worst) [dB] | delay margin min [s] |", "|---:|---:|---:|---:|---:|---:|---:|"]
     for j, t in enumerate(margins.times_s):
-        vals = margins.values
-        stable = vals["stable"][:, j] > 0
-
-        def low(f):
-            v = vals[f][stable, j]
-            v = v[np.isfinite(v)]
+        def low(f, j=j):
+            v = _stable_values(margins, f, j)
             return "—" if not v.size else f"{(np.max(v) if f == 'gm_reduction_db' else np.min(v)):.3g}"
 
         pm = margins.percentiles["rigid_pm_deg"][j]["p50"]
@@ -190,6 +185,12 @@ def _margin_markdown(margins, confidence: float) -> list[str]:
                   f"{low('delay_margin_s')} |")
     md.append("")
     return md
+
+
+def _stable_values(margins, name: str, j: int) -> np.ndarray:
+    """Margin ``name`` at time index j of the samples whose loop is stable, where it exists."""
+    v = margins.values[name][margins.values["stable"][:, j] > 0, j]
+    return v[np.isfinite(v)]
 
 
 def _margin_figure(margins, path: Path) -> Path:
@@ -204,10 +205,7 @@ def _margin_figure(margins, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(panels), figsize=(14, 3.8), constrained_layout=True)
     labels = [f"{t:g} s" for t in margins.times_s]
     for ax, (name, label, limit) in zip(axes, panels, strict=True):
-        data = []
-        for j in range(len(margins.times_s)):
-            v = margins.values[name][margins.values["stable"][:, j] > 0, j]
-            data.append(v[np.isfinite(v)])
+        data = [_stable_values(margins, name, j) for j in range(len(margins.times_s))]
         ax.boxplot(data, tick_labels=labels, whis=(0, 100))
         if limit is not None:
             ax.axhline(limit, color="C3", lw=1.2, label=f"requirement {limit:g}")

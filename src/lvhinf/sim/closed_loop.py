@@ -25,18 +25,17 @@ to ``record_dt_s``, only for the first ``record_flights`` flights.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from lvhinf.control.controllers import Controller, as_controller
+from lvhinf.control.controllers import as_controller
 from lvhinf.errors import InputError
 from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY, HISTORY_UNITS, SUMMARY
@@ -202,9 +201,15 @@ class SimulationResult:
         return atomic_write_text(Path(path), "\n".join(lines) + "\n")
 
     def write_npz(self, path) -> Path:
-        path = Path(path)
-        np.savez_compressed(path, t=self.t, **self.histories, **{f"summary_{k}": v for k, v in asdict(self.summary).items()})
-        return path
+        from lvhinf._files import atomic_write
+
+        arrays = {"t": self.t, **self.histories, **{f"summary_{k}": v for k, v in asdict(self.summary).items()}}
+
+        def write(tmp):
+            with open(tmp, "wb") as handle:  # a file object: numpy would add '.npz' to the temporary name
+                np.savez_compressed(handle, **arrays)
+
+        return atomic_write(Path(path), write)
 
     def summary_json(self, flight: int | None = 0) -> dict:
         if flight is None:
@@ -212,14 +217,10 @@ class SimulationResult:
         return self.summary.flight(flight)
 
     def write_json(self, path, flight: int | None = 0) -> Path:
-        from lvhinf._files import atomic_write_text
+        from lvhinf._files import atomic_write_text, json_safe
 
-        text = json.dumps(self.summary_json(flight), indent=1, allow_nan=False, default=_nan_to_none)
+        text = json.dumps(json_safe(self.summary_json(flight)), indent=1, allow_nan=False)
         return atomic_write_text(Path(path), text)
-
-
-def _nan_to_none(value):  # pragma: no cover - json default hook
-    return None
 
 
 def _flight_count(**candidates: int | None) -> int:

@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
-import os
 import platform
 import time
 import warnings
@@ -235,7 +233,6 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
 def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = False) -> dict[str, np.ndarray]:
     """Fly flights start..stop-1 of the campaign; columns of one chunk file."""
     from lvhinf.sim import SimulationConfig, simulate
-    from lvhinf.vehicle.equations import BODY
 
     if single_thread:  # a Dask worker with one thread: numba's threads would oversubscribe the cores
         import numba
@@ -484,6 +481,8 @@ class CampaignResult:
     history_t_s: np.ndarray = field(repr=False)
     envelopes: dict = field(repr=False)  # history -> percentile -> (T,) array, each flight until its loss of control
     columns: dict = field(repr=False)
+    failed: np.ndarray = field(repr=False, default=None)  # (n,) fails some requirement
+    lost: np.ndarray = field(repr=False, default=None)  # (n,) lost control or diverged
 
     def summary(self) -> str:
         return (f"{self.spec.controller}: {self.flights_completed} flights, {self.flights_failed} failing a "
@@ -563,15 +562,18 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     return CampaignResult(spec=spec, flights_completed=n, flights_failed=n - successes, success_lower_bound=lower,
                           requirements=tuple(outcomes), percentiles=pct, drivers=tuple(drivers), worst=worst,
                           runs_needed_no_failure=runs_needed(TARGET_SUCCESS, spec.confidence, 0),
-                          target_met=lower >= TARGET_SUCCESS, history_t_s=t, envelopes=envelopes, columns=cols)
+                          target_met=lower >= TARGET_SUCCESS, history_t_s=t, envelopes=envelopes, columns=cols,
+                          failed=~every, lost=lost)
 
 
 def _spec_of(folder: Path) -> CampaignSpec:
     manifest = Path(folder) / "manifest.json"
     try:
         d = json.loads(manifest.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{folder}: not a campaign folder (it has no manifest.json)") from None
     except (OSError, ValueError) as exc:
-        raise InputError(f"{manifest}: not a campaign folder's manifest ({exc})") from None
+        raise InputError(f"{manifest}: unreadable as a campaign manifest ({exc})") from None
     return CampaignSpec.from_json(json.dumps(d["spec"]))
 
 
