@@ -13,7 +13,7 @@ from lvhinf._files import atomic_write_text, json_safe
 from lvhinf.report._common import save
 from lvhinf.studies.campaign import HISTORIES, METRICS, CampaignResult, CampaignRun
 
-__all__ = ["write_campaign_report", "to_json", "summary_lines"]
+__all__ = ["write_campaign_report", "to_json", "summary_lines", "envelope_figure"]
 
 _LABELS = {"pitch_error_deg": "|pitch error| [deg]", "delta_deg": "δ [deg]", "delta_rate_deg_s": "|δ̇| [deg/s]"}
 _HIST = (("peak_pitch_error_deg", "peak_pitch_error_deg", "peak |pitch error| [deg]"),
@@ -79,7 +79,7 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
     return lines
 
 
-def _envelope_figure(result: CampaignResult, path: Path) -> Path:
+def envelope_figure(result: CampaignResult, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     t = result.history_t_s
@@ -223,7 +223,7 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
     """report.md, figures, flights.csv and summary.json (written last) in ``folder``."""
     folder = Path(folder)
     files = {
-        "envelopes_figure": _envelope_figure(result, folder / "envelopes.png"),
+        "envelopes_figure": envelope_figure(result, folder / "envelopes.png"),
         "histograms_figure": _histogram_figure(result, folder / "histograms.png"),
         "drivers_figure": _driver_figure(result, folder / "drivers.png"),
         "flights_csv": _flights_csv(result, folder / "flights.csv"),

@@ -160,7 +160,7 @@ def _simulation_rows(rep: Reproduction):
 def _campaign_markdown(campaigns: dict, out: Path, figures: dict) -> str:
     """The section of the paper's laws through a default dispersion campaign;
     every conclusion chosen from the campaigns' fields."""
-    from lvhinf.report.campaign_report import _envelope_figure
+    from lvhinf.report.campaign_report import envelope_figure
 
     first = next(iter(campaigns.values()))
     conf = f"{100 * first.spec.confidence:g} %"
@@ -178,7 +178,7 @@ def _campaign_markdown(campaigns: dict, out: Path, figures: dict) -> str:
         L.append(f"| {_LABEL[key]} | {r.flights_failed} of {r.flights_completed} | "
                  f"{100 * r.success_lower_bound:.2f} % | {'—' if lost is None else lost} | {_g(pp, 4)} | {_g(pd, 4)} | "
                  + (f"{d.parameter} on {d.metric} (ρ {d.spearman:+.2f})" if d else "—") + " |")
-        figures[f"campaign_{key}"] = _envelope_figure(r, out / "figures" / f"campaign_envelopes_{key}.png")
+        figures[f"campaign_{key}"] = envelope_figure(r, out / "figures" / f"campaign_envelopes_{key}.png")
     L.append("")
     met = [k for k, r in campaigns.items() if r.target_met]
     if met:
