@@ -45,7 +45,10 @@ def add_parser(sub) -> None:
                    help="; ".join(f"{k}: {v.description}" for k, v in LAWS.items()))
     p.add_argument("--n", type=positive_int, help="number of flights (a vertex run: all corners, the default)")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the sampling (default 0)")
-    p.add_argument("--dispersions", metavar="FILE", help="dispersion file (TOML; default: the built-in set)")
+    p.add_argument("--dispersions", metavar="FILE|NAME",
+                   help="dispersion file (TOML), or a built-in set: 'default' (on the coefficients) or 'physical' "
+                        "(C_Nα, centres of pressure and gravity, thrust, mass, gimballed fraction, C_mq re-derived "
+                        "into coefficients per flight); default: 'default'")
     p.add_argument("--requirements", metavar="FILE", help="requirements file (TOML; default: the built-in set)")
     p.add_argument("--sampling", choices=SAMPLINGS, default="mc", help="Monte Carlo (default), Latin hypercube, "
                    "scrambled Sobol, or the vertices of the ±kσ box")
@@ -66,10 +69,10 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.report.campaign_report import summary_lines, to_json, write_campaign_report
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
-    from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, n_vertices, read_dispersions
+    from lvhinf.studies.dispersions import dispersions_from, n_vertices
     from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, read_requirements
 
-    dispersions = read_dispersions(args.dispersions) if args.dispersions else DEFAULT_DISPERSIONS
+    dispersions = dispersions_from(args.dispersions)
     requirements = read_requirements(args.requirements) if args.requirements else DEFAULT_REQUIREMENTS
     n = args.n
     if n is None:

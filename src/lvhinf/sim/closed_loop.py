@@ -296,6 +296,8 @@ def simulate(
     disturbance: Callable[[np.ndarray], np.ndarray] | None = None,
     disturbance_scale: np.ndarray | None = None,
     dispersion: np.ndarray | None = None,
+    offsets: np.ndarray | None = None,
+    offset_basis=None,
     n_flights: int | None = None,
     config: SimulationConfig | None = None,
     progress: bool = False,
@@ -322,6 +324,13 @@ def simulate(
     dispersion : (N, n_coefficients) array_like, optional
         Per-flight factors on the coefficients (body: Zv, Zq, Ztheta, Zdelta,
         Mv, Mq, Mdelta; drift: V, A6, K1, a1, a3, a4).
+    offsets : (N, n_coefficients) array_like, optional
+        Per-flight offsets on the profiles of ``offset_basis``: flight n flies
+        coefficient j as ``dispersion[n, j] c_j(t) + offsets[n, j] basis_j(t)``
+        (how physical dispersions act: :mod:`lvhinf.vehicle.physical`).
+    offset_basis : table of the vehicle's kind, optional
+        The basis profiles (the coefficient columns, interpolated as the
+        vehicle's); needed with ``offsets``.
     n_flights : int, optional
         Batch size when nothing else sets it.
     config : SimulationConfig, optional
@@ -365,6 +374,20 @@ def simulate(
     stage = loop.stage_inputs(tg)
     nc = len(form.coefficients)
     dispersion = _per_flight(dispersion, "dispersion", nc)
+    offsets = _per_flight(offsets, "offsets", nc)
+    if (offsets is None) != (offset_basis is None):
+        raise InputError("offsets and offset_basis go together: give both or neither")
+    if offset_basis is None:
+        basis = np.zeros((nc, 1))
+    else:
+        if not hasattr(offset_basis, "values_many"):
+            raise InputError(f"offset_basis must be a coefficient table; got {type(offset_basis).__name__}")
+        missing = [c for c in form.coefficients if c not in offset_basis.columns]
+        if missing:
+            raise InputError(f"offset_basis lacks the column(s) {', '.join(missing)} of the {form.name} form")
+        basis = np.asarray(offset_basis.values_many(form.coefficients, tg), float)
+        if not np.all(np.isfinite(basis)):
+            raise InputError("offset_basis is not finite on the simulated interval")
     disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", 2 if form.name == "body" else 1)
     if disturbance_scale is not None and disturbance_scale.shape[1] == 1:
         disturbance_scale = np.hstack([disturbance_scale, np.ones_like(disturbance_scale)])
@@ -372,12 +395,14 @@ def simulate(
         raise InputError(f"n_flights must be a positive integer; got {n_flights!r}")
     N = _flight_count(
         dispersion=None if dispersion is None else dispersion.shape[0],
+        offsets=None if offsets is None else offsets.shape[0],
         controller=ctrl.n_flights,
         disturbance=stage.disturbance.shape[1] if stage.disturbance.shape[1] > 1 else None,
         disturbance_scale=None if disturbance_scale is None else disturbance_scale.shape[0],
         n_flights=None if n_flights is None else int(n_flights),
     )
     factors = np.ones((nc, N)) if dispersion is None else np.broadcast_to(dispersion, (N, nc)).T
+    shifts = np.zeros((nc, N)) if offsets is None else np.broadcast_to(offsets, (N, nc)).T
     scale = np.ones((N, 2)) if disturbance_scale is None else np.broadcast_to(disturbance_scale, (N, 2))
     # The controller's matrices on the loop's full measurement vector (zero
     # columns for measurements it does not use), on the stage grid.
@@ -440,6 +465,8 @@ def simulate(
             inputs = _kernel.KernelInputs(
                 **full,
                 factors=_plain(factors[:, a:b]),
+                basis=_plain(basis),
+                offsets=_plain(shifts[:, a:b]),
                 dist=_plain(stage.disturbance[:, a:b] if per_flight_dist else stage.disturbance),
                 dist_scale=_plain(scale[a:b]),
                 **{k: _plain(v[a:b]) for k, v in per_flight.items()},

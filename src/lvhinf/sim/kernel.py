@@ -42,7 +42,7 @@ from lvhinf.vehicle.equations import body_rhs, drift_rhs
 __all__ = ["KernelInputs", "run", "fly", "BLOCK", "compiled_before", "flops_per_step"]
 
 #: Flights per block: a multiple of the SIMD width, small enough that a
-#: block's work array (89 rows of BLOCK doubles, 23 kB) stays in L1.
+#: block's work array (103 rows of BLOCK doubles, 26 kB) stays in L1.
 BLOCK = 32
 
 #: The kernel's inputs, by name (numba compiles a named tuple of arrays).
@@ -52,6 +52,8 @@ KernelInputs = namedtuple("KernelInputs", [
     "n_steps", "dt", "t0",
     "coeff",  # (n_coefficients, T) on the stage grid t0 + (dt/2) i
     "factors",  # (n_coefficients, N) per-flight factors on the coefficients
+    "basis",  # (n_coefficients, TB); TB = 1 (none: zeros) or T: profiles the offsets multiply
+    "offsets",  # (n_coefficients, N): flight n's coefficient j is factors[j, n] coeff[j] + offsets[j, n] basis[j]
     "ref",  # (3, T): qc, q̇c, ∫qc
     "theta_c",  # (T,)
     "speed",  # (T,) V for α (NaN: unknown)
@@ -97,7 +99,9 @@ R_ALIVE, R_BAD = 74, 75
 R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(76, 87)
 R_DB = 87  # misalignment (a deflection bias the plant sees)
 R_PQA = 88  # peak q̄ |α|
-N_ROWS = 89
+R_O = 89  # 7 coefficient offsets (on the basis profiles)
+R_C = 96  # 7 coefficients of the stage being evaluated
+N_ROWS = 103
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -122,11 +126,22 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
         cm = inp.cC[ia, m]
         for b in range(BLOCK):
             G[R_UK, b] += cm * YK[m, b]
-    coeff = inp.coeff
+    # Each flight's coefficients at this stage into rows R_C: factor x table
+    # value, plus offset x basis profile when there are offsets (a branch
+    # outside the flight loops: flights without offsets pay nothing).
+    nc = inp.factors.shape[0]
+    if inp.basis.shape[1] > 1:
+        for j in range(nc):
+            cj, sj = inp.coeff[j, i], inp.basis[j, i]
+            for b in range(BLOCK):
+                G[R_C + j, b] = cj * G[R_F + j, b] + sj * G[R_O + j, b]
+    else:
+        for j in range(nc):
+            cj = inp.coeff[j, i]
+            for b in range(BLOCK):
+                G[R_C + j, b] = cj * G[R_F + j, b]
     if inp.form == 0:
         qc, qcd, iqc = inp.ref[0, i], inp.ref[1, i], inp.ref[2, i]
-        c0, c1, c2, c3 = coeff[0, i], coeff[1, i], coeff[2, i], coeff[3, i]
-        c4, c5, c6 = coeff[4, i], coeff[5, i], coeff[6, i]
         for b in range(BLOCK):
             int_e = G[R_X, b] + h * G[rin, b]
             e = G[R_X + 1, b] + h * G[rin + 1, b]
@@ -143,8 +158,8 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             u += G[R_D + 1, b] * e_m
             u += G[R_D + 2, b] * vz
             G[R_U, b] = u
-            d0, d1, d2 = body_rhs(c0 * G[R_F, b], c1 * G[R_F + 1, b], c2 * G[R_F + 2, b], c3 * G[R_F + 3, b],
-                                  c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], c6 * G[R_F + 6, b],
+            d0, d1, d2 = body_rhs(G[R_C, b], G[R_C + 1, b], G[R_C + 2, b], G[R_C + 3, b], G[R_C + 4, b],
+                                  G[R_C + 5, b], G[R_C + 6, b],
                                   int_e, e, vz, delta + G[R_DB, b], G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
             G[rk, b] = d0
             G[rk + 1, b] = d1
@@ -156,7 +171,6 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             G[rk + 6, b] = e_m
             G[rk + 7, b] = 0.0
     else:
-        c0, c1, c2, c3, c4, c5 = coeff[0, i], coeff[1, i], coeff[2, i], coeff[3, i], coeff[4, i], coeff[5, i]
         for b in range(BLOCK):
             z = G[R_X, b] + h * G[rin, b]
             zd = G[R_X + 1, b] + h * G[rin + 1, b]
@@ -175,8 +189,8 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             u += G[R_D + 2, b] * th
             u += G[R_D + 3, b] * q_m
             G[R_U, b] = u
-            d0, d1, d2, d3 = drift_rhs(c0 * G[R_F, b], c1 * G[R_F + 1, b], c2 * G[R_F + 2, b], c3 * G[R_F + 3, b],
-                                       c4 * G[R_F + 4, b], c5 * G[R_F + 5, b], z, zd, th, q, delta + G[R_DB, b],
+            d0, d1, d2, d3 = drift_rhs(G[R_C, b], G[R_C + 1, b], G[R_C + 2, b], G[R_C + 3, b], G[R_C + 4, b],
+                                       G[R_C + 5, b], z, zd, th, q, delta + G[R_DB, b],
                                        G[R_W, b])
             G[rk, b] = d0
             G[rk + 1, b] = d1
@@ -244,6 +258,7 @@ def _fly_block(inp, a, nb, summary, hist):
         G[R_DB, b] = inp.delta_bias[n]
         for j in range(inp.factors.shape[0]):
             G[R_F + j, b] = inp.factors[j, n]
+            G[R_O + j, b] = inp.offsets[j, n]
         G[R_DS, b] = inp.dist_scale[n, 0]
         G[R_DS + 1, b] = inp.dist_scale[n, 1]
         G[R_ALIVE, b] = 1.0
@@ -420,14 +435,14 @@ def fly(inp, summary, hist):
         _fly_block(inp, a, min(BLOCK, N - a), summary, hist)
 
 
-def flops_per_step(form: int, n_controller_states: int, gyro: bool = True) -> dict:
+def flops_per_step(form: int, n_controller_states: int, gyro: bool = True, offsets: bool = False) -> dict:
     """Floating-point operations the kernel performs per flight per RK4 step,
     counted from the code above (an add, subtract, multiply, divide, negation,
     comparison or absolute value is one operation; loads, stores and the
     selects that replace branches are not counted). Returns the breakdown.
 
     Per right-hand-side evaluation (four per step): the coefficient factors
-    (7 body / 6 drift multiplies), the disturbance scaling (2), the
+    (7 body / 6 drift multiplies; with offsets two more operations each), the disturbance scaling (2), the
     measurement and the command (body: 1 + 6; drift: 8), the plant equation
     (body Eq. 11: 22; drift: 14, with its division by V), the servo law
     (subtract, divide, four comparisons, two negations: 8), the gyro (5); and
@@ -442,7 +457,7 @@ def flops_per_step(form: int, n_controller_states: int, gyro: bool = True) -> di
     ny = 3 if body else 4
     ns = 8 + nk
     rhs = {
-        "coefficients": 7 if body else 6,
+        "coefficients": (3 if offsets else 1) * (7 if body else 6),
         "disturbance": 2,
         "measurement_and_command": 7 if body else 8,
         "plant": 22 if body else 14,

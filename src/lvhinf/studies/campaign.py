@@ -160,11 +160,21 @@ def _turbulence(spec: CampaignSpec, flights: np.ndarray, sigma: np.ndarray):
     return grid, out
 
 
-def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, turbulence=None):
+@lru_cache(maxsize=1)
+def _basis():
+    """The basis profiles of the physical dispersions (the reference vehicle's)."""
+    from lvhinf.vehicle.physical import offset_basis
+
+    _, flight = _vehicle()
+    return offset_basis(flight)
+
+
+def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, turbulence=None, offsets=None):
     """The flights' disturbance w(t) (T, m, 2): normal wind along the nominal
     trajectory, w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's Zv, Mv
-    (:func:`lvhinf.vehicle.disturbances.dispersed_wind`); ``turbulence``:
-    (grid, (T_turb, m)) of each flight's turbulence."""
+    (:func:`lvhinf.vehicle.disturbances.dispersed_wind`; Mv with its offset
+    of a physical dispersion, if ``offsets``); ``turbulence``: (grid,
+    (T_turb, m)) of each flight's turbulence."""
     from lvhinf.vehicle.disturbances import Gust, dispersed_wind
     from lvhinf.vehicle.equations import BODY
     from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
@@ -176,21 +186,27 @@ def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, tur
     def w(t):
         t = np.asarray(t, float)
         Zv, Mv = table.values_many(("Zv", "Mv"), t)
+        extra = {} if offsets is None else {"Mv_offset": offsets[:, mv],
+                                            "Mv_basis": _basis().values_many(("Mv",), t)[0]}
         return dispersed_wind(t, np.interp(t, flight.t, flight.altitude), DEFAULT_PROGRAM.attitude(t), Zv, Mv,
                               scale=params.get("wind_scale", np.ones(m)),
                               altitude_shift_m=params.get("wind_altitude_shift_m", np.zeros(m)),
                               gust_amplitude_m_s=params.get("gust_amplitude_m_s", np.full(m, gust.amplitude_m_s)),
                               gust_start_s=gust.start_s + params.get("gust_time_s", np.zeros(m)),
                               gust_duration_s=gust.duration_s, Zv_factor=factors[:, zv], Mv_factor=factors[:, mv],
-                              turbulence=turbulence)
+                              turbulence=turbulence, **extra)
 
     return w
 
 
 def _flight_inputs(spec: CampaignSpec, start: int, stop: int):
-    """The sampled parameters and what simulate takes for flights start..stop-1."""
+    """The sampled parameters and what simulate takes for flights start..stop-1:
+    (values, params, factors, offsets, actuators); ``offsets`` is None unless
+    physical parameters are dispersed (then flight k's coefficient j is
+    factors[k, j] c_j + offsets[k, j] basis_j, :mod:`lvhinf.vehicle.physical`)."""
     from lvhinf.sim import SimulationConfig
     from lvhinf.vehicle.equations import BODY
+    from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS, physical_coefficients
 
     values = sample(spec.dispersions, n=spec.n, seed=spec.seed, method=spec.sampling, start=start, stop=stop)
     params = {name: values[:, j] for j, name in enumerate(spec.dispersions.names)}
@@ -199,6 +215,15 @@ def _flight_inputs(spec: CampaignSpec, start: int, stop: int):
     for j, c in enumerate(BODY.coefficients):
         if c in params:
             factors[:, j] = params[c]
+    offsets = None
+    physical = {k: v for k, v in params.items() if k in PHYSICAL_PARAMETERS}
+    if physical:
+        try:
+            f_phys, o_phys = physical_coefficients(physical, m)
+        except InputError as exc:
+            raise InputError(f"{spec.dispersions.source}: {exc}") from None
+        offsets = factors * o_phys
+        factors = factors * f_phys
     servo, gyro = SimulationConfig().servo, SimulationConfig().rate_gyro
     actuators = {
         "servo_time_constant_s": servo.time_constant_s * params.get("servo_time_constant", np.ones(m)),
@@ -207,7 +232,12 @@ def _flight_inputs(spec: CampaignSpec, start: int, stop: int):
         "gyro_damping": gyro.damping * params.get("gyro_damping", np.ones(m)),
         "misalignment_rad": np.radians(params.get("misalignment_deg", np.zeros(m))),
     }
-    return values, params, factors, actuators
+    return values, params, factors, offsets, actuators
+
+
+def _offset_inputs(offsets, a: int, b: int) -> dict:
+    """simulate's offsets and offset_basis for flights a..b-1 of a chunk (none if not dispersed)."""
+    return {} if offsets is None else {"offsets": offsets[a:b], "offset_basis": _basis()}
 
 
 def refly(folder, flight: int, *, record_dt_s: float = 0.05):
@@ -221,12 +251,13 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
         raise InputError(f"--flight {flight!r}: the campaign in {folder} has flights 0..{spec.n - 1}")
     table, reference = _vehicle()
     controller, _, _ = _law(spec.controller)
-    values, params, factors, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
+    values, params, factors, offsets, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
     config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=record_dt_s, record_flights=1)
     turbulence = (_turbulence(spec, np.array([int(flight)]), params["turbulence_sigma_m_s"])
                   if "turbulence_sigma_m_s" in params else None)
-    result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence),
-                      dispersion=factors, actuators=actuators, config=config, n_flights=1)
+    result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence, offsets),
+                      dispersion=factors, actuators=actuators, config=config, n_flights=1,
+                      **_offset_inputs(offsets, 0, 1))
     return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
 
 
@@ -241,7 +272,7 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
     spec = CampaignSpec.from_json(spec_json)
     table, flight = _vehicle()
     controller, _, _ = _law(spec.controller)
-    values, params, factors, actuators = _flight_inputs(spec, start, stop)
+    values, params, factors, offsets, actuators = _flight_inputs(spec, start, stop)
     names = spec.dispersions.names
     m = stop - start
     config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=HISTORY_STEP_S, record_flights=SUB_BATCH)
@@ -251,9 +282,11 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
         sub = {k: v[a:b] for k, v in params.items()}
         turbulence = (_turbulence(spec, np.arange(start + a, start + b), sub["turbulence_sigma_m_s"])
                       if "turbulence_sigma_m_s" in sub else None)
-        result = simulate(table, controller, disturbance=_wind(table, flight, sub, factors[a:b], turbulence),
+        chunk_offsets = None if offsets is None else offsets[a:b]
+        result = simulate(table, controller,
+                          disturbance=_wind(table, flight, sub, factors[a:b], turbulence, chunk_offsets),
                           dispersion=factors[a:b], actuators={k: v[a:b] for k, v in actuators.items()},
-                          config=config, n_flights=b - a)
+                          config=config, n_flights=b - a, **_offset_inputs(offsets, a, b))
         for name in METRICS:
             out[name].append(getattr(result.summary, name))
         h = result.histories
@@ -611,14 +644,16 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) 
     m = spec.n if flights is None else min(int(flights), spec.n)
     table, _ = _vehicle()
     controller, _, _ = _law(spec.controller)
-    _, _, factors, act = _flight_inputs(spec, 0, m)
+    _, _, factors, offsets, act = _flight_inputs(spec, 0, m)
     req = MarginRequirements()
     values = {f: np.full((m, len(times)), np.nan) for f in MARGIN_FIELDS}
     met = np.zeros((m, len(times)), bool)
     for j, t in enumerate(times):
         nominal = table.at(t)
+        basis = _basis().at(t) if offsets is not None else None
         for k in range(m):
-            c = {name: nominal[name] * factors[k, i] for i, name in enumerate(BODY.coefficients)}
+            c = {name: nominal[name] * factors[k, i] + (0.0 if basis is None else basis[name] * offsets[k, i])
+                 for i, name in enumerate(BODY.coefficients)}
             servo = Servo(time_constant_s=float(act["servo_time_constant_s"][k]),
                           rate_limit_deg_s=float(np.degrees(act["rate_limit_rad_s"][k])))
             gyro = RateGyro(float(act["gyro_frequency_rad_s"][k]), float(act["gyro_damping"][k]))

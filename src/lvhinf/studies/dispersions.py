@@ -6,7 +6,13 @@ correlations between them. The parameters (:data:`PARAMETERS`) are factors on
 a nominal value (the seven pitch coefficients, the servo time constant and
 rate limit, the gyro's frequency and damping, the jet-stream wind) or
 additive values (thrust misalignment, gust amplitude, jet-stream altitude
-shift). Distributions: ``normal`` (``sigma``, optional truncation at
+shift); and, for the reference vehicle, the physical parameters behind the
+coefficients (C_Nα, centre-of-pressure and centre-of-gravity shifts, thrust,
+mass, gimballed fraction, C_mq), re-derived into coefficients per flight by
+:mod:`lvhinf.vehicle.physical` (a coefficient factor given as well multiplies
+the re-derived coefficient). Two built-in sets: ``default``
+(:data:`DEFAULT_DISPERSIONS`, on the coefficients) and ``physical``
+(:data:`PHYSICAL_DISPERSIONS`, on the physical parameters). Distributions: ``normal`` (``sigma``, optional truncation at
 ``truncate_sigma`` σ), ``uniform`` (``low``, ``high``) and ``lognormal`` (the
 log is normal with ``sigma``; median 1 for a factor, ``median`` otherwise).
 
@@ -47,9 +53,10 @@ import numpy as np
 from scipy import stats
 
 from lvhinf.errors import InputError
+from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
 
-__all__ = ["Parameter", "DispersionSet", "PARAMETERS", "DEFAULT_DISPERSIONS", "read_dispersions", "SAMPLINGS",
-           "sample"]
+__all__ = ["Parameter", "DispersionSet", "PARAMETERS", "DEFAULT_DISPERSIONS", "PHYSICAL_DISPERSIONS",
+           "BUILT_IN_DISPERSIONS", "dispersions_from", "read_dispersions", "SAMPLINGS", "sample"]
 
 #: Parameter name -> (kind, what it is). "factor": multiplies the nominal
 #: value (nominal 1); "offset": added to the nominal value (nominal 0).
@@ -71,6 +78,7 @@ PARAMETERS = {
     "gust_amplitude_m_s": ("offset", "1-cos gust amplitude, m/s (normal to the body)"),
     "gust_time_s": ("offset", "1-cos gust start time shift from its nominal 60 s, s"),
     "turbulence_sigma_m_s": ("offset", "Dryden turbulence intensity σ, m/s (each flight its own seeded realisation)"),
+    **PHYSICAL_PARAMETERS,
 }
 DISTRIBUTIONS = {"normal": ("sigma",), "uniform": ("low", "high"), "lognormal": ("sigma",)}
 SAMPLINGS = ("mc", "lhs", "sobol", "vertices")
@@ -108,7 +116,7 @@ class Parameter:
             return self.nominal + self.sigma * stats.norm.ppf(lo + (hi - lo) * stats.norm.cdf(z))
         if self.distribution == "uniform":
             return self.low + (self.high - self.low) * stats.norm.cdf(z)
-        median = self.median if self.median is not None else (1.0 if self.kind == "factor" else 1.0)
+        median = self.median if self.median is not None else 1.0
         return median * np.exp(self.sigma * z)
 
     def vertex_values(self) -> tuple[float, float]:
@@ -197,6 +205,12 @@ def _parameter(entry, where: str) -> Parameter:
         raise InputError(f"{where} ({name}): uniform needs low < high; got {p.low} and {p.high}")
     if p.truncate_sigma is not None and dist != "normal":
         raise InputError(f"{where} ({name}): truncate_sigma applies to a normal distribution only")
+    if name in PHYSICAL_PARAMETERS and p.kind == "factor":  # a mass, a thrust, a slope: positive by nature
+        lowest = {"normal": (1.0 - p.sigma * p.truncate_sigma) if p.truncate_sigma is not None else -math.inf,
+                  "uniform": p.low, "lognormal": 0.5}[dist]
+        if not lowest > 0.0:
+            raise InputError(f"{where} ({name}): a physical factor must stay positive; this {dist} distribution "
+                             f"reaches {lowest:g} (truncate the normal at fewer than 1/sigma sigmas, raise low, or use a lognormal)")
     return p
 
 
@@ -277,6 +291,41 @@ DEFAULT_DISPERSIONS = dispersion_set(
     [{"between": ["Zv", "Mv"], "rho": 0.8}, {"between": ["Zdelta", "Mdelta"], "rho": 0.9}],
     source="built-in default",
 )
+
+
+#: The physical set: the reference vehicle's physical parameters (C_Nα 10 %,
+#: the centre of pressure 0.15 m and of gravity 0.05 m, thrust 2 %, mass 1 %,
+#: gimballed fraction 1 %, C_mq 20 %, each normal truncated at 3σ), with the
+#: default's servo, gyro, misalignment and wind. No correlations: the
+#: coefficients' come out of the physics (C_Nα drives Zv and Mv, the thrust
+#: Zδ and Mδ, the mass all of them).
+PHYSICAL_DISPERSIONS = dispersion_set(
+    [
+        {"name": "CNalpha", "distribution": "normal", "sigma": 0.10, "truncate_sigma": 3.0},
+        {"name": "xcp_shift_m", "distribution": "normal", "sigma": 0.15, "truncate_sigma": 3.0},
+        {"name": "xcg_shift_m", "distribution": "normal", "sigma": 0.05, "truncate_sigma": 3.0},
+        {"name": "thrust", "distribution": "normal", "sigma": 0.02, "truncate_sigma": 3.0},
+        {"name": "mass", "distribution": "normal", "sigma": 0.01, "truncate_sigma": 3.0},
+        {"name": "gimballed_fraction", "distribution": "normal", "sigma": 0.01, "truncate_sigma": 3.0},
+        {"name": "Cmq", "distribution": "normal", "sigma": 0.20, "truncate_sigma": 3.0},
+        *({k: v for k, v in asdict(p).items() if v is not None} for p in DEFAULT_DISPERSIONS.parameters
+          if p.name not in ("Zv", "Mv", "Mq", "Zdelta", "Mdelta")),
+    ],
+    source="built-in physical",
+)
+
+#: The built-in sets by the name ``--dispersions`` takes.
+BUILT_IN_DISPERSIONS = {"default": DEFAULT_DISPERSIONS, "physical": PHYSICAL_DISPERSIONS}
+
+
+def dispersions_from(arg: str | None) -> DispersionSet:
+    """A built-in set by name (``default``, ``physical``) or a TOML file (a
+    file of a built-in's name is given as ``./physical``)."""
+    if arg is None:
+        return DEFAULT_DISPERSIONS
+    if arg in BUILT_IN_DISPERSIONS:
+        return BUILT_IN_DISPERSIONS[arg]
+    return read_dispersions(arg)
 
 
 def _scores_mc(seed: int, start: int, stop: int, dim: int) -> np.ndarray:

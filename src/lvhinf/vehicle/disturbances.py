@@ -243,7 +243,7 @@ def dryden_realisation(discretisation, sigma_m_s: float, rng: np.random.Generato
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _dispersed_wind(t, altitude, sin_theta, Zv, Mv, scale, shift, amplitude, start, duration, f_zv, f_mv,
-                    peak_speed, peak_altitude, turb_t0, turb_dt, turbulence, out):
+                    mv_basis, o_mv, peak_speed, peak_altitude, turb_t0, turb_dt, turbulence, out):
     for i in prange(t.size):  # times outer: out[i, :, :] is contiguous
         for k in range(scale.size):
             h = max(altitude[i] - shift[k], 0.0) / peak_altitude
@@ -258,20 +258,23 @@ def _dispersed_wind(t, altitude, sin_theta, Zv, Mv, scale, shift, amplitude, sta
                 f = min(max(x - j, 0.0), 1.0)
                 vw += (1.0 - f) * turbulence[j, k] + f * turbulence[j + 1, k]
             out[i, k, 0] = -Zv[i] * f_zv[k] * vw
-            out[i, k, 1] = Mv[i] * f_mv[k] * vw
+            out[i, k, 1] = (Mv[i] * f_mv[k] + mv_basis[i] * o_mv[k]) * vw
 
 
 def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift_m, gust_amplitude_m_s,
                    gust_start_s, gust_duration_s: float = 2.0, Zv_factor=None, Mv_factor=None,
-                   profile: WindProfile | None = None, turbulence=None) -> np.ndarray:
+                   profile: WindProfile | None = None, turbulence=None, Mv_offset=None,
+                   Mv_basis=None) -> np.ndarray:
     """Eq. 11's w (T, m, 2) of m flights, each with its own wind: the normal
     wind vw⊥ = (s W(h - Δh) + A·(1 - cos gust from t_g)) sin θ (+ each flight's
     turbulence, normal to the body, if given as (grid, (T_grid, m)) on a
     uniform grid, linear in between) along the
     nominal trajectory (:class:`WindProfile`, :class:`Gust`, the body axis at
     θ above the horizontal), w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's
-    (dispersed) Zv and Mv. Compiled: a campaign builds it for every flight on
-    the stage grid."""
+    (dispersed) Zv and Mv: ``Zv_factor`` Zv, and ``Mv_factor`` Mv + ``Mv_offset``
+    ``Mv_basis`` (the offset of a physical dispersion,
+    :mod:`lvhinf.vehicle.physical`). Compiled: a campaign builds it for every
+    flight on the stage grid."""
     profile = WindProfile() if profile is None else profile
     t = np.ascontiguousarray(t, dtype=float)
     per = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), np.shape(scale)))
@@ -279,6 +282,8 @@ def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift
     m = per[0].size
     fz = np.ones(m) if Zv_factor is None else np.ascontiguousarray(Zv_factor, dtype=float)
     fm = np.ones(m) if Mv_factor is None else np.ascontiguousarray(Mv_factor, dtype=float)
+    om = np.zeros(m) if Mv_offset is None else np.ascontiguousarray(Mv_offset, dtype=float)
+    mb = np.zeros(t.size) if Mv_basis is None else np.ascontiguousarray(Mv_basis, dtype=float)
     out = np.empty((t.size, m, 2))
     if turbulence is None:
         grid, turb = np.zeros(2), np.zeros((1, m))
@@ -286,6 +291,6 @@ def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift
         grid, turb = np.asarray(turbulence[0], float), np.ascontiguousarray(turbulence[1], dtype=float)
     _dispersed_wind(t, np.ascontiguousarray(altitude_m, dtype=float), np.ascontiguousarray(np.sin(attitude_rad)),
                     np.ascontiguousarray(Zv, dtype=float), np.ascontiguousarray(Mv, dtype=float), *per,
-                    float(gust_duration_s), fz, fm, float(profile.peak_speed_m_s), float(profile.peak_altitude_m),
+                    float(gust_duration_s), fz, fm, mb, om, float(profile.peak_speed_m_s), float(profile.peak_altitude_m),
                     float(grid[0]), float(grid[1] - grid[0]), turb, out)
     return out
