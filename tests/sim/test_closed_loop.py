@@ -229,3 +229,36 @@ def test_per_flight_actuators_equal_the_loop_with_those_values(table):
         simulate(table, ctrl, n_flights=2, actuators={"servo_time_constant_s": [0.1, -0.1]}, config=cfg)
     with pytest.raises(InputError, match="unknown key"):
         simulate(table, ctrl, actuators={"servo_tau": 0.1}, config=cfg)
+
+
+def test_a_disturbance_on_a_coarser_grid_is_linear_in_between(table):
+    """disturbance_step_s: a disturbance linear in time is flown exactly
+    (linear interpolation reproduces it); a 2 s 1-cos gust within the bound
+    h²/8 max|w''| of linear interpolation; steps that do not fit are named."""
+    ctrl = paper_ltv(X_PAPER, table)
+
+    def ramp(t):  # per flight, as a campaign's winds are: (T, 2 flights, 2)
+        t = np.asarray(t, float)
+        w = np.stack([0.01 * (t - 40.0), -0.002 * (t - 40.0)], axis=-1)
+        return np.stack([w, 2.0 * w], axis=1)
+
+    def gust(t):
+        s = np.clip((np.asarray(t, float) - 45.0) / 2.0, 0.0, 1.0)
+        w = 0.5 * (1.0 - np.cos(2.0 * np.pi * s))
+        return np.stack([np.stack([3.0 * w, -0.05 * w], axis=-1)] * 2, axis=1)
+
+    fine = SimulationConfig(t_start_s=40.0, t_end_s=60.0)
+    coarse = SimulationConfig(t_start_s=40.0, t_end_s=60.0, disturbance_step_s=0.01)
+    a = simulate(table, ctrl, disturbance=ramp, config=fine)
+    b = simulate(table, ctrl, disturbance=ramp, config=coarse)
+    for f in FIGURES:
+        np.testing.assert_allclose(getattr(b.summary, f), getattr(a.summary, f), rtol=1e-11)
+    np.testing.assert_allclose(b.histories["w1"], a.histories["w1"], rtol=0, atol=1e-14)
+    a = simulate(table, ctrl, disturbance=gust, config=fine)
+    b = simulate(table, ctrl, disturbance=gust, config=coarse)
+    bound = 0.01**2 / 8 * 3.0 * np.pi**2 / 2  # on w1, amplitude 3
+    assert np.max(np.abs(b.histories["w1"] - a.histories["w1"])) <= bound
+    np.testing.assert_allclose(b.summary.peak_delta_deg, a.summary.peak_delta_deg, rtol=1e-4)
+    for step in (0.0015, 0.003, -1.0, True):
+        with pytest.raises(InputError, match="disturbance_step_s"):
+            SimulationConfig(t_start_s=40.0, t_end_s=60.0, disturbance_step_s=step)

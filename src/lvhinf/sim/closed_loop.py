@@ -69,6 +69,12 @@ class SimulationConfig:
     servo: Servo = PAPER_SERVO
     rate_gyro: RateGyro = PAPER_GYRO
     record_flights: int | None = None  # None: all flights if N <= 16, else none
+    #: The disturbance evaluated every this many seconds (a multiple of dt/2
+    #: that divides the flight) and linear in between; None: at every RK4
+    #: stage. A campaign's per-flight winds use 0.01 s: a tenth of the memory
+    #: and of the set-up time (linear in between: within 1e-4 of the amplitude
+    #: of a 2 s 1-cos gust; its turbulence is linear on that grid already).
+    disturbance_step_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("t_start_s", "t_end_s", "dt_s", "record_dt_s"):
@@ -92,6 +98,24 @@ class SimulationConfig:
             raise InputError("record_dt_s must be at least dt_s")
         if self.record_flights is not None and not (isinstance(self.record_flights, int) and self.record_flights >= 0):
             raise InputError(f"record_flights must be a non-negative integer or None; got {self.record_flights!r}")
+        if self.disturbance_step_s is not None:
+            step = self.disturbance_step_s
+            if isinstance(step, bool) or not isinstance(step, (int, float)) or not (math.isfinite(step) and step > 0):
+                raise InputError(f"disturbance_step_s must be a positive number or None; got {step!r}")
+            self.disturbance_stride()
+
+    def disturbance_stride(self) -> int:
+        """RK4 stages per disturbance sample (1: every stage)."""
+        if self.disturbance_step_s is None:
+            return 1
+        n_steps = int(round((self.t_end_s - self.t_start_s) / self.dt_s))
+        half = 0.5 * (self.t_end_s - self.t_start_s) / n_steps
+        stride = int(round(self.disturbance_step_s / half))
+        if stride < 1 or abs(stride * half - self.disturbance_step_s) > 1e-9 * self.disturbance_step_s \
+                or (2 * n_steps) % stride:
+            raise InputError(f"disturbance_step_s = {self.disturbance_step_s!r} s must be a multiple of half the "
+                             f"step ({half:g} s) that divides the flight's {2 * n_steps} half-steps")
+        return stride
 
 
 _DEG = 180.0 / math.pi
@@ -371,7 +395,8 @@ def simulate(
     dt = (cfg.t_end_s - cfg.t_start_s) / n_steps
     tg = cfg.t_start_s + 0.5 * dt * np.arange(2 * n_steps + 1)
     tg[-1] = cfg.t_end_s  # no round-off past the table's last time
-    stage = loop.stage_inputs(tg)
+    stride = cfg.disturbance_stride()
+    stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
     nc = len(form.coefficients)
     dispersion = _per_flight(dispersion, "dispersion", nc)
     offsets = _per_flight(offsets, "offsets", nc)
@@ -468,6 +493,7 @@ def simulate(
                 basis=_plain(basis),
                 offsets=_plain(shifts[:, a:b]),
                 dist=_plain(stage.disturbance[:, a:b] if per_flight_dist else stage.disturbance),
+                dist_every=int(stride),
                 dist_scale=_plain(scale[a:b]),
                 **{k: _plain(v[a:b]) for k, v in per_flight.items()},
                 cD=_plain(cD[:, :, a:b] if ctrl.per_flight else cD),

@@ -58,7 +58,8 @@ KernelInputs = namedtuple("KernelInputs", [
     "theta_c",  # (T,)
     "speed",  # (T,) V for α (NaN: unknown)
     "qbar",  # (T,) dynamic pressure for q̄α (NaN: unknown)
-    "dist",  # (T, M, 2), M = 1 or N
+    "dist",  # (TW, M, 2), M = 1 or N: the disturbance every dist_every stages, TW = (T - 1) / dist_every + 1
+    "dist_every",
     "dist_scale",  # (N, 2)
     "tau", "rate_limit", "position_limit", "wn2", "two_zeta_wn",  # (N,) servo and gyro per flight
     "delta_bias",  # (N,) thrust misalignment: the plant sees δ + bias (rad)
@@ -217,14 +218,23 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _stage_inputs(inp, i, a, last, G, per_flight_gain):
-    """The disturbance (and a time-varying gain) at stage i into the work array."""
+    """The disturbance (and a time-varying gain) at stage i into the work array.
+    The disturbance is given every ``dist_every`` stages, linear in between
+    (every stage: w = d[i] + 0 (d[i+1] - d[i]) = d[i] exactly)."""
+    e = inp.dist_every
+    r = i // e
+    r1 = min(r + 1, inp.dist.shape[0] - 1)
+    f = (i - r * e) / e
     if inp.dist.shape[1] > 1:
         for j in range(2):
             for b in range(BLOCK):
-                G[R_W + j, b] = inp.dist[i, min(a + b, last), j] * G[R_DS + j, b]
+                n = min(a + b, last)
+                d0 = inp.dist[r, n, j]
+                G[R_W + j, b] = (d0 + f * (inp.dist[r1, n, j] - d0)) * G[R_DS + j, b]
     else:
         for j in range(2):
-            wj = inp.dist[i, 0, j]
+            d0 = inp.dist[r, 0, j]
+            wj = d0 + f * (inp.dist[r1, 0, j] - d0)
             for b in range(BLOCK):
                 G[R_W + j, b] = wj * G[R_DS + j, b]
     if inp.cD.shape[0] > 1 and not per_flight_gain:

@@ -31,7 +31,7 @@ import platform
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -235,6 +235,19 @@ def _flight_inputs(spec: CampaignSpec, start: int, stop: int):
     return values, params, factors, offsets, actuators
 
 
+def _config(spec: CampaignSpec, record_dt_s: float, record_flights: int):
+    """The flights' simulation settings: the per-flight winds on the
+    turbulence grid, linear in between (on every RK4 stage where that grid
+    does not divide the flight)."""
+    from lvhinf.sim import SimulationConfig
+
+    config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=record_dt_s, record_flights=record_flights)
+    try:
+        return replace(config, disturbance_step_s=TURBULENCE_STEP_S)
+    except InputError:
+        return config
+
+
 def _offset_inputs(offsets, a: int, b: int) -> dict:
     """simulate's offsets and offset_basis for flights a..b-1 of a chunk (none if not dispersed)."""
     return {} if offsets is None else {"offsets": offsets[a:b], "offset_basis": _basis()}
@@ -252,7 +265,7 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     table, reference = _vehicle()
     controller, _, _ = _law(spec.controller)
     values, params, factors, offsets, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
-    config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=record_dt_s, record_flights=1)
+    config = _config(spec, record_dt_s, 1)
     turbulence = (_turbulence(spec, np.array([int(flight)]), params["turbulence_sigma_m_s"])
                   if "turbulence_sigma_m_s" in params else None)
     result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence, offsets),
@@ -275,7 +288,7 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
     values, params, factors, offsets, actuators = _flight_inputs(spec, start, stop)
     names = spec.dispersions.names
     m = stop - start
-    config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=HISTORY_STEP_S, record_flights=SUB_BATCH)
+    config = _config(spec, HISTORY_STEP_S, SUB_BATCH)
     out: dict[str, list] = {name: [] for name in METRICS + HISTORIES}
     for a in range(0, m, SUB_BATCH):
         b = min(a + SUB_BATCH, m)

@@ -87,8 +87,9 @@ class PitchLoop:
                              "(the Greensite file has V = 0 at t = 0 s: start at t >= 1 s)")
         return linear_matrices(self.form, c)
 
-    def stage_inputs(self, t: np.ndarray) -> StageInputs:
-        """Every time-varying input on the grid ``t`` (checked finite)."""
+    def stage_inputs(self, t: np.ndarray, disturbance_t: np.ndarray | None = None) -> StageInputs:
+        """Every time-varying input on the grid ``t`` (checked finite); the
+        disturbance on ``disturbance_t`` if given (a coarser grid)."""
         t = np.asarray(t, float)
         table = self.vehicle
         has_speed = "V" in table.columns and "V" not in self.form.coefficients
@@ -111,7 +112,8 @@ class PitchLoop:
             speed = values[len(self.form.coefficients)]
         else:  # the drift form's α is not vz / V (it has no vz): not reported
             speed = np.full(t.size, math.nan)
-        return StageInputs(coeff, reference, theta_c, speed, qbar, self._disturbance(t))
+        return StageInputs(coeff, reference, theta_c, speed, qbar,
+                           self._disturbance(t if disturbance_t is None else np.asarray(disturbance_t, float)))
 
     def _disturbance(self, t: np.ndarray) -> np.ndarray:
         if self.disturbance is None:
