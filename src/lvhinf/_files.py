@@ -15,6 +15,16 @@ from lvhinf.errors import InputError
 __all__ = ["atomic_write_text", "atomic_write", "atomic_open", "check_writable", "json_safe"]
 
 
+def _read_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+#: Read once at import (setting it is process-wide, so not done per write).
+_UMASK = _read_umask()
+
+
 @contextmanager
 def _temporary_beside(path: Path):
     """A temporary name in ``path``'s folder, renamed to ``path`` if the block
@@ -26,6 +36,7 @@ def _temporary_beside(path: Path):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; a result file gets the usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
