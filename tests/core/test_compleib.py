@@ -67,7 +67,11 @@ def check_problem(name: str, *, lmi: bool):
         return
     r = hinf_state_feedback(*state_feedback_args(p))
     assert r.gamma_lower <= r.gamma_opt <= r.gamma
-    assert r.gamma_opt <= r.gamma_lower * (1 + 1.01e-4) or r.gamma_lower == 0.0
+    # The bracket is within rtol, or the result names the levels it could not
+    # decide (e.g. AC14: a mode the Riccati test is blind to fixes γ* = 100).
+    undecided = r.gamma_undecided
+    assert (r.gamma_opt <= r.gamma_lower * (1 + 1.01e-4) or r.gamma_lower == 0.0
+            or (undecided[0] == r.gamma_lower and undecided[1] <= r.gamma_opt * (1 + 1.01e-4)))
     assert r.closed_loop_norm.upper <= r.gamma
     # AB13DD can sit a few 1e-6 above the true peak (see test_norms).
     assert closed_loop_ab13dd(p, r.K) <= r.gamma * (1 + 1e-5)

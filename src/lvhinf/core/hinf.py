@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.linalg as sla
 
 from lvhinf._validate import as_matrix, as_positive_float, readonly
 from lvhinf.core import assumptions
@@ -50,8 +51,9 @@ class StateFeedbackResult:
     X : (nx, nx) ndarray
         The Riccati solution at ``gamma`` (symmetric, ⪰ 0).
     gamma_lower : float
-        Largest γ at which the existence test failed (0 if none was tried).
-        With a search, the optimum γ* lies in ``[gamma_lower, gamma_opt]``.
+        Largest γ proven infeasible by an existence test beyond its error
+        bound (σ̄(D11) or 0 if none was); a level that fails only numerically
+        never counts. With a search, γ* lies in ``[gamma_lower, gamma_opt]``.
     gamma_opt : float
         Smallest γ shown feasible: the optimum to ``rtol`` after a search, the
         given γ otherwise.
@@ -66,6 +68,12 @@ class StateFeedbackResult:
         Riccati solves used by the search (0 for a fixed γ).
     backoff : float
         ``gamma / gamma_opt - 1`` (0 for a fixed γ).
+    gamma_undecided : (float, float) or None
+        Levels above ``gamma_lower`` the search could neither show feasible
+        (a certified controller) nor infeasible (the Riccati solution failed
+        its numerical checks, or its controller failed certification): the
+        bracket is then wider than ``rtol``, and this says where and why it
+        could not be closed. None when every level tested was decided.
     """
 
     K: np.ndarray
@@ -78,11 +86,14 @@ class StateFeedbackResult:
     riccati: RiccatiSolution
     iterations: int
     backoff: float
+    gamma_undecided: tuple[float, float] | None = None
 
     def __repr__(self) -> str:
         if self.iterations:
             level = (f"γ = {self.gamma:.6g} ({100 * self.backoff:.3g} % above γ*, γ* in "
                      f"[{self.gamma_lower:.6g}, {self.gamma_opt:.6g}])")
+            if self.gamma_undecided is not None:
+                level += f", levels {self.gamma_undecided[0]:.6g} to {self.gamma_undecided[1]:.6g} undecided"
         else:
             level = f"γ = {self.gamma:.6g} (given)"
         return (f"StateFeedbackResult({level}, ‖T_zw‖∞ ≤ {self.closed_loop_norm.upper:.6g}, "
@@ -138,27 +149,55 @@ def closed_loop_state_feedback(A, B1, B2, C1, D12, D11, K):
     return A - B2 @ K, B1, C1 - D12 @ K, D11
 
 
-def _try(p: _Plant, gamma: float, slack: float = 0.0) -> tuple[RiccatiSolution, NormResult] | None:
-    """Feasibility test at γ: the checked solution and its certificate, or None.
+FEASIBLE, INFEASIBLE, UNDECIDED = "feasible", "infeasible", "undecided"
 
-    Feasible means the Riccati solution passes its checks *and* its controller
-    reaches ``γ (1 + slack)`` by the independent norm computation, so that the
-    bracket the search reports is backed by a controller, not only by the
-    Riccati solver. (Just above γ* the central controller's norm approaches γ
-    and round-off in K can lift it a hair above; ``slack`` absorbs that.)
+
+def _balanced_care(p: _Plant, gamma: float) -> RiccatiSolution | None:
+    """The Riccati equation solved again in balanced state coordinates
+    (x = T x̃, T diagonal from ``scipy.linalg.matrix_balance``) and mapped back
+    (X = T⁻ᵀ X̃ T⁻¹, K = K̃ T⁻¹): a retry for a level whose solution failed
+    its numerical checks. None if balancing changes nothing or fails too."""
+    _, (scale, _) = sla.matrix_balance(p.A, permute=False, separate=True)
+    if np.all(scale == 1.0):
+        return None
+    Ti = 1.0 / scale
+    try:
+        sol = hinf_care(Ti[:, None] * p.A * scale, Ti[:, None] * p.B1, Ti[:, None] * p.B2, p.C1 * scale, p.D12,
+                        p.D11, gamma)
+    except NumericalError:
+        return None
+    return replace(sol, X=readonly(Ti[:, None] * sol.X * Ti), K=readonly(sol.K * Ti), L=readonly(sol.L * Ti))
+
+
+def _try(p: _Plant, gamma: float, slack: float = 0.0):
+    """Feasibility test at γ: (status, (solution, certificate) or None).
+
+    FEASIBLE: the Riccati solution passes its checks *and* its controller
+    reaches ``γ (1 + slack)`` by the independent norm computation, so the
+    bracket's upper end is backed by a controller. (Just above γ* the central
+    controller's norm approaches γ and round-off in K can lift it a hair
+    above; ``slack`` absorbs that.) INFEASIBLE: an existence condition fails
+    beyond its error bound (:func:`~lvhinf.core.riccati.hinf_care`); only this
+    may raise the lower bound. UNDECIDED: the solution fails its numerical
+    checks (also in balanced coordinates), or its controller misses γ (e.g.
+    an uncontrollable mode on the edge of the axis fixes ‖T_zw‖ at a value
+    the Riccati solver does not see, COMPleib AC14).
     """
     try:
         sol = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
-    except (InfeasibleError, NumericalError):
-        # Near γ* the existence conditions fail by a hair and the numerical
-        # checks fail with them; neither is a usable controller.
-        return None
+    except InfeasibleError:
+        return INFEASIBLE, None
+    except NumericalError:
+        try:
+            sol = _balanced_care(p, gamma)
+        except InfeasibleError:
+            return INFEASIBLE, None
+        if sol is None:
+            return UNDECIDED, None
     norm = _certify(p, sol)
     if not norm.upper <= gamma * (1.0 + slack):
-        # E.g. an uncontrollable mode on the edge of the axis fixes ‖T_zw‖ at a
-        # value the Riccati solver does not see (COMPleib AC14: γ* = 100).
-        return None
-    return sol, norm
+        return UNDECIDED, None
+    return FEASIBLE, (sol, norm)
 
 
 def _certify(p: _Plant, sol: RiccatiSolution) -> NormResult:
@@ -166,7 +205,7 @@ def _certify(p: _Plant, sol: RiccatiSolution) -> NormResult:
     return hinf_norm_peak(Acl, Bcl, Ccl, Dcl)
 
 
-def _result(p, sol, norm, *, gamma_lower, gamma_opt, iterations):
+def _result(p, sol, norm, *, gamma_lower, gamma_opt, iterations, undecided=None):
     poles = np.linalg.eigvals(p.A - p.B2 @ sol.K)
     return StateFeedbackResult(
         K=sol.K,
@@ -179,7 +218,71 @@ def _result(p, sol, norm, *, gamma_lower, gamma_opt, iterations):
         riccati=sol,
         iterations=iterations,
         backoff=sol.gamma / gamma_opt - 1.0 if gamma_opt > 0.0 else 0.0,
+        gamma_undecided=undecided,
     )
+
+
+#: A given γ whose central controller misses γ by round-off (γ just above γ*)
+#: is designed at these relative steps below it, each certified against γ.
+_FIXED_STEPS = (0.0, 1e-9, 1e-7, 1e-5, 1e-4, 1e-3)
+
+
+def _at_level(p: _Plant, gamma: float) -> StateFeedbackResult:
+    """A controller certified at the given γ, or a named error.
+
+    The central controller at γ; if it misses γ by round-off (just above γ*
+    the gains grow without bound), controllers designed a hair below γ, each
+    certified against γ itself. InfeasibleError only when γ is proven
+    infeasible; a level that cannot be decided is a NumericalError that says
+    so, with the optimum's bracket."""
+    reason = ""
+    for step in _FIXED_STEPS:
+        level = gamma / (1.0 + step)
+        try:
+            sol = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, level, estimate_condition=True)
+        except InfeasibleError as exc:
+            if step == 0.0:
+                lo, hi, _ = _bracket(p, gamma)
+                raise InfeasibleError(
+                    f"gamma = {gamma:.6g} is infeasible for state feedback ({exc}); "
+                    f"the optimum lies in [{lo:.6g}, {hi:.6g}]",
+                    gamma=gamma, gamma_feasible=hi, gamma_lower=max(lo, gamma) if gamma < hi else lo,
+                    reason=exc.reason,
+                ) from None
+            break  # lower levels are infeasible too
+        except NumericalError as exc:
+            reason = reason or str(exc)
+            sol = _balanced_care(p, level)
+            if sol is None:
+                continue
+        norm = _certify(p, sol)
+        if norm.upper <= gamma:
+            return _result(p, replace(sol, gamma=gamma) if step else sol, norm, gamma_lower=0.0, gamma_opt=gamma,
+                           iterations=0)
+        reason = reason or (f"its central controller's closed-loop norm is {norm.value:.6g} by the independent "
+                            "level-set computation")
+    lo, hi, best = _bracket(p, gamma)
+    if best is not None:  # the search's own controller may reach γ (γ = a reported gamma_opt, say)
+        norm = _certify(p, best)
+        if norm.upper <= gamma:
+            return _result(p, replace(best, gamma=gamma), norm, gamma_lower=0.0, gamma_opt=gamma, iterations=0)
+    if lo >= gamma:
+        raise InfeasibleError(f"gamma = {gamma:.6g} is infeasible for state feedback; the optimum lies in "
+                              f"[{lo:.6g}, {hi:.6g}]", gamma=gamma, gamma_feasible=hi, gamma_lower=lo,
+                              reason="a higher level was proven infeasible")
+    raise NumericalError(
+        f"gamma = {gamma:.6g}: no controller certified at this level ({reason}); the level is not proven "
+        f"infeasible, and the optimum lies in [{lo:.6g}, {hi:.6g}]: ask for a level nearer {hi:.6g}"
+    )
+
+
+def _bracket(p: _Plant, gamma: float):
+    """(gamma_lower, gamma_opt, the search's controller or None) of a fine search."""
+    try:
+        lo, hi, sol, _, _ = _search(p, 1e-6)
+    except NumericalError:
+        return 0.0, math.inf, None  # the bracket is unknown
+    return lo, hi, sol
 
 
 def _negligible_gain(p: _Plant, lqr: RiccatiSolution) -> float:
@@ -194,12 +297,17 @@ def _negligible_gain(p: _Plant, lqr: RiccatiSolution) -> float:
     return 1e-10 * (reference + d11)
 
 
-def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution | None, int]:
-    """Bracket and bisect γ*: returns (gamma_lower, gamma_opt, solution, solves).
+def _search(p: _Plant, rtol: float):
+    """Bracket and bisect γ*: (gamma_lower, gamma_opt, solution, solves, undecided).
 
     ``gamma_opt`` is the certified closed-loop norm of the controller at the
     smallest feasible level found, so a controller reaching it exists;
-    ``gamma_lower`` is the largest level whose feasibility test failed.
+    ``gamma_lower`` is the largest level *proven* infeasible; ``undecided`` is
+    (gamma_lower, the largest undecided level) when a level above the lower
+    bound could not be decided, else None. An undecided level steers the
+    bisection upward (the certified upper end is what it can still improve)
+    but never raises the lower bound; afterwards a few bisection steps over
+    the undecided range try to prove its levels infeasible.
     """
     solves = 0
     # Upper end: the LQR controller reaches its own closed-loop norm, and the
@@ -210,14 +318,14 @@ def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution | Non
     if lqr_norm <= _negligible_gain(p, lqr):
         # u can cancel z altogether (C1 lies in the range of D12, D11 = 0):
         # γ* = 0 and the LQR controller attains it to round-off.
-        return 0.0, lqr_norm, None, solves
+        return 0.0, lqr_norm, None, solves, None
     slack = 0.5 * rtol
     hi = lqr_norm * (1.0 + 1e-3)
     best = None
     for _ in range(30):
-        best = _try(p, hi, slack)
+        status, best = _try(p, hi, slack)
         solves += 1
-        if best is not None:
+        if status == FEASIBLE:
             break
         hi *= 2.0
     if best is None:
@@ -227,32 +335,64 @@ def _search(p: _Plant, rtol: float) -> tuple[float, float, RiccatiSolution | Non
             f"{lqr_norm:.6g}; the problem is too ill-conditioned for the Riccati method"
         )
     # Lower end: γ ≤ σ̄(D11) is infeasible. Without D11, descend by decades.
-    lo = float(np.linalg.norm(p.D11, 2)) if p.D11.size else 0.0
+    proven = float(np.linalg.norm(p.D11, 2)) if p.D11.size else 0.0
+    undecided = 0.0
+    lo = proven
     if lo <= 0.0:
         gamma = hi
         for _ in range(16):
             gamma /= 10.0
-            trial = _try(p, gamma, slack)
+            status, trial = _try(p, gamma, slack)
             solves += 1
-            if trial is None:
-                lo = gamma
-                break
-            hi, best = gamma, trial
+            if status == FEASIBLE:
+                hi, best = gamma, trial
+                continue
+            lo = gamma
+            if status == INFEASIBLE:
+                proven = gamma
+            else:
+                undecided = gamma
+            break
         if lo <= 0.0:
             # γ* is below 1e-16 of the LQR level: T_zw can be made ~ 0.
-            return 0.0, max(hi, best[1].upper), best[0], solves
+            return 0.0, max(hi, best[1].upper), best[0], solves, None
     # Geometric bisection to hi/lo ≤ 1 + rtol/2; the count is known up front.
     # With the certificate's slack of rtol/2, gamma_opt/gamma_lower ≤ 1 + rtol.
+    found = [undecided] if undecided > 0.0 else []
     count = max(0, math.ceil(math.log2(math.log(hi / lo) / math.log1p(0.5 * rtol))))
     for _ in range(count):
         gamma = math.sqrt(lo * hi)
-        trial = _try(p, gamma, slack)
+        status, trial = _try(p, gamma, slack)
         solves += 1
-        if trial is None:
-            lo = gamma
-        else:
+        if status == FEASIBLE:
             hi, best = gamma, trial
-    return lo, max(hi, best[1].upper), best[0], solves
+        else:
+            lo = gamma
+            if status == INFEASIBLE:
+                proven = gamma
+            else:
+                found.append(gamma)
+    # Levels left undecided above the proven bound: bisect that range for a
+    # level proven infeasible (which decides every level below it) or one
+    # with a certified controller (which decides every level above it).
+    a, b = proven, max(found, default=0.0)
+    for _ in range(16 if b > a > 0.0 else 0):
+        if b / a <= 1.0 + 0.5 * rtol:
+            break
+        gamma = math.sqrt(a * b)
+        status, trial = _try(p, gamma, slack)
+        solves += 1
+        if status == INFEASIBLE:
+            proven = a = gamma
+        elif status == FEASIBLE:
+            hi, best = gamma, trial
+            b = gamma
+        else:
+            found.append(gamma)
+            b = gamma
+    left = [u for u in found if proven < u < hi]
+    gap = (proven, max(left)) if left else None
+    return proven, max(hi, best[1].upper), best[0], solves, gap
 
 
 def hinf_state_feedback(
@@ -338,31 +478,9 @@ def hinf_state_feedback(
 
     if gamma is not None:
         gamma = as_positive_float(gamma, "gamma")
-        try:
-            sol = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma, estimate_condition=True)
-        except (InfeasibleError, NumericalError) as exc:
-            try:
-                lo, hi, _, _ = _search(p, 1e-3)
-            except NumericalError:
-                lo, hi = gamma, math.inf  # the bracket is unknown beyond γ itself
-            raise InfeasibleError(
-                f"gamma = {gamma:.6g} is infeasible for state feedback ({exc}); "
-                f"the optimum lies in [{lo:.6g}, {hi:.6g}]",
-                gamma=gamma,
-                gamma_feasible=hi,
-                gamma_lower=max(lo, gamma) if gamma < hi else lo,
-                reason=getattr(exc, "reason", "the Riccati solution failed its checks"),
-            ) from None
-        norm = _certify(p, sol)
-        if not norm.upper <= gamma:
-            raise NumericalError(
-                f"certification failed: the controller designed at gamma = {gamma:.6g} "
-                f"gives a closed-loop H∞ norm of {norm.value:.6g} (independent "
-                "level-set computation)"
-            )
-        return _result(p, sol, norm, gamma_lower=0.0, gamma_opt=gamma, iterations=0)
+        return _at_level(p, gamma)
 
-    lo, hi, sol, solves = _search(p, rtol)
+    lo, hi, sol, solves, gap = _search(p, rtol)
     if sol is None:
         lqr = lqr_care(p.A, p.B2, p.C1, p.D12, estimate_condition=True)
         norm = _certify(p, lqr)
@@ -382,7 +500,7 @@ def hinf_state_feedback(
             solves += 1
         norm = _certify(p, design)
         if norm.upper <= design.gamma:
-            return _result(p, design, norm, gamma_lower=lo, gamma_opt=hi, iterations=solves)
+            return _result(p, design, norm, gamma_lower=lo, gamma_opt=hi, iterations=solves, undecided=gap)
     raise NumericalError(
         f"certification failed: no controller designed between gamma = {hi:.6g} and "
         f"{hi * (1.0 + factors[-1]):.6g} reaches its own gamma by the independent "

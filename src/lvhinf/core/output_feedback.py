@@ -41,7 +41,7 @@ import numpy as np
 from lvhinf._validate import as_matrix, as_positive_float, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix, count
-from lvhinf.core.hinf import DEFAULT_BACKOFF, hinf_state_feedback
+from lvhinf.core.hinf import DEFAULT_BACKOFF, FEASIBLE, INFEASIBLE, UNDECIDED, hinf_state_feedback
 from lvhinf.core.norms import NormResult, hinf_norm_peak
 from lvhinf.core.riccati import hinf_care
 from lvhinf.errors import AssumptionError, InfeasibleError, InputError, NumericalError
@@ -58,7 +58,7 @@ class OutputFeedbackResult:
     Ck: np.ndarray
     Dk: np.ndarray
     gamma: float  # certified: the closed-loop ‖T_zw‖∞ is ≤ gamma
-    gamma_lower: float  # largest γ proven (or tested) infeasible, or 0
+    gamma_lower: float  # largest γ proven infeasible (beyond round-off), or 0
     gamma_opt: float  # smallest level found feasible (γ* ≤ gamma_opt)
     X: np.ndarray
     Y: np.ndarray
@@ -67,11 +67,14 @@ class OutputFeedbackResult:
     closed_loop_poles: np.ndarray
     iterations: int
     backoff: float
+    gamma_undecided: tuple[float, float] | None = None  # levels neither shown feasible nor infeasible
 
     def __repr__(self) -> str:
         nk, ny = self.Bk.shape
         given = self.gamma_lower == 0.0 and self.gamma_opt == self.gamma and self.backoff == 0.0
         bracket = " (given)" if given else f", γ* in [{self.gamma_lower:.6g}, {self.gamma_opt:.6g}]"
+        if self.gamma_undecided is not None:
+            bracket += f", levels {self.gamma_undecided[0]:.6g} to {self.gamma_undecided[1]:.6g} undecided"
         return (f"OutputFeedbackResult(γ = {self.gamma:.6g}{bracket}, "
                 f"‖T_zw‖∞ ≤ {self.closed_loop_norm.upper:.6g}, "
                 f"controller: {count(nk, 'state')}, {count(ny, 'measurement')}, {count(self.Ck.shape[0], 'command')}, "
@@ -145,17 +148,30 @@ def _check_assumptions(p: _Plant) -> None:
         ) from None
 
 
+#: ρ(XY) ≥ γ² (1 + this) is taken as proven; closer to γ² it is undecided.
+_RHO_MARGIN = 1e-6
+
+
 def _attempt(p: _Plant, gamma: float, slack: float):
-    """Central controller at γ and its certificate, or None if any condition fails."""
+    """(status, the central controller at γ and its certificate or None).
+
+    INFEASIBLE only when an existence condition fails beyond its error bound
+    (either Riccati equation, :func:`~lvhinf.core.riccati.hinf_care`, or
+    ρ(XY) ≥ γ² by more than round-off); UNDECIDED when a Riccati solution
+    fails its numerical checks, ρ(XY) is within round-off of γ², or the
+    controller misses γ by the independent norm; FEASIBLE with a certified
+    controller."""
     try:
         sx = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
         sy = hinf_care(p.A.T, p.C1.T, p.C2.T, p.B1.T, p.D21.T, p.D11.T, gamma)
-    except (InfeasibleError, NumericalError):
-        return None
+    except InfeasibleError:
+        return INFEASIBLE, None
+    except NumericalError:
+        return UNDECIDED, None
     X, Y = sx.X, sy.X
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
     if not rho < gamma**2 * (1.0 - 1e-12):
-        return None
+        return (INFEASIBLE if rho >= gamma**2 * (1.0 + _RHO_MARGIN) else UNDECIDED), None
     n = p.A.shape[0]
     F = -sx.K
     L = -sy.K.T
@@ -168,24 +184,34 @@ def _attempt(p: _Plant, gamma: float, slack: float):
     cl = closed_loop_output_feedback(p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21, Ak, Bk, Ck, Dk)
     norm = hinf_norm_peak(*cl)
     if not norm.upper <= gamma * (1.0 + slack):
-        return None
-    return (Ak, Bk, Ck, Dk), X, Y, rho, norm, np.linalg.eigvals(cl[0])
+        return UNDECIDED, None
+    return FEASIBLE, ((Ak, Bk, Ck, Dk), X, Y, rho, norm, np.linalg.eigvals(cl[0]))
 
 
 def _search(p: _Plant, rtol: float):
-    """(gamma_lower, gamma_opt, best attempt, solves)."""
+    """(gamma_lower, gamma_opt, best attempt, solves, undecided): the lower
+    bound only from levels proven infeasible (and the state-feedback and
+    full-control bounds, proven the same way); undecided levels steer the
+    bisection upward and are reported, as in
+    :func:`~lvhinf.core.hinf.hinf_state_feedback`."""
     slack = 0.5 * rtol
     sf = hinf_state_feedback(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, rtol=rtol)
     dual = hinf_state_feedback(p.A.T, p.C1.T, p.C2.T, p.B1.T, p.D21.T, p.D11.T, rtol=rtol)
-    lo = max(sf.gamma_lower, dual.gamma_lower)
+    proven = max(sf.gamma_lower, dual.gamma_lower)
+    lo = proven
     hi = max(sf.gamma_opt, dual.gamma_opt, lo) * 1.01
+    found = []
     solves = 0
     best = None
     for _ in range(40):
-        best = _attempt(p, hi, slack)
+        status, best = _attempt(p, hi, slack)
         solves += 1
-        if best is not None:
+        if status == FEASIBLE:
             break
+        if status == INFEASIBLE:
+            proven = max(proven, hi)
+        else:
+            found.append(hi)
         lo = max(lo, hi)
         hi *= 2.0
     if best is None:
@@ -195,22 +221,41 @@ def _search(p: _Plant, rtol: float):
     count = max(0, math.ceil(math.log2(max(math.log(hi / lo), 1e-300) / math.log1p(0.5 * rtol))))
     for _ in range(count):
         gamma = math.sqrt(lo * hi)
-        trial = _attempt(p, gamma, slack)
+        status, trial = _attempt(p, gamma, slack)
         solves += 1
-        if trial is None:
-            lo = gamma
-        else:
+        if status == FEASIBLE:
             hi, best = gamma, trial
-    return lo, max(hi, best[4].upper), best, solves
+        else:
+            lo = gamma
+            if status == INFEASIBLE:
+                proven = gamma
+            else:
+                found.append(gamma)
+    a, b = proven, max(found, default=0.0)
+    for _ in range(16 if b > a > 0.0 else 0):
+        if b / a <= 1.0 + 0.5 * rtol:
+            break
+        gamma = math.sqrt(a * b)
+        status, trial = _attempt(p, gamma, slack)
+        solves += 1
+        if status == INFEASIBLE:
+            proven = a = gamma
+        elif status == FEASIBLE:
+            hi, best, b = gamma, trial, gamma
+        else:
+            found.append(gamma)
+            b = gamma
+    left = [u for u in found if proven < u < hi]
+    return proven, max(hi, best[4].upper), best, solves, ((proven, max(left)) if left else None)
 
 
-def _result(attempt, gamma, *, gamma_lower, gamma_opt, iterations, backoff) -> OutputFeedbackResult:
+def _result(attempt, gamma, *, gamma_lower, gamma_opt, iterations, backoff, undecided=None) -> OutputFeedbackResult:
     (Ak, Bk, Ck, Dk), X, Y, rho, norm, poles = attempt
     return OutputFeedbackResult(
         Ak=readonly(Ak), Bk=readonly(Bk), Ck=readonly(Ck), Dk=readonly(Dk), gamma=float(gamma),
         gamma_lower=float(gamma_lower), gamma_opt=float(gamma_opt), X=readonly(X), Y=readonly(Y),
         spectral_radius=rho, closed_loop_norm=norm, closed_loop_poles=readonly(poles), iterations=iterations,
-        backoff=float(backoff),
+        backoff=float(backoff), gamma_undecided=undecided,
     )
 
 
@@ -237,10 +282,11 @@ def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | Non
         D11 ≠ 0, D12 or D21 rank-deficient, (A, B2) not stabilisable, (C2, A)
         not detectable, an imaginary-axis zero of either off-diagonal plant.
     InfeasibleError
-        The given γ has no certified controller; carries the optimum's bracket.
+        The given γ is proven infeasible; carries the optimum's bracket.
     NumericalError
-        No level up to a large multiple of the lower bound gave a certified
-        controller.
+        The given γ has no certified controller but is not proven infeasible
+        (the message gives the bracket), or no level up to a large multiple of
+        the lower bound gave a certified controller.
     """
     p = _validated(A, B1, B2, C1, C2, D11, D12, D21)
     rtol = as_positive_float(rtol, "rtol")
@@ -249,19 +295,34 @@ def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | Non
     _check_assumptions(p)
     if gamma is not None:
         gamma = as_positive_float(gamma, "gamma")
-        attempt = _attempt(p, gamma, 0.0)
-        if attempt is None:
-            lo, hi, _, _ = _search(p, 1e-3)
+        status, attempt = _attempt(p, gamma, 0.0)
+        if status == FEASIBLE:
+            return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
+        if status == UNDECIDED:  # just above γ* round-off can lift the central controller over γ: a hair below
+            for step in (1e-9, 1e-7, 1e-5, 1e-4, 1e-3):
+                below, attempt = _attempt(p, gamma / (1.0 + step), step)  # certified against γ itself
+                if below == FEASIBLE:
+                    return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
+                if below == INFEASIBLE:
+                    break
+        lo, hi, best, _, _ = _search(p, 1e-6)
+        if best[4].upper <= gamma:  # the search's controller reaches the given level
+            return _result(best, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
+        if status == INFEASIBLE or lo >= gamma:
             raise InfeasibleError(
-                f"gamma = {gamma:.6g} has no certified output-feedback controller; the optimum lies in "
-                f"[{lo:.6g}, {hi:.6g}]",
+                f"gamma = {gamma:.6g} is infeasible for output feedback; the optimum lies in [{lo:.6g}, {hi:.6g}]",
                 gamma=gamma, gamma_feasible=hi, gamma_lower=max(lo, gamma) if gamma < hi else lo,
-                reason="a Riccati solution does not exist, ρ(XY) ≥ γ², or the controller failed certification",
+                reason="a Riccati solution does not exist or ρ(XY) ≥ γ², beyond round-off",
             )
-        return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
-    lo, opt, best, solves = _search(p, rtol)
+        raise NumericalError(
+            f"gamma = {gamma:.6g}: no certified output-feedback controller at this level, and the level is not "
+            f"proven infeasible (a numerical check failed, or the controller missed γ by the independent norm); the "
+            f"optimum lies in [{lo:.6g}, {hi:.6g}]: ask for a level nearer {hi:.6g}"
+        )
+    lo, opt, best, solves, gap = _search(p, rtol)
     target = opt * (1.0 + float(backoff))
-    attempt = _attempt(p, target, 0.0) if backoff > 0 else None
-    if attempt is None:
+    status, attempt = _attempt(p, target, 0.0) if backoff > 0 else (UNDECIDED, None)
+    if status != FEASIBLE:
         attempt, target = best, best[4].upper
-    return _result(attempt, target, gamma_lower=lo, gamma_opt=opt, iterations=solves + 1, backoff=backoff)
+    return _result(attempt, target, gamma_lower=lo, gamma_opt=opt, iterations=solves + 1, backoff=backoff,
+                   undecided=gap)

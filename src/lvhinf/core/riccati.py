@@ -25,8 +25,11 @@ The equation is solved by SciPy's ``solve_continuous_are`` (ordered QZ of the
 extended Hamiltonian pencil, which takes the indefinite R and the cross term
 directly). Each solution is then checked here: relative residual, symmetry,
 sign definiteness and closed-loop stability. A check that fails is an
-existence failure (:class:`InfeasibleError`) when it is one of the conditions
-above, and a :class:`NumericalError` otherwise; nothing unchecked is returned.
+existence failure (:class:`InfeasibleError`) only when one of the conditions
+above fails beyond its computed error bound (eigenvalues proven on the axis;
+X indefinite beyond round-off while its residual, a backward error, passes),
+and a :class:`NumericalError` (undecided) otherwise; nothing unchecked is
+returned.
 """
 
 from __future__ import annotations
@@ -174,8 +177,18 @@ def _newton_refine(A, B, Q, R, S, X, steps: int = 3):
     return X, best
 
 
-def _imaginary_axis_eigenvalues(A, B, Q, R, S) -> np.ndarray:
-    """ω ≥ 0 of Hamiltonian eigenvalues within their error bound of the axis."""
+def _axis_eigenvalues(A, B, Q, R, S) -> tuple[np.ndarray, np.ndarray]:
+    """(near, proven): ω ≥ 0 of the Hamiltonian's eigenvalues within their
+    error bound of the imaginary axis, and of those *proven* on it.
+
+    An eigenvalue λ̂ with first-order error bound r = 10 ε ‖H‖ / s (s its
+    reciprocal condition number) is proven on the axis when |Re λ̂| ≤ r and no
+    other computed eigenvalue lies within r + r' of it: the true eigenvalue μ
+    in its disk has its mirror -μ̄ (a Hamiltonian's spectrum is symmetric
+    about the axis) in the same disk, and a disk holding one eigenvalue makes
+    μ = -μ̄. Near the axis but not isolated (a double eigenvalue, a pair about
+    to meet) is undecided, not infeasible.
+    """
     Ri_St = np.linalg.solve(R, S.T)
     A_t = A - B @ Ri_St
     H = np.block([[A_t, -B @ np.linalg.solve(R, B.T)], [-(Q - S @ Ri_St), -A_t.T]])
@@ -183,8 +196,17 @@ def _imaginary_axis_eigenvalues(A, B, Q, R, S) -> np.ndarray:
     overlap = np.abs(np.sum(left.conj() * right, axis=0))
     overlap /= np.linalg.norm(left, axis=0) * np.linalg.norm(right, axis=0)
     bound = 10.0 * _EPS * float(np.linalg.norm(H)) / np.maximum(overlap, _EPS)
-    on_axis = np.abs(lam.real) <= np.maximum(bound, 1e-9 * np.abs(lam))
-    return np.unique(np.abs(lam[on_axis].imag))
+    near = np.abs(lam.real) <= np.maximum(bound, 1e-9 * np.abs(lam))
+    proven = np.zeros(lam.size, bool)
+    for i in np.flatnonzero(near):
+        others = np.delete(np.arange(lam.size), i)
+        proven[i] = abs(lam[i].real) <= bound[i] and bool(
+            np.all(np.abs(lam[others] - lam[i]) > bound[others] + bound[i]))
+    return np.unique(np.abs(lam[near].imag)), np.unique(np.abs(lam[proven].imag))
+
+
+def _listed(omegas) -> str:
+    return ", ".join(f"{w:.4g}" for w in omegas[:4])
 
 
 def _schur_care(A, G, Q):
@@ -259,14 +281,20 @@ def _solve_checked(A, B, Q, R, S, *, gamma, what, estimate_condition):
         residual = min(residual, res)
         failures.append(f"relative residual {res:.3g}")
     if X is None:
-        on_axis = _imaginary_axis_eigenvalues(A, B, Q, R, S)
-        if on_axis.size:
+        near, proven = _axis_eigenvalues(A, B, Q, R, S)
+        if proven.size:
             raise InfeasibleError(
                 f"{what}: the Hamiltonian has eigenvalues on the imaginary axis at "
-                f"ω = {', '.join(f'{w:.4g}' for w in on_axis[:4])} rad/s: no stabilising solution",
+                f"ω = {_listed(proven)} rad/s: no stabilising solution",
                 gamma=gamma,
                 gamma_lower=gamma,
                 reason="the Hamiltonian has eigenvalues on the imaginary axis",
+            )
+        if near.size:
+            raise NumericalError(
+                f"{what}: the Hamiltonian has eigenvalues within their error bound of the imaginary axis at "
+                f"ω = {_listed(near)} rad/s, not isolated enough to tell whether they are on it; undecided "
+                "at this level"
             )
         if math.isfinite(residual):
             raise NumericalError(
@@ -274,24 +302,28 @@ def _solve_checked(A, B, Q, R, S, *, gamma, what, estimate_condition):
                 f"residual {residual:.3g} > {RESIDUAL_TOL:g}); the problem is too "
                 "ill-conditioned at this level"
             )
-        raise InfeasibleError(
-            f"{what}: no stabilising Riccati solution ({'; '.join(dict.fromkeys(failures))})",
-            gamma=gamma,
-            gamma_lower=gamma,
-            reason="no stabilising solution: the Hamiltonian has eigenvalues on "
-            "or near the imaginary axis, or its stable subspace is not a graph",
+        raise NumericalError(
+            f"{what}: no solver found the stabilising solution ({'; '.join(dict.fromkeys(failures))}) although "
+            "no Hamiltonian eigenvalue is near the imaginary axis; undecided at this level"
         )
 
     F = np.linalg.solve(R, B.T @ X + S.T)
     Acl = A - B @ F
     poles = np.linalg.eigvals(Acl)
     if not is_hurwitz(Acl):
-        raise InfeasibleError(
-            f"{what}: the Riccati solution is not stabilising (closed-loop pole "
-            f"with real part {-stability_margin(Acl):.3g})",
-            gamma=gamma,
-            gamma_lower=gamma,
-            reason="the Hamiltonian has eigenvalues on the imaginary axis",
+        near, proven = _axis_eigenvalues(A, B, Q, R, S)
+        if proven.size:
+            raise InfeasibleError(
+                f"{what}: the Riccati solution is not stabilising (closed-loop pole with real part "
+                f"{-stability_margin(Acl):.3g}): the Hamiltonian has eigenvalues on the imaginary axis at "
+                f"ω = {_listed(proven)} rad/s",
+                gamma=gamma,
+                gamma_lower=gamma,
+                reason="the Hamiltonian has eigenvalues on the imaginary axis",
+            )
+        raise NumericalError(
+            f"{what}: the computed solution is not stabilising (closed-loop pole with real part "
+            f"{-stability_margin(Acl):.3g}), but no Hamiltonian eigenvalue is proven on the axis; undecided"
         )
     eig_x = np.linalg.eigvalsh(X)
     x2 = float(np.max(np.abs(eig_x)))
@@ -303,9 +335,13 @@ def _solve_checked(A, B, Q, R, S, *, gamma, what, estimate_condition):
     floor = 1e6 * _EPS * q2 / max(rate, np.finfo(float).tiny)
     min_eig = float(eig_x[0] / x2) if x2 > 0.0 else 0.0
     if eig_x[0] < -(PSD_TOL * x2 + floor):
+        # Indefinite beyond round-off, and X passed its residual check: X is
+        # the exact stabilising solution of a plant within that backward error
+        # of the given one, so γ is infeasible up to a perturbation of γ* of
+        # the same relative size (≤ 1e-8; the bisection's rtol is far wider).
         raise InfeasibleError(
             f"{what}: the stabilising solution X is not positive semidefinite "
-            f"(λmin(X)/‖X‖ = {min_eig:.3g})",
+            f"(λmin(X)/‖X‖ = {min_eig:.3g}; residual {residual:.2g})",
             gamma=gamma,
             gamma_lower=gamma,
             reason="X is not positive semidefinite",
@@ -346,10 +382,14 @@ def hinf_care(A, B1, B2, C1, D12, D11, gamma: float, *, estimate_condition: bool
     Raises
     ------
     InfeasibleError
-        γ ≤ σ̄(D11), no stabilising solution, or X not ⪰ 0: no static state
-        feedback reaches γ.
+        Proven: γ ≤ σ̄(D11), Hamiltonian eigenvalues proven on the imaginary
+        axis, or a stabilising solution that passes its residual check and is
+        indefinite beyond round-off (the exact solution of a plant within the
+        residual's backward error). No static state feedback reaches γ.
     NumericalError
-        A solution was found but fails the residual or symmetry check.
+        Undecided: a solution fails the residual or symmetry check, or an
+        existence test falls within its error bound (the level is neither
+        shown feasible nor infeasible).
     """
     nw = B1.shape[1]
     d11_norm = float(np.linalg.norm(D11, 2)) if D11.size else 0.0
@@ -372,11 +412,9 @@ def hinf_care(A, B1, B2, C1, D12, D11, gamma: float, *, estimate_condition: bool
     # Products of B1/γ must stay finite too (the Hamiltonian holds B1 B1ᵀ/γ²).
     big = max(float(np.linalg.norm(B1)), float(np.linalg.norm(D11)) if D11.size else 0.0)
     if not (np.all(np.isfinite(B)) and np.all(np.isfinite(D1))) or big / gamma > 1e150:
-        raise InfeasibleError(
-            f"gamma = {gamma:.3g} is so small that B1/gamma overflows: not a usable level",
-            gamma=gamma,
-            gamma_lower=gamma,
-            reason="gamma underflows the data scale",
+        raise NumericalError(
+            f"gamma = {gamma:.3g} is so small against the data (‖B1‖ = {big:.3g}) that B1/gamma overflows: "
+            "this level cannot be tested"
         )
     R = D1.T @ D1
     R[:nw, :nw] -= np.eye(nw)
