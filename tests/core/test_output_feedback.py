@@ -31,9 +31,27 @@ def sb10ad(P, gamma_start):
     return float(gamma), achieved
 
 
-# The COMPleib problems up to 20 states that meet the assumptions (D12, D21 full
-# rank, no imaginary-axis zeros, D11 = 0).
-PROBLEMS = ["AC8", "HE5", "NN14", "EB4", "DIS5", "EB1", "EB2", "EB3"]
+# Every COMPleib problem up to 30 states that meets the assumptions (D12, D21
+# full rank, (A, B2) stabilisable, (C2, A) detectable, no imaginary-axis
+# zeros); AC4, HE6, HE7, JE3 and NN13 have D11 ≠ 0 (the loop-shifted case).
+PROBLEMS = ["AC8", "HE5", "NN14", "EB4", "DIS5", "EB1", "EB2", "EB3", "AC4", "HE6", "HE7", "JE3", "NN13"]
+
+
+def test_the_problem_list_is_every_regular_one_up_to_30_states():
+    from lvhinf.core.output_feedback import _check_assumptions, _validated
+    from reference_data import compleib_names
+
+    regular = []
+    for name in compleib_names():
+        P = compleib_problem(name)
+        if P["A"].shape[0] > 30:
+            continue
+        try:
+            _check_assumptions(_validated(*[P[k] for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")]))
+        except AssumptionError:
+            continue
+        regular.append(name)
+    assert sorted(regular) == sorted(PROBLEMS)
 
 
 @pytest.mark.parametrize("name", PROBLEMS)
@@ -51,7 +69,8 @@ def test_against_sb10ad(name):
     # do better than a level we declared infeasible.
     assert achieved_sb >= r.gamma_lower * (1 - 1e-6)
     if achieved_sb <= gamma_sb * (1 + 1e-4):
-        # SB10AD's controller reaches its γ: the optima agree.
+        # SB10AD's controller reaches its γ: the optima agree (within 1 %
+        # asked; within 2e-4 found, D11 ≠ 0 included).
         assert r.gamma_opt == pytest.approx(gamma_sb, rel=2e-4)
     else:
         # SB10AD reports a γ its own controller does not reach (it happens, and
@@ -59,6 +78,27 @@ def test_against_sb10ad(name):
         # norm is above the reported γ). That γ is not copied; ours is
         # certified and no worse than what SB10AD's controller achieves.
         assert r.gamma <= achieved_sb * (1 + 1e-6)
+
+
+def test_a_feedthrough_is_shifted_not_refused():
+    """D11 ≠ 0 on a small plant: no γ at or below Parrott's bound (a proven
+    lower bound), the certified controller's closed loop by AB13DD, and a
+    fixed level above the optimum accepted."""
+    from lvhinf.core.output_feedback import _validated, parrott_bound
+
+    P = compleib_problem("AC4")
+    args = [P[k] for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")]
+    bound = parrott_bound(_validated(*args))
+    assert bound > 0.0
+    r = hinf_output_feedback(*args)
+    assert r.gamma_lower >= bound
+    cl = closed_loop_output_feedback(*args, r.Ak, r.Bk, r.Ck, r.Dk)
+    assert ab13dd(*cl) <= r.gamma * (1 + 1e-6)
+    assert np.linalg.norm(cl[3], 2) < r.gamma  # the closed loop's feedthrough
+    fixed = hinf_output_feedback(*args, gamma=1.2 * r.gamma_opt)
+    assert ab13dd(*closed_loop_output_feedback(*args, fixed.Ak, fixed.Bk, fixed.Ck, fixed.Dk)) <= 1.2 * r.gamma_opt
+    with pytest.raises(InfeasibleError):
+        hinf_output_feedback(*args, gamma=0.99 * bound)
 
 
 def test_public_name_and_fixed_gamma():
@@ -79,10 +119,24 @@ def test_assumptions_are_named():
     P = compleib_problem("HE5")
     args = [P[k] for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")]
     bad = list(args)
-    bad[5] = np.ones_like(args[5])
-    with pytest.raises(AssumptionError, match="D11"):
-        hinf_output_feedback(*bad)
-    bad = list(args)
     bad[7] = np.zeros_like(args[7])
     with pytest.raises(AssumptionError, match="D21"):
         hinf_output_feedback(*bad)
+
+
+def test_a_feedthrough_that_needs_a_static_shift_against_sb10ad():
+    """A random plant whose D11 the static part D_K must reduce (Parrott's
+    completion is not zero): the optimum agrees with SB10AD's γ."""
+    rng = np.random.default_rng(4)
+    n = 4
+    P = dict(A=rng.standard_normal((n, n)), B1=rng.standard_normal((n, 3)), B2=rng.standard_normal((n, 1)),
+             C1=rng.standard_normal((2, n)), C2=rng.standard_normal((2, n)), D12=np.array([[0.0], [1.0]]),
+             D21=np.hstack([np.zeros((2, 1)), np.eye(2)]))
+    P["D11"] = rng.standard_normal((2, 3))
+    args = [P[k] for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")]
+    r = hinf_output_feedback(*args)
+    assert np.all(r.Dk != 0.0)
+    assert ab13dd(*closed_loop_output_feedback(*args, r.Ak, r.Bk, r.Ck, r.Dk)) <= r.gamma * (1 + 1e-6)
+    gamma_sb, _ = sb10ad(P, 1e4)
+    assert r.gamma_lower <= gamma_sb * (1 + 1e-6)
+    assert r.gamma_opt == pytest.approx(gamma_sb, rel=2e-4)

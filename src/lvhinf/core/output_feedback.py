@@ -27,8 +27,12 @@ independent level-set norm (``norms.hinf_norm_peak``) at γ. The optimal γ is
 bracketed from below by the state-feedback and the dual (full-control)
 optima, which output feedback cannot beat, and bisected geometrically.
 
-This implementation requires D11 = 0 (98 of the 103 COMPleib problems); a
-plant with D11 ≠ 0 is refused with an :class:`AssumptionError`.
+D11 ≠ 0 is reduced to this case by loop shifting (:func:`_shifted`): a
+static D_K removes what it can of the feedthrough (Parrott), and a constant
+unitary transformation of (w, z/γ) the rest, at each level γ; the controller
+is mapped back and certified on the given plant. No γ at or below Parrott's
+bound is feasible (:func:`parrott_bound`). With D11 ≠ 0 the reported X and Y
+are those of the shifted problem.
 """
 
 from __future__ import annotations
@@ -122,12 +126,6 @@ def _validated(A, B1, B2, C1, C2, D11, D12, D21) -> _Plant:
 
 
 def _check_assumptions(p: _Plant) -> None:
-    if np.any(p.D11 != 0.0):
-        raise AssumptionError(
-            f"D11 ≠ 0 (σ̄(D11) = {np.linalg.norm(p.D11, 2):.3g}): this output-feedback synthesis requires D11 = 0. "
-            "Remove the direct feedthrough from w to z (e.g. move it into a filtered weight), or use state "
-            "feedback (hinf_state_feedback handles D11)."
-        )
     assumptions.check_full_column_rank(p.D12, "D12", "the control is not penalised in every direction",
                                        "add a control weight (a row of D12 for each input)")
     assumptions.check_full_row_rank(p.D21, "D21", "some measurement is noise-free",
@@ -152,15 +150,11 @@ def _check_assumptions(p: _Plant) -> None:
 _RHO_MARGIN = 1e-6
 
 
-def _attempt(p: _Plant, gamma: float, slack: float):
-    """(status, the central controller at γ and its certificate or None).
-
-    INFEASIBLE only when an existence condition fails beyond its error bound
-    (either Riccati equation, :func:`~lvhinf.core.riccati.hinf_care`, or
-    ρ(XY) ≥ γ² by more than round-off); UNDECIDED when a Riccati solution
-    fails its numerical checks, ρ(XY) is within round-off of γ², or the
-    controller misses γ by the independent norm; FEASIBLE with a certified
-    controller."""
+def _central(p: _Plant, gamma: float):
+    """(status, ((Ak, Bk, Ck, Dk), X, Y, ρ(XY)) or None): the D11 = 0 central
+    controller at γ; INFEASIBLE only beyond round-off (either Riccati
+    equation, :func:`~lvhinf.core.riccati.hinf_care`, or ρ(XY) ≥ γ² by more
+    than :data:`_RHO_MARGIN`), UNDECIDED when a check fails numerically."""
     try:
         sx = hinf_care(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, gamma)
         sy = hinf_care(p.A.T, p.C1.T, p.C2.T, p.B1.T, p.D21.T, p.D11.T, gamma)
@@ -181,11 +175,104 @@ def _attempt(p: _Plant, gamma: float, slack: float):
     Bk = -Z @ L
     Ck = F
     Dk = np.zeros((p.B2.shape[1], p.C2.shape[0]))
-    cl = closed_loop_output_feedback(p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21, Ak, Bk, Ck, Dk)
+    return FEASIBLE, ((Ak, Bk, Ck, Dk), X, Y, rho)
+
+
+def parrott_bound(p: _Plant) -> float:
+    """max(σ̄(U⊥ᵀ D11), σ̄(D11 V⊥)): no controller's closed-loop feedthrough
+    D11 + D12 Dk D21 is smaller (Parrott), so no γ at or below it is feasible.
+    U⊥ spans the complement of range(D12), V⊥ the null space of D21."""
+    U = np.linalg.svd(p.D12)[0][:, p.D12.shape[1]:]
+    V = np.linalg.svd(p.D21)[2][p.D21.shape[0]:, :].T
+    parts = [np.linalg.norm(U.T @ p.D11, 2) if U.size else 0.0, np.linalg.norm(p.D11 @ V, 2) if V.size else 0.0]
+    return float(max(parts))
+
+
+def _feedthrough_shift(p: _Plant, gamma: float) -> np.ndarray:
+    """A static D_K with ‖D11 + D12 D_K D21‖ < γ (Parrott's central
+    completion in coordinates where D12 = [0; I], D21 = [0, I]; Zhou, Doyle &
+    Glover 1996, Thm. 2.22), for γ above :func:`parrott_bound`."""
+    nu, ny = p.D12.shape[1], p.D21.shape[0]
+    U, s12, V12t = np.linalg.svd(p.D12)  # D12 = U1 diag(s12) V12t
+    Ut, s21, V21t = np.linalg.svd(p.D21)  # D21 = Ut diag(s21) V1t
+    Uz = np.hstack([U[:, nu:], U[:, :nu]])  # z' = Uzᵀ z: the rows u reaches last
+    Vw = np.hstack([V21t[ny:, :].T, V21t[:ny, :].T])  # w = Vw w': the columns y sees last
+    D = Uz.T @ p.D11 @ Vw
+    r, c = D.shape[0] - nu, D.shape[1] - ny
+    D1111, D1112, D1121, D1122 = D[:r, :c], D[:r, c:], D[r:, :c], D[r:, c:]
+    inner = gamma**2 * np.eye(c) - D1111.T @ D1111
+    Dk = -D1122 - D1121 @ np.linalg.solve(inner, D1111.T @ D1112) if c else -D1122
+    # û = diag(s12) V12t u and ŷ = diag(s21)⁻¹ Utᵀ y map it back.
+    return V12t.T @ (Dk / s12[:, None]) @ (Ut / s21[None, :]).T
+
+
+def _shifted(p: _Plant, gamma: float):
+    """The D11 = 0 problem at level 1 equivalent to ``p`` at γ, and how to map
+    its controller back.
+
+    Loop shifting (Safonov, Limebeer & Chiang, Int. J. Control 50(6), 1989):
+    u = D_K y + û leaves D̂11 = D11 + D12 D_K D21 with ‖D̂11‖ < γ; then the
+    constant unitary Θ = [[-D, (I - DDᵀ)^½], [(I - DᵀD)^½, Dᵀ]], D = D̂11/γ,
+    closed around (w, z/γ) gives a plant with zero feedthrough whose closed
+    loops are below 1 exactly when the original ones are below γ (Redheffer).
+    The new plant has a D22 = D21 (I - DᵀD)⁻¹ Dᵀ D12/γ, which the central
+    controller (Dk = 0) absorbs as Ak - Bk D22 Ck.
+    """
+    DK = _feedthrough_shift(p, gamma)
+    A = p.A + p.B2 @ DK @ p.C2
+    B1 = p.B1 + p.B2 @ DK @ p.D21
+    C1 = p.C1 + p.D12 @ DK @ p.C2
+    D11 = p.D11 + p.D12 @ DK @ p.D21
+    D = D11 / gamma
+    nz, nw = D.shape
+    if not np.linalg.norm(D, 2) < 1.0:
+        return None
+    # Θ12 = (I - DDᵀ)^½, Θ21 = (I - DᵀD)^½ (symmetric square roots).
+    def sqrtm_psd(M):
+        lam, Q = np.linalg.eigh(0.5 * (M + M.T))
+        return (Q * np.sqrt(np.maximum(lam, 0.0))) @ Q.T
+
+    T12 = sqrtm_psd(np.eye(nz) - D @ D.T)
+    T21 = sqrtm_psd(np.eye(nw) - D.T @ D)
+    E = np.linalg.inv(np.eye(nw) - D.T @ D)
+    Cg, D12g = C1 / gamma, p.D12 / gamma
+    Wx, Ww, Wu = E @ D.T @ Cg, E @ T21, E @ D.T @ D12g
+    shifted = _Plant(
+        A=A + B1 @ Wx, B1=B1 @ Ww, B2=p.B2 + B1 @ Wu,
+        C1=T12 @ (Cg + D @ Wx), C2=p.C2 + p.D21 @ Wx,
+        D11=readonly(np.zeros((nz, nw))), D12=T12 @ (D12g + D @ Wu), D21=p.D21 @ Ww,
+    )
+    return shifted, DK, p.D21 @ Wu
+
+
+def _attempt(p: _Plant, gamma: float, slack: float):
+    """(status, the controller at γ and its certificate or None): the central
+    controller (through the loop shift when D11 ≠ 0), FEASIBLE only when its
+    closed loop on the given plant passes the independent level-set norm at
+    γ (1 + slack); a controller that misses it is UNDECIDED."""
+    if np.any(p.D11 != 0.0):
+        if gamma <= parrott_bound(p) * (1.0 + 1e-12):
+            return INFEASIBLE, None
+        shift = _shifted(p, gamma)
+        if shift is None:
+            return UNDECIDED, None
+        q, DK, D22 = shift
+        status, central = _central(q, 1.0)
+        if status != FEASIBLE:
+            return status, None
+        (Ak, Bk, Ck, Dk), X, Y, rho = central
+        controller = (Ak - Bk @ D22 @ Ck, Bk, Ck, Dk + DK)
+        rho *= gamma**2  # reported on the scale of γ², as for D11 = 0
+    else:
+        status, central = _central(p, gamma)
+        if status != FEASIBLE:
+            return status, None
+        controller, X, Y, rho = central
+    cl = closed_loop_output_feedback(p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21, *controller)
     norm = hinf_norm_peak(*cl)
     if not norm.upper <= gamma * (1.0 + slack):
         return UNDECIDED, None
-    return FEASIBLE, ((Ak, Bk, Ck, Dk), X, Y, rho, norm, np.linalg.eigvals(cl[0]))
+    return FEASIBLE, (controller, X, Y, rho, norm, np.linalg.eigvals(cl[0]))
 
 
 def _search(p: _Plant, rtol: float):
@@ -197,7 +284,7 @@ def _search(p: _Plant, rtol: float):
     slack = 0.5 * rtol
     sf = hinf_state_feedback(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, rtol=rtol)
     dual = hinf_state_feedback(p.A.T, p.C1.T, p.C2.T, p.B1.T, p.D21.T, p.D11.T, rtol=rtol)
-    proven = max(sf.gamma_lower, dual.gamma_lower)
+    proven = max(sf.gamma_lower, dual.gamma_lower, parrott_bound(p))
     lo = proven
     hi = max(sf.gamma_opt, dual.gamma_opt, lo) * 1.01
     found = []
