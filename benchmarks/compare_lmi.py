@@ -7,7 +7,9 @@ For each COMPleib problem whose assumptions hold, prints lvhinf's bracket
 see tests/lmi_reference.py), the closed-loop norm the LMI's own controller
 reaches (by lvhinf.hinf_norm), and the relative difference. γ_lower must never
 exceed the LMI controller's norm: that is the check of the infeasibility
-claim. Needs the ``test`` extra.
+claim. Problems with imaginary-axis zeros are included: their infimum is not
+attained (marked "not attained"; γ_lower is then only σ̄(D11)); the levels a
+search could not decide are listed. Needs the ``test`` extra.
 """
 
 from __future__ import annotations
@@ -33,9 +35,10 @@ def main(argv=None) -> int:
     parser.add_argument("--max-states", type=int, default=60)
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    print("| problem | nx | γ_lower | γ_opt | γ_LMI (status) | ‖T(K_LMI)‖∞ | (γ_LMI − γ_opt)/γ_opt | γ_lower ≤ ‖T(K_LMI)‖ | lvhinf s | LMI s |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    counts = {"agree": 0, "lmi_worse": 0, "assumption": 0, "lmi_failed": 0, "violations": 0}
+    print("| problem | nx | γ_lower | γ_opt | γ_LMI (status) | ‖T(K_LMI)‖∞ | (γ_LMI − γ_opt)/γ_opt | γ_lower ≤ ‖T(K_LMI)‖ | lvhinf s | LMI s | note |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    counts = {"agree": 0, "lmi_worse": 0, "assumption": 0, "lmi_failed": 0, "violations": 0, "not_attained": 0,
+              "undecided": 0}
     for name in compleib_names():
         p = compleib_problem(name)
         nx = p["A"].shape[0]
@@ -49,15 +52,21 @@ def main(argv=None) -> int:
             counts["assumption"] += 1
             continue
         except LvhinfError as exc:
-            print(f"| {name} | {nx} | {type(exc).__name__} | | | | | | | |")
+            print(f"| {name} | {nx} | {type(exc).__name__} | | | | | | | | |")
             continue
         t_ours = time.perf_counter() - t0
+        note = "not attained (imaginary-axis zeros)" if not r.attained else ""
+        if r.gamma_undecided is not None:
+            note = f"undecided {r.gamma_undecided[0]:.6g} to {r.gamma_undecided[1]:.6g}"
+        counts["not_attained"] += not r.attained
+        counts["undecided"] += r.gamma_undecided is not None
         t0 = time.perf_counter()
         lmi = lmi_state_feedback(*sf)
         t_lmi = time.perf_counter() - t0
         if not np.all(np.isfinite(lmi.K)):
             counts["lmi_failed"] += 1
-            print(f"| {name} | {nx} | {r.gamma_lower:.6g} | {r.gamma_opt:.6g} | failed | | | | {t_ours:.2f} | {t_lmi:.2f} |")
+            print(f"| {name} | {nx} | {r.gamma_lower:.6g} | {r.gamma_opt:.6g} | failed | | | | {t_ours:.2f} | "
+                  f"{t_lmi:.2f} | {note} |")
             continue
         A, B1, B2, C1, D12, D11 = sf
         lmi_norm = hinf_norm(A - B2 @ lmi.K, B1, C1 - D12 @ lmi.K, D11)
@@ -70,13 +79,14 @@ def main(argv=None) -> int:
             counts["lmi_worse"] += 1
         print(
             f"| {name} | {nx} | {r.gamma_lower:.6g} | {r.gamma_opt:.6g} | {lmi.gamma:.6g} ({lmi.status}) "
-            f"| {lmi_norm:.6g} | {rel:+.1e} | {'yes' if ok else '**NO**'} | {t_ours:.2f} | {t_lmi:.2f} |"
+            f"| {lmi_norm:.6g} | {rel:+.1e} | {'yes' if ok else '**NO**'} | {t_ours:.2f} | {t_lmi:.2f} | {note} |"
         )
     print()
     print(
         f"Summary: {counts['agree']} agree within 2e-4 with an 'optimal' LMI; {counts['lmi_worse']} where the "
         f"LMI is worse (higher); {counts['lmi_failed']} where the LMI solver failed; "
-        f"{counts['assumption']} with a violated assumption (AssumptionError); "
+        f"{counts['assumption']} with a violated assumption (AssumptionError); {counts['not_attained']} whose "
+        f"infimum is not attained (imaginary-axis zeros); {counts['undecided']} with levels left undecided; "
         f"{counts['violations']} violations of γ_lower ≤ ‖T(K_LMI)‖∞."
     )
     return 0

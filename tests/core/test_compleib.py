@@ -1,8 +1,9 @@
 """hinf_state_feedback on the COMPleib benchmark (shared/benchmarks/compleib).
 
-For every problem: D12 rank-deficient -> AssumptionError naming D12; other
-violated assumptions -> AssumptionError, confirmed here independently
-(PBH test with NumPy, invariant zeros with SLICOT AB08ND); otherwise the
+For every problem: D12 rank-deficient -> AssumptionError naming D12; (A, B2)
+not stabilisable -> AssumptionError, confirmed here independently (PBH test
+with NumPy); imaginary-axis zeros (SLICOT AB08ND) -> a certified controller
+within 1 % of the LMI's, marked as not attaining the infimum; otherwise the
 returned K is certified: its closed-loop norm by SLICOT AB13DD is <= γ.
 Against the LMI reference (cvxpy): γ_lower never exceeds the closed-loop norm
 the LMI's controller reaches (a rigorous check of the infeasibility claim),
@@ -61,6 +62,21 @@ def closed_loop_ab13dd(p, K):
 def check_problem(name: str, *, lmi: bool):
     p = compleib_problem(name)
     violation = independent_violation(p)
+    if violation == "imaginary axis":
+        # A stabilising controller with a finite norm exists; the infimum is
+        # approached (regularised designs), certified, and said not attained.
+        r = hinf_state_feedback(*state_feedback_args(p))
+        assert not r.attained and "not attained" in r.note
+        assert r.closed_loop_norm.upper <= r.gamma
+        assert closed_loop_ab13dd(p, r.K) <= r.gamma * (1 + 1e-5)
+        if lmi:
+            cvxpy = pytest.importorskip("cvxpy")
+            from lmi_reference import lmi_state_feedback
+
+            ref = lmi_state_feedback(*state_feedback_args(p))
+            if ref.status == cvxpy.OPTIMAL:
+                assert r.gamma_opt <= closed_loop_ab13dd(p, ref.K) * (1 + 1e-2)
+        return
     if violation is not None:
         with pytest.raises(AssumptionError, match=violation):
             hinf_state_feedback(*state_feedback_args(p))
@@ -96,7 +112,7 @@ def test_fast_subset(name):
 def test_fast_assumption_violations(name):
     p = compleib_problem(name)
     assert independent_violation(p) is not None
-    check_problem(name, lmi=False)
+    check_problem(name, lmi=independent_violation(p) == "imaginary axis")
 
 
 @pytest.mark.slow

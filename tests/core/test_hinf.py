@@ -6,6 +6,8 @@ from __future__ import annotations
 import doctest
 import math
 
+import re
+
 import numpy as np
 import pytest
 
@@ -133,8 +135,12 @@ def test_unweighted_integrator_is_an_imaginary_axis_zero():
     nu, *_, Af, Bf = slycot.ab08nd(2, 1, 2, A.copy(), B2.copy(), C1.copy(), D12.copy())
     zeros = sla.eigvals(Af[:nu, :nu], Bf[:nu, :nu])
     assert np.any(np.abs(zeros) < 1e-9)
-    with pytest.raises(AssumptionError, match=r"imaginary axis at s = 0.*nonzero weight"):
-        hinf_state_feedback(A, np.eye(2), B2, C1, D12)
+    # Not an error: a stabilising controller has a finite norm, the infimum
+    # is approached by regularised designs and said not attained.
+    r = hinf_state_feedback(A, np.eye(2), B2, C1, D12)
+    assert not r.attained and re.search(r"imaginary axis at s = \+0j.*nonzero weight", r.note)
+    assert np.max(np.linalg.eigvals(A - B2 @ r.K).real) < 0
+    assert hinf_norm(A - B2 @ r.K, np.eye(2), C1 - D12 @ r.K) <= r.gamma
     # Weighting the integrator removes the zero and the design goes through.
     C1[1, 0] = 1.0
     D12 = np.array([[0.0], [0.0], [1.0]])
@@ -219,8 +225,11 @@ def test_stiff_but_stable_plant_is_stable():
 def test_zero_at_the_origin_hidden_in_round_off_is_found():
     # [A - sI, B2; C1, D12] is singular at s = 0: C1 lies in the range of D12
     # and the reduced pair (Ã, C̃) is round-off.
-    with pytest.raises(AssumptionError, match="imaginary axis at s = 0"):
-        hinf_state_feedback([[1.0]], [[1.0]], [[1.0]], [[1.0], [1.0]], [[1.0], [1.0]])
+    # Any stabilising u = -Kx (K > 1) gives T(s) = -√2 a/(s + a), a = K - 1:
+    # ‖T‖∞ = √2 at s = 0, whatever a. The regularised designs find it.
+    r = hinf_state_feedback([[1.0]], [[1.0]], [[1.0]], [[1.0], [1.0]], [[1.0], [1.0]])
+    assert "imaginary axis at s = +0j" in r.note
+    assert 1.0 - r.K[0, 0] < 0 and r.gamma_opt == pytest.approx(np.sqrt(2.0), rel=1e-4)
 
 
 def test_absurdly_small_gamma_is_infeasible_not_a_crash():

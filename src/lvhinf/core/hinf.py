@@ -74,6 +74,17 @@ class StateFeedbackResult:
         its numerical checks, or its controller failed certification): the
         bracket is then wider than ``rtol``, and this says where and why it
         could not be closed. None when every level tested was decided.
+    attained : bool
+        False when (A, B2, C1, D12) has invariant zeros on the imaginary
+        axis: every stabilising controller has a finite norm, but the
+        infimum γ* is approached, not reached, and the Riccati test does not
+        apply. The controller is then designed on a regularised plant (z
+        extended by ε x, ε decreasing until γ stops improving) and certified
+        on the given one; ``gamma_opt`` is the best certified level found,
+        ``gamma_lower`` only σ̄(D11) (or 0), and ``note`` says so.
+    note : str
+        What the result's numbers mean when that is not the usual (see
+        ``attained``).
     """
 
     K: np.ndarray
@@ -87,6 +98,8 @@ class StateFeedbackResult:
     iterations: int
     backoff: float
     gamma_undecided: tuple[float, float] | None = None
+    attained: bool = True
+    note: str = ""
 
     def __repr__(self) -> str:
         if self.iterations:
@@ -96,6 +109,8 @@ class StateFeedbackResult:
                 level += f", levels {self.gamma_undecided[0]:.6g} to {self.gamma_undecided[1]:.6g} undecided"
         else:
             level = f"γ = {self.gamma:.6g} (given)"
+        if not self.attained:
+            level += ", the infimum is not attained"
         return (f"StateFeedbackResult({level}, ‖T_zw‖∞ ≤ {self.closed_loop_norm.upper:.6g}, "
                 f"K {brief_matrix(self.K, digits=6)})")
 
@@ -133,7 +148,10 @@ def _validated_plant(A, B1, B2, C1, D12, D11) -> _Plant:
     return _Plant(A, B1, B2, C1, D12, D11)
 
 
-def _check_assumptions(p: _Plant) -> None:
+def _check_assumptions(p: _Plant) -> bool:
+    """Raise for a violated assumption; return whether (A, B2, C1, D12) is
+    free of imaginary-axis zeros (with them a controller exists, the
+    infimum is not attained: :func:`_regularised`)."""
     assumptions.check_full_column_rank(
         p.D12,
         "D12",
@@ -141,7 +159,7 @@ def _check_assumptions(p: _Plant) -> None:
         "add a control weight (a row of D12 for each input)",
     )
     assumptions.check_stabilizable(p.A, p.B2, "B2")
-    assumptions.check_no_imaginary_axis_zeros(p.A, p.B2, p.C1, p.D12)
+    return not assumptions.imaginary_axis_zeros(p.A, p.B2, p.C1, p.D12)
 
 
 def closed_loop_state_feedback(A, B1, B2, C1, D12, D11, K):
@@ -444,8 +462,9 @@ def hinf_state_feedback(
     InputError
         Shapes that do not fit, NaN or inf entries, γ not positive.
     AssumptionError
-        D12 rank-deficient, (A, B2) not stabilisable, or an invariant zero of
-        (A, B2, C1, D12) on the imaginary axis.
+        D12 rank-deficient, or (A, B2) not stabilisable. (An invariant zero
+        of (A, B2, C1, D12) on the imaginary axis is not an error: see
+        ``StateFeedbackResult.attained``.)
     InfeasibleError
         The given γ is infeasible; ``.bracket`` holds the optimum's bracket
         (found by a quick search) and ``.gamma_feasible`` its upper end.
@@ -474,12 +493,73 @@ def hinf_state_feedback(
         raise InputError(f"backoff must be a number in [0, 1); got {backoff!r}") from None
     if not 0.0 <= backoff < 1.0:
         raise InputError(f"backoff must lie in [0, 1); got {backoff!r}")
-    _check_assumptions(p)
-
+    regular = _check_assumptions(p)
     if gamma is not None:
         gamma = as_positive_float(gamma, "gamma")
+    if not regular:
+        return _regularised(p, gamma, rtol, backoff)
+    if gamma is not None:
         return _at_level(p, gamma)
+    return _optimal(p, rtol, backoff)
 
+
+#: Regularisation levels ε/‖[C1 D12]‖ tried when (A, B2, C1, D12) has
+#: imaginary-axis zeros, largest first.
+_REGULARISATION = tuple(10.0**-k for k in range(2, 10))
+
+
+def _regularised(p: _Plant, gamma: float | None, rtol: float, backoff: float) -> StateFeedbackResult:
+    """The imaginary-axis-zero case: designs on z extended by ε x (which
+    removes the zeros; its γ*(ε) ≥ the infimum and tends to it as ε → 0),
+    each controller certified on the given plant; the best one is returned,
+    marked as not attaining the infimum."""
+    zeros = assumptions.imaginary_axis_zeros(p.A, p.B2, p.C1, p.D12)
+    listed = ", ".join(f"{complex(z).imag:+.4g}j" for z in zeros[:4])
+    scale = float(np.linalg.norm(np.hstack([p.C1, p.D12]), 2))
+    nx, nu, nw = p.A.shape[0], p.B2.shape[1], p.B1.shape[1]
+    best, previous, failures = None, math.inf, []
+    for rel in _REGULARISATION:
+        eps = rel * scale
+        q = replace(p, C1=np.vstack([p.C1, eps * np.eye(nx)]), D12=np.vstack([p.D12, np.zeros((nx, nu))]),
+                    D11=np.vstack([p.D11, np.zeros((nx, nw))]))
+        try:
+            r = _at_level(q, gamma) if gamma is not None else _optimal(q, rtol, backoff)
+        except (InfeasibleError, NumericalError) as exc:
+            failures.append(f"ε = {rel:.0e}: {exc}")
+            continue
+        norm = _certify(p, r.riccati)  # on the given plant: z is a part of the regularised z
+        if not norm.upper <= r.gamma:
+            failures.append(f"ε = {rel:.0e}: the controller misses γ = {r.gamma:.6g} on the given plant")
+            continue
+        if best is None or r.gamma_opt < best[0].gamma_opt:
+            best = (r, norm)
+        if gamma is not None or r.gamma_opt > previous * (1.0 - 0.1 * rtol):
+            break  # a fixed level is met, or a smaller ε no longer helps
+        previous = r.gamma_opt
+    if best is None:
+        detail = failures[-1] if failures else "no regularised design"
+        if gamma is not None:
+            raise InfeasibleError(
+                f"gamma = {gamma:.6g}: (A, B2, C1, D12) has invariant zeros on the imaginary axis (s = {listed}); "
+                f"no design on the regularised plant reached this level ({detail})", gamma=gamma,
+                reason="imaginary-axis zeros: the level was not reached by any regularised design")
+        raise NumericalError(f"(A, B2, C1, D12) has imaginary-axis zeros (s = {listed}) and no regularised "
+                             f"design could be certified ({detail})")
+    r, norm = best
+    d11 = float(np.linalg.norm(p.D11, 2)) if p.D11.size else 0.0
+    note = (f"(A, B2, C1, D12) has invariant zeros on the imaginary axis at s = {listed}: the infimum γ* is not "
+            f"attained and the Riccati test does not apply; the controller was designed on the plant with z "
+            f"extended by ε x and is certified on the given plant at {r.gamma:.6g}"
+            + ("" if gamma is not None else f"; γ* ≤ {r.gamma_opt:.6g}")
+            + ". Usually a state on the axis (an integrator, an undamped mode) is not weighted in C1: a nonzero "
+              "weight makes the optimum attained")
+    poles = np.linalg.eigvals(p.A - p.B2 @ r.K)
+    return replace(r, gamma_lower=d11 if gamma is None else 0.0, closed_loop_norm=norm,
+                   closed_loop_poles=readonly(poles), gamma_undecided=None, attained=False, note=note)
+
+
+def _optimal(p: _Plant, rtol: float, backoff: float) -> StateFeedbackResult:
+    """The optimal-γ search and the design backed off from it (regular plant)."""
     lo, hi, sol, solves, gap = _search(p, rtol)
     if sol is None:
         lqr = lqr_care(p.A, p.B2, p.C1, p.D12, estimate_condition=True)
