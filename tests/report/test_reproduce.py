@@ -58,7 +58,8 @@ def test_json_has_every_key(run):
         assert "X" in d["paper"]
         s = data["simulations"][name]
         for key in ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg"):
-            assert np.isfinite(s[key]), (name, key)
+            # A diverged flight (the paper's LTI gain over the whole flight) has no figures.
+            assert (s[key] is None) if s["diverged_at_s"] is not None else np.isfinite(s[key]), (name, key)
     assert "K" in data["designs"]["lti"]["paper"]
     assert (data["designs"]["lti"]["time_s"], data["designs"]["lti"]["gamma"]) == (60.0, 20.0)
     assert (data["designs"]["ltv"]["time_s"], data["designs"]["ltv"]["gamma"]) == (100.0, 7.8)
@@ -181,13 +182,14 @@ def test_the_paper_conclusion_sentence_follows_the_verdict(rep):
     assert ("does not hold" in text) == (not c.holds)
     if c.reason is Reason.LTI_LOST_TRACKS_BETTER_BEFORE:
         assert "holds because" in text and f"{c.lti_lost_s:g} s" in text
-    flipped = replace(c, holds=False, reason=Reason.LTI_TRACKS_BETTER, lti_lost_s=None)
+    # (a flight that keeps the vehicle has its figures; the real LTI flight diverged and has none)
+    flipped = replace(c, holds=False, reason=Reason.LTI_TRACKS_BETTER, lti_lost_s=None, lti_rms_deg_s=0.1)
     text = conclusion_sentence(flipped)
     assert "does not hold here" in text and "holds because" not in text
     assert f"{flipped.lti_rms_deg_s:.3f} vs {flipped.ltv_rms_deg_s:.3f}" in text
     lost = replace(c, holds=False, reason=Reason.LTV_LOST, ltv_lost_s=42.0)
     assert "the LTV flight is lost" in conclusion_sentence(lost) and "42 s" in conclusion_sentence(lost)
-    kept = replace(c, holds=True, reason=Reason.LTV_TRACKS_BETTER, lti_lost_s=None)
+    kept = replace(c, holds=True, reason=Reason.LTV_TRACKS_BETTER, lti_lost_s=None, lti_rms_deg_s=0.2)
     assert conclusion_sentence(kept).startswith("The paper's conclusion") and "holds:" in conclusion_sentence(kept)
 
 

@@ -8,9 +8,25 @@ reference the redesign is held to). File paths and timings are not compared.
 A mismatch in a flight number may come from the simulation kernel rather than
 the studies: the message names the JSON path of the first differing number.
 
-Two documented exceptions to the 1e-9 rule, both where the old code was the
-less exact one:
+Four documented exceptions to the 1e-9 rule, where the old code was the
+less exact one or reported what it should not have:
 
+* a diverged flight (its states beyond the divergence limit) has no figures
+  now: its RMS, peaks and time on the rate limit are None, where the old code
+  reported the numbers of the blow-up; its times (divergence, loss of
+  control) are still compared.
+
+* the optimal-γ schedule: the old search counted a level whose Riccati
+  solution failed a numerical check (or whose controller missed its
+  certificate) as infeasible; now only a proven existence failure is (issue
+  13: the old lower bound was unsound). Some brackets of the schedule's
+  151 searches therefore end one bisection step apart (γ_lower, γ_opt to
+  SCHEDULE_GAMMA_RTOL, inside the search's rtol of 1e-4), which moves the
+  gains designed 1 % above γ_opt by up to 0.4 % and the scheduled law's
+  flights (peak δ̇ by up to 0.2 %, the rate-error histories pointwise by
+  up to 2 % of their peak; the new brackets are the lower ones) and margins: the gamma curve, its gains
+  and the scheduled law's rows, margins and frozen norms agree to
+  SCHEDULE_RTOL, its histories to SCHEDULE_HISTORY_ATOL.
 * loss of control: the old code took the first *recorded* sample (every
   0.05 s) beyond 10°; the kernel now reports the first integration step
   (2 ms). So the golden time is the kernel's rounded up to the record grid:
@@ -51,6 +67,14 @@ OF_RTOL = 1e-3
 OF_ATOL = 1e-6
 OF_BLOWUP_RTOL = 1e-3
 OF_HISTORY_S = 20.0
+SCHEDULE_GAMMA_RTOL = 1e-4
+SCHEDULE_RTOL = 5e-3
+SCHEDULE_ATOL = 1e-6
+SCHEDULE_HISTORY_ATOL = 5e-4  # rad/s and rad: 2 % of the scheduled flights' peak rate error (0.022 rad/s)
+#: The figures a diverged flight does not report (first exception).
+DIVERGED_HAS_NO = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
+                   "peak_delta_rate_deg_s", "time_at_rate_limit_s", "peak_normal_velocity_m_s", "peak_alpha_deg",
+                   "peak_qbar_alpha_pa_deg")
 #: The histories the capture script stored (NaN after a divergence written as 1e300).
 HISTORY_NAMES = ("e", "int_e", "vz", "delta", "delta_dot", "delta_c", "q_measured")
 
@@ -61,6 +85,13 @@ def _load(name: str) -> dict:
 
 
 def _tolerance(path: str) -> tuple[float, float]:
+    if path.startswith("gamma_curve/gamma"):
+        return SCHEDULE_GAMMA_RTOL, 0.0
+    if path.startswith("flight_histories/scheduled/"):
+        return SCHEDULE_RTOL, SCHEDULE_HISTORY_ATOL
+    if path.startswith("gamma_curve/K") or ":scheduled:" in path or path.startswith(
+            ("margins/scheduled/", "frozen_norm/scheduled")):
+        return SCHEDULE_RTOL, SCHEDULE_ATOL
     if "output_feedback" not in path:
         return RTOL, 0.0
     blowup = path.startswith("rows[") and path.rsplit("/", 1)[-1].startswith(("rms_", "peak_"))
@@ -93,8 +124,12 @@ def assert_matches(expected, actual, path: str = "") -> None:
         return
     if isinstance(expected, dict):
         assert isinstance(actual, dict), f"{path}: expected a mapping, got {type(actual).__name__}"
+        diverged = actual.get("diverged_at_s") is not None
         for key, value in expected.items():
             assert key in actual, f"{path}/{key}: missing"
+            if diverged and key in DIVERGED_HAS_NO:
+                assert actual[key] is None, f"{path}/{key}: a diverged flight reports {actual[key]!r}"
+                continue
             assert_matches(value, actual[key], f"{path}/{key}")
     elif isinstance(expected, list):
         assert isinstance(actual, (list, tuple)), f"{path}: expected a list, got {type(actual).__name__}"

@@ -128,7 +128,9 @@ class FlightSummary:
     Body form: rate error e = qc - q, pitch error θc - θ. Drift form: the
     deviations q and θ, normal velocity the drift rate ż. ``diverged_at_s`` and
     ``loss_of_control_s`` are NaN where it did not happen; ``peak_alpha_deg``
-    is NaN where the table has no V column."""
+    is NaN where the table has no V column. A diverged flight (states beyond
+    the divergence limit, or NaN) has no figures: they are NaN (None in
+    :meth:`flight`), never the numbers of a blow-up."""
 
     rms_rate_error_deg_s: np.ndarray
     peak_rate_error_deg_s: np.ndarray
@@ -141,6 +143,19 @@ class FlightSummary:
     peak_normal_velocity_m_s: np.ndarray
     peak_alpha_deg: np.ndarray
     peak_qbar_alpha_pa_deg: np.ndarray  # q̄ |α| (Pa deg), where the table has V and qbar
+
+    #: The figures a diverged flight does not have.
+    FIGURES = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
+               "peak_delta_rate_deg_s", "time_at_rate_limit_s", "peak_normal_velocity_m_s", "peak_alpha_deg",
+               "peak_qbar_alpha_pa_deg")
+
+    def __post_init__(self) -> None:
+        diverged = np.isfinite(np.asarray(self.diverged_at_s, float))
+        if np.any(diverged):
+            for name in self.FIGURES:
+                values = np.array(getattr(self, name), float)
+                values[diverged] = np.nan
+                object.__setattr__(self, name, values)
 
     @classmethod
     def from_kernel(cls, summary: np.ndarray, span_s: float) -> FlightSummary:
@@ -169,22 +184,28 @@ class FlightSummary:
         if not -self.n_flights <= i < self.n_flights:
             raise InputError(f"flight {i} does not exist: the batch has {self.n_flights} flights")
         out = {k: float(v[i]) for k, v in asdict(self).items()}
-        for k in ("diverged_at_s", "loss_of_control_s", "peak_alpha_deg", "peak_qbar_alpha_pa_deg"):
-            if math.isnan(out[k]):
-                out[k] = None
-        return out
+        return {k: (None if math.isnan(v) else v) for k, v in out.items()}
 
     def __repr__(self) -> str:
         n = self.n_flights
         lost = int(np.sum(np.isfinite(self.loss_of_control_s)))
+        diverged = int(np.sum(np.isfinite(self.diverged_at_s)))
         if n == 1:
             f = self.flight(0)
+            if f["diverged_at_s"] is not None:
+                lost_at = f["loss_of_control_s"]
+                return (f"FlightSummary(DIVERGED at {f['diverged_at_s']:.3f} s"
+                        + (f", control lost at {lost_at:.2f} s" if lost_at is not None else "")
+                        + ": no figures)")
             tail = (f"LOST at {f['loss_of_control_s']:.2f} s" if f["loss_of_control_s"] is not None else "in control")
             return (f"FlightSummary(RMS e {f['rms_rate_error_deg_s']:.4g} deg/s, peak pitch error "
                     f"{f['peak_pitch_error_deg']:.4g} deg, peak δ {f['peak_delta_deg']:.4g} deg, peak δ̇ "
                     f"{f['peak_delta_rate_deg_s']:.4g} deg/s, {tail})")
-        return (f"FlightSummary({n} flights: peak pitch error median {np.median(self.peak_pitch_error_deg):.4g} "
-                f"deg, max {np.max(self.peak_pitch_error_deg):.4g} deg; {lost} lost control)")
+        if diverged == n:
+            return f"FlightSummary({n} flights, all diverged: no figures)"
+        return (f"FlightSummary({n} flights: peak pitch error median {np.nanmedian(self.peak_pitch_error_deg):.4g} "
+                f"deg, max {np.nanmax(self.peak_pitch_error_deg):.4g} deg (of the {n - diverged} not diverged); "
+                f"{lost} lost control)")
 
 
 @dataclass(frozen=True, repr=False)

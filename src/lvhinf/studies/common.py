@@ -22,14 +22,15 @@ __all__ = ["LOSS_OF_CONTROL_DEG", "FlightFigures", "Flight", "WorstMargin", "fly
 @dataclass(frozen=True)
 class FlightFigures:
     """The summary figures of one flight (degrees at this edge, as the
-    simulators report them) and when it was lost."""
+    simulators report them) and when it was lost. A diverged flight has no
+    figures (None), only its times."""
 
-    rms_rate_error_deg_s: float
-    peak_rate_error_deg_s: float
-    peak_pitch_error_deg: float
-    peak_delta_deg: float
-    peak_delta_rate_deg_s: float
-    time_at_rate_limit_s: float
+    rms_rate_error_deg_s: float | None
+    peak_rate_error_deg_s: float | None
+    peak_pitch_error_deg: float | None
+    peak_delta_deg: float | None
+    peak_delta_rate_deg_s: float | None
+    time_at_rate_limit_s: float | None
     diverged_at_s: float | None  # the states blew up (None: they stayed bounded)
     loss_of_control_s: float | None  # pitch error first beyond LOSS_OF_CONTROL_DEG (None: never)
 

@@ -61,7 +61,7 @@ class ControllerOutcome:
     frozen_norm: np.ndarray  # ‖T_zw(t)‖∞ on the design model (inf where the frozen loop is unstable)
     max_frozen_norm: float
     lost_in: tuple  # scenarios whose flight loses control
-    peak_delta_rate_deg_s: float  # over both scenarios
+    peak_delta_rate_deg_s: float | None  # over both scenarios (None: every flight diverged)
 
     @property
     def kept(self) -> bool:
@@ -183,7 +183,8 @@ def comparison_verdict(outcomes: dict, requirements: MarginRequirements, rate_li
         schedule_worst_pm=sched.worst_rigid_pm, pm_requirement_deg=need,
         schedule_meets_pm=bool(need is None or (pm is not None and pm >= need)),
         schedule_peak_rate_deg_s=sched.peak_delta_rate_deg_s, rate_limit_deg_s=rate_limit_deg_s,
-        schedule_rate_fraction=sched.peak_delta_rate_deg_s / rate_limit_deg_s,
+        schedule_rate_fraction=(sched.peak_delta_rate_deg_s / rate_limit_deg_s
+                                if sched.peak_delta_rate_deg_s is not None else None),
         best_pm_kept=best, best_pm_kept_deg=None if best is None else outcomes[best].worst_rigid_pm.value,
     )
 
@@ -230,7 +231,8 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
             margins=margins[key], worst_rigid_pm=WorstMargin.of(margins[key], "rigid_pm_deg"),
             frozen_norm=frozen[key], max_frozen_norm=float(np.max(frozen[key])),
             lost_in=tuple(s for s, f in flights[key].items() if f.figures.lost),
-            peak_delta_rate_deg_s=max(f.figures.peak_delta_rate_deg_s for f in flights[key].values()),
+            peak_delta_rate_deg_s=max((f.figures.peak_delta_rate_deg_s for f in flights[key].values()
+                                       if f.figures.peak_delta_rate_deg_s is not None), default=None),
         )
         for key in CONTROLLERS
     }

@@ -273,8 +273,8 @@ class PaperConclusion:
     reason: Reason
     lti_lost_s: float | None  # loss of control of the LTI flight (None: kept)
     ltv_lost_s: float | None
-    lti_rms_deg_s: float  # whole flight
-    ltv_rms_deg_s: float
+    lti_rms_deg_s: float | None  # whole flight (None: it diverged)
+    ltv_rms_deg_s: float | None
     window: TrackingComparison  # over WINDOW_S
     window_lti_stable: bool  # the LTI frozen loop is stable over the whole window
     lti_design_time_s: float
