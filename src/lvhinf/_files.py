@@ -29,15 +29,21 @@ _UMASK = _read_umask()
 def _temporary_beside(path: Path):
     """A temporary name in ``path``'s folder, renamed to ``path`` if the block
     succeeds and removed if it fails (or is interrupted)."""
+    if path.is_dir():
+        raise InputError(f"cannot write {path}: a folder of that name is in the way; remove it or choose another "
+                         "output folder")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:100]}.", suffix=".part", dir=path.parent)
     except OSError as exc:
         raise InputError(f"cannot write {path}: {exc.strerror}") from None
     os.close(fd)
     try:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; a result file gets the usual mode
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise InputError(f"cannot write {path}: {exc.strerror}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

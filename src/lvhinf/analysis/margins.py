@@ -21,7 +21,7 @@ from lvhinf.core.margins import LoopMargins, loop_evaluator, loop_margins
 from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
 from lvhinf.vehicle.equations import FORMS
-from lvhinf.vehicle.table import DriftTable
+from lvhinf.vehicle.table import CoefficientTable, DriftTable
 
 __all__ = ["MarginRequirements", "FlightMargins", "MarginsAt", "margins_at", "margins_along_flight", "check_margins",
            "gain_vector", "intervals", "format_intervals"]
@@ -300,13 +300,26 @@ def margins_along_flight(
     gyro: RateGyro | None = PAPER_GYRO,
     requirements: MarginRequirements = MarginRequirements(),
     skew: float = 0.0,
+    progress: bool = False,
 ) -> FlightMargins:
     """Margins at each time of ``times`` for a fixed gain (1 x n), a
     controller or design (frozen at each time), or a callable ``t -> gain``;
-    servo and gyro in the loop by default."""
-    times = np.asarray(times, dtype=float)
+    servo and gyro in the loop by default. ``progress``: a progress bar with
+    its ETA (tqdm, on stderr) over sweeps of more than 100 times."""
+    if isinstance(times, (str, bytes)):
+        raise InputError(f"times must be an array of flight times; got the string {times!r:.40} (in Python, e.g. "
+                         "np.arange(0, 150.5, 1))")
+    try:
+        times = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"times must be an array of flight times; got {type(times).__name__}") from None
     if times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times)):
         raise InputError("times must be a non-empty 1-D array of finite flight times")
+    if not isinstance(table, (CoefficientTable, DriftTable)):
+        raise InputError(f"table must be a CoefficientTable or DriftTable (lvhinf.read_table); got "
+                         f"{type(table).__name__}")
+    if not isinstance(requirements, MarginRequirements):
+        raise InputError(f"requirements must be a MarginRequirements; got {type(requirements).__name__}")
     lo, hi = table.span
     if times.min() < lo or times.max() > hi:
         raise InputError(f"times [{times.min():g}, {times.max():g}] s leave the table's span [{lo:g}, {hi:g}] s")
@@ -316,9 +329,14 @@ def margins_along_flight(
         fixed = as_controller(controller, measurements=FORMS["drift" if isinstance(table, DriftTable) else "body"]
                               .measurements)
         gain_at = lambda t: fixed  # noqa: E731
+    sweep = times
+    if progress and times.size > 100:
+        from tqdm import tqdm
+
+        sweep = tqdm(times, unit="time", desc="margins", leave=False)
     margins = tuple(
         margins_at(table, gain_at(t), model=model, servo=servo, gyro=gyro, time_s=t, skew=skew).margins
-        for t in times
+        for t in sweep
     )
     failing: dict[str, list[bool]] = {k: [] for k in ("stable", "aero_gm", "rigid_gm", "rigid_pm")}
     for m in margins:

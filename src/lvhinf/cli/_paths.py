@@ -12,8 +12,14 @@ from lvhinf.errors import InputError
 def output_dir(path: str, option: str = "--out") -> Path:
     """The output folder, created if needed and checked writable before any
     work is done; an existing file there is an error."""
+    if not str(path).strip():
+        raise InputError(f"{option}: an empty name; give a folder (e.g. {option} results)")
     out = Path(path)
-    if out.exists() and not out.is_dir():
+    try:
+        exists, folder = out.exists(), out.is_dir()
+    except OSError as exc:
+        raise InputError(f"{option} {str(path)[:120]}: {exc.strerror}") from None
+    if exists and not folder:
         raise InputError(f"{option} {path}: exists and is not a folder")
     try:
         out.mkdir(parents=True, exist_ok=True)

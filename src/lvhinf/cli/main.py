@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -43,9 +44,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: A negative number as an option's value (argparse takes "-1e-9", "-inf" or
+#: "-10:0:1" for an option name and says "expected one argument").
+_NEGATIVE = re.compile(r"^-(inf|nan|(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)([:,].*)?$", re.IGNORECASE)
+
+
+def _joined_negative_values(argv: Sequence[str]) -> list[str]:
+    """``--opt -1e-9`` as ``--opt=-1e-9`` (no lvhinf option looks like a number)."""
+    out: list[str] = []
+    for token in argv:
+        if out and _NEGATIVE.match(token) and out[-1].startswith("--") and "=" not in out[-1]:
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
+def _error(args, exc: BaseException, message: str, code: int) -> int:
+    if getattr(args, "json", False):
+        error = {"error": {"type": type(exc).__name__, "message": message}}
+        if isinstance(exc, InfeasibleError):
+            error["error"]["bracket"] = list(exc.bracket)
+        print(json.dumps(error))
+    print(f"lvhinf {args.command}: error: {message}", file=sys.stderr)
+    return code
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))
     try:
         payload, text = _COMMANDS[args.command].run(args)
     except KeyboardInterrupt:
@@ -59,13 +86,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = EXIT_INFEASIBLE if isinstance(exc, InfeasibleError) else (
             EXIT_INPUT if isinstance(exc, (InputError, ValueError)) else EXIT_ERROR
         )
-        if getattr(args, "json", False):
-            error = {"error": {"type": type(exc).__name__, "message": str(exc)}}
-            if isinstance(exc, InfeasibleError):
-                error["error"]["bracket"] = list(exc.bracket)
-            print(json.dumps(error))
-        print(f"lvhinf {args.command}: error: {exc}", file=sys.stderr)
-        return code
+        return _error(args, exc, str(exc), code)
+    except OSError as exc:  # a path the system refuses (too long, a folder where a file goes, ...)
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _error(args, exc, f"{where}{exc.strerror or exc}", EXIT_INPUT)
+    except MemoryError as exc:
+        return _error(args, exc, "not enough memory for this request (a grid, a batch or a file far larger than "
+                      "intended?); ask for less", EXIT_INPUT)
+    except RecursionError as exc:
+        return _error(args, exc, "an input is nested too deeply to read", EXIT_INPUT)
+    except Exception as exc:  # a bug of ours: one line, the traceback on request
+        if os.environ.get("LVHINF_TRACEBACK"):
+            raise
+        return _error(args, exc, f"internal error ({type(exc).__name__}: {exc}); please report it with the command "
+                      "line (LVHINF_TRACEBACK=1 shows the traceback)", EXIT_ERROR)
     try:
         print(json.dumps(json_safe(payload), allow_nan=False) if args.json else text)
         sys.stdout.flush()

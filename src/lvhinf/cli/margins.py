@@ -26,19 +26,40 @@ def _gain(text: str) -> tuple[str, float]:
     return name.strip(), number
 
 
+#: Largest margin sweep --times builds (each time is a frozen-loop analysis,
+#: about 10 ms): 0:150:0.05 is 3,001.
+MAX_SWEEP_TIMES = 20_001
+
+
 def _times(text: str) -> np.ndarray:
+    """START:STOP:STEP (STOP included when on the grid, never passed) or a
+    comma-separated list, increasing, at most MAX_SWEEP_TIMES times."""
     parts = text.split(":")
     try:
         if len(parts) == 3:
             start, stop, step = (float(p) for p in parts)
+            if not all(math.isfinite(v) for v in (start, stop, step)):
+                raise argparse.ArgumentTypeError(f"{text!r}: START, STOP and STEP must be finite")
             if not step > 0:
                 raise argparse.ArgumentTypeError(f"{text!r}: the step must be > 0")
             if stop < start:
                 raise argparse.ArgumentTypeError(f"{text!r}: the stop is before the start")
-            return np.arange(start, stop + 0.5 * step, step)
-        return np.array([float(p) for p in text.split(",")])
+            count = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
+            if count > MAX_SWEEP_TIMES:
+                raise argparse.ArgumentTypeError(
+                    f"{text!r}: {count:,} times, more than the {MAX_SWEEP_TIMES:,} a sweep may have (each is a "
+                    "frozen-loop analysis); use a larger step")
+            return np.minimum(start + step * np.arange(count), stop)
+        times = np.array([float(p) for p in text.split(",")])
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP:STEP or a comma-separated list") from None
+    if not np.all(np.isfinite(times)):
+        raise argparse.ArgumentTypeError(f"{text!r}: every time must be finite")
+    if times.size > MAX_SWEEP_TIMES:
+        raise argparse.ArgumentTypeError(f"{text!r}: {times.size:,} times, more than {MAX_SWEEP_TIMES:,}")
+    if np.any(np.diff(times) <= 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: the times must be increasing")
+    return times
 
 
 def add_parser(sub) -> None:
@@ -156,8 +177,10 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 
     if args.gyro and not args.servo:
         raise InputError("--gyro needs --servo (the loop with the gyro always has the servo)")
-    if not math.isfinite(args.skew):
-        raise InputError(f"--skew {args.skew}: must be a finite number")
+    from lvhinf.core.margins import MAX_SKEW
+
+    if not (math.isfinite(args.skew) and abs(args.skew) <= MAX_SKEW):
+        raise InputError(f"--skew {args.skew}: must be a finite number within ±{MAX_SKEW:g}")
     for option, value, top in (("--aero-gm-db", args.aero_gm_db, 60.0), ("--rigid-gm-db", args.rigid_gm_db, 60.0),
                                ("--rigid-pm-deg", args.rigid_pm_deg, 180.0)):
         if not (math.isfinite(value) and 0.0 <= value < top):
@@ -206,7 +229,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         lines.append(f"figure: {fig}")
         return payload, "\n".join(lines)
 
-    fm = margins_along_flight(table, controller, args.times, model=args.model, servo=servo, gyro=gyro,
+    fm = margins_along_flight(table, controller, args.times, model=args.model, servo=servo, gyro=gyro, progress=True,
                               requirements=requirements, skew=args.skew)
     fig = flight_margins_figure(fm, out / f"margins_{tag}.png", title=f"Margins along the flight: {what}")
     csv_path = out / f"margins_{tag}.csv"

@@ -72,6 +72,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if not _kernel.compiled_before() and not args.json:
         print("lvhinf simulate: compiling the simulation kernel (first run only, about 30 s)...", file=sys.stderr)
     t0, t1 = table.span
+    if t0 < 0.0 or t0 >= 150.0:
+        raise InputError(f"{args.vehicle or 'the vehicle'}: the table spans {t0:g}-{t1:g} s, but flight time counts "
+                         "from lift-off (the pitch program and the disturbances start at 0 s): give times from 0 s on")
     config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
     result = simulate(table, controller, disturbance=disturbance, config=config)
     csv_path = result.write_csv(out / f"flight_{args.controller}.csv")

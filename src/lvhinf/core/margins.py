@@ -177,8 +177,11 @@ def _phase_deg(value: complex) -> float:
 def disk_margin(A, B, C, D=None, *, skew: float = 0.0) -> DiskMargin:
     """Disk margin of a loop whose closed loop is stable (Seiler et al. 2020)."""
     A, B, C, D = _checked_loop(A, B, C, D)
-    if not math.isfinite(skew):
-        raise InputError(f"skew must be a finite number; got {skew!r}")
+    if isinstance(skew, bool) or not isinstance(skew, (int, float, np.floating, np.integer)):
+        raise InputError(f"skew must be a number; got {type(skew).__name__} {skew!r:.40}")
+    if not (math.isfinite(skew) and abs(skew) <= MAX_SKEW):
+        raise InputError(f"skew must be a finite number within ±{MAX_SKEW:g} (beyond, the disk is a half-plane to "
+                         f"round-off); got {skew!r}")
     g = 1.0 / (1.0 + D[0, 0])
     Acl = A - g * B @ C
     if not is_hurwitz(Acl):
@@ -204,8 +207,22 @@ def disk_margin(A, B, C, D=None, *, skew: float = 0.0) -> DiskMargin:
                       gain_range=(float(lo), float(hi)), gain_margin_db=float(gm), phase_margin_deg=float(pm))
 
 
+#: Largest |skew| of a disk margin.
+MAX_SKEW = 1e3
+#: The crossing search's grid density: at least this many points per decade
+#: (fewer can step over a crossing), at most MAX_PER_DECADE.
+MIN_PER_DECADE, MAX_PER_DECADE = 20, 100_000
+
+
 def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200) -> LoopMargins:
     """Every crossing of ``L(jω)``, the classified margins and the disk margin."""
+    if isinstance(n_per_decade, bool) or not isinstance(n_per_decade, (int, np.integer)) \
+            or not MIN_PER_DECADE <= n_per_decade <= MAX_PER_DECADE:
+        raise InputError(f"n_per_decade must be a whole number in [{MIN_PER_DECADE}, {MAX_PER_DECADE}] (a coarser "
+                         f"grid can step over a crossing); got {n_per_decade!r:.40}")
+    if isinstance(skew, bool) or not isinstance(skew, (int, float, np.floating, np.integer)) \
+            or not (math.isfinite(skew) and abs(skew) <= MAX_SKEW):
+        raise InputError(f"skew must be a finite number within ±{MAX_SKEW:g}; got {skew!r:.40}")
     A, B, C, D = _checked_loop(A, B, C, D)
     g = 1.0 / (1.0 + D[0, 0])
     Acl = A - g * B @ C

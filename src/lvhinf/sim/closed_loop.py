@@ -85,6 +85,9 @@ class SimulationConfig:
             raise InputError(f"dt_s must be a positive number; got {self.dt_s!r}")
         if not self.t_end_s > self.t_start_s:
             raise InputError(f"t_end_s ({self.t_end_s}) must be after t_start_s ({self.t_start_s})")
+        if (self.t_end_s - self.t_start_s) / self.dt_s < 0.5:
+            raise InputError(f"the flight {self.t_start_s:g}-{self.t_end_s:g} s is shorter than one step "
+                             f"(dt_s = {self.dt_s:g} s)")
         if (self.t_end_s - self.t_start_s) / self.dt_s > 5e7:
             raise InputError(f"{(self.t_end_s - self.t_start_s) / self.dt_s:.3g} steps of dt_s = {self.dt_s} s: "
                              "more than 5e7 steps per flight; use a longer step or a shorter span")
@@ -96,6 +99,15 @@ class SimulationConfig:
             )
         if self.record_dt_s < self.dt_s:
             raise InputError("record_dt_s must be at least dt_s")
+        if self.record_dt_s > self.t_end_s - self.t_start_s:
+            raise InputError(f"record_dt_s = {self.record_dt_s:g} s is longer than the flight "
+                             f"({self.t_end_s - self.t_start_s:g} s)")
+        if not isinstance(self.servo, Servo):
+            raise InputError(f"servo must be a Servo; got {type(self.servo).__name__}")
+        if not isinstance(self.rate_gyro, RateGyro):
+            raise InputError(f"rate_gyro must be a RateGyro; got {type(self.rate_gyro).__name__}")
+        if not isinstance(self.gyro, bool):
+            raise InputError(f"gyro must be True or False; got {self.gyro!r:.40}")
         if self.record_flights is not None and not (isinstance(self.record_flights, int) and self.record_flights >= 0):
             raise InputError(f"record_flights must be a non-negative integer or None; got {self.record_flights!r}")
         if self.disturbance_step_s is not None:
@@ -119,6 +131,8 @@ class SimulationConfig:
 
 
 _DEG = 180.0 / math.pi
+#: Most flights one simulate call flies (summaries in memory; a campaign goes further, chunk by chunk).
+MAX_FLIGHTS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -293,12 +307,17 @@ ACTUATOR_KEYS = {"servo_time_constant_s": True, "rate_limit_rad_s": True, "gyro_
 def _actuators(actuators, N: int, use_gyro: bool, dt: float) -> dict:
     if actuators is None:
         return {}
-    unknown = sorted(set(actuators) - set(ACTUATOR_KEYS))
+    if not isinstance(actuators, Mapping):
+        raise InputError(f"actuators must be a mapping of name -> per-flight values; got {type(actuators).__name__}")
+    unknown = sorted(str(k) for k in set(actuators) - set(ACTUATOR_KEYS))
     if unknown:
         raise InputError(f"actuators: unknown key(s) {', '.join(unknown)}; known: {', '.join(ACTUATOR_KEYS)}")
     out = {}
     for key, value in actuators.items():
-        v = np.asarray(value, dtype=float)
+        try:
+            v = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"actuators[{key!r}] must be numbers; got {value!r:.40}") from None
         if v.ndim == 0:
             v = np.full(N, float(v))
         if v.shape != (N,):
@@ -326,6 +345,8 @@ def _loop(vehicle, program, disturbance, config: SimulationConfig) -> PitchLoop:
         if disturbance is not None:
             raise InputError("give the disturbance in the PitchLoop or as disturbance=, not both")
         return vehicle
+    if not isinstance(program, PitchProgram):
+        raise InputError(f"simulate: program must be a PitchProgram; got {type(program).__name__}")
     if not isinstance(vehicle, (CoefficientTable, DriftTable)):
         raise InputError(f"simulate: the vehicle must be a CoefficientTable, a DriftTable or a PitchLoop; got "
                          f"{type(vehicle).__name__} (the frozen coefficients of one time cannot be flown)")
@@ -437,8 +458,10 @@ def simulate(
     disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", 2 if form.name == "body" else 1)
     if disturbance_scale is not None and disturbance_scale.shape[1] == 1:
         disturbance_scale = np.hstack([disturbance_scale, np.ones_like(disturbance_scale)])
-    if n_flights is not None and not (isinstance(n_flights, (int, np.integer)) and n_flights >= 1):
-        raise InputError(f"n_flights must be a positive integer; got {n_flights!r}")
+    if n_flights is not None and not (isinstance(n_flights, (int, np.integer)) and not isinstance(n_flights, bool)
+                                      and 1 <= n_flights <= MAX_FLIGHTS):
+        raise InputError(f"n_flights must be a whole number in [1, {MAX_FLIGHTS:,}]; got {n_flights!r:.40} "
+                         "(larger runs: lvhinf campaign, which stores and resumes them)")
     N = _flight_count(
         dispersion=None if dispersion is None else dispersion.shape[0],
         offsets=None if offsets is None else offsets.shape[0],

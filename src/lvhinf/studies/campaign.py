@@ -38,7 +38,14 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf.errors import InputError
-from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, DispersionSet, dispersion_set, n_vertices, sample
+from lvhinf.studies.dispersions import (
+    DEFAULT_DISPERSIONS,
+    SAMPLINGS,
+    DispersionSet,
+    dispersion_set,
+    n_vertices,
+    sample,
+)
 from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
 __all__ = ["CampaignSpec", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
@@ -72,8 +79,15 @@ class CampaignSpec:
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
 
-        if self.controller not in LAWS:
-            raise InputError(f"controller {self.controller!r}; the built-in laws are {', '.join(LAWS)}")
+        if not isinstance(self.controller, str) or self.controller not in LAWS:
+            raise InputError(f"controller {self.controller!r:.40}; the built-in laws are {', '.join(LAWS)}")
+        if not isinstance(self.dispersions, DispersionSet):
+            raise InputError(f"dispersions must be a DispersionSet (read_dispersions, dispersions_from); got "
+                             f"{type(self.dispersions).__name__}")
+        if not isinstance(self.requirements, Requirements):
+            raise InputError(f"requirements must be a Requirements; got {type(self.requirements).__name__}")
+        if self.sampling not in SAMPLINGS:
+            raise InputError(f"sampling {self.sampling!r:.40}; expected one of {', '.join(SAMPLINGS)}")
         for name in ("n", "seed", "chunk"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "seed" else 1):
@@ -83,7 +97,8 @@ class CampaignSpec:
         if self.sampling == "vertices" and self.n != n_vertices(self.dispersions):
             raise InputError(f"a vertex run of these {len(self.dispersions.parameters)} parameters has "
                              f"{n_vertices(self.dispersions)} flights; give n = {n_vertices(self.dispersions)}")
-        if not 0.0 < self.confidence < 1.0:
+        if isinstance(self.confidence, bool) or not isinstance(self.confidence, (int, float)) \
+                or not 0.0 < self.confidence < 1.0:
             raise InputError(f"confidence must lie in (0, 1); got {self.confidence!r}")
         if not (isinstance(self.t_end_s, (int, float)) and 1.0 <= self.t_end_s <= 150.0):
             raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
@@ -105,12 +120,17 @@ class CampaignSpec:
 
     @classmethod
     def from_json(cls, text: str) -> CampaignSpec:
-        d = json.loads(text)
-        disp = d["dispersions"]
-        return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
-                   dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
-                   requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
-                   t_end_s=d["t_end_s"])
+        try:
+            d = json.loads(text)
+            disp = d["dispersions"]
+            return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
+                       dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
+                       requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
+                       t_end_s=d["t_end_s"])
+        except KeyError as exc:
+            raise InputError(f"campaign spec: the key {exc} is missing") from None
+        except (TypeError, ValueError, AttributeError, RecursionError) as exc:
+            raise InputError(f"campaign spec: not a valid spec ({type(exc).__name__}: {str(exc)[:120]})") from None
 
     def digest(self) -> str:
         """What a resumed run must match (the dispersions' source file name does not count)."""
@@ -345,10 +365,16 @@ def read_chunks(folder: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Every stored flight of a run folder, sorted by flight index, and the history times."""
     import pyarrow.parquet as pq
 
-    files = sorted((Path(folder) / "chunks").glob("chunk-*.parquet"))
+    files = sorted(f for f in (Path(folder) / "chunks").glob("chunk-*.parquet") if f.is_file())
     if not files:
         raise InputError(f"{folder}: no chunk files (is this a campaign folder?)")
-    tables = [pq.read_table(f) for f in files]
+    tables = []
+    for f in files:
+        try:
+            tables.append(pq.read_table(f))
+        except Exception as exc:  # noqa: BLE001 - pyarrow raises several types for a damaged file
+            raise InputError(f"{f}: a damaged chunk file ({type(exc).__name__}); remove it and run the same "
+                             "campaign command to fly its flights again") from None
     t = np.array(json.loads(tables[0].schema.metadata[b"history_t_s"]))
     columns: dict[str, np.ndarray] = {}
     for name in tables[0].column_names:
@@ -385,8 +411,10 @@ def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
     if manifest.exists():
         try:
             old = json.loads(manifest.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise InputError(f"{manifest}: unreadable ({exc}); use a new --out folder") from None
+        except (OSError, ValueError, RecursionError) as exc:
+            raise InputError(f"{manifest}: unreadable ({str(exc)[:120]}); use a new --out folder") from None
+        if not isinstance(old, dict):
+            raise InputError(f"{manifest}: not a campaign manifest; use a new --out folder")
         if old.get("spec_hash") != spec.digest():
             raise InputError(f"{folder} holds a different campaign (spec {old.get('spec_hash')}, this one "
                              f"{spec.digest()}): give a new --out folder to start a new run, or the same options "
@@ -395,7 +423,23 @@ def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
         atomic_write_text(manifest, json.dumps({"spec_hash": spec.digest(), "spec": spec.as_dict(),
                                                 "versions": _versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                                                 "chunks": spec.n_chunks}, indent=1))
-    return [k for k in range(spec.n_chunks) if not _chunk_path(folder, k).exists()]
+    return [k for k in range(spec.n_chunks) if not _chunk_stored(folder, k)]
+
+
+def _chunk_stored(folder: Path, k: int) -> bool:
+    """Whether chunk k is stored whole (a damaged file is flown again and replaced)."""
+    import pyarrow.parquet as pq
+
+    path = _chunk_path(folder, k)
+    if path.is_dir():
+        raise InputError(f"{path}: a folder where the chunk file goes; remove it and run the same command again")
+    if not path.exists():
+        return False
+    try:
+        pq.read_metadata(path)
+    except Exception:  # noqa: BLE001 - any unreadable file is a chunk to fly again
+        return False
+    return True
 
 
 @dataclass
@@ -456,7 +500,11 @@ def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
     except ImportError:  # pragma: no cover - dask is a dependency
         raise InputError("--workers/--scheduler need Dask distributed (pip install distributed)") from None
     if scheduler is not None:
-        client, cluster = Client(scheduler, timeout="30s"), None
+        try:
+            client, cluster = Client(scheduler, timeout="30s"), None
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
+                             f"({type(exc).__name__}: {str(exc)[:120]})") from None
         run.executor = f"dask scheduler {scheduler}"
     else:
         if not (isinstance(workers, int) and 1 <= workers <= 256):
@@ -618,9 +666,14 @@ def _spec_of(folder: Path) -> CampaignSpec:
         d = json.loads(manifest.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{folder}: not a campaign folder (it has no manifest.json)") from None
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{manifest}: unreadable as a campaign manifest ({exc})") from None
-    return CampaignSpec.from_json(json.dumps(d["spec"]))
+    except (OSError, ValueError, RecursionError) as exc:
+        raise InputError(f"{manifest}: unreadable as a campaign manifest ({str(exc)[:120]})") from None
+    if not isinstance(d, dict) or not isinstance(d.get("spec"), dict):
+        raise InputError(f"{manifest}: not a campaign manifest (no 'spec' object)")
+    try:
+        return CampaignSpec.from_json(json.dumps(d["spec"]))
+    except InputError as exc:
+        raise InputError(f"{manifest}: {exc}") from None
 
 
 # -- frequency-domain dispersion ---------------------------------------------

@@ -81,6 +81,8 @@ PARAMETERS = {
     **PHYSICAL_PARAMETERS,
 }
 DISTRIBUTIONS = {"normal": ("sigma",), "uniform": ("low", "high"), "lognormal": ("sigma",)}
+#: Offsets that are intensities: no sample may be negative.
+NON_NEGATIVE = ("turbulence_sigma_m_s",)
 SAMPLINGS = ("mc", "lhs", "sobol", "vertices")
 #: The ±kσ box of a vertex run, where a parameter does not say its own truncation.
 DEFAULT_VERTEX_SIGMA = 3.0
@@ -189,10 +191,10 @@ def _parameter(entry, where: str) -> Parameter:
     if unknown:
         raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}")
     name = entry.get("name")
-    if name not in PARAMETERS:
+    if not isinstance(name, str) or name not in PARAMETERS:
         raise InputError(f"{where}: name {name!r} is not a dispersable parameter; known: {', '.join(PARAMETERS)}")
     dist = entry.get("distribution")
-    if dist not in DISTRIBUTIONS:
+    if not isinstance(dist, str) or dist not in DISTRIBUTIONS:
         raise InputError(f"{where} ({name}): distribution {dist!r}; expected one of {', '.join(DISTRIBUTIONS)}")
     needed = [k for k in DISTRIBUTIONS[dist] if k not in entry]
     if needed:
@@ -205,6 +207,15 @@ def _parameter(entry, where: str) -> Parameter:
         raise InputError(f"{where} ({name}): uniform needs low < high; got {p.low} and {p.high}")
     if p.truncate_sigma is not None and dist != "normal":
         raise InputError(f"{where} ({name}): truncate_sigma applies to a normal distribution only")
+    if dist == "lognormal" and p.kind == "offset" and p.median is None:
+        raise InputError(f"{where} ({name}): a lognormal offset needs its median (its nominal is 0, which a "
+                         "lognormal never reaches)")
+    if name in NON_NEGATIVE:
+        lowest = {"normal": (p.nominal - p.sigma * p.truncate_sigma) if p.truncate_sigma is not None else -math.inf,
+                  "uniform": p.low, "lognormal": 0.0}[dist]
+        if lowest < 0.0:
+            raise InputError(f"{where} ({name}): an intensity cannot be negative; this {dist} distribution reaches "
+                             f"{lowest:g} (use a uniform from 0, or a lognormal)")
     if name in PHYSICAL_PARAMETERS and p.kind == "factor":  # a mass, a thrust, a slope: positive by nature
         lowest = {"normal": (1.0 - p.sigma * p.truncate_sigma) if p.truncate_sigma is not None else -math.inf,
                   "uniform": p.low, "lognormal": 0.5}[dist]
@@ -220,6 +231,9 @@ def dispersion_set(parameters: list[dict], correlations: list[dict] | None = Non
     where = source
     if not isinstance(parameters, list) or not parameters:
         raise InputError(f"{where}: needs at least one [[parameter]] table")
+    if correlations is not None and not isinstance(correlations, list):
+        raise InputError(f"{where}: correlation must be a list of [[correlation]] tables; got "
+                         f"{type(correlations).__name__} {correlations!r:.40}")
     params = tuple(_parameter(e, f"{where}: parameter {i + 1}") for i, e in enumerate(parameters))
     names = [p.name for p in params]
     repeated = sorted({n for n in names if names.count(n) > 1})
@@ -258,6 +272,8 @@ def read_dispersions(path) -> DispersionSet:
         raise InputError(f"{path}: byte {exc.start} is not UTF-8 (the file must be UTF-8 text)") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"{path}: the TOML is nested too deeply") from None
     unknown = sorted(set(doc) - {"parameter", "correlation"})
     if unknown:
         raise InputError(f"{path}: unknown top-level key(s) {', '.join(unknown)}; expected [[parameter]] and "

@@ -87,6 +87,8 @@ def read_requirements(path) -> Requirements:
         doc = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
     except OSError as exc:
         raise InputError(f"{path}: cannot read the requirements file ({exc.strerror})") from None
+    except RecursionError:
+        raise InputError(f"{path}: the TOML is nested too deeply") from None
     except UnicodeDecodeError as exc:
         raise InputError(f"{path}: byte {exc.start} is not UTF-8 (the file must be UTF-8 text)") from None
     except tomllib.TOMLDecodeError as exc:

@@ -18,8 +18,10 @@ is defined in (no conversion is done).
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import json
+import os
 import math
 import re
 from pathlib import Path
@@ -36,7 +38,14 @@ _HEADER = re.compile(r"^\s*(?P<name>[^\[\]]+?)\s*(\[(?P<unit>[^\]]*)\])?\s*$")
 
 
 def _existing_file(path) -> Path:
+    if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"a table path must be a str or path; got {type(path).__name__} {path!r:.60}")
     path = Path(path)
+    try:
+        path.stat()
+    except OSError as exc:
+        if exc.errno not in (errno.ENOENT, errno.ENOTDIR):
+            raise InputError(f"{str(path)[:120]}: cannot be opened ({exc.strerror})") from None
     if path.is_dir():
         raise InputError(f"{path}: is a folder, not a file")
     if not path.exists():
@@ -83,10 +92,29 @@ def _table_errors(path: Path, build):
 
 def read_table(path, kind: type[TimeTable] = CoefficientTable, *, interpolation: str = "pchip") -> TimeTable:
     """Read a CSV or JSON table (chosen by the file ending)."""
+    if not (isinstance(kind, type) and issubclass(kind, TimeTable)):
+        raise InputError(f"kind must be CoefficientTable or DriftTable; got {kind!r:.60}")
+    if interpolation not in ("linear", "pchip"):
+        raise InputError(f"interpolation must be 'linear' or 'pchip'; got {interpolation!r:.60}")
     path = _existing_file(path)
     if path.suffix.lower() == ".json":
         return _read_json(path, kind, interpolation)
     return _read_csv(path, kind, interpolation)
+
+
+def _csv_lines(path: Path, text: str):
+    """(line number, cells) of a CSV text; a malformed line is named."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    lineno = 0
+    while True:
+        try:
+            line = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:
+            raise InputError(f"{path}: line {reader.line_num}: not CSV ({exc})") from None
+        lineno = reader.line_num
+        yield lineno, line
 
 
 def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
@@ -95,7 +123,7 @@ def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
     header = None
     rows: list[tuple[int, list[str]]] = []
     text = _text(path)
-    for lineno, line in enumerate(csv.reader(io.StringIO(text, newline="")), start=1):
+    for lineno, line in _csv_lines(path, text):
         if not line or not "".join(line).strip():
             continue
         if line[0].lstrip().startswith("#"):
@@ -157,13 +185,30 @@ def _read_json(path: Path, kind, interpolation: str) -> TimeTable:
         doc = json.loads(_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    except RecursionError:
+        raise InputError(f"{path}: the JSON is nested too deeply (a table is an object of flat arrays)") from None
+    except ValueError as exc:  # e.g. an integer of thousands of digits
+        raise InputError(f"{path}: a value cannot be read ({exc})") from None
     if not isinstance(doc, dict) or "time" not in doc or "columns" not in doc:
         raise InputError(f"{path}: expected an object with 'time' and 'columns' (and optional 'units', 'source')")
+    for key in ("columns", "units"):
+        if key in doc and not isinstance(doc[key], dict):
+            raise InputError(f"{path}: '{key}' must be an object of name: {'values' if key == 'columns' else 'unit'}; "
+                             f"got {type(doc[key]).__name__}")
+    for key in ("source", "interpolation"):
+        if key in doc and not isinstance(doc[key], str):
+            raise InputError(f"{path}: '{key}' must be a string; got {type(doc[key]).__name__}")
+    bad_units = [k for k, v in doc.get("units", {}).items() if not isinstance(v, str)]
+    if bad_units:
+        raise InputError(f"{path}: the unit of {bad_units[0]!r} must be a string")
     try:
         time = np.asarray(doc["time"], dtype=float)
-        columns = {str(k): np.asarray(v, dtype=float) for k, v in dict(doc["columns"]).items()}
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{path}: a value is not a number ({exc})") from None
+        columns = {str(k): np.asarray(v, dtype=float) for k, v in doc["columns"].items()}
+    except (TypeError, ValueError, OverflowError, RecursionError) as exc:
+        raise InputError(f"{path}: a value is not a number ({str(exc)[:120]})") from None
+    for name, values in [("time", time), *columns.items()]:
+        if values.ndim != 1:
+            raise InputError(f"{path}: '{name}' must be a flat array of numbers; got {values.ndim} dimensions")
     units = dict(doc.get("units", {}))
     return _table_errors(
         path, lambda: kind(time, columns, units, doc.get("interpolation", interpolation), doc.get("source", str(path)))
