@@ -69,8 +69,13 @@ def _balance(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _pbh_lost_modes(A: np.ndarray, B: np.ndarray, modes: np.ndarray, scale: float = 0.0) -> list[complex]:
     """Modes λ among ``modes`` with σmin([A - λI, B]) below the rank threshold,
-    relative to ``‖[A B]‖`` or to ``scale`` (the original data) if larger."""
+    relative to ``‖[A B]‖`` or to ``scale`` (the original data) if larger.
+    B is first brought to the size of A (an input's units do not change what
+    it controls: B = 1e200 must not make every mode of A look lost)."""
     n = A.shape[0]
+    norm_a, norm_b = float(np.linalg.norm(A, 2)), float(np.linalg.norm(B, 2))
+    if norm_b > 0.0:
+        B = B * (max(norm_a, float(np.max(np.abs(modes))) if modes.size else 0.0, np.finfo(float).tiny) / norm_b)
     scale = max(np.linalg.norm(np.hstack([A, B]), 2), scale, np.finfo(float).tiny)
     lost = []
     for lam in modes:
@@ -93,7 +98,8 @@ def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select, scale: float 
     if n == 0:
         return []
     eigs = np.linalg.eigvals(A)
-    modes = eigs[[bool(select(lam)) for lam in eigs]]
+    floor = 1e3 * np.finfo(float).eps * float(np.linalg.norm(A, 2))  # round-off of an eigenvalue of A
+    modes = eigs[[bool(select(lam, floor)) for lam in eigs]]
     if modes.size == 0:
         return []
     lost = _pbh_lost_modes(A, B, modes, scale)
@@ -104,12 +110,15 @@ def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select, scale: float 
     return lost_balanced
 
 
-def _on_or_right_of_axis(lam: complex) -> bool:
-    return lam.real >= -_AXIS_RTOL * max(1.0, abs(lam))
+def _on_or_right_of_axis(lam: complex, floor: float) -> bool:
+    """Re λ ≥ 0 to within _AXIS_RTOL |λ| and the round-off ``floor`` of A's
+    eigenvalues (relative to A's own size, so a time-scaled plant's stable
+    mode at -2e-10 is not "on the axis")."""
+    return lam.real >= -(_AXIS_RTOL * abs(lam) + floor)
 
 
-def _on_axis(lam: complex) -> bool:
-    return abs(lam.real) <= _AXIS_RTOL * max(1.0, abs(lam))
+def _on_axis(lam: complex, floor: float) -> bool:
+    return abs(lam.real) <= _AXIS_RTOL * abs(lam) + floor
 
 
 def check_stabilizable(A: np.ndarray, B: np.ndarray, name_b: str = "B2") -> None:

@@ -246,6 +246,42 @@ def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResu
         return NormResult(d_norm, d_norm, math.inf, 0)
     if not is_hurwitz(A):
         return NormResult(math.inf, math.inf, math.nan, 0)
+    # The norm is scale-covariant: ‖G‖ of (A, B, C, D) is b c ‖G̃‖ with
+    # (A/α, B/(α b), C/c, D/(b c)) and the peak frequency α ω̃. Powers of two
+    # make the scaling exact, and data of any magnitude (1e-200 ... 1e200)
+    # reaches the algorithm near 1, where nothing overflows.
+    alpha = _power_of_two(float(np.max(np.abs(np.linalg.eigvals(A)))) or float(np.linalg.norm(A, 1)) or 1.0)
+    As, Bs = A / alpha, B / alpha
+    lb = math.log2(float(np.linalg.norm(Bs, 1)) or 1.0)
+    lc = math.log2(float(np.linalg.norm(C, 1)) or 1.0)
+    d1 = float(np.linalg.norm(D, 1)) if D.size else 0.0
+    lg = max(lb + lc, math.log2(d1) if d1 > 0.0 else -math.inf)  # the gain scale, max(‖B‖‖C‖, ‖D‖)
+    b = math.ldexp(1.0, round(lb + 0.5 * (lg - lb - lc)))
+    c = math.ldexp(1.0, round(lg) - round(lb + 0.5 * (lg - lb - lc)))
+    gain = b * c
+    if not (math.isfinite(gain) and gain > 0.0):
+        raise InputError(f"hinf_norm: the system's gain scale ≈ 2^{lg:.0f} is beyond double precision")
+    with np.errstate(over="ignore"):
+        Ds = D / gain
+    if not np.all(np.isfinite(Ds)):
+        raise InputError("hinf_norm: D is beyond double precision against ‖B‖‖C‖")
+    r = _norm_scaled(As, Bs / b, C / c, Ds, rtol)
+    with np.errstate(over="ignore"):
+        value, upper = r.value * gain, r.upper * gain
+    if not math.isfinite(upper):
+        raise InputError(f"hinf_norm: the norm (about 2^{math.log2(r.upper) + math.log2(gain):.0f}) is beyond "
+                         "double precision")
+    return NormResult(value, upper, r.peak_frequency * alpha, r.iterations)
+
+
+def _power_of_two(x: float) -> float:
+    """2^round(log2 x) for x > 0 (a scale that multiplies exactly)."""
+    return math.ldexp(1.0, round(math.log2(x)))
+
+
+def _norm_scaled(A, B, C, D, rtol: float) -> NormResult:
+    """The level-set iteration on a (scaled) stable system."""
+    d_norm = float(np.linalg.norm(D, 2)) if D.size else 0.0
 
     # Lower bound from D (ω = ∞), DC, the most resonant pole and a coarse sweep
     # over the poles' frequency range. The sweep matters when the peak is close

@@ -147,7 +147,7 @@ def _check_assumptions(p: _Plant) -> None:
 
 
 #: ρ(XY) ≥ γ² (1 + this) is taken as proven; closer to γ² it is undecided.
-_RHO_MARGIN = 1e-6
+_RHO_MARGIN = 1e-2
 
 
 def _central(p: _Plant, gamma: float):
@@ -333,7 +333,20 @@ def _search(p: _Plant, rtol: float):
             found.append(gamma)
             b = gamma
     left = [u for u in found if proven < u < hi]
-    return proven, max(hi, best[4].upper), best, solves, ((proven, max(left)) if left else None)
+    # γ_opt is a level whose own central controller passes its certificate
+    # with no slack, so that asking for γ = γ_opt designs it again (the same
+    # computation); just above γ* round-off can lift that controller a hair
+    # over its level, so walk up in steps of rtol/8 until it does not.
+    opt = max(hi, best[4].upper)
+    level = opt
+    for _ in range(16):
+        status, trial = _attempt(p, level, 0.0)
+        solves += 1
+        if status == FEASIBLE:
+            opt, best = level, trial
+            break
+        level *= 1.0 + rtol / 8.0
+    return proven, opt, best, solves, ((proven, max(left)) if left else None)
 
 
 def _result(attempt, gamma, *, gamma_lower, gamma_opt, iterations, backoff, undecided=None) -> OutputFeedbackResult:
@@ -386,7 +399,7 @@ def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | Non
         if status == FEASIBLE:
             return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
         if status == UNDECIDED:  # just above γ* round-off can lift the central controller over γ: a hair below
-            for step in (1e-9, 1e-7, 1e-5, 1e-4, 1e-3):
+            for step in (*np.geomspace(1e-9, 1e-5, 25), 1e-4, 1e-3):
                 below, attempt = _attempt(p, gamma / (1.0 + step), step)  # certified against γ itself
                 if below == FEASIBLE:
                     return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
@@ -395,6 +408,12 @@ def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | Non
         lo, hi, best, _, _ = _search(p, 1e-6)
         if best[4].upper <= gamma:  # the search's controller reaches the given level
             return _result(best, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
+        if lo < gamma:  # γ within round-off of γ*: levels between the bounds, each certified against γ
+            for k in range(1, 13):
+                level = lo * (gamma / lo) ** (k / 12.0)
+                status, attempt = _attempt(p, level, gamma / level - 1.0)
+                if status == FEASIBLE:
+                    return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
         if status == INFEASIBLE or lo >= gamma:
             raise InfeasibleError(
                 f"gamma = {gamma:.6g} is infeasible for output feedback; the optimum lies in [{lo:.6g}, {hi:.6g}]",
