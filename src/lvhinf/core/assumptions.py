@@ -98,7 +98,11 @@ def _uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, select, scale: float 
     if n == 0:
         return []
     eigs = np.linalg.eigvals(A)
-    floor = 1e3 * np.finfo(float).eps * float(np.linalg.norm(A, 2))  # round-off of an eigenvalue of A
+    # Round-off of an eigenvalue of A, relative to the data's own size (the
+    # original data's when A is a reduced pair, see imaginary_axis_zeros), and
+    # never above the 1e-9 of a unit-sized plant.
+    size = max(float(np.linalg.norm(A, 2)), scale)
+    floor = max(10.0 * np.finfo(float).eps * size, 1e-9 * min(1.0, size))
     modes = eigs[[bool(select(lam, floor)) for lam in eigs]]
     if modes.size == 0:
         return []

@@ -336,16 +336,16 @@ def _search(p: _Plant, rtol: float):
     # γ_opt is a level whose own central controller passes its certificate
     # with no slack, so that asking for γ = γ_opt designs it again (the same
     # computation); just above γ* round-off can lift that controller a hair
-    # over its level, so walk up in steps of rtol/8 until it does not.
+    # over its level (by 1e-7 to 1e-5 of it), so walk up in doubling steps
+    # from rtol/8 until it does not; the bracket then says how far that was.
     opt = max(hi, best[4].upper)
-    level = opt
-    for _ in range(16):
+    for k in range(13):
+        level = opt * (1.0 + (rtol / 8.0) * (2.0**k - 1.0))
         status, trial = _attempt(p, level, 0.0)
         solves += 1
         if status == FEASIBLE:
             opt, best = level, trial
             break
-        level *= 1.0 + rtol / 8.0
     return proven, opt, best, solves, ((proven, max(left)) if left else None)
 
 
