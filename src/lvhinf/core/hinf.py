@@ -27,7 +27,7 @@ from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix
 from lvhinf.core.norms import NormResult, hinf_norm_peak
 from lvhinf.core.riccati import RiccatiSolution, hinf_care, lqr_care
-from lvhinf.errors import InfeasibleError, InputError, NumericalError
+from lvhinf.errors import InfeasibleError, InputError, LvhinfError, NumericalError
 
 __all__ = ["StateFeedbackResult", "hinf_state_feedback", "closed_loop_state_feedback", "DEFAULT_BACKOFF"]
 
@@ -493,14 +493,103 @@ def hinf_state_feedback(
         raise InputError(f"backoff must be a number in [0, 1); got {backoff!r}") from None
     if not 0.0 <= backoff < 1.0:
         raise InputError(f"backoff must lie in [0, 1); got {backoff!r}")
-    regular = _check_assumptions(p)
     if gamma is not None:
         gamma = as_positive_float(gamma, "gamma")
-    if not regular:
-        return _regularised(p, gamma, rtol, backoff)
-    if gamma is not None:
-        return _at_level(p, gamma)
-    return _optimal(p, rtol, backoff)
+    scale = plant_scales(p.A, p.B1, p.B2, p.C1, p.D12, p.D11)
+    if scale is not None:  # extreme magnitudes: solve the exactly scaled problem, report in the given units
+        q = _Plant(*scale.state_feedback(p.A, p.B1, p.B2, p.C1, p.D12, p.D11))
+        return scale.unscale_state_feedback(_solve(q, None if gamma is None else gamma / scale.gain, rtol, backoff))
+    return _solve(p, gamma, rtol, backoff)
+
+
+def _solve(p: _Plant, gamma: float | None, rtol: float, backoff: float) -> StateFeedbackResult:
+    try:
+        regular = _check_assumptions(p)
+        if not regular:
+            return _regularised(p, gamma, rtol, backoff)
+        if gamma is not None:
+            return _at_level(p, gamma)
+        return _optimal(p, rtol, backoff)
+    except LvhinfError:
+        raise
+    except (ValueError, OverflowError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        raise NumericalError(f"hinf_state_feedback: the problem is numerically singular in double precision "
+                             f"({type(exc).__name__}: {str(exc)[:100]}); check the plant's units and weights") from None
+
+
+#: Data within 2^±SCALE_FREE of unit size is solved as given (bit for bit as before).
+SCALE_FREE = 30
+
+
+@dataclass(frozen=True)
+class PlantScales:
+    """Exact (power-of-two) scalings of an H∞ problem: time by ``alpha``
+    (A, B/α), the disturbance by ``kw`` (w̃ = kw w), the control by ``ku``
+    (u = ku ũ), the performance output by ``kz`` (z̃ = z/kz), the measurement
+    by ``ky`` (ỹ = y/ky). The closed-loop norm scales by ``gain = kz kw``."""
+
+    alpha: float
+    kw: float
+    ku: float
+    kz: float
+    ky: float = 1.0
+
+    @property
+    def gain(self) -> float:
+        return self.kz * self.kw
+
+    def state_feedback(self, A, B1, B2, C1, D12, D11):
+        a, kw, ku, kz = self.alpha, self.kw, self.ku, self.kz
+        return A / a, B1 / (a * kw), B2 * (ku / a), C1 / kz, D12 * (ku / kz), D11 / (kz * kw)
+
+    def output_feedback(self, A, B1, B2, C1, C2, D11, D12, D21):
+        a, kw, ku, kz, ky = self.alpha, self.kw, self.ku, self.kz, self.ky
+        return (A / a, B1 / (a * kw), B2 * (ku / a), C1 / kz, C2 / ky, D11 / (kz * kw), D12 * (ku / kz),
+                D21 / (kw * ky))
+
+    def _norm(self, n: NormResult) -> NormResult:
+        return NormResult(n.value * self.gain, n.upper * self.gain, n.peak_frequency * self.alpha, n.iterations)
+
+    def unscale_state_feedback(self, r: StateFeedbackResult) -> StateFeedbackResult:
+        g, a = self.gain, self.alpha
+        lx = 2.0 * math.log2(self.kz) - math.log2(a) + math.log2(float(np.max(np.abs(r.X))) or 1.0)
+        if lx > 1000.0:
+            raise InputError(f"hinf_state_feedback: the Riccati solution X of this plant is of order 2^{lx:.0f}, beyond "
+                             "double precision (the performance output is weighted ~2^"
+                             f"{math.log2(self.kz):.0f} against the time scale); express z in smaller units")
+        x = math.ldexp(1.0, round(2.0 * math.log2(self.kz) - math.log2(a)))
+        sol = r.riccati
+        sol = replace(sol, X=readonly(sol.X * x), K=readonly(sol.K * self.ku), L=readonly(sol.L / self.kw),
+                      gamma=sol.gamma * g, closed_loop_poles=readonly(sol.closed_loop_poles * a),
+                      stability_margin=sol.stability_margin * a)
+        undecided = None if r.gamma_undecided is None else (r.gamma_undecided[0] * g, r.gamma_undecided[1] * g)
+        return replace(r, K=readonly(r.K * self.ku), gamma=r.gamma * g, X=readonly(r.X * x),
+                       gamma_lower=r.gamma_lower * g, gamma_opt=r.gamma_opt * g,
+                       closed_loop_norm=self._norm(r.closed_loop_norm),
+                       closed_loop_poles=readonly(r.closed_loop_poles * a), riccati=sol, gamma_undecided=undecided,
+                       note=r.note + (" " if r.note else "") + f"(solved with the problem scaled exactly: time by "
+                       f"2^{math.log2(a):.0f}, γ by 2^{math.log2(g):.0f})")
+
+
+def _pow2(x: float) -> float:
+    return math.ldexp(1.0, round(math.log2(x))) if x > 0.0 and math.isfinite(x) else 1.0
+
+
+def plant_scales(A, B1, B2, C1, D12, D11, C2=None, D21=None) -> PlantScales | None:
+    """The exact scalings that bring a plant of extreme magnitudes near unit
+    size, or None when every scale is within 2^±SCALE_FREE (then nothing is
+    scaled, and results are those of the data as given)."""
+    norm = lambda M: float(np.max(np.abs(M))) if M is not None and M.size else 0.0  # noqa: E731
+    eig = float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+    alpha = _pow2(eig or norm(A) or 1.0)
+    kw = _pow2(norm(B1) / alpha or 1.0)
+    ku = _pow2(alpha / norm(B2) if norm(B2) else 1.0)
+    kz = _pow2(max(norm(C1), norm(D12) * ku, norm(D11) / kw) or 1.0)
+    ky = _pow2(max(norm(C2), norm(D21) / kw) or 1.0) if C2 is not None else 1.0
+    scales = (alpha, kw, ku, kz, ky)
+    if all(abs(math.log2(v)) <= SCALE_FREE for v in scales):
+        return None
+    return PlantScales(*scales)
 
 
 #: Regularisation levels ε/‖[C1 D12]‖ tried when (A, B2, C1, D12) has

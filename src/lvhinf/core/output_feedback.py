@@ -45,10 +45,10 @@ import numpy as np
 from lvhinf._validate import as_matrix, as_positive_float, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix, count
-from lvhinf.core.hinf import DEFAULT_BACKOFF, FEASIBLE, INFEASIBLE, UNDECIDED, hinf_state_feedback
+from lvhinf.core.hinf import DEFAULT_BACKOFF, FEASIBLE, INFEASIBLE, UNDECIDED, hinf_state_feedback, plant_scales
 from lvhinf.core.norms import NormResult, hinf_norm_peak
 from lvhinf.core.riccati import hinf_care
-from lvhinf.errors import AssumptionError, InfeasibleError, InputError, NumericalError
+from lvhinf.errors import AssumptionError, InfeasibleError, InputError, LvhinfError, NumericalError
 
 __all__ = ["OutputFeedbackResult", "hinf_output_feedback", "closed_loop_output_feedback"]
 
@@ -390,11 +390,59 @@ def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | Non
     """
     p = _validated(A, B1, B2, C1, C2, D11, D12, D21)
     rtol = as_positive_float(rtol, "rtol")
-    if not 0.0 <= float(backoff) < 1.0:
+    try:
+        backoff = float(backoff)
+    except (TypeError, ValueError):
+        raise InputError(f"backoff must be a number in [0, 1); got {backoff!r:.40}") from None
+    if not 0.0 <= backoff < 1.0:
         raise InputError(f"backoff must lie in [0, 1); got {backoff!r}")
-    _check_assumptions(p)
     if gamma is not None:
         gamma = as_positive_float(gamma, "gamma")
+    scale = plant_scales(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, p.C2, p.D21)
+    if scale is not None:  # extreme magnitudes: the exactly scaled problem, reported in the given units
+        q = _Plant(*scale.output_feedback(p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21))
+        return _unscaled(scale, _solve(q, None if gamma is None else gamma / scale.gain, rtol, backoff))
+    return _solve(p, gamma, rtol, backoff)
+
+
+def _unscaled(s, r: OutputFeedbackResult) -> OutputFeedbackResult:
+    """A result of the scaled problem in the given units (:class:`~lvhinf.core.hinf.PlantScales`)."""
+    a, g = s.alpha, s.gain
+    for what, log in (("X", 2 * math.log2(s.kz) - math.log2(a) + math.log2(float(np.max(np.abs(r.X))) or 1.0)),
+                      ("Y", math.log2(a) + 2 * math.log2(s.kw) + math.log2(float(np.max(np.abs(r.Y))) or 1.0))):
+        if log > 1000.0:
+            raise InputError(f"hinf_output_feedback: the Riccati solution {what} of this plant is of order "
+                             f"2^{log:.0f}, beyond double precision; express the plant in other units")
+    n = r.closed_loop_norm
+    undecided = None if r.gamma_undecided is None else (r.gamma_undecided[0] * g, r.gamma_undecided[1] * g)
+    return OutputFeedbackResult(
+        Ak=readonly(r.Ak * a), Bk=readonly(r.Bk * (a / s.ky)), Ck=readonly(r.Ck * s.ku), Dk=readonly(r.Dk * (s.ku / s.ky)),
+        gamma=r.gamma * g, gamma_lower=r.gamma_lower * g, gamma_opt=r.gamma_opt * g,
+        X=readonly(r.X * math.ldexp(1.0, round(2 * math.log2(s.kz) - math.log2(a)))),
+        Y=readonly(r.Y * math.ldexp(1.0, round(math.log2(a) + 2 * math.log2(s.kw)))),
+        spectral_radius=r.spectral_radius * g * g,
+        closed_loop_norm=NormResult(n.value * g, n.upper * g, n.peak_frequency * a, n.iterations),
+        closed_loop_poles=readonly(r.closed_loop_poles * a), iterations=r.iterations, backoff=r.backoff,
+        gamma_undecided=undecided)
+
+
+def _solve(p: _Plant, gamma: float | None, rtol: float, backoff: float) -> OutputFeedbackResult:
+    try:
+        return _solve_checked(p, gamma, rtol, backoff)
+    except LvhinfError:
+        raise
+    except (ValueError, OverflowError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        raise NumericalError(f"hinf_output_feedback: the problem is numerically singular in double precision "
+                             f"({type(exc).__name__}: {str(exc)[:100]}); check the plant's units, weights and "
+                             "γ") from None
+
+
+def _solve_checked(p: _Plant, gamma: float | None, rtol: float, backoff: float) -> OutputFeedbackResult:
+    _check_assumptions(p)
+    if gamma is not None:
+        if gamma > 1e150:
+            raise InputError(f"gamma = {gamma:.3g} (in the plant's own scale) is so large that γ² overflows; ask for "
+                             "a smaller level (gamma=None searches the optimum)")
         status, attempt = _attempt(p, gamma, 0.0)
         if status == FEASIBLE:
             return _result(attempt, gamma, gamma_lower=0.0, gamma_opt=gamma, iterations=1, backoff=0.0)
