@@ -11,7 +11,36 @@ import numpy as np
 
 from lvhinf.errors import InputError
 
-__all__ = ["as_matrix", "as_positive_float", "readonly"]
+__all__ = ["as_matrix", "as_positive_float", "readonly", "named_errors"]
+
+#: What a wrong argument makes Python, NumPy or LAPACK raise deep inside.
+_ARGUMENT_ERRORS = (TypeError, ValueError, AttributeError, OverflowError, ZeroDivisionError, IndexError, KeyError,
+                    np.linalg.LinAlgError)
+
+
+def named_errors(fn):
+    """A public function whose every failure is an lvhinf error: a bad
+    argument that slips past its checks and trips Python, NumPy or LAPACK
+    inside comes out as an :class:`InputError` naming the function and the
+    original error (chained, for debugging), never as a bare TypeError from
+    three layers down. lvhinf's own errors pass unchanged."""
+    import functools
+
+    from lvhinf.errors import LvhinfError
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except LvhinfError:
+            raise
+        except RecursionError:
+            raise InputError(f"{fn.__qualname__}: an argument is nested too deeply") from None
+        except _ARGUMENT_ERRORS as exc:
+            raise InputError(f"{fn.__qualname__}: an argument is not what it expects ({type(exc).__name__}: "
+                             f"{str(exc)[:200]}); check the arguments' types, shapes and values") from exc
+
+    return wrapper
 
 
 def readonly(array: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ reference the redesign is held to). File paths and timings are not compared.
 A mismatch in a flight number may come from the simulation kernel rather than
 the studies: the message names the JSON path of the first differing number.
 
-Four documented exceptions to the 1e-9 rule, where the old code was the
+Five documented exceptions to the 1e-9 rule, where the old code was the
 less exact one or reported what it should not have:
 
 * a diverged flight (its states beyond the divergence limit) has no figures
@@ -31,21 +31,15 @@ less exact one or reported what it should not have:
   0.05 s) beyond 10°; the kernel now reports the first integration step
   (2 ms). So the golden time is the kernel's rounded up to the record grid:
   new <= golden < new + 0.05 s.
-* the output-feedback flights: the old code flew the dynamic controller with
-  SciPy's RK45 at rtol 1e-7 (max step 10 ms); the one kernel flies it with the
-  same RK4 as every other law (2 ms; within 1e-6 of DOP853 at rtol 1e-10,
-  tests/sim/test_dynamic.py; on this flight, 0-22 s, to 3e-9). The old path
-  was the less exact one: on the way to losing the vehicle (an unstable loop
-  amplifies every error) it drifts from both by up to 3e-4. They agree to
-  OF_RTOL (and OF_ATOL on histories near zero), their histories over the
-  first OF_HISTORY_S seconds (later the loop is on its way to instability and
-  the old path's error grows by orders of magnitude). Both flights diverge: the old path
-  stopped at the event time and divided its RMS by the span flown, the kernel
-  flags the step and divides by the whole flight, as it does for every law;
-  the golden RMS is converted to that span and the divergence time compared
-  to the step. The figures of a blown-up flight (RMS, peaks: set by the last
-  steps of an exponential growth, so by where each integrator stopped) agree
-  to OF_BLOWUP_RTOL.
+* the output-feedback law: its design's γ_opt is now a level whose own
+  central controller certifies with no slack (issue 13; the old search's
+  controller could miss γ_opt by round-off), 3.7e-5 higher (OF_DESIGN_RTOL).
+  That is a different controller (on flights that lose the vehicle it loses
+  it about 1 s later; its worst rigid PM is 1.63°, not 1.52°), and the old
+  code flew it with SciPy's RK45 besides. So only its design γ is compared to
+  the golden file; its flights are checked against an independent DOP853
+  integration (tests/sim/test_dynamic.py), its synthesis against SB10AD
+  (tests/core/test_output_feedback.py).
 """
 
 from __future__ import annotations
@@ -67,6 +61,7 @@ OF_RTOL = 1e-3
 OF_ATOL = 1e-6
 OF_BLOWUP_RTOL = 1e-3
 OF_HISTORY_S = 20.0
+OF_DESIGN_RTOL = 1e-4
 SCHEDULE_GAMMA_RTOL = 1e-4
 SCHEDULE_RTOL = 5e-3
 SCHEDULE_ATOL = 1e-6
@@ -85,6 +80,8 @@ def _load(name: str) -> dict:
 
 
 def _tolerance(path: str) -> tuple[float, float]:
+    if path == "design_gamma/output_feedback":
+        return OF_DESIGN_RTOL, 0.0
     if path.startswith("gamma_curve/gamma"):
         return SCHEDULE_GAMMA_RTOL, 0.0
     if path.startswith("flight_histories/scheduled/"):
@@ -114,10 +111,8 @@ def _old_dynamic_rows_on_the_kernel_span(rows: list, span_s: float) -> list:
 def assert_matches(expected, actual, path: str = "") -> None:
     """Every number of ``expected`` in ``actual`` to RTOL (see the module
     docstring for the two exceptions); keys only ``actual`` has are ignored."""
-    if ("output_feedback" in path and path.endswith("diverged_at_s") and isinstance(expected, float)
-            and isinstance(actual, float)):
-        assert abs(actual - expected) <= 0.002 + 1e-9, f"{path}: {actual!r}, golden {expected!r} (to the 2 ms step)"
-        return
+    if "output_feedback" in path and path != "design_gamma/output_feedback":
+        return  # the law changed (module docstring): checked independently elsewhere
     if path.endswith("loss_of_control_s") and isinstance(expected, (int, float)) and isinstance(actual, (int, float)):
         assert actual <= expected + 1e-9 < actual + RECORD_DT_S + 2e-9, \
             f"{path}: {actual!r} is not the golden {expected!r} (on the 0.05 s record grid) to the step"
@@ -205,13 +200,8 @@ def test_compare_numbers_are_the_golden_ones():
     # The old dynamic path's histories end where it stopped; the kernel's go on
     # to the end of the flight with NaN after the divergence.
     for key, history in golden["flight_histories"].items():
-        if key.startswith("output_feedback/"):
-            flown = len(history["t"])
-            rest = actual["flight_histories"][key]
-            assert all(v is None for v in rest["e"][flown + 1:]), f"{key}: numbers after the divergence"
-            early = sum(1 for t in history["t"] if t <= OF_HISTORY_S)
-            actual["flight_histories"][key] = {name: values[:early] for name, values in rest.items()}
-            golden["flight_histories"][key] = {name: values[:early] for name, values in history.items()}
+        if key.startswith("output_feedback/"):  # the law changed (module docstring): not compared
+            actual["flight_histories"][key] = golden["flight_histories"][key] = {}
     for part in golden:
         if part != "rows":
             assert_matches(golden[part], actual[part], part)

@@ -18,6 +18,7 @@ import numpy as np
 from lvhinf.control.controllers import Controller, as_controller
 from lvhinf.control.loop import MODEL_STATES, ActuatorLoop, actuator_loop
 from lvhinf.core.margins import LoopMargins, loop_evaluator, loop_margins
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
 from lvhinf.vehicle.equations import FORMS
@@ -178,6 +179,7 @@ def _frozen(vehicle, time_s, model):
     return vehicle, "body" if model is None else model
 
 
+@named_errors
 def margins_at(
     vehicle,
     controller,
@@ -290,6 +292,7 @@ def intervals(times, mask) -> list[tuple[float, float]]:
     return [(float(times[a]), float(times[b])) for a, b in zip(starts, stops, strict=True)]
 
 
+@named_errors
 def margins_along_flight(
     table,
     controller,

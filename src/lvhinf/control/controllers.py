@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lvhinf._validate import as_matrix, readonly
+from lvhinf._validate import as_matrix, named_errors, readonly
 from lvhinf.errors import InputError
 from lvhinf.vehicle.equations import BODY
 
@@ -60,8 +60,12 @@ class Controller:
     per_flight: bool = False
     dk_of_t: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
 
+    @named_errors
     def __post_init__(self) -> None:
-        names = tuple(str(m) for m in self.measurements)
+        if isinstance(self.measurements, str) or not all(isinstance(m, str) for m in self.measurements):
+            raise InputError(f"controller measurements must be a sequence of names, e.g. ('e_m', 'vz'); got "
+                             f"{self.measurements!r:.60}")
+        names = tuple(self.measurements)
         if len(set(names)) != len(names) or not names:
             raise InputError(f"controller measurements must be distinct names; got {names}")
         object.__setattr__(self, "measurements", names)
@@ -115,6 +119,7 @@ class Controller:
 
     # -- evaluation --------------------------------------------------------
 
+    @named_errors
     def matrices(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(Ak, Bk, Ck, Dk) stacked over the times ``t`` (T,); Dk is (N, 1, ny)
         for a per-flight controller, whatever t."""
@@ -135,6 +140,7 @@ class Controller:
         Dk = self.dk_of_t(t) if self.dk_of_t is not None else interp(self.Dk)
         return interp(self.Ak), interp(self.Bk), interp(self.Ck), np.asarray(Dk)
 
+    @named_errors
     def gains(self, t) -> np.ndarray:
         """The static gain K(t) (δc = -K y) on the times t: (T, ny), or (N, ny)
         for a per-flight controller."""
@@ -149,6 +155,7 @@ class Controller:
             raise InputError(f"controller {self.name!r} is not one constant static gain; use gains(t)")
         return -self.Dk[0]
 
+    @named_errors
     def at(self, t: float) -> Controller:
         """The frozen LTI controller at flight time ``t``."""
         Ak, Bk, Ck, Dk = (m[:1] for m in self.matrices(np.array([float(t)])))
@@ -163,6 +170,7 @@ class Controller:
         return Controller(self.measurements, np.zeros((1, 0, 0)), np.zeros((1, 0, self.n_inputs)),
                           np.zeros((1, 1, 0)), self.Dk[i:i + 1], name=self.name)
 
+    @named_errors
     def to_statespace(self, t: float):
         """The controller frozen at ``t`` as a python-control ``StateSpace``
         (input names: the measurements; output ``delta_c``). Needs the
@@ -184,6 +192,7 @@ class Controller:
         return f"Controller({self.name!r}: {kind}, {sched}, on {', '.join(self.measurements)})"
 
 
+@named_errors
 def static_gain(K, *, measurements: Sequence[str] = BODY.measurements, name: str = "static",
                 description: str = "") -> Controller:
     """``δc = -K y``: K (ny,) or (1, ny) one gain, or (N, ny) one per flight."""
@@ -199,6 +208,7 @@ def static_gain(K, *, measurements: Sequence[str] = BODY.measurements, name: str
                       -K[None], name=name, description=description)
 
 
+@named_errors
 def scheduled_gain(times, K, *, measurements: Sequence[str] = BODY.measurements, name: str = "scheduled",
                    description: str = "") -> Controller:
     """Gains K_i ((n, ny) or (n, 1, ny)) at ``times``, linear in time in between."""
@@ -214,6 +224,7 @@ def scheduled_gain(times, K, *, measurements: Sequence[str] = BODY.measurements,
                       times=times, name=name, description=description)
 
 
+@named_errors
 def paper_ltv(X, table, *, name: str = "ltv", description: str = "") -> Controller:
     """Paper Eq. 13: ``K(t) = B(t)ᵀ X``, B(t) = [0, -Mδ(t), Zδ(t)]ᵀ from ``table``."""
     X = as_matrix(X, "X", rows=3, cols=3)
@@ -233,6 +244,7 @@ def paper_ltv(X, table, *, name: str = "ltv", description: str = "") -> Controll
                       dk_of_t(np.array([table.span[0]])), name=name, description=description, dk_of_t=dk_of_t)
 
 
+@named_errors
 def state_space(Ak, Bk, Ck, Dk, *, measurements: Sequence[str], name: str = "dynamic",
                 description: str = "") -> Controller:
     """A constant (LTI) dynamic controller."""
@@ -251,6 +263,7 @@ def state_space(Ak, Bk, Ck, Dk, *, measurements: Sequence[str], name: str = "dyn
     return Controller(tuple(measurements), Ak[None], Bk[None], Ck[None], Dk[None], name=name, description=description)
 
 
+@named_errors
 def as_controller(obj, *, measurements: Sequence[str] = BODY.measurements) -> Controller:
     """A :class:`Controller` from a controller, a design (its ``.controller``),
     a python-control ``StateSpace`` (one output; inputs named as measurements,

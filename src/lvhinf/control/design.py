@@ -20,6 +20,7 @@ from lvhinf.control.controllers import Controller, static_gain
 from lvhinf.control.paper import PAPER_WEIGHTS
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import StateFeedbackResult, hinf_state_feedback
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.vehicle.body import TrackingErrorPlant, tracking_error_plant
 from lvhinf.vehicle.table import CoefficientTable, DriftTable
@@ -126,6 +127,7 @@ def _design_time(time_s) -> float:
     return t
 
 
+@named_errors
 def design_pitch_autopilot(
     vehicle,
     *,

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.linalg as sla
 
-from lvhinf._validate import as_matrix, as_positive_float, readonly
+from lvhinf._validate import as_matrix, as_positive_float, named_errors, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix
 from lvhinf.core.norms import NormResult, hinf_norm_peak
@@ -413,6 +413,7 @@ def _search(p: _Plant, rtol: float):
     return proven, max(hi, best[1].upper), best[0], solves, gap
 
 
+@named_errors
 def hinf_state_feedback(
     A,
     B1,

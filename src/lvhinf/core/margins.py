@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize as so
 
-from lvhinf._validate import as_matrix
+from lvhinf._validate import as_matrix, named_errors
 from lvhinf.core._format import count
 from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
 from lvhinf.errors import InputError
@@ -174,6 +174,7 @@ def _phase_deg(value: complex) -> float:
     return deg - 360.0 if deg > 0.0 else deg
 
 
+@named_errors
 def disk_margin(A, B, C, D=None, *, skew: float = 0.0) -> DiskMargin:
     """Disk margin of a loop whose closed loop is stable (Seiler et al. 2020)."""
     A, B, C, D = _checked_loop(A, B, C, D)
@@ -214,6 +215,7 @@ MAX_SKEW = 1e3
 MIN_PER_DECADE, MAX_PER_DECADE = 20, 100_000
 
 
+@named_errors
 def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200) -> LoopMargins:
     """Every crossing of ``L(jω)``, the classified margins and the disk margin."""
     if isinstance(n_per_decade, bool) or not isinstance(n_per_decade, (int, np.integer)) \

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from lvhinf._validate import as_matrix, as_positive_float
+from lvhinf._validate import as_matrix, as_positive_float, named_errors
 from lvhinf.core._format import count
 from lvhinf.errors import InputError, NumericalError
 
@@ -193,6 +193,7 @@ def _initial_frequency(A: np.ndarray) -> float:
     return float(np.abs(poles[int(np.argmax(weight))]))
 
 
+@named_errors
 def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResult:
     """H∞ norm of a stable continuous-time system, with its peak frequency.
 
@@ -333,6 +334,7 @@ def _norm_scaled(A, B, C, D, rtol: float) -> NormResult:
     )
 
 
+@named_errors
 def hinf_norm(A, B=None, C=None, D=None) -> float:
     """H∞ norm of ``G(s) = C (sI - A)^-1 B + D``; ``inf`` if A is not Hurwitz.
 
@@ -354,6 +356,7 @@ def hinf_norm(A, B=None, C=None, D=None) -> float:
     return hinf_norm_peak(*_unpack(A, B, C, D, "hinf_norm")).value
 
 
+@named_errors
 def h2_norm(A, B=None, C=None, D=None) -> float:
     """H2 norm ``sqrt(trace(C P Cᵀ))`` with ``A P + P Aᵀ + B Bᵀ = 0``.
 

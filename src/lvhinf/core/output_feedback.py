@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvhinf._validate import as_matrix, as_positive_float, readonly
+from lvhinf._validate import as_matrix, as_positive_float, named_errors, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix, count
 from lvhinf.core.hinf import DEFAULT_BACKOFF, FEASIBLE, INFEASIBLE, UNDECIDED, hinf_state_feedback, plant_scales
@@ -359,6 +359,7 @@ def _result(attempt, gamma, *, gamma_lower, gamma_opt, iterations, backoff, unde
     )
 
 
+@named_errors
 def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | None = None, rtol: float = 1e-4,
                          backoff: float = DEFAULT_BACKOFF) -> OutputFeedbackResult:
     """H∞ output feedback ``ẋk = Ak xk + Bk y, u = Ck xk + Dk y`` with ‖T_zw‖∞ ≤ γ, certified.

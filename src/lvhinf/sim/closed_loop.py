@@ -36,6 +36,7 @@ from typing import Callable
 import numpy as np
 
 from lvhinf.control.controllers import as_controller
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY, HISTORY_UNITS, SUMMARY
@@ -354,6 +355,7 @@ def _loop(vehicle, program, disturbance, config: SimulationConfig) -> PitchLoop:
                      disturbance=disturbance)
 
 
+@named_errors
 def simulate(
     vehicle,
     controller,

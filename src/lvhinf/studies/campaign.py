@@ -277,7 +277,7 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     """Flight ``flight`` of the campaign in ``folder`` flown again alone, with
     full histories: its summary is the stored one, bit for bit (a flight's
     inputs come from (seed, flight) alone and its arithmetic not from its batch)."""
-    from lvhinf.sim import SimulationConfig, simulate
+    from lvhinf.sim import simulate
 
     spec = _spec_of(Path(folder))
     if isinstance(flight, bool) or not isinstance(flight, (int, np.integer)) or not 0 <= flight < spec.n:
@@ -296,7 +296,7 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
 
 def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = False) -> dict[str, np.ndarray]:
     """Fly flights start..stop-1 of the campaign; columns of one chunk file."""
-    from lvhinf.sim import SimulationConfig, simulate
+    from lvhinf.sim import simulate
 
     if single_thread:  # a Dask worker with one thread: numba's threads would oversubscribe the cores
         import numba

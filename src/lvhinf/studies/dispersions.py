@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
 
@@ -225,6 +226,7 @@ def _parameter(entry, where: str) -> Parameter:
     return p
 
 
+@named_errors
 def dispersion_set(parameters: list[dict], correlations: list[dict] | None = None, *,
                    source: str = "given") -> DispersionSet:
     """A checked :class:`DispersionSet` from plain tables (the TOML's layout)."""
@@ -259,6 +261,7 @@ def dispersion_set(parameters: list[dict], correlations: list[dict] | None = Non
     return DispersionSet(params, R, source)
 
 
+@named_errors
 def read_dispersions(path) -> DispersionSet:
     """A dispersion file (TOML); errors name the file, the entry and the key."""
     path = Path(path)
@@ -367,6 +370,7 @@ def n_vertices(dispersions: DispersionSet) -> int:
     return 2 ** len(dispersions.parameters) + 1
 
 
+@named_errors
 def sample(dispersions: DispersionSet, *, n: int, seed: int, method: str = "mc", start: int = 0,
            stop: int | None = None) -> np.ndarray:
     """Parameter values (stop - start, P) of flights start..stop-1 of a campaign of n."""

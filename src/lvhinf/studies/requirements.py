@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 
 __all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "clopper_pearson_lower", "runs_needed",
@@ -80,6 +81,7 @@ class Requirements:
         return {k: v for k, v in asdict(self).items()}
 
 
+@named_errors
 def read_requirements(path) -> Requirements:
     """A requirements file (TOML); errors name the file and the key."""
     path = Path(path)
@@ -111,6 +113,7 @@ def read_requirements(path) -> Requirements:
 DEFAULT_REQUIREMENTS = Requirements()
 
 
+@named_errors
 def clopper_pearson_lower(successes: int, n: int, confidence: float = 0.9) -> float:
     """One-sided Clopper–Pearson lower bound of the success probability: the
     smallest p that ``successes`` of ``n`` do not rule out at ``confidence``."""
@@ -123,6 +126,7 @@ def clopper_pearson_lower(successes: int, n: int, confidence: float = 0.9) -> fl
     return float(stats.beta.ppf(1.0 - confidence, successes, n - successes + 1))
 
 
+@named_errors
 def runs_needed(success_probability: float, confidence: float = 0.9, failures: int = 0) -> int:
     """Fewest runs for which ``failures`` failures still show the success
     probability at ``confidence`` (order statistics: 99.73 % at 90 % with no
@@ -137,6 +141,7 @@ def runs_needed(success_probability: float, confidence: float = 0.9, failures: i
     return n
 
 
+@named_errors
 def percentiles(values: np.ndarray) -> dict[str, float | None]:
     """P50, P95, P99.73 and the maximum (numpy's linear interpolation) of the finite values."""
     v = np.asarray(values, float)

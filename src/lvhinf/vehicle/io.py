@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf._files import atomic_open, atomic_write_text
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.vehicle.table import CoefficientTable, DriftTable, TimeTable, non_increasing
 
@@ -90,6 +91,7 @@ def _table_errors(path: Path, build):
         raise InputError(f"{path}: {exc}") from None
 
 
+@named_errors
 def read_table(path, kind: type[TimeTable] = CoefficientTable, *, interpolation: str = "pchip") -> TimeTable:
     """Read a CSV or JSON table (chosen by the file ending)."""
     if not (isinstance(kind, type) and issubclass(kind, TimeTable)):
@@ -215,6 +217,7 @@ def _read_json(path: Path, kind, interpolation: str) -> TimeTable:
     )
 
 
+@named_errors
 def write_csv(table: TimeTable, path) -> Path:
     """Write ``table`` as CSV with a unit-bearing header; returns the path."""
     path = Path(path)
@@ -228,6 +231,7 @@ def write_csv(table: TimeTable, path) -> Path:
     return path
 
 
+@named_errors
 def write_json(table: TimeTable, path) -> Path:
     path = Path(path)
     doc = {
@@ -241,6 +245,7 @@ def write_json(table: TimeTable, path) -> Path:
     return path
 
 
+@named_errors
 def read_greensite(path, *, interpolation: str = "linear") -> DriftTable:
     """Read the Greensite data set (``GreensiteLPV_DATA.txt``): one quantity per
     row, the row name first, the first row ``time``.

@@ -50,6 +50,7 @@ import scipy.integrate as si
 import scipy.optimize as so
 from scipy.interpolate import PchipInterpolator
 
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.atmosphere import atmosphere
 from lvhinf.vehicle.paper import PAPER_DESIGN_POINTS
@@ -296,6 +297,7 @@ def _calibration(data: VehicleData, program: PitchProgram) -> Calibration:
     return calibrate(data, program)
 
 
+@named_errors
 def reference_flight(
     *,
     data: VehicleData = VehicleData(),
@@ -315,6 +317,7 @@ def reference_flight(
     return _flight(data, _calibration(data, program), program, t, gravity)
 
 
+@named_errors
 def reference_vehicle(*, interpolation: str = "pchip", gravity: str = "paper", dt_s: float = 0.5) -> CoefficientTable:
     """The paper's vehicle as a :class:`CoefficientTable` over 0-150 s."""
     flight = reference_flight(dt_s=dt_s, gravity=gravity)
