@@ -374,8 +374,11 @@ def n_vertices(dispersions: DispersionSet) -> int:
 def sample(dispersions: DispersionSet, *, n: int, seed: int, method: str = "mc", start: int = 0,
            stop: int | None = None) -> np.ndarray:
     """Parameter values (stop - start, P) of flights start..stop-1 of a campaign of n."""
-    if method not in SAMPLINGS:
-        raise InputError(f"sampling {method!r}; expected one of {', '.join(SAMPLINGS)}")
+    if not isinstance(method, str) or method not in SAMPLINGS:
+        raise InputError(f"sampling {method!r:.40}; expected one of {', '.join(SAMPLINGS)}")
+    for name, value in (("seed", seed), ("n", n), ("start", start)) + ((("stop", stop),) if stop is not None else ()):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+            raise InputError(f"{name} must be a whole number >= 0; got {value!r:.40}")
     stop = n if stop is None else stop
     if not (0 <= start <= stop <= n):
         raise InputError(f"flights {start}..{stop} are not within the campaign's {n}")

@@ -117,8 +117,10 @@ DEFAULT_REQUIREMENTS = Requirements()
 def clopper_pearson_lower(successes: int, n: int, confidence: float = 0.9) -> float:
     """One-sided Clopper–Pearson lower bound of the success probability: the
     smallest p that ``successes`` of ``n`` do not rule out at ``confidence``."""
-    if not (0 < confidence < 1):
-        raise InputError(f"confidence must lie in (0, 1); got {confidence!r}")
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
+        raise InputError(f"confidence must be a number in (0, 1); got {confidence!r:.40}")
+    if any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) for v in (successes, n)):
+        raise InputError(f"successes and n must be whole numbers; got {successes!r:.20} and {n!r:.20}")
     if not (0 <= successes <= n) or n < 1:
         raise InputError(f"need 0 <= successes <= n and n >= 1; got {successes} of {n}")
     if successes == 0:
@@ -126,19 +128,36 @@ def clopper_pearson_lower(successes: int, n: int, confidence: float = 0.9) -> fl
     return float(stats.beta.ppf(1.0 - confidence, successes, n - successes + 1))
 
 
+#: Largest run count runs_needed reports.
+MAX_RUNS = 10**15
+
+
 @named_errors
 def runs_needed(success_probability: float, confidence: float = 0.9, failures: int = 0) -> int:
     """Fewest runs for which ``failures`` failures still show the success
     probability at ``confidence`` (order statistics: 99.73 % at 90 % with no
     failure needs 852 runs)."""
-    if not (0 < success_probability < 1):
-        raise InputError(f"success probability must lie in (0, 1); got {success_probability!r}")
-    n = max(failures + 1, int(math.ceil(math.log(1 - confidence) / math.log(success_probability))))
-    while clopper_pearson_lower(n - failures, n, confidence) < success_probability:
-        n += 1 if n < 1000 else max(1, n // 1000)
-    while n > failures + 1 and clopper_pearson_lower(n - 1 - failures, n - 1, confidence) >= success_probability:
-        n -= 1
-    return n
+    for name, value in (("success probability", success_probability), ("confidence", confidence)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1:
+            raise InputError(f"{name} must be a number in (0, 1); got {value!r:.40}")
+    if isinstance(failures, bool) or not isinstance(failures, int) or not 0 <= failures <= 10**9:
+        raise InputError(f"failures must be a whole number in [0, 10^9]; got {failures!r:.40}")
+
+    def shown(n: int) -> bool:
+        return clopper_pearson_lower(n - failures, n, confidence) >= success_probability
+
+    # The bound grows with n: double to a run count that shows it, then bisect
+    # (a few dozen evaluations whatever the target).
+    lo, hi = failures, failures + 1
+    while not shown(hi):
+        lo, hi = hi, 2 * hi
+        if hi > MAX_RUNS:
+            raise InputError(f"{success_probability!r} at {confidence!r} confidence with {failures} failure(s) needs "
+                             f"more than {MAX_RUNS:.0e} runs")
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if shown(mid) else (mid, hi)
+    return hi
 
 
 @named_errors

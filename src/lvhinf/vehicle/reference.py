@@ -307,8 +307,12 @@ def reference_flight(
     gravity: str = "paper",
 ) -> ReferenceFlight:
     """The calibrated nominal flight on ``0, dt, ..., t_end`` (s)."""
-    if not (0.0 < dt_s <= 10.0) or not (t_end_s > 0.0):
-        raise InputError(f"reference_flight: need 0 < dt_s <= 10 and t_end_s > 0; got {dt_s}, {t_end_s}")
+    for name, value in (("dt_s", dt_s), ("t_end_s", t_end_s)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(f"reference_flight: {name} must be a finite number; got {value!r:.40}")
+    if not (0.01 <= dt_s <= 10.0) or not (0.0 < t_end_s <= 1000.0):
+        raise InputError(f"reference_flight: need 0.01 <= dt_s <= 10 s and 0 < t_end_s <= 1000 s (the table's grid; "
+                         f"it is interpolated in between); got dt_s = {dt_s}, t_end_s = {t_end_s}")
     n = int(round(t_end_s / dt_s))
     t = np.linspace(0.0, n * dt_s, n + 1)
     for knot in (60.0, 100.0):  # the design points are always grid times
