@@ -157,6 +157,9 @@ def design_pitch_autopilot(
         raise InputError(f"weights must be PitchWeights; got {type(weights).__name__}")
     if not isinstance(vehicle, DriftTable):  # a drift-form table: coefficients_at names that first
         time_s = _design_time(time_s)
+        span = getattr(vehicle, "span", None)
+        if span is not None and not span[0] <= time_s <= span[1]:
+            raise InputError(f"time_s = {time_s:g} s is outside the vehicle table's span [{span[0]:g}, {span[1]:g}] s")
     plant = tracking_error_plant(coefficients_at(vehicle, time_s))
     C1, D12 = weights.matrices()
     result = hinf_state_feedback(plant.A, plant.Bw, plant.B, C1, D12, gamma=gamma, rtol=rtol)
