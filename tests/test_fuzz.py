@@ -49,7 +49,9 @@ def _run_cli(argv, capsys) -> int:
         code = exc.code
     err = capsys.readouterr().err
     assert "internal error" not in err and "Traceback" not in err, (argv, err)
-    assert code in (0, 2, 3), (argv, code, err)
+    assert code in (0, 1, 2, 3), (argv, code, err)
+    if code == 1:  # a NumericalError: still one named line
+        assert err.startswith(f"lvhinf {argv[0]}: error: "), (argv, err)
     return code
 
 

@@ -17,6 +17,7 @@ Pipeline (each step below is a function or a commented block):
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -499,7 +500,9 @@ def hinf_state_feedback(
     scale = plant_scales(p.A, p.B1, p.B2, p.C1, p.D12, p.D11)
     if scale is not None:  # extreme magnitudes: solve the exactly scaled problem, report in the given units
         q = _Plant(*scale.state_feedback(p.A, p.B1, p.B2, p.C1, p.D12, p.D11))
-        return scale.unscale_state_feedback(_solve(q, None if gamma is None else gamma / scale.gain, rtol, backoff))
+        with scale.errors_in_given_units():
+            return scale.unscale_state_feedback(_solve(q, None if gamma is None else gamma / scale.gain, rtol,
+                                                       backoff))
     return _solve(p, gamma, rtol, backoff)
 
 
@@ -547,6 +550,22 @@ class PlantScales:
         a, kw, ku, kz, ky = self.alpha, self.kw, self.ku, self.kz, self.ky
         return (A / a, B1 / (a * kw), B2 * (ku / a), C1 / kz, C2 / ky, D11 / (kz * kw), D12 * (ku / kz),
                 D21 / (kw * ky))
+
+    @contextmanager
+    def errors_in_given_units(self):
+        """An error of the scaled problem, its levels said in the given units."""
+        try:
+            yield
+        except InfeasibleError as exc:
+            g = self.gain
+            raise InfeasibleError(f"{exc} [levels of the problem scaled exactly by 2^{math.log2(g):.0f}; in the "
+                                  f"given units the optimum lies in [{exc.bracket[0] * g:.6g}, "
+                                  f"{exc.bracket[1] * g:.6g}]]", gamma=exc.gamma * g,
+                                  gamma_feasible=exc.gamma_feasible * g, gamma_lower=exc.bracket[0] * g,
+                                  reason=exc.reason) from None
+        except NumericalError as exc:
+            raise NumericalError(f"{exc} [levels of the problem scaled exactly: multiply them by "
+                                 f"{self.gain:.6g} for the given units]") from None
 
     def _norm(self, n: NormResult) -> NormResult:
         return NormResult(n.value * self.gain, n.upper * self.gain, n.peak_frequency * self.alpha, n.iterations)

@@ -402,7 +402,8 @@ def hinf_output_feedback(A, B1, B2, C1, C2, D11, D12, D21, *, gamma: float | Non
     scale = plant_scales(p.A, p.B1, p.B2, p.C1, p.D12, p.D11, p.C2, p.D21)
     if scale is not None:  # extreme magnitudes: the exactly scaled problem, reported in the given units
         q = _Plant(*scale.output_feedback(p.A, p.B1, p.B2, p.C1, p.C2, p.D11, p.D12, p.D21))
-        return _unscaled(scale, _solve(q, None if gamma is None else gamma / scale.gain, rtol, backoff))
+        with scale.errors_in_given_units():
+            return _unscaled(scale, _solve(q, None if gamma is None else gamma / scale.gain, rtol, backoff))
     return _solve(p, gamma, rtol, backoff)
 
 
