@@ -72,7 +72,14 @@ def _error(args, exc: BaseException, message: str, code: int) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    try:
+        args = parser.parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    except KeyboardInterrupt:
+        print("lvhinf: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (ArithmeticError, ValueError, TypeError) as exc:  # an argument's conversion that is not argparse's own
+        print(f"lvhinf: error: an argument cannot be read ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return EXIT_INPUT
     try:
         payload, text = _COMMANDS[args.command].run(args)
     except KeyboardInterrupt:

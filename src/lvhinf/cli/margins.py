@@ -44,7 +44,12 @@ def _times(text: str) -> np.ndarray:
                 raise argparse.ArgumentTypeError(f"{text!r}: the step must be > 0")
             if stop < start:
                 raise argparse.ArgumentTypeError(f"{text!r}: the stop is before the start")
-            count = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
+            span = (stop - start) / step * (1 + 1e-12) + 1e-9
+            if not span < MAX_SWEEP_TIMES:  # also an overflowing span
+                raise argparse.ArgumentTypeError(
+                    f"{text!r}: more than the {MAX_SWEEP_TIMES:,} times a sweep may have (each is a frozen-loop "
+                    "analysis); use a larger step")
+            count = math.floor(span) + 1
             if count > MAX_SWEEP_TIMES:
                 raise argparse.ArgumentTypeError(
                     f"{text!r}: {count:,} times, more than the {MAX_SWEEP_TIMES:,} a sweep may have (each is a "
