@@ -114,7 +114,7 @@ def test_design_input_errors_are_clear(vehicle):
         lvhinf.design_pitch_autopilot(vehicle, time_s=math.nan)
     with pytest.raises(InputError, match="flight time in seconds"):
         lvhinf.design_pitch_autopilot(vehicle, time_s="sixty")
-    with pytest.raises(InputError, match="outside the table's grid"):
+    with pytest.raises(InputError, match=r"time_s = 200 s is outside the vehicle table's span"):
         lvhinf.design_pitch_autopilot(vehicle, time_s=200.0)
     with pytest.raises(InputError, match="expected a CoefficientTable"):
         lvhinf.design_pitch_autopilot([1.0, 2.0], time_s=60.0)

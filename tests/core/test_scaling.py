@@ -68,3 +68,25 @@ def test_output_feedback_of_a_time_scaled_plant():
     r = hinf_output_feedback(*scaled)
     assert r.gamma_opt == pytest.approx(ref.gamma_opt, rel=1e-6)
     assert hinf_norm(*closed_loop_output_feedback(*scaled, r.Ak, r.Bk, r.Ck, r.Dk)) <= r.gamma
+
+
+@pytest.mark.parametrize("units", [[1.0, 1e-8, 1e8], [1.0, 1e-20, 1e20], [1e-60, 1.0, 1e60]])
+def test_states_in_wildly_different_units_change_nothing(units):
+    """x → T x with T = diag(units) changes no γ*: the same optimum, no false
+    imaginary-axis zero, and the controller certified in the given
+    coordinates (the hostile trial found γ 7x too high and a zero at s = 0)."""
+    rng = np.random.default_rng(0)
+    A1 = rng.standard_normal((3, 3)) + 0.5 * np.eye(3)
+    B1, B2 = rng.standard_normal((3, 2)), rng.standard_normal((3, 1))
+    C1 = np.vstack([rng.standard_normal((2, 3)), np.zeros((1, 3))])
+    D12 = np.vstack([np.zeros((2, 1)), [[1.0]]])
+    ref = hinf_state_feedback(A1, B1, B2, C1, D12)
+    T, Ti = np.diag(units), np.diag(1.0 / np.asarray(units))
+    args = (T @ A1 @ Ti, T @ B1, T @ B2, C1 @ Ti, D12)
+    r = hinf_state_feedback(*args)
+    assert r.attained and r.gamma_opt == pytest.approx(ref.gamma_opt, rel=1e-6)
+    Acl = args[0] - args[2] @ r.K
+    assert hinf_norm(Acl, args[1], args[3] - args[4] @ r.K) <= r.gamma
+    # and the norm itself, in those coordinates, is the unit-size one
+    cl = (A1 - B2 @ ref.K, B1, C1 - D12 @ ref.K)
+    assert hinf_norm(T @ cl[0] @ Ti, T @ cl[1], cl[2] @ Ti) == pytest.approx(hinf_norm(*cl), rel=1e-9)

@@ -56,7 +56,7 @@ def test_factors_and_offsets_are_the_recomputed_physics():
 
 
 def test_a_physical_factor_must_be_positive():
-    with pytest.raises(InputError, match="mass must be a positive factor; flight 1"):
+    with pytest.raises(InputError, match=r"mass must be a positive factor \(1e-6 to 1e6\); flight 1"):
         physical_coefficients({"mass": np.array([1.0, -0.1])}, 2)
     with pytest.raises(InputError, match="unknown parameter"):
         physical_coefficients({"CNa": np.ones(1)}, 1)

@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, read_requirements
 
     dispersions = dispersions_from(args.dispersions)
-    requirements = read_requirements(args.requirements) if args.requirements else DEFAULT_REQUIREMENTS
+    requirements = read_requirements(args.requirements) if args.requirements is not None else DEFAULT_REQUIREMENTS
     n = args.n
     if n is None:
         if args.sampling != "vertices":

@@ -7,7 +7,10 @@ import json
 import os
 import re
 import sys
+import warnings
 from collections.abc import Sequence
+
+import numpy as np
 
 from lvhinf import __version__
 from lvhinf._files import json_safe
@@ -81,7 +84,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"lvhinf: error: an argument cannot be read ({type(exc).__name__}: {exc})", file=sys.stderr)
         return EXIT_INPUT
     try:
-        payload, text = _COMMANDS[args.command].run(args)
+        with warnings.catch_warnings():
+            # NumPy's overflow/invalid notes are the numerics' business: what
+            # they mean reaches the user as a result or one named error.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            with np.errstate(all="ignore"):
+                payload, text = _COMMANDS[args.command].run(args)
     except KeyboardInterrupt:
         print(f"lvhinf {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

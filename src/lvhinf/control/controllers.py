@@ -123,7 +123,11 @@ class Controller:
     def matrices(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(Ak, Bk, Ck, Dk) stacked over the times ``t`` (T,); Dk is (N, 1, ny)
         for a per-flight controller, whatever t."""
+        if t is None or isinstance(t, (str, bytes)):
+            raise InputError(f"controller {self.name!r}: the time must be a number or an array of them; got {t!r:.40}")
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        if not np.all(np.isfinite(t)):
+            raise InputError(f"controller {self.name!r}: the times must be finite; got {t[~np.isfinite(t)][0]!r}")
         if self.per_flight:
             e = np.zeros((t.size, 0, 0))
             return e, np.zeros((t.size, 0, self.n_inputs)), np.zeros((t.size, 1, 0)), np.asarray(self.Dk)
@@ -192,10 +196,19 @@ class Controller:
         return f"Controller({self.name!r}: {kind}, {sched}, on {', '.join(self.measurements)})"
 
 
+
+def _names(measurements) -> tuple[str, ...]:
+    """Measurement names as a tuple; a single string is refused (it would be split into letters)."""
+    if isinstance(measurements, str) or not all(isinstance(m, str) for m in measurements):
+        raise InputError(f"measurements must be a sequence of names, e.g. ('e_m', 'vz'); got {measurements!r:.60}")
+    return tuple(measurements)
+
+
 @named_errors
 def static_gain(K, *, measurements: Sequence[str] = BODY.measurements, name: str = "static",
                 description: str = "") -> Controller:
     """``δc = -K y``: K (ny,) or (1, ny) one gain, or (N, ny) one per flight."""
+    measurements = _names(measurements)
     ny = len(measurements)
     K = np.asarray(K, dtype=float)
     if K.ndim == 2 and K.shape[0] > 1:
@@ -212,6 +225,7 @@ def static_gain(K, *, measurements: Sequence[str] = BODY.measurements, name: str
 def scheduled_gain(times, K, *, measurements: Sequence[str] = BODY.measurements, name: str = "scheduled",
                    description: str = "") -> Controller:
     """Gains K_i ((n, ny) or (n, 1, ny)) at ``times``, linear in time in between."""
+    measurements = _names(measurements)
     times = np.asarray(times, dtype=float)
     ny = len(measurements)
     if times.ndim != 1 or times.size < 1:
@@ -248,6 +262,7 @@ def paper_ltv(X, table, *, name: str = "ltv", description: str = "") -> Controll
 def state_space(Ak, Bk, Ck, Dk, *, measurements: Sequence[str], name: str = "dynamic",
                 description: str = "") -> Controller:
     """A constant (LTI) dynamic controller."""
+    measurements = _names(measurements)
     ny = len(measurements)
     Dk = as_matrix(Dk, "Dk", rows=1, cols=ny)
     nk = 0 if np.size(Ak) == 0 else as_matrix(Ak, "Ak").shape[0]
@@ -268,6 +283,7 @@ def as_controller(obj, *, measurements: Sequence[str] = BODY.measurements) -> Co
     """A :class:`Controller` from a controller, a design (its ``.controller``),
     a python-control ``StateSpace`` (one output; inputs named as measurements,
     else the loop's in order), or a gain array (δc = -K y)."""
+    measurements = _names(measurements)
     if isinstance(obj, Controller):
         return obj
     inner = getattr(obj, "controller", None)

@@ -26,7 +26,7 @@ import scipy.linalg as sla
 from lvhinf._validate import as_matrix, as_positive_float, named_errors, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix
-from lvhinf.core.norms import NormResult, hinf_norm_peak
+from lvhinf.core.norms import NormResult, hinf_norm_peak, state_balance
 from lvhinf.core.riccati import RiccatiSolution, hinf_care, lqr_care
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError, NumericalError
 
@@ -537,19 +537,44 @@ class PlantScales:
     ku: float
     kz: float
     ky: float = 1.0
+    #: Diagonal state coordinates x = diag(state) x̃ (powers of two, LAPACK's
+    #: balancing of A), or None; they change no γ, only the conditioning.
+    state: np.ndarray | None = None
 
     @property
     def gain(self) -> float:
         return self.kz * self.kw
 
+    def _coordinates(self, A, B, C):
+        if self.state is None:
+            return A, B, C
+        t = self.state
+        return A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
+
     def state_feedback(self, A, B1, B2, C1, D12, D11):
         a, kw, ku, kz = self.alpha, self.kw, self.ku, self.kz
+        A, B, C1 = self._coordinates(A, np.hstack([B1, B2]), C1)
+        B1, B2 = B[:, :B1.shape[1]], B[:, B1.shape[1]:]
         return A / a, B1 / (a * kw), B2 * (ku / a), C1 / kz, D12 * (ku / kz), D11 / (kz * kw)
 
     def output_feedback(self, A, B1, B2, C1, C2, D11, D12, D21):
         a, kw, ku, kz, ky = self.alpha, self.kw, self.ku, self.kz, self.ky
+        A, B, C = self._coordinates(A, np.hstack([B1, B2]), np.vstack([C1, C2]))
+        B1, B2, C1, C2 = B[:, :B1.shape[1]], B[:, B1.shape[1]:], C[:C1.shape[0]], C[C1.shape[0]:]
         return (A / a, B1 / (a * kw), B2 * (ku / a), C1 / kz, C2 / ky, D11 / (kz * kw), D12 * (ku / kz),
                 D21 / (kw * ky))
+
+    def x_back(self, X: np.ndarray) -> np.ndarray:
+        """A quadratic form of the scaled state (X̃) in the given state: S⁻¹ X̃ S⁻¹."""
+        return X if self.state is None else X / self.state[:, None] / self.state[None, :]
+
+    def y_back(self, Y: np.ndarray) -> np.ndarray:
+        """A covariance of the scaled state (Ỹ) in the given state: S Ỹ S."""
+        return Y if self.state is None else Y * self.state[:, None] * self.state[None, :]
+
+    def k_back(self, K: np.ndarray) -> np.ndarray:
+        """A gain on the scaled state (K̃) on the given state: K̃ S⁻¹."""
+        return K if self.state is None else K / self.state[None, :]
 
     @contextmanager
     def errors_in_given_units(self):
@@ -579,16 +604,18 @@ class PlantScales:
                              f"{math.log2(self.kz):.0f} against the time scale); express z in smaller units")
         x = math.ldexp(1.0, round(2.0 * math.log2(self.kz) - math.log2(a)))
         sol = r.riccati
-        sol = replace(sol, X=readonly(sol.X * x), K=readonly(sol.K * self.ku), L=readonly(sol.L / self.kw),
+        sol = replace(sol, X=readonly(self.x_back(sol.X) * x), K=readonly(self.k_back(sol.K) * self.ku),
+                      L=readonly(self.k_back(sol.L) / self.kw),
                       gamma=sol.gamma * g, closed_loop_poles=readonly(sol.closed_loop_poles * a),
                       stability_margin=sol.stability_margin * a)
         undecided = None if r.gamma_undecided is None else (r.gamma_undecided[0] * g, r.gamma_undecided[1] * g)
-        return replace(r, K=readonly(r.K * self.ku), gamma=r.gamma * g, X=readonly(r.X * x),
+        return replace(r, K=readonly(self.k_back(r.K) * self.ku), gamma=r.gamma * g, X=readonly(self.x_back(r.X) * x),
                        gamma_lower=r.gamma_lower * g, gamma_opt=r.gamma_opt * g,
                        closed_loop_norm=self._norm(r.closed_loop_norm),
                        closed_loop_poles=readonly(r.closed_loop_poles * a), riccati=sol, gamma_undecided=undecided,
                        note=r.note + (" " if r.note else "") + f"(solved with the problem scaled exactly: time by "
-                       f"2^{math.log2(a):.0f}, γ by 2^{math.log2(g):.0f})")
+                       f"2^{math.log2(a):.0f}, γ by 2^{math.log2(g):.0f}"
+                       + (", the states balanced" if self.state is not None else "") + ")")
 
 
 def _pow2(x: float) -> float:
@@ -607,8 +634,25 @@ def plant_scales(A, B1, B2, C1, D12, D11, C2=None, D21=None) -> PlantScales | No
     kz = _pow2(max(norm(C1), norm(D12) * ku, norm(D11) / kw) or 1.0)
     ky = _pow2(max(norm(C2), norm(D21) / kw) or 1.0) if C2 is not None else 1.0
     scales = (alpha, kw, ku, kz, ky)
-    if all(abs(math.log2(v)) <= SCALE_FREE for v in scales):
+    state = None
+    if A.size:
+        t = state_balance(A, np.hstack([B1, B2]), C1 if C2 is None else np.vstack([C1, C2]))
+        if float(np.max(t) / np.min(t)) > 2.0**SCALE_FREE:  # states in wildly different units
+            state = t
+    if state is None and all(abs(math.log2(v)) <= SCALE_FREE for v in scales):
         return None
+    if state is not None:  # the other scales of the plant in balanced states
+        t = state
+        As, Bs1, Cs1 = A * t[None, :] / t[:, None], B1 / t[:, None], C1 * t[None, :]
+        Bs2 = B2 / t[:, None]
+        Cs2 = None if C2 is None else C2 * t[None, :]
+        eig = float(np.max(np.abs(np.linalg.eigvals(As))))
+        alpha = _pow2(eig or norm(As) or 1.0)
+        kw = _pow2(norm(Bs1) / alpha or 1.0)
+        ku = _pow2(alpha / norm(Bs2) if norm(Bs2) else 1.0)
+        kz = _pow2(max(norm(Cs1), norm(D12) * ku, norm(D11) / kw) or 1.0)
+        ky = _pow2(max(norm(Cs2), norm(D21) / kw) or 1.0) if C2 is not None else 1.0
+        return PlantScales(alpha, kw, ku, kz, ky, state)
     return PlantScales(*scales)
 
 

@@ -245,6 +245,11 @@ def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResu
         return NormResult(0.0, 0.0, 0.0, 0)
     if n == 0:
         return NormResult(d_norm, d_norm, math.inf, 0)
+    # States in wildly different units: balanced first (powers of two, an
+    # exact similarity; G does not change), also for the stability test.
+    t = state_balance(A, B, C)
+    if float(np.max(t) / np.min(t)) > 2.0**30:
+        A, B, C = A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
     if not is_hurwitz(A):
         return NormResult(math.inf, math.inf, math.nan, 0)
     # The norm is scale-covariant: ‖G‖ of (A, B, C, D) is b c ‖G̃‖ with
@@ -273,6 +278,38 @@ def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResu
         raise InputError(f"hinf_norm: the norm (about 2^{math.log2(r.upper) + math.log2(gain):.0f}) is beyond "
                          "double precision")
     return NormResult(value, upper, r.peak_frequency * alpha, r.iterations)
+
+
+def state_balance(A, B, C, sweeps: int = 30) -> np.ndarray:
+    """Diagonal state scaling t (powers of two) that balances each state's
+    row of [A B] against its column of [A; C] (Osborne's iteration on the
+    whole system, not on A alone: a state in absurd units shows in B and C
+    too). x = diag(t) x̃ is an exact similarity; G does not change."""
+    n = A.shape[0]
+    t = np.ones(n)
+    if n < 2:
+        return t
+    # The system's overall input and output gains are not the states' units:
+    # B and C are brought to A's size first.
+    size = float(np.max(np.abs(A))) or 1.0
+    nb, nc = float(np.max(np.abs(B))) if B.size else 0.0, float(np.max(np.abs(C))) if C.size else 0.0
+    B = B * (size / nb) if nb > 0.0 else B
+    C = C * (size / nc) if nc > 0.0 else C
+    off = ~np.eye(n, dtype=bool)
+    for _ in range(sweeps):
+        changed = False
+        for i in range(n):
+            As = A * t[None, :] / t[:, None]
+            row = math.hypot(float(np.linalg.norm(As[i][off[i]])), float(np.linalg.norm(B[i] / t[i])))
+            col = math.hypot(float(np.linalg.norm(As[:, i][off[:, i]])), float(np.linalg.norm(C[:, i] * t[i])))
+            if row > 0.0 and col > 0.0:
+                f = math.ldexp(1.0, round(0.5 * math.log2(row / col)))
+                if f != 1.0:
+                    t[i] *= f
+                    changed = True
+        if not changed:
+            break
+    return t
 
 
 def _power_of_two(x: float) -> float:

@@ -420,8 +420,8 @@ def _unscaled(s, r: OutputFeedbackResult) -> OutputFeedbackResult:
     return OutputFeedbackResult(
         Ak=readonly(r.Ak * a), Bk=readonly(r.Bk * (a / s.ky)), Ck=readonly(r.Ck * s.ku), Dk=readonly(r.Dk * (s.ku / s.ky)),
         gamma=r.gamma * g, gamma_lower=r.gamma_lower * g, gamma_opt=r.gamma_opt * g,
-        X=readonly(r.X * math.ldexp(1.0, round(2 * math.log2(s.kz) - math.log2(a)))),
-        Y=readonly(r.Y * math.ldexp(1.0, round(math.log2(a) + 2 * math.log2(s.kw)))),
+        X=readonly(s.x_back(r.X) * math.ldexp(1.0, round(2 * math.log2(s.kz) - math.log2(a)))),
+        Y=readonly(s.y_back(r.Y) * math.ldexp(1.0, round(math.log2(a) + 2 * math.log2(s.kw)))),
         spectral_radius=r.spectral_radius * g * g,
         closed_loop_norm=NormResult(n.value * g, n.upper * g, n.peak_frequency * a, n.iterations),
         closed_loop_poles=readonly(r.closed_loop_poles * a), iterations=r.iterations, backoff=r.backoff,

@@ -78,6 +78,12 @@ class SimulationConfig:
     disturbance_step_s: float | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.servo, Servo):
+            raise InputError(f"servo must be a Servo; got {type(self.servo).__name__}")
+        if not isinstance(self.rate_gyro, RateGyro):
+            raise InputError(f"rate_gyro must be a RateGyro; got {type(self.rate_gyro).__name__}")
+        if not isinstance(self.gyro, bool):
+            raise InputError(f"gyro must be True or False; got {self.gyro!r:.40}")
         for name in ("t_start_s", "t_end_s", "dt_s", "record_dt_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
@@ -103,12 +109,6 @@ class SimulationConfig:
         if self.record_dt_s > self.t_end_s - self.t_start_s:
             raise InputError(f"record_dt_s = {self.record_dt_s:g} s is longer than the flight "
                              f"({self.t_end_s - self.t_start_s:g} s)")
-        if not isinstance(self.servo, Servo):
-            raise InputError(f"servo must be a Servo; got {type(self.servo).__name__}")
-        if not isinstance(self.rate_gyro, RateGyro):
-            raise InputError(f"rate_gyro must be a RateGyro; got {type(self.rate_gyro).__name__}")
-        if not isinstance(self.gyro, bool):
-            raise InputError(f"gyro must be True or False; got {self.gyro!r:.40}")
         if self.record_flights is not None and not (isinstance(self.record_flights, int) and self.record_flights >= 0):
             raise InputError(f"record_flights must be a non-negative integer or None; got {self.record_flights!r}")
         if self.disturbance_step_s is not None:

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.studies.dispersions import (
     DEFAULT_DISPERSIONS,
@@ -100,7 +101,7 @@ class CampaignSpec:
         if isinstance(self.confidence, bool) or not isinstance(self.confidence, (int, float)) \
                 or not 0.0 < self.confidence < 1.0:
             raise InputError(f"confidence must lie in (0, 1); got {self.confidence!r}")
-        if not (isinstance(self.t_end_s, (int, float)) and 1.0 <= self.t_end_s <= 150.0):
+        if isinstance(self.t_end_s, bool) or not (isinstance(self.t_end_s, (int, float)) and 1.0 <= self.t_end_s <= 150.0):
             raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
 
     @property
@@ -273,6 +274,7 @@ def _offset_inputs(offsets, a: int, b: int) -> dict:
     return {} if offsets is None else {"offsets": offsets[a:b], "offset_basis": _basis()}
 
 
+@named_errors
 def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     """Flight ``flight`` of the campaign in ``folder`` flown again alone, with
     full histories: its summary is the stored one, bit for bit (a flight's
@@ -404,7 +406,12 @@ def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
     """Create or check the run folder; the chunks still to fly."""
     from lvhinf._files import atomic_write_text, check_writable
 
-    folder.mkdir(parents=True, exist_ok=True)
+    if not isinstance(spec, CampaignSpec):
+        raise InputError(f"the campaign must be a CampaignSpec; got {type(spec).__name__}")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{folder}: cannot create the run folder ({exc.strerror})") from None
     check_writable(folder)
     (folder / "chunks").mkdir(exist_ok=True)
     manifest = folder / "manifest.json"
@@ -456,10 +463,15 @@ class CampaignRun:
     timings: dict = field(default_factory=dict)
 
 
+@named_errors
 def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, scheduler: str | None = None,
                  progress: bool = False, on_chunk: Callable[[int, int], None] | None = None) -> CampaignRun:
     """Fly every chunk not yet in ``folder`` (in this process, on a new local
     Dask cluster of ``workers`` processes, or on the cluster at ``scheduler``)."""
+    if not isinstance(folder, (str, Path)):
+        raise InputError(f"the run folder must be a path; got {type(folder).__name__}")
+    if on_chunk is not None and not callable(on_chunk):
+        raise InputError(f"on_chunk must be callable; got {type(on_chunk).__name__}")
     folder = Path(folder)
     todo = _prepare_folder(folder, spec)
     run = CampaignRun(folder, spec, chunks_skipped=spec.n_chunks - len(todo))
@@ -590,15 +602,20 @@ class CampaignResult:
 TARGET_SUCCESS = 0.9973
 
 
+@named_errors
 def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     """The statistics of a complete run folder (every chunk present)."""
     from scipy import stats
 
     from lvhinf.studies.requirements import clopper_pearson_lower, percentiles, runs_needed
 
+    if not isinstance(folder, (str, Path)):
+        raise InputError(f"the run folder must be a path; got {type(folder).__name__}")
     folder = Path(folder)
     if spec is None:
         spec = _spec_of(folder)
+    elif not isinstance(spec, CampaignSpec):
+        raise InputError(f"spec must be a CampaignSpec or None (read from the folder); got {type(spec).__name__}")
     missing = [k for k in range(spec.n_chunks) if not _chunk_path(folder, k).exists()]
     if missing:
         raise InputError(f"{folder}: {len(missing)} of {spec.n_chunks} chunks are missing; run the campaign again "
@@ -695,6 +712,7 @@ class MarginDispersion:
     percentiles: dict  # field -> per time {"p50", ...}; of the stable samples
 
 
+@named_errors
 def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) -> MarginDispersion:
     """Margins at ``times`` for the first ``flights`` samples of the campaign
     (each with its own coefficients, servo and gyro; the controller frozen at
@@ -704,6 +722,8 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) 
     from lvhinf.vehicle.actuators import RateGyro, Servo
     from lvhinf.vehicle.equations import BODY
 
+    if isinstance(times, (str, bytes)) or np.ndim(times) != 1:
+        raise InputError(f"margin times must be a flat sequence of flight times; got {times!r:.40}")
     times = tuple(float(t) for t in times)
     if not times or any(not (0.0 <= t <= spec.t_end_s) for t in times):
         raise InputError(f"margin times must lie in [0, {spec.t_end_s:g}] s; got {times}")

@@ -85,6 +85,8 @@ DISTRIBUTIONS = {"normal": ("sigma",), "uniform": ("low", "high"), "lognormal": 
 #: Offsets that are intensities: no sample may be negative.
 NON_NEGATIVE = ("turbulence_sigma_m_s",)
 SAMPLINGS = ("mc", "lhs", "sobol", "vertices")
+#: Most flights a campaign (and one call of sample) has.
+MAX_SAMPLES = 10_000_000
 #: The ±kσ box of a vertex run, where a parameter does not say its own truncation.
 DEFAULT_VERTEX_SIGMA = 3.0
 #: Largest number of dispersed parameters for a vertex run (2^16 corners).
@@ -264,6 +266,8 @@ def dispersion_set(parameters: list[dict], correlations: list[dict] | None = Non
 @named_errors
 def read_dispersions(path) -> DispersionSet:
     """A dispersion file (TOML); errors name the file, the entry and the key."""
+    if not isinstance(path, (str, Path)) or not str(path).strip():
+        raise InputError(f"dispersions: a TOML file path; got {path!r:.40}")
     path = Path(path)
     try:
         raw = path.read_bytes()
@@ -342,6 +346,11 @@ def dispersions_from(arg: str | None) -> DispersionSet:
     file of a built-in's name is given as ``./physical``)."""
     if arg is None:
         return DEFAULT_DISPERSIONS
+    if not isinstance(arg, (str, Path)):
+        raise InputError(f"dispersions: a built-in name ({', '.join(BUILT_IN_DISPERSIONS)}) or a TOML path; got "
+                         f"{type(arg).__name__}")
+    if str(arg).strip() == "":
+        raise InputError("--dispersions: an empty name; give a file or a built-in set (default, physical)")
     if arg in BUILT_IN_DISPERSIONS:
         return BUILT_IN_DISPERSIONS[arg]
     return read_dispersions(arg)
@@ -380,6 +389,8 @@ def sample(dispersions: DispersionSet, *, n: int, seed: int, method: str = "mc",
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
             raise InputError(f"{name} must be a whole number >= 0; got {value!r:.40}")
     stop = n if stop is None else stop
+    if n > MAX_SAMPLES or stop - start > MAX_SAMPLES:
+        raise InputError(f"sample: at most {MAX_SAMPLES:,} flights at a time; got n = {n:,}")
     if not (0 <= start <= stop <= n):
         raise InputError(f"flights {start}..{stop} are not within the campaign's {n}")
     params = dispersions.parameters
@@ -406,4 +417,10 @@ def sample(dispersions: DispersionSet, *, n: int, seed: int, method: str = "mc",
         z = _scores_design(method, seed, n, start, stop, dim)
     L = np.linalg.cholesky(dispersions.correlation)
     zc = z @ L.T
-    return np.column_stack([p.from_normal_score(zc[:, j]) for j, p in enumerate(params)]) if dim else z
+    with np.errstate(over="ignore", invalid="ignore"):
+        values = np.column_stack([p.from_normal_score(zc[:, j]) for j, p in enumerate(params)]) if dim else z
+    if not np.all(np.isfinite(values)):
+        j = int(np.argmax(~np.all(np.isfinite(values), axis=0)))
+        raise InputError(f"parameter {params[j].name}: its distribution gives values beyond double precision; "
+                         "narrow it")
+    return values

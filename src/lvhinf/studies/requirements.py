@@ -51,6 +51,15 @@ class Requirements:
                "peak_delta_rate_deg_s": "peak_delta_rate_deg_s", "time_at_rate_limit_s": "time_at_rate_limit_s",
                "peak_alpha_deg": "peak_alpha_deg", "peak_qbar_alpha_pa_deg": "peak_qbar_alpha_pa_deg"}
 
+    def __post_init__(self) -> None:
+        for name in self.METRICS:
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or not (math.isfinite(value) and value >= 0)):
+                raise InputError(f"requirement {name} must be a number >= 0 or None; got {value!r:.40}")
+        if not isinstance(self.loss_of_control, bool):
+            raise InputError(f"requirement loss_of_control must be True or False; got {self.loss_of_control!r:.40}")
+
     def active(self) -> tuple[str, ...]:
         names = [k for k in self.METRICS if getattr(self, k) is not None]
         return tuple(names + (["loss_of_control"] if self.loss_of_control else []))
@@ -84,6 +93,8 @@ class Requirements:
 @named_errors
 def read_requirements(path) -> Requirements:
     """A requirements file (TOML); errors name the file and the key."""
+    if not isinstance(path, (str, Path)) or not str(path).strip():
+        raise InputError(f"requirements: a TOML file path; got {path!r:.40}")
     path = Path(path)
     try:
         doc = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
@@ -162,9 +173,11 @@ def runs_needed(success_probability: float, confidence: float = 0.9, failures: i
 
 @named_errors
 def percentiles(values: np.ndarray) -> dict[str, float | None]:
-    """P50, P95, P99.73 and the maximum (numpy's linear interpolation) of the finite values."""
+    """P50, P95, P99.73 and the maximum (numpy's linear interpolation) of the
+    values; NaN (a figure a flight does not have) is left out, +inf is not (a
+    maximum of inf is reported as inf)."""
     v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
+    v = v[~np.isnan(v)]
     names = ("p50", "p95", "p99_73", "max")
     if v.size == 0:
         return dict.fromkeys(names)

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.vehicle.table import PITCH, CoefficientTable
 
@@ -55,24 +56,40 @@ PHYSICAL_PARAMETERS = {
 _NOMINAL = {name: (1.0 if kind == "factor" else 0.0) for name, (kind, _) in PHYSICAL_PARAMETERS.items()}
 
 
+@named_errors
 def physical_coefficients(params, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-flight (factors, offsets), each (m, 7) in the order of
     :data:`~lvhinf.vehicle.table.PITCH`, for the physical parameters in
     ``params`` (name -> (m,) array; a missing name is nominal). Flight k's
     coefficient j is ``factors[k, j] * c_j(t) + offsets[k, j] * basis_j(t)``."""
-    unknown = sorted(set(params) - set(PHYSICAL_PARAMETERS))
+    if not isinstance(params, dict):
+        raise InputError(f"physical dispersion: params must be a dict of name -> per-flight values; got "
+                         f"{type(params).__name__}")
+    if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 1 <= m <= 10_000_000:
+        raise InputError(f"physical dispersion: m must be a whole number of flights in [1, 10^7]; got {m!r:.40}")
+    unknown = sorted(str(k) for k in set(params) - set(PHYSICAL_PARAMETERS))
     if unknown:
         raise InputError(f"physical dispersion: unknown parameter(s) {', '.join(unknown)}; known: "
                          f"{', '.join(PHYSICAL_PARAMETERS)}")
-    p = {name: np.broadcast_to(np.asarray(params.get(name, _NOMINAL[name]), float), (m,)) for name in _NOMINAL}
-    for name in ("CNalpha", "thrust", "mass", "gimballed_fraction", "Cmq"):
-        bad = ~(p[name] > 0.0)
-        if np.any(bad):
-            raise InputError(f"physical dispersion: {name} must be a positive factor; flight {int(np.argmax(bad))} "
-                             f"has {p[name][bad][0]!r} (truncate its distribution or use a lognormal)")
-    for name in ("xcp_shift_m", "xcg_shift_m"):
+    p = {}
+    for name in _NOMINAL:
+        try:
+            values = np.asarray(params.get(name, _NOMINAL[name]), dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"physical dispersion: {name} must be numbers; got {params[name]!r:.40}") from None
+        if values.ndim > 1 or values.size not in (1, m):
+            raise InputError(f"physical dispersion: {name} must be one value or one per flight ({m}); got shape "
+                             f"{values.shape}")
+        p[name] = np.broadcast_to(values.ravel(), (m,))
+    for name in _NOMINAL:
         if not np.all(np.isfinite(p[name])):
             raise InputError(f"physical dispersion: {name} must be finite")
+    for name in ("CNalpha", "thrust", "mass", "gimballed_fraction", "Cmq"):
+        bad = ~((p[name] > 1e-6) & (p[name] < 1e6))
+        if np.any(bad):
+            raise InputError(f"physical dispersion: {name} must be a positive factor (1e-6 to 1e6); flight "
+                             f"{int(np.argmax(bad))} has {float(p[name][bad][0])!r} (truncate its distribution or use a "
+                             "lognormal)")
     names = tuple(PITCH)
     factors = np.ones((m, len(names)))
     offsets = np.zeros((m, len(names)))
@@ -88,11 +105,17 @@ def physical_coefficients(params, m: int) -> tuple[np.ndarray, np.ndarray]:
     return factors, offsets
 
 
+@named_errors
 def offset_basis(flight, interpolation: str = "pchip") -> CoefficientTable:
     """The basis profiles of :func:`physical_coefficients` along a
     :class:`~lvhinf.vehicle.reference.ReferenceFlight`, as a table with the
     pitch columns (N_α/(I V) for Mv, T_c/I for Mδ, each per metre of shift;
     the other columns zero)."""
+    from lvhinf.vehicle.reference import ReferenceFlight
+
+    if not isinstance(flight, ReferenceFlight):
+        raise InputError(f"offset_basis needs a ReferenceFlight (lvhinf.vehicle.reference.reference_flight()); got "
+                         f"{type(flight).__name__}")
     k2 = flight.inertia / flight.mass  # N_α/(I V) = -Zv m/I and T_c/I = -Zδ m/I, as the table's nominal
     zero = np.zeros_like(flight.t)
     columns = {name: zero for name in PITCH}
