@@ -295,20 +295,17 @@ def state_balance(A, B, C, sweeps: int = 30) -> np.ndarray:
     nb, nc = float(np.max(np.abs(B))) if B.size else 0.0, float(np.max(np.abs(C))) if C.size else 0.0
     B = B * (size / nb) if nb > 0.0 else B
     C = C * (size / nc) if nc > 0.0 else C
-    off = ~np.eye(n, dtype=bool)
-    for _ in range(sweeps):
-        changed = False
-        for i in range(n):
-            As = A * t[None, :] / t[:, None]
-            row = math.hypot(float(np.linalg.norm(As[i][off[i]])), float(np.linalg.norm(B[i] / t[i])))
-            col = math.hypot(float(np.linalg.norm(As[:, i][off[:, i]])), float(np.linalg.norm(C[:, i] * t[i])))
-            if row > 0.0 and col > 0.0:
-                f = math.ldexp(1.0, round(0.5 * math.log2(row / col)))
-                if f != 1.0:
-                    t[i] *= f
-                    changed = True
-        if not changed:
+    Aoff = np.abs(A) * ~np.eye(n, dtype=bool)
+    B2, C2 = np.sum(B * B, axis=1), np.sum(C * C, axis=0)
+    for _ in range(sweeps):  # all states at once per sweep (O(n^2) each)
+        row = np.sqrt(np.sum((Aoff * (t[None, :] / t[:, None])) ** 2, axis=1) + B2 / t**2)
+        col = np.sqrt(np.sum((Aoff * (t[None, :] / t[:, None])) ** 2, axis=0) + C2 * t**2)
+        ok = (row > 0.0) & (col > 0.0)
+        f = np.ones(n)
+        f[ok] = np.ldexp(1.0, np.round(0.25 * np.log2(row[ok] / col[ok])).astype(int))  # half steps: damped
+        if np.all(f == 1.0):
             break
+        t *= f
     return t
 
 
