@@ -291,7 +291,9 @@ def _at_level(p: _Plant, gamma: float) -> StateFeedbackResult:
                               reason="a higher level was proven infeasible")
     raise NumericalError(
         f"gamma = {gamma:.6g}: no controller certified at this level ({reason}); the level is not proven "
-        f"infeasible, and the optimum lies in [{lo:.6g}, {hi:.6g}]: ask for a level nearer {hi:.6g}"
+        f"infeasible, and the optimum lies in [{lo:.6g}, {hi:.6g}]"
+        + (f": ask for a level nearer {hi:.6g}" if math.isfinite(hi) else ": no level was certified; the plant may be "
+           "beyond what the Riccati method resolves in double precision")
     )
 
 

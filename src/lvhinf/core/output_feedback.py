@@ -473,7 +473,9 @@ def _solve_checked(p: _Plant, gamma: float | None, rtol: float, backoff: float) 
         raise NumericalError(
             f"gamma = {gamma:.6g}: no certified output-feedback controller at this level, and the level is not "
             f"proven infeasible (a numerical check failed, or the controller missed γ by the independent norm); the "
-            f"optimum lies in [{lo:.6g}, {hi:.6g}]: ask for a level nearer {hi:.6g}"
+            f"optimum lies in [{lo:.6g}, {hi:.6g}]"
+            + (f": ask for a level nearer {hi:.6g}" if math.isfinite(hi) else ": no level was certified; the plant may be "
+               "beyond what the Riccati method resolves in double precision")
         )
     lo, opt, best, solves, gap = _search(p, rtol)
     target = opt * (1.0 + float(backoff))
