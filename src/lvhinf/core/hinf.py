@@ -26,7 +26,7 @@ import scipy.linalg as sla
 from lvhinf._validate import as_matrix, as_positive_float, named_errors, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix
-from lvhinf.core.norms import NormResult, hinf_norm_peak, state_balance
+from lvhinf.core.norms import NormResult, hinf_norm_peak, in_states as _in_states, state_balance
 from lvhinf.core.riccati import RiccatiSolution, hinf_care, lqr_care
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError, NumericalError
 
@@ -318,6 +318,52 @@ def _negligible_gain(p: _Plant, lqr: RiccatiSolution) -> float:
     return 1e-10 * (reference + d11)
 
 
+def bisect_levels(attempt, lo: float, hi: float, best, proven: float, found: list, rtol: float):
+    """The bisection both syntheses share: (proven, hi, best, solves, gap).
+
+    ``attempt(γ)`` returns (FEASIBLE | INFEASIBLE | UNDECIDED, trial). Start:
+    ``hi`` feasible with ``best``, ``lo`` the search's lower end, ``proven``
+    the largest level proven infeasible, ``found`` the undecided levels so
+    far. First a geometric bisection to hi/lo ≤ 1 + rtol/2 (the count known
+    up front; with a certificate slack of rtol/2, γ_opt/γ_lower ≤ 1 + rtol),
+    where an undecided level steers upward like an infeasible one but only a
+    proven one raises ``proven``. Then the levels left undecided above the
+    proven bound are bisected for a level proven infeasible (which decides
+    every level below it) or one with a certified controller (every level
+    above it). ``gap``: (proven, the largest still undecided level) or None.
+    """
+    solves = 0
+    count = max(0, math.ceil(math.log2(max(math.log(hi / lo), 1e-300) / math.log1p(0.5 * rtol))))
+    for _ in range(count):
+        gamma = math.sqrt(lo * hi)
+        status, trial = attempt(gamma)
+        solves += 1
+        if status == FEASIBLE:
+            hi, best = gamma, trial
+        else:
+            lo = gamma
+            if status == INFEASIBLE:
+                proven = gamma
+            else:
+                found.append(gamma)
+    a, b = proven, max(found, default=0.0)
+    for _ in range(16 if b > a > 0.0 else 0):
+        if b / a <= 1.0 + 0.5 * rtol:
+            break
+        gamma = math.sqrt(a * b)
+        status, trial = attempt(gamma)
+        solves += 1
+        if status == INFEASIBLE:
+            proven = a = gamma
+        elif status == FEASIBLE:
+            hi, best, b = gamma, trial, gamma
+        else:
+            found.append(gamma)
+            b = gamma
+    left = [u for u in found if proven < u < hi]
+    return proven, hi, best, solves, ((proven, max(left)) if left else None)
+
+
 def _search(p: _Plant, rtol: float):
     """Bracket and bisect γ*: (gamma_lower, gamma_opt, solution, solves, undecided).
 
@@ -377,42 +423,9 @@ def _search(p: _Plant, rtol: float):
         if lo <= 0.0:
             # γ* is below 1e-16 of the LQR level: T_zw can be made ~ 0.
             return 0.0, max(hi, best[1].upper), best[0], solves, None
-    # Geometric bisection to hi/lo ≤ 1 + rtol/2; the count is known up front.
-    # With the certificate's slack of rtol/2, gamma_opt/gamma_lower ≤ 1 + rtol.
     found = [undecided] if undecided > 0.0 else []
-    count = max(0, math.ceil(math.log2(math.log(hi / lo) / math.log1p(0.5 * rtol))))
-    for _ in range(count):
-        gamma = math.sqrt(lo * hi)
-        status, trial = _try(p, gamma, slack)
-        solves += 1
-        if status == FEASIBLE:
-            hi, best = gamma, trial
-        else:
-            lo = gamma
-            if status == INFEASIBLE:
-                proven = gamma
-            else:
-                found.append(gamma)
-    # Levels left undecided above the proven bound: bisect that range for a
-    # level proven infeasible (which decides every level below it) or one
-    # with a certified controller (which decides every level above it).
-    a, b = proven, max(found, default=0.0)
-    for _ in range(16 if b > a > 0.0 else 0):
-        if b / a <= 1.0 + 0.5 * rtol:
-            break
-        gamma = math.sqrt(a * b)
-        status, trial = _try(p, gamma, slack)
-        solves += 1
-        if status == INFEASIBLE:
-            proven = a = gamma
-        elif status == FEASIBLE:
-            hi, best = gamma, trial
-            b = gamma
-        else:
-            found.append(gamma)
-            b = gamma
-    left = [u for u in found if proven < u < hi]
-    gap = (proven, max(left)) if left else None
+    proven, hi, best, more, gap = bisect_levels(lambda g: _try(p, g, slack), lo, hi, best, proven, found, rtol)
+    solves += more
     return proven, max(hi, best[1].upper), best[0], solves, gap
 
 
@@ -548,10 +561,7 @@ class PlantScales:
         return self.kz * self.kw
 
     def _coordinates(self, A, B, C):
-        if self.state is None:
-            return A, B, C
-        t = self.state
-        return A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
+        return (A, B, C) if self.state is None else _in_states(self.state, A, B, C)
 
     def state_feedback(self, A, B1, B2, C1, D12, D11):
         a, kw, ku, kz = self.alpha, self.kw, self.ku, self.kz
@@ -627,8 +637,18 @@ def _pow2(x: float) -> float:
 def plant_scales(A, B1, B2, C1, D12, D11, C2=None, D21=None) -> PlantScales | None:
     """The exact scalings that bring a plant of extreme magnitudes near unit
     size, or None when every scale is within 2^±SCALE_FREE (then nothing is
-    scaled, and results are those of the data as given)."""
+    scaled, and results are those of the data as given). States in wildly
+    different units are balanced first, and the other scales are those of
+    the balanced plant."""
     norm = lambda M: float(np.max(np.abs(M))) if M is not None and M.size else 0.0  # noqa: E731
+    state = None
+    if A.size:
+        t = state_balance(A, np.hstack([B1, B2]), C1 if C2 is None else np.vstack([C1, C2]))
+        if float(np.max(t) / np.min(t)) > 2.0**SCALE_FREE:
+            state = t
+            A, B, C = _in_states(t, A, np.hstack([B1, B2]), C1 if C2 is None else np.vstack([C1, C2]))
+            B1, B2 = B[:, :B1.shape[1]], B[:, B1.shape[1]:]
+            C1, C2 = (C, None) if C2 is None else (C[:C1.shape[0]], C[C1.shape[0]:])
     eig = float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
     alpha = _pow2(eig or norm(A) or 1.0)
     kw = _pow2(norm(B1) / alpha or 1.0)
@@ -636,26 +656,9 @@ def plant_scales(A, B1, B2, C1, D12, D11, C2=None, D21=None) -> PlantScales | No
     kz = _pow2(max(norm(C1), norm(D12) * ku, norm(D11) / kw) or 1.0)
     ky = _pow2(max(norm(C2), norm(D21) / kw) or 1.0) if C2 is not None else 1.0
     scales = (alpha, kw, ku, kz, ky)
-    state = None
-    if A.size:
-        t = state_balance(A, np.hstack([B1, B2]), C1 if C2 is None else np.vstack([C1, C2]))
-        if float(np.max(t) / np.min(t)) > 2.0**SCALE_FREE:  # states in wildly different units
-            state = t
     if state is None and all(abs(math.log2(v)) <= SCALE_FREE for v in scales):
         return None
-    if state is not None:  # the other scales of the plant in balanced states
-        t = state
-        As, Bs1, Cs1 = A * t[None, :] / t[:, None], B1 / t[:, None], C1 * t[None, :]
-        Bs2 = B2 / t[:, None]
-        Cs2 = None if C2 is None else C2 * t[None, :]
-        eig = float(np.max(np.abs(np.linalg.eigvals(As))))
-        alpha = _pow2(eig or norm(As) or 1.0)
-        kw = _pow2(norm(Bs1) / alpha or 1.0)
-        ku = _pow2(alpha / norm(Bs2) if norm(Bs2) else 1.0)
-        kz = _pow2(max(norm(Cs1), norm(D12) * ku, norm(D11) / kw) or 1.0)
-        ky = _pow2(max(norm(Cs2), norm(D21) / kw) or 1.0) if C2 is not None else 1.0
-        return PlantScales(alpha, kw, ku, kz, ky, state)
-    return PlantScales(*scales)
+    return PlantScales(*scales, state)
 
 
 #: Regularisation levels ε/‖[C1 D12]‖ tried when (A, B2, C1, D12) has

@@ -249,7 +249,7 @@ def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResu
     # exact similarity; G does not change), also for the stability test.
     t = state_balance(A, B, C)
     if float(np.max(t) / np.min(t)) > 2.0**30:
-        A, B, C = A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
+        A, B, C = in_states(t, A, B, C)
     if not is_hurwitz(A):
         return NormResult(math.inf, math.inf, math.nan, 0)
     # The norm is scale-covariant: ‖G‖ of (A, B, C, D) is b c ‖G̃‖ with
@@ -280,6 +280,11 @@ def hinf_norm_peak(A, B=None, C=None, D=None, *, rtol: float = 1e-9) -> NormResu
     return NormResult(value, upper, r.peak_frequency * alpha, r.iterations)
 
 
+def in_states(t: np.ndarray, A, B, C):
+    """(A, B, C) in the states x = diag(t) x̃: (T⁻¹AT, T⁻¹B, CT)."""
+    return A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
+
+
 def state_balance(A, B, C, sweeps: int = 30) -> np.ndarray:
     """Diagonal state scaling t (powers of two) that balances each state's
     row of [A B] against its column of [A; C] (Osborne's iteration on the
@@ -296,10 +301,11 @@ def state_balance(A, B, C, sweeps: int = 30) -> np.ndarray:
     B = B * (size / nb) if nb > 0.0 else B
     C = C * (size / nc) if nc > 0.0 else C
     Aoff = np.abs(A) * ~np.eye(n, dtype=bool)
-    B2, C2 = np.sum(B * B, axis=1), np.sum(C * C, axis=0)
+    b2, c2 = np.sum(B * B, axis=1), np.sum(C * C, axis=0)
     for _ in range(sweeps):  # all states at once per sweep (O(n^2) each)
-        row = np.sqrt(np.sum((Aoff * (t[None, :] / t[:, None])) ** 2, axis=1) + B2 / t**2)
-        col = np.sqrt(np.sum((Aoff * (t[None, :] / t[:, None])) ** 2, axis=0) + C2 * t**2)
+        scaled = (Aoff * (t[None, :] / t[:, None])) ** 2
+        row = np.sqrt(np.sum(scaled, axis=1) + b2 / t**2)
+        col = np.sqrt(np.sum(scaled, axis=0) + c2 * t**2)
         ok = (row > 0.0) & (col > 0.0)
         f = np.ones(n)
         f[ok] = np.ldexp(1.0, np.round(0.25 * np.log2(row[ok] / col[ok])).astype(int))  # half steps: damped

@@ -45,7 +45,15 @@ import numpy as np
 from lvhinf._validate import as_matrix, as_positive_float, named_errors, readonly
 from lvhinf.core import assumptions
 from lvhinf.core._format import brief_matrix, count
-from lvhinf.core.hinf import DEFAULT_BACKOFF, FEASIBLE, INFEASIBLE, UNDECIDED, hinf_state_feedback, plant_scales
+from lvhinf.core.hinf import (
+    DEFAULT_BACKOFF,
+    FEASIBLE,
+    INFEASIBLE,
+    UNDECIDED,
+    bisect_levels,
+    hinf_state_feedback,
+    plant_scales,
+)
 from lvhinf.core.norms import NormResult, hinf_norm_peak
 from lvhinf.core.riccati import hinf_care
 from lvhinf.errors import AssumptionError, InfeasibleError, InputError, LvhinfError, NumericalError
@@ -305,34 +313,8 @@ def _search(p: _Plant, rtol: float):
         raise NumericalError(f"hinf_output_feedback: no γ up to {hi:.3g} gave a certified controller")
     if lo <= 0.0:
         lo = hi * 1e-12
-    count = max(0, math.ceil(math.log2(max(math.log(hi / lo), 1e-300) / math.log1p(0.5 * rtol))))
-    for _ in range(count):
-        gamma = math.sqrt(lo * hi)
-        status, trial = _attempt(p, gamma, slack)
-        solves += 1
-        if status == FEASIBLE:
-            hi, best = gamma, trial
-        else:
-            lo = gamma
-            if status == INFEASIBLE:
-                proven = gamma
-            else:
-                found.append(gamma)
-    a, b = proven, max(found, default=0.0)
-    for _ in range(16 if b > a > 0.0 else 0):
-        if b / a <= 1.0 + 0.5 * rtol:
-            break
-        gamma = math.sqrt(a * b)
-        status, trial = _attempt(p, gamma, slack)
-        solves += 1
-        if status == INFEASIBLE:
-            proven = a = gamma
-        elif status == FEASIBLE:
-            hi, best, b = gamma, trial, gamma
-        else:
-            found.append(gamma)
-            b = gamma
-    left = [u for u in found if proven < u < hi]
+    proven, hi, best, more, gap = bisect_levels(lambda g: _attempt(p, g, slack), lo, hi, best, proven, found, rtol)
+    solves += more
     # γ_opt is a level whose own central controller passes its certificate
     # with no slack, so that asking for γ = γ_opt designs it again (the same
     # computation); just above γ* round-off can lift that controller a hair
@@ -346,7 +328,7 @@ def _search(p: _Plant, rtol: float):
         if status == FEASIBLE:
             opt, best = level, trial
             break
-    return proven, opt, best, solves, ((proven, max(left)) if left else None)
+    return proven, opt, best, solves, gap
 
 
 def _result(attempt, gamma, *, gamma_lower, gamma_opt, iterations, backoff, undecided=None) -> OutputFeedbackResult:
