@@ -12,7 +12,7 @@ from pathlib import Path
 
 from lvhinf.errors import InputError
 
-__all__ = ["atomic_write_text", "atomic_write", "atomic_open", "check_writable", "json_safe"]
+__all__ = ["atomic_write_text", "atomic_write", "atomic_open", "check_writable", "json_safe", "read_toml"]
 
 
 def _read_umask() -> int:
@@ -97,3 +97,26 @@ def json_safe(value):
     if isinstance(value, (list, tuple)):
         return [json_safe(v) for v in value]
     return value
+
+
+def read_toml(path, what: str) -> tuple[Path, dict]:
+    """(path, document) of a TOML input file (UTF-8, a byte-order mark
+    accepted); every way it can fail is an InputError naming the file and,
+    where it has one, the byte or line. ``what``: "dispersion file", ..."""
+    import tomllib
+
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise InputError(f"{what}: a TOML file path; got {path!r:.40}")
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the {what} ({exc.strerror})") from None
+    try:
+        return path, tomllib.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: byte {exc.start} is not UTF-8 (the file must be UTF-8 text)") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"{path}: the TOML is nested too deeply") from None

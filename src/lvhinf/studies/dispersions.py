@@ -45,7 +45,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -266,21 +265,9 @@ def dispersion_set(parameters: list[dict], correlations: list[dict] | None = Non
 @named_errors
 def read_dispersions(path) -> DispersionSet:
     """A dispersion file (TOML); errors name the file, the entry and the key."""
-    if not isinstance(path, (str, Path)) or not str(path).strip():
-        raise InputError(f"dispersions: a TOML file path; got {path!r:.40}")
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the dispersion file ({exc.strerror})") from None
-    try:
-        doc = tomllib.loads(raw.decode("utf-8-sig"))
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: byte {exc.start} is not UTF-8 (the file must be UTF-8 text)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError(f"{path}: the TOML is nested too deeply") from None
+    from lvhinf._files import read_toml
+
+    path, doc = read_toml(path, "dispersion file")
     unknown = sorted(set(doc) - {"parameter", "correlation"})
     if unknown:
         raise InputError(f"{path}: unknown top-level key(s) {', '.join(unknown)}; expected [[parameter]] and "

@@ -17,9 +17,7 @@ File format (TOML; every key optional, a missing one keeps its default,
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy import stats
@@ -93,19 +91,9 @@ class Requirements:
 @named_errors
 def read_requirements(path) -> Requirements:
     """A requirements file (TOML); errors name the file and the key."""
-    if not isinstance(path, (str, Path)) or not str(path).strip():
-        raise InputError(f"requirements: a TOML file path; got {path!r:.40}")
-    path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the requirements file ({exc.strerror})") from None
-    except RecursionError:
-        raise InputError(f"{path}: the TOML is nested too deeply") from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: byte {exc.start} is not UTF-8 (the file must be UTF-8 text)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    from lvhinf._files import read_toml
+
+    path, doc = read_toml(path, "requirements file")
     known = set(Requirements.__dataclass_fields__)
     unknown = sorted(set(doc) - known)
     if unknown:
