@@ -54,6 +54,7 @@ from scipy import stats
 from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
+from lvhinf.vehicle.table import PITCH
 
 __all__ = ["Parameter", "DispersionSet", "PARAMETERS", "DEFAULT_DISPERSIONS", "PHYSICAL_DISPERSIONS",
            "BUILT_IN_DISPERSIONS", "dispersions_from", "read_dispersions", "SAMPLINGS", "sample"]
@@ -319,7 +320,7 @@ PHYSICAL_DISPERSIONS = dispersion_set(
         {"name": "gimballed_fraction", "distribution": "normal", "sigma": 0.01, "truncate_sigma": 3.0},
         {"name": "Cmq", "distribution": "normal", "sigma": 0.20, "truncate_sigma": 3.0},
         *({k: v for k, v in asdict(p).items() if v is not None} for p in DEFAULT_DISPERSIONS.parameters
-          if p.name not in ("Zv", "Mv", "Mq", "Zdelta", "Mdelta")),
+          if p.name not in PITCH),  # the default's non-coefficient dispersions
     ],
     source="built-in physical",
 )
