@@ -332,15 +332,22 @@ def margins_along_flight(
         fixed = as_controller(controller, measurements=FORMS["drift" if isinstance(table, DriftTable) else "body"]
                               .measurements)
         gain_at = lambda t: fixed  # noqa: E731
-    sweep = times
+    bar = None
     if progress and times.size > 100:
         from tqdm import tqdm
 
-        sweep = tqdm(times, unit="time", desc="margins", leave=False)
-    margins = tuple(
-        margins_at(table, gain_at(t), model=model, servo=servo, gyro=gyro, time_s=t, skew=skew).margins
-        for t in sweep
-    )
+        bar = tqdm(total=times.size, unit="time", desc="margins", leave=False)
+    try:  # the bar is cleared however the sweep ends (Ctrl-C: the one line that says so stands alone)
+        margins = []
+        for t in times:
+            margins.append(margins_at(table, gain_at(t), model=model, servo=servo, gyro=gyro, time_s=t,
+                                      skew=skew).margins)
+            if bar is not None:
+                bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
+    margins = tuple(margins)
     failing: dict[str, list[bool]] = {k: [] for k in ("stable", "aero_gm", "rigid_gm", "rigid_pm")}
     for m in margins:
         v = requirements.violations(m)
