@@ -32,7 +32,7 @@ def _times(text: str) -> tuple[float, ...]:
 
 def add_parser(sub) -> None:
     from lvhinf.studies.dispersions import SAMPLINGS
-    from lvhinf.studies.laws import LAWS
+    from lvhinf.studies.laws import CONTROLLER_HELP
 
     p = sub.add_parser(
         "campaign", help="Monte Carlo dispersion campaign of an autopilot (resumable; in-process or Dask)",
@@ -41,8 +41,7 @@ def add_parser(sub) -> None:
         "requirements, and report the success probability with its Clopper-Pearson lower bound, percentiles, "
         "failure drivers and the worst flights. The run folder keeps one Parquet file per chunk: the same "
         "command again resumes an interrupted run.")
-    p.add_argument("--controller", choices=sorted(LAWS), required=True,
-                   help="; ".join(f"{k}: {v.description}" for k, v in LAWS.items()))
+    p.add_argument("--controller", metavar="LAW|FILE", required=True, help=CONTROLLER_HELP)
     p.add_argument("--n", type=positive_int, help="number of flights (a vertex run: all corners, the default)")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the sampling (default 0)")
     p.add_argument("--dispersions", metavar="FILE|NAME",
@@ -66,6 +65,22 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
+def _controller(arg: str) -> tuple[str, str | None]:
+    """(label, file text or None) of ``--controller``: a built-in law or a file."""
+    from pathlib import Path
+
+    from lvhinf.control.controller_file import looks_like_file, read_controller
+    from lvhinf.studies.laws import LAWS
+
+    if arg in LAWS:
+        return arg, None
+    if not looks_like_file(arg) and not Path(arg).exists():
+        raise InputError(f"unknown controller {arg!r:.60}; the built-in laws are {', '.join(LAWS)}, or give a "
+                         "controller file (.json, as lvhinf tune writes)")
+    read_controller(arg)  # named errors for a missing or malformed file
+    return Path(arg).stem, Path(arg).read_text(encoding="utf-8")
+
+
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.report.campaign_report import summary_lines, to_json, write_campaign_report
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
@@ -79,7 +94,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         if args.sampling != "vertices":
             raise InputError("--n is required (the number of flights), except for --sampling vertices")
         n = n_vertices(dispersions)
-    spec = CampaignSpec(controller=args.controller, n=n, seed=args.seed, sampling=args.sampling,
+    label, doc = _controller(args.controller)
+    spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,
                         dispersions=dispersions, requirements=requirements, confidence=args.confidence,
                         chunk=args.chunk)
     out = output_dir(args.out)

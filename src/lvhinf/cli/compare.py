@@ -18,6 +18,8 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--out", default="comparison", help="output folder (default: comparison/)")
     p.add_argument("--quick", action="store_true", help="coarser margin and norm grids")
+    p.add_argument("--controller", action="append", metavar="FILE", default=[],
+                   help="also fly and analyse this controller file (.json, as lvhinf tune writes); repeat for more")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -27,8 +29,20 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     )
     from lvhinf.studies.comparison import compare_controllers
 
+    from pathlib import Path
+
+    from lvhinf.control.controller_file import read_controller
+    from lvhinf.errors import InputError
+
+    extra = {}
+    for path in args.controller:
+        f = read_controller(path)
+        label = Path(path).stem
+        if label in extra:
+            raise InputError(f"--controller {path}: another file is labelled {label!r} too (rename one)")
+        extra[label] = (f.controller, f.gamma)
     out = output_dir(args.out)
-    c = compare_controllers(quick=args.quick)
+    c = compare_controllers(quick=args.quick, extra=extra)
     rows = comparison_rows(c)
     files = {"figure": tracking_figure(c, out / "compare_tracking.png"),
              "gamma_figure": gamma_figure(c, out / "gamma_along_flight.png"),

@@ -86,8 +86,9 @@ def add_parser(sub) -> None:
     law = p.add_mutually_exclusive_group(required=True)
     law.add_argument("--gain", type=_gain, action="append", metavar="NAME=VALUE",
                      help="static law u = -K x, one entry per state (repeat); missing states get 0")
-    law.add_argument("--controller", choices=("lti", "ltv"),
-                     help="the paper's controllers (body form): lti = Eq. 15, ltv = Eqs. 12-13")
+    law.add_argument("--controller", metavar="LAW|FILE",
+                     help="a built-in law (body form: lti = Eq. 15, ltv = Eqs. 12-13, scheduled, rde, "
+                     "output_feedback) or a controller file (.json, as lvhinf tune writes)")
     p.add_argument("--servo", action="store_true", help="include the servo 1/(0.1 s + 1)")
     p.add_argument("--gyro", action="store_true", help="include the rate gyro (needs --servo)")
     p.add_argument("--skew", type=float, default=0.0, help="disk-margin skew σ (0: symmetric disk)")
@@ -126,9 +127,16 @@ def _controller(args, table):
     from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
 
     if args.controller is not None:
-        if args.model != "body":
-            raise InputError("--controller lti/ltv are body-form laws; use --gain with --model drift")
-        return paper_lti_controller() if args.controller == "lti" else paper_ltv_controller(table)
+        from lvhinf.studies.laws import LAWS, controller_from
+
+        if args.model != "body" and args.controller in LAWS:
+            raise InputError(f"--controller {args.controller} is a body-form law; use --gain (or a drift-form "
+                             "controller file) with --model drift")
+        if args.controller == "lti":
+            return paper_lti_controller()
+        if args.controller == "ltv":
+            return paper_ltv_controller(table)
+        return controller_from(args.controller, table)[0]
     gains: dict[str, float] = {}
     for name, value in args.gain:
         if name in gains:
@@ -196,10 +204,14 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     gyro = PAPER_GYRO if args.gyro else None
     requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg)
     out = output_dir(args.out)
-    law = args.controller or "_".join(f"{n}{v:g}" for n, v in args.gain)
+    from pathlib import Path
+
+    law = ((args.controller if args.controller in ("lti", "ltv", "scheduled", "rde", "output_feedback")
+            else Path(args.controller).stem) if args.controller else "_".join(f"{n}{v:g}" for n, v in args.gain))
     parts = [args.model, law] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
     tag = "_".join(parts)
-    what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller else
+    what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller in ("lti", "ltv") else
+            f"{law} controller" if args.controller else
             "u = -K x with " + ", ".join(f"{n}={v:g}" for n, v in args.gain))
             + (", servo" if servo else "") + (", gyro" if gyro else ""))
     _check_drift_times(table, args, [args.time] if args.time is not None else args.times)

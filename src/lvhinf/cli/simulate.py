@@ -11,7 +11,7 @@ from lvhinf.cli._paths import non_negative_int, output_dir
 from lvhinf.errors import InputError
 
 from lvhinf.sim import SimulationConfig, simulate
-from lvhinf.studies.laws import LAWS, built_in_law
+from lvhinf.studies.laws import CONTROLLER_HELP, LAWS, controller_from
 from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
 from lvhinf.vehicle.io import read_table
 
@@ -25,8 +25,7 @@ def add_parser(sub) -> None:
         description="Fly the autopilot through the atmospheric phase (servo rate limit and rate gyro "
         "in the loop) and write the histories (CSV), a figure like the paper's Fig. 5/6 and the summary.",
     )
-    p.add_argument("--controller", choices=sorted(CONTROLLERS),
-                   help="; ".join(f"{k}: {v}" for k, v in CONTROLLERS.items()))
+    p.add_argument("--controller", metavar="LAW|FILE", help=CONTROLLER_HELP)
     p.add_argument("--campaign", metavar="DIR", help="re-fly one flight of the campaign in DIR (with --flight): "
                    "its summary exactly as stored, with full histories and the figure")
     p.add_argument("--flight", type=non_negative_int, metavar="K", help="the flight index of --campaign")
@@ -55,12 +54,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if (args.campaign is None) != (args.flight is None):
         raise InputError("--campaign and --flight go together (re-fly flight K of a campaign folder)")
     if args.campaign is None and args.controller is None:
-        raise InputError("give --controller (a built-in law), or --campaign DIR --flight K")
+        raise InputError("give --controller (a built-in law or a controller file), or --campaign DIR --flight K")
     out = output_dir(args.out)  # checked writable before the work
     if args.campaign is not None:
         return _campaign_flight(args, out)
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
-    controller, gamma, certificate = built_in_law(args.controller, table)
+    controller, gamma, certificate, label = controller_from(args.controller, table)
     disturbance = {
         "paper": lambda: PaperDisturbance(),
         "wind": lambda: _wind_disturbance(table),
@@ -77,16 +76,17 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                          "from lift-off (the pitch program and the disturbances start at 0 s): give times from 0 s on")
     config = SimulationConfig(t_start_s=t0, t_end_s=min(t1, 150.0), gyro=not args.ideal_gyro)
     result = simulate(table, controller, disturbance=disturbance, config=config)
-    csv_path = result.write_csv(out / f"flight_{args.controller}.csv")
-    json_path = result.write_json(out / f"summary_{args.controller}.json")
-    fig = flight_figure(result, out / f"flight_{args.controller}.png",
-                        title=textwrap.fill(f"{args.controller} autopilot: {CONTROLLERS[args.controller]}", 90))
+    csv_path = result.write_csv(out / f"flight_{label}.csv")
+    json_path = result.write_json(out / f"summary_{label}.json")
+    what = CONTROLLERS.get(args.controller) or controller.description or f"read from {args.controller}"
+    fig = flight_figure(result, out / f"flight_{label}.png", title=textwrap.fill(f"{label} autopilot: {what}", 90))
     summary = result.summary.flight()
-    payload = {"controller": args.controller, "gamma": gamma, "certificate": certificate,
+    payload = {"controller": label, "controller_file": None if args.controller in LAWS else args.controller,
+               "gamma": gamma, "certificate": certificate,
                "disturbance": args.disturbance, "summary": summary,
                "t_start_s": config.t_start_s, "t_end_s": config.t_end_s,
                "histories": str(csv_path), "summary_file": str(json_path), "figure": str(fig)}
-    lines = [f"{args.controller.upper()} autopilot, {args.disturbance} disturbance, "
+    lines = [f"{label.upper() if args.controller in LAWS else label} autopilot, {args.disturbance} disturbance, "
              f"{'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s, "
              f"flight {config.t_start_s:g}-{config.t_end_s:g} s"
              + ("" if (config.t_start_s, config.t_end_s) == (0.0, 150.0) else " (the table's span)"),

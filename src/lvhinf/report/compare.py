@@ -75,7 +75,7 @@ def notes(c: Comparison) -> dict:
 
 
 def _names(keys) -> str:
-    labels = [LABELS[k] for k in keys]
+    labels = [LABELS.get(k, k) for k in keys]
     return labels[0] if len(labels) == 1 else ", ".join(labels[:-1]) + " and " + labels[-1]
 
 
@@ -117,7 +117,7 @@ def verdict_text(v: ComparisonVerdict) -> str:
         if not v.schedule_meets_pm:
             why.append("its worst PM misses the requirement")
         if v.best_pm_kept not in (None, "scheduled"):
-            why.append(f"{LABELS[v.best_pm_kept]} keeps the vehicle with a worst PM of {v.best_pm_kept_deg:.3g}°")
+            why.append(f"{LABELS.get(v.best_pm_kept, v.best_pm_kept)} keeps the vehicle with a worst PM of {v.best_pm_kept_deg:.3g}°")
         second += ", so the optimal γ for these weights is not the best autopilot here (" + "; ".join(why) + ")."
     else:
         second += ", and it has the largest worst PM of the laws that keep the vehicle."
@@ -161,12 +161,12 @@ def text_summary(c: Comparison, rows: list[dict], files: dict) -> str:
 
         cells = " ".join(f"{cell(m, r[m]):>14s}" for m, _ in METRICS)
         pm = "-" if r["worst_rigid_pm_deg"] is None else f"{r['worst_rigid_pm_deg']:.3g}"
-        lines.append(f"{LABELS[r['controller']]:28s} {r['scenario']:7s} {cells} {pm:>9s} {r['max_frozen_hinf_norm']:9.3g}")
+        lines.append(f"{LABELS.get(r['controller'], r['controller']):28s} {r['scenario']:7s} {cells} {pm:>9s} {r['max_frozen_hinf_norm']:9.3g}")
     lines += ["", f"{WORST_PM_NOTE}; max ‖T‖∞: the largest frozen-time closed-loop norm with the design weights "
               "(inf: unstable somewhere).",
               "A diverged flight's figures are those of a lost vehicle (see 'diverged at')."]
     lines += [f"{LABELS[k]}: {v}" for k, v in notes(c).items()]
-    violated = [f"{LABELS[k]}: " + ", ".join(f"{o.margins.requirements.describe(name)} {format_intervals(iv)}"
+    violated = [f"{LABELS.get(k, k)}: " + ", ".join(f"{o.margins.requirements.describe(name)} {format_intervals(iv)}"
                                              for name, iv in o.margins.violations.items())
                 for k, o in c.controllers.items() if o.margins.violations]
     lines.append("margin requirements violated (frozen loop, servo + gyro): " + ("; ".join(violated) or "none"))
@@ -189,8 +189,8 @@ def tracking_figure(c: Comparison, path):
             t, e, ie = f.t, np.degrees(f.e), np.degrees(f.pitch_error)
             lost = f.figures.loss_of_control_s
             keep = t < lost if lost is not None else np.ones_like(t, bool)
-            axes[0, col].plot(t[keep], e[keep], color=f"C{k}", lw=1.0, label=LABELS[key])
-            axes[1, col].plot(t[keep], ie[keep], color=f"C{k}", lw=1.0, label=LABELS[key])
+            axes[0, col].plot(t[keep], e[keep], color=f"C{k}", lw=1.0, label=LABELS.get(key, key))
+            axes[1, col].plot(t[keep], ie[keep], color=f"C{k}", lw=1.0, label=LABELS.get(key, key))
             if lost is not None:  # mark the loss of control in this scenario's panels
                 i = min(int(np.searchsorted(t, lost)), t.size - 1)
                 y = float(np.sign(ie[i]) * limit)
@@ -206,7 +206,7 @@ def tracking_figure(c: Comparison, path):
     for ax in axes.flat:
         ax.grid(alpha=0.3)
     axes[0, 1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    fig.suptitle(f"Five pitch autopilots on the reference vehicle (a flight is drawn until its pitch error passes "
+    fig.suptitle(f"{len(c.controllers)} pitch autopilots on the reference vehicle (a flight is drawn until its pitch error passes "
                  f"{limit:g}°, marked x)", fontsize=10)
     return save(fig, path)
 
@@ -221,7 +221,7 @@ def gamma_figure(c: Comparison, path):
     ax.plot(g.times, g.gamma_opt, color="black", lw=1.6, label=r"optimal $\gamma^*(t)$ (state feedback)")
     for k, (key, o) in enumerate(c.controllers.items()):
         norm = np.where(np.isfinite(o.frozen_norm), o.frozen_norm, np.nan)
-        ax.plot(c.frozen_times, norm, "o-", color=f"C{k}", ms=3, lw=0.9, label=f"{LABELS[key]}: frozen ‖T_zw‖∞")
+        ax.plot(c.frozen_times, norm, "o-", color=f"C{k}", ms=3, lw=0.9, label=f"{LABELS.get(key, key)}: frozen ‖T_zw‖∞")
     ax.set_yscale("log")
     ax.set_xlabel("flight time [s]")
     ax.set_ylabel(r"$\gamma$, ‖T_zw‖∞ [-]")

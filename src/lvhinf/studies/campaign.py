@@ -76,12 +76,23 @@ class CampaignSpec:
     confidence: float = 0.9
     chunk: int = 256
     t_end_s: float = 150.0
+    #: A controller file's text (``controller`` is then its label): the run
+    #: folder's manifest holds the controller itself, so a resumed run and
+    #: every worker fly exactly it.
+    controller_doc: str | None = None
 
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
 
-        if not isinstance(self.controller, str) or self.controller not in LAWS:
-            raise InputError(f"controller {self.controller!r:.40}; the built-in laws are {', '.join(LAWS)}")
+        if self.controller_doc is not None:
+            if not isinstance(self.controller_doc, str):
+                raise InputError("controller_doc must be a controller file's text")
+            _file_law(self.controller_doc)  # a malformed file is refused here, before any flight
+            if not isinstance(self.controller, str) or not self.controller:
+                raise InputError("a campaign of a controller file needs its label (controller=)")
+        elif not isinstance(self.controller, str) or self.controller not in LAWS:
+            raise InputError(f"controller {self.controller!r:.40}; the built-in laws are {', '.join(LAWS)}, or give "
+                             "a controller file")
         if not isinstance(self.dispersions, DispersionSet):
             raise InputError(f"dispersions must be a DispersionSet (read_dispersions, dispersions_from); got "
                              f"{type(self.dispersions).__name__}")
@@ -114,7 +125,8 @@ class CampaignSpec:
     def as_dict(self) -> dict:
         return {"controller": self.controller, "n": self.n, "seed": self.seed, "sampling": self.sampling,
                 "dispersions": self.dispersions.as_dict(), "requirements": self.requirements.as_dict(),
-                "confidence": self.confidence, "chunk": self.chunk, "t_end_s": self.t_end_s}
+                "confidence": self.confidence, "chunk": self.chunk, "t_end_s": self.t_end_s,
+                **({} if self.controller_doc is None else {"controller_doc": self.controller_doc})}
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), sort_keys=True)
@@ -127,7 +139,7 @@ class CampaignSpec:
             return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
                        dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
                        requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
-                       t_end_s=d["t_end_s"])
+                       t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"))
         except KeyError as exc:
             raise InputError(f"campaign spec: the key {exc} is missing") from None
         except (TypeError, ValueError, AttributeError, RecursionError) as exc:
@@ -146,11 +158,29 @@ def _vehicle():
 
 
 @lru_cache(maxsize=8)
-def _law(name: str):
+def _built_in(name: str):
     from lvhinf.studies.laws import built_in_law
 
     table, _ = _vehicle()
     return built_in_law(name, table)
+
+
+@lru_cache(maxsize=8)
+def _file_law(doc: str):
+    from lvhinf.control.controller_file import parse_controller
+    from lvhinf.vehicle.equations import BODY
+
+    f = parse_controller(doc, "the campaign's controller file")
+    unknown = [m for m in f.controller.measurements if m not in BODY.measurements]
+    if unknown:
+        raise InputError(f"the campaign's controller measures {', '.join(unknown)}; the reference vehicle's loop "
+                         f"measures {', '.join(BODY.measurements)}")
+    return f.controller, f.gamma, f.certificate or "as read from its file"
+
+
+def _law(spec: CampaignSpec):
+    """(controller, γ, certificate) of the campaign's law."""
+    return _built_in(spec.controller) if spec.controller_doc is None else _file_law(spec.controller_doc)
 
 
 #: The grid of the flights' Dryden turbulence (interpolated to the kernel's stage grid).
@@ -285,7 +315,7 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     if isinstance(flight, bool) or not isinstance(flight, (int, np.integer)) or not 0 <= flight < spec.n:
         raise InputError(f"--flight {flight!r}: the campaign in {folder} has flights 0..{spec.n - 1}")
     table, reference = _vehicle()
-    controller, _, _ = _law(spec.controller)
+    controller, _, _ = _law(spec)
     values, params, factors, offsets, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
     config = _config(spec, record_dt_s, 1)
     turbulence = (_turbulence(spec, np.array([int(flight)]), params["turbulence_sigma_m_s"])
@@ -306,7 +336,7 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
         numba.set_num_threads(1)
     spec = CampaignSpec.from_json(spec_json)
     table, flight = _vehicle()
-    controller, _, _ = _law(spec.controller)
+    controller, _, _ = _law(spec)
     values, params, factors, offsets, actuators = _flight_inputs(spec, start, stop)
     names = spec.dispersions.names
     m = stop - start
@@ -729,7 +759,7 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) 
         raise InputError(f"margin times must lie in [0, {spec.t_end_s:g}] s; got {times}")
     m = spec.n if flights is None else min(int(flights), spec.n)
     table, _ = _vehicle()
-    controller, _, _ = _law(spec.controller)
+    controller, _, _ = _law(spec)
     _, _, factors, offsets, act = _flight_inputs(spec, 0, m)
     req = MarginRequirements()
     values = {f: np.full((m, len(times)), np.nan) for f in MARGIN_FIELDS}

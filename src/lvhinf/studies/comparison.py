@@ -30,6 +30,7 @@ from lvhinf.control.schedule import GammaCurve, scheduled_design
 from lvhinf.core.hinf import closed_loop_state_feedback
 from lvhinf.core.norms import hinf_norm_peak
 from lvhinf.core.output_feedback import closed_loop_output_feedback
+from lvhinf.errors import InputError
 from lvhinf.studies.common import Flight, WorstMargin, fly
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
 from lvhinf.vehicle.body import tracking_error_plant
@@ -155,6 +156,9 @@ def _frozen_norms(table, controller, times, of: PitchOutputFeedback) -> np.ndarr
         # A dynamic controller closes the loop of the generalised plant it was
         # designed on (its measurements are that plant's y = [e_m, vz]); a
         # gain law, the state-feedback loop.
+        if not controller.is_static and tuple(controller.measurements) != tuple(of.controller.measurements):
+            out.append(np.nan)  # a dynamic law on other measurements has no generalised plant here
+            continue
         if not controller.is_static:
             plant = pitch_generalized_plant(table.at(t), noise_e=of.noise_e, noise_vz=of.noise_vz)
             c = controller.at(t)
@@ -189,9 +193,16 @@ def comparison_verdict(outcomes: dict, requirements: MarginRequirements, rate_li
     )
 
 
-def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool = False) -> Comparison:
-    """Design, fly and analyse the five controllers (``quick``: coarser grids)."""
+def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool = False,
+                        extra: dict | None = None) -> Comparison:
+    """Design, fly and analyse the five controllers (``quick``: coarser grids);
+    ``extra``: more controllers by label ({label: (controller, γ or None)},
+    e.g. controller files), flown and analysed beside them."""
     table = reference_vehicle() if table is None else table
+    extra = dict(extra or {})
+    clash = sorted(set(extra) & set(CONTROLLERS))
+    if clash:
+        raise InputError(f"an extra controller may not be labelled like a built-in one: {', '.join(clash)}")
     timings = {}
     start = time.perf_counter()
     schedule = scheduled_design(table, np.arange(table.span[0], table.span[1] + 1e-9, 2.0))
@@ -204,9 +215,11 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
         "scheduled": schedule.controller,
         "rde": rde.controller,
         "output_feedback": of.controller,
+        **{key: c for key, (c, _) in extra.items()},
     }
     design_gamma = {"paper_lti": PAPER_GAMMA["lti"], "paper_ltv": PAPER_GAMMA["ltv"], "scheduled": None,
-                    "rde": rde.gamma, "output_feedback": of.result.gamma}
+                    "rde": rde.gamma, "output_feedback": of.result.gamma, **{k: g for k, (_, g) in extra.items()}}
+    fixed_gain = FIXED_GAIN + tuple(k for k, (c, _) in extra.items() if c.times is None and c.dk_of_t is None)
     disturbances = {"paper": PaperDisturbance(),
                     "wind": WindDisturbance(table, nominal_normal_wind(t_end_s=table.span[1]))}
     start = time.perf_counter()
@@ -227,14 +240,14 @@ def compare_controllers(table=None, *, margin_step_s: float = 2.0, quick: bool =
     timings["frozen_norms"] = time.perf_counter() - start
     outcomes = {
         key: ControllerOutcome(
-            key=key, time_varying=key not in FIXED_GAIN, design_gamma=design_gamma[key], flights=flights[key],
+            key=key, time_varying=key not in fixed_gain, design_gamma=design_gamma[key], flights=flights[key],
             margins=margins[key], worst_rigid_pm=WorstMargin.of(margins[key], "rigid_pm_deg"),
-            frozen_norm=frozen[key], max_frozen_norm=float(np.max(frozen[key])),
+            frozen_norm=frozen[key], max_frozen_norm=float(np.nanmax(frozen[key])) if np.any(~np.isnan(frozen[key])) else math.nan,
             lost_in=tuple(s for s, f in flights[key].items() if f.figures.lost),
             peak_delta_rate_deg_s=max((f.figures.peak_delta_rate_deg_s for f in flights[key].values()
                                        if f.figures.peak_delta_rate_deg_s is not None), default=None),
         )
-        for key in CONTROLLERS
+        for key in CONTROLLERS + tuple(extra)
     }
     check_times = schedule.check_times
     return Comparison(

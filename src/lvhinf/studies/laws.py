@@ -16,7 +16,7 @@ import numpy as np
 from lvhinf.control.controllers import Controller
 from lvhinf.errors import InputError
 
-__all__ = ["Law", "LAWS", "built_in_law"]
+__all__ = ["Law", "LAWS", "built_in_law", "controller_from", "CONTROLLER_HELP"]
 
 
 @dataclass(frozen=True)
@@ -73,5 +73,46 @@ LAWS = {law.name: law for law in (
 def built_in_law(name: str, table) -> tuple[Controller, float | None, str]:
     """(controller, its γ, how it is certified) of the built-in law ``name`` for ``table``."""
     if name not in LAWS:
-        raise InputError(f"unknown controller {name!r}; the built-in laws are {', '.join(LAWS)}")
+        raise InputError(f"unknown controller {name!r}; the built-in laws are {', '.join(LAWS)}, or give a "
+                         "controller file (.json, as lvhinf tune writes)")
     return LAWS[name].make(table)
+
+
+#: The help text of every ``--controller`` option.
+CONTROLLER_HELP = ("a built-in law (" + "; ".join(f"{k}: {v.description}" for k, v in LAWS.items())
+                   + ") or a controller file (.json, as lvhinf tune writes)")
+
+
+def controller_from(arg: str, table) -> tuple[Controller, float | None, str, str]:
+    """What ``--controller ARG`` means: a built-in law by name, or a
+    controller file. Returns (controller, γ, certificate, label); the label
+    names output files (the law's name, or the file's stem). A file's
+    controller must measure what the table's loop measures."""
+    from lvhinf.control.controller_file import looks_like_file, read_controller
+    from lvhinf.vehicle.equations import FORMS
+    from lvhinf.vehicle.table import DriftTable
+
+    if not isinstance(arg, str) or not arg.strip():
+        raise InputError(f"--controller: give a built-in law ({', '.join(LAWS)}) or a controller file; got {arg!r:.40}")
+    if arg in LAWS:
+        controller, gamma, certificate = built_in_law(arg, table)
+        return controller, gamma, certificate, arg
+    from pathlib import Path
+
+    if not looks_like_file(arg) and not Path(arg).exists():
+        raise InputError(f"unknown controller {arg!r:.60}; the built-in laws are {', '.join(LAWS)}, or give a "
+                         "controller file (.json, as lvhinf tune writes)")
+    f = read_controller(arg)
+    measured = FORMS["drift" if isinstance(table, DriftTable) else "body"].measurements
+    unknown = [m for m in f.controller.measurements if m not in measured]
+    if unknown:
+        raise InputError(f"controller file {arg}: it measures {', '.join(unknown)}, which this vehicle's loop does "
+                         f"not have (it measures {', '.join(measured)})")
+    times = f.controller.times
+    if times is not None:
+        lo, hi = table.span
+        if times[0] > lo + 1e-9 or times[-1] < hi - 1e-9:
+            certificate = (f"{f.certificate}; " if f.certificate else "") + (
+                f"NOTE: its schedule covers {times[0]:g}-{times[-1]:g} s only; outside, the end values are held")
+            return f.controller, f.gamma, certificate, Path(arg).stem
+    return f.controller, f.gamma, f.certificate or "as read from the file (no certificate recorded)", Path(arg).stem

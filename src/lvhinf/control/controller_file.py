@@ -1,0 +1,188 @@
+"""A controller as a file: the one controller type written to JSON and read back.
+
+``lvhinf tune`` writes its autopilot this way, and every command that flies or
+analyses a law (``simulate``, ``margins``, ``campaign``, ``compare``) accepts
+such a file with ``--controller FILE``. The file holds the state-space
+matrices on their schedule, so it flies exactly as the controller it was
+written from (times and matrices are stored as JSON numbers, which Python
+writes and reads back bit for bit)::
+
+    {"lvhinf_controller": 1,
+     "name": "tuned", "description": "...",
+     "measurements": ["int_e_m", "e_m", "vz"],
+     "times": [0.0, 0.5, ...] | null,       # null: one constant controller
+     "Ak": [[[...]]], "Bk": ..., "Ck": ..., "Dk": ...,   # (n, rows, cols)
+     "gamma": 1.23 | null, "certificate": "..." | "",
+     "metadata": {...}}                      # free-form (the tuning's knobs)
+
+A law given by a formula (the paper's ``K(t) = B(t)ᵀ X``) has no finite
+schedule: it is written tabulated on a time grid (``tabulate_s``), linear in
+between, and the file says so in its description.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf._validate import named_errors
+from lvhinf.control.controllers import Controller
+from lvhinf.errors import InputError
+
+__all__ = ["ControllerFile", "write_controller", "read_controller", "parse_controller", "looks_like_file", "FORMAT_VERSION"]
+
+FORMAT_VERSION = 1
+#: Largest controller file read (bytes): a schedule of 10^5 times of a
+#: 10-state controller is about 30 MB.
+MAX_FILE_BYTES = 200 * 1024**2
+
+
+@dataclass(frozen=True)
+class ControllerFile:
+    """A controller read from a file, with what the file says about it."""
+
+    controller: Controller
+    path: str
+    gamma: float | None = None
+    certificate: str = ""
+    metadata: dict = field(default_factory=dict)
+
+
+def looks_like_file(arg: str) -> bool:
+    """A ``--controller`` value names a file (not a built-in law): it has a
+    path separator or a suffix."""
+    return isinstance(arg, str) and ("/" in arg or "\\" in arg or Path(arg).suffix != "")
+
+
+@named_errors
+def write_controller(path, controller, *, gamma: float | None = None, certificate: str = "",
+                     metadata: dict | None = None, tabulate_s: float = 0.1, span=None) -> Path:
+    """Write ``controller`` (a :class:`Controller` or a design) to ``path``
+    atomically. A formula law is tabulated every ``tabulate_s`` seconds over
+    ``span`` (default: the law's table span, which its description names)."""
+    from lvhinf._files import atomic_write_text, json_safe
+    from lvhinf.control.controllers import as_controller
+
+    c = as_controller(controller)
+    if c.per_flight:
+        raise InputError("a per-flight batch of gains is not one controller; write one flight's gain (flight(i))")
+    description = c.description
+    if c.dk_of_t is not None:
+        if span is None:
+            raise InputError(f"controller {c.name!r} is a formula in time: give span=(t0, t1) to tabulate it on")
+        t0, t1 = (float(s) for s in span)
+        if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0) or not tabulate_s > 0:
+            raise InputError(f"tabulating a formula law needs a span t1 > t0 and a step > 0; got {span}, {tabulate_s}")
+        times = np.linspace(t0, t1, int(round((t1 - t0) / tabulate_s)) + 1)
+        Ak, Bk, Ck, Dk = c.matrices(times)
+        description = (f"{description} (tabulated every {tabulate_s:g} s on {t0:g}-{t1:g} s from its formula, "
+                       "linear in between)").strip()
+    else:
+        times = None if c.times is None else np.asarray(c.times)
+        Ak, Bk, Ck, Dk = c.Ak, c.Bk, c.Ck, c.Dk
+    doc = {"lvhinf_controller": FORMAT_VERSION, "name": c.name, "description": description,
+           "measurements": list(c.measurements), "times": None if times is None else np.asarray(times).tolist(),
+           "Ak": np.asarray(Ak).tolist(), "Bk": np.asarray(Bk).tolist(), "Ck": np.asarray(Ck).tolist(),
+           "Dk": np.asarray(Dk).tolist(), "gamma": gamma, "certificate": str(certificate),
+           "metadata": metadata or {}}
+    return atomic_write_text(Path(path), json.dumps(json_safe(doc), indent=1) + "\n")
+
+
+@named_errors
+def read_controller(path) -> ControllerFile:
+    """A controller file; every error names the file and the key."""
+    p = Path(path)
+    where = str(path)
+    if not p.exists():
+        raise InputError(f"controller file {where} does not exist (a built-in law is given by its name)")
+    if p.is_dir():
+        raise InputError(f"controller file {where} is a folder; give the .json file")
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise InputError(f"controller file {where} is {size / 1e6:.0f} MB; a controller file is at most "
+                         f"{MAX_FILE_BYTES / 1e6:.0f} MB")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"controller file {where} is not UTF-8 text (byte {exc.start}); is it a controller file?") \
+            from None
+    return parse_controller(text, f"controller file {where}", stem=p.stem)
+
+
+@named_errors
+def parse_controller(text: str, where: str = "controller file", *, stem: str = "controller") -> ControllerFile:
+    """A controller file's text (``where`` names it in errors)."""
+    if not isinstance(text, str):
+        raise InputError(f"{where}: expected the file's text; got {type(text).__name__}")
+    try:
+        doc = json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(f"{c} is not a number")))
+    except (json.JSONDecodeError, ValueError, RecursionError) as exc:
+        raise InputError(f"{where} is not valid JSON: {str(exc)[:160]}") from None
+    if not isinstance(doc, dict) or "lvhinf_controller" not in doc:
+        raise InputError(f"{where}: not an lvhinf controller (no 'lvhinf_controller' key; write "
+                         "one with lvhinf.control.write_controller or lvhinf tune)")
+    if doc["lvhinf_controller"] != FORMAT_VERSION:
+        raise InputError(f"{where}: format version {doc['lvhinf_controller']!r}; this lvhinf reads "
+                         f"version {FORMAT_VERSION}")
+    known = {"lvhinf_controller", "name", "description", "measurements", "times", "Ak", "Bk", "Ck", "Dk", "gamma",
+             "certificate", "metadata"}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}")
+    missing = [k for k in ("measurements", "Ak", "Bk", "Ck", "Dk") if k not in doc]
+    if missing:
+        raise InputError(f"{where}: missing key(s) {', '.join(missing)}")
+    measurements = doc["measurements"]
+    if not isinstance(measurements, list) or not measurements or not all(isinstance(m, str) for m in measurements):
+        raise InputError(f"{where}: measurements must be a non-empty list of names, e.g. "
+                         "[\"int_e_m\", \"e_m\", \"vz\"]")
+    ny = len(measurements)
+    mats = {}
+    for key in ("Ak", "Bk", "Ck", "Dk"):
+        value = doc[key]
+        if not isinstance(value, list) or not value:
+            raise InputError(f"{where}: {key} must be a non-empty list of matrices (one per schedule time)")
+        try:
+            a = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: {key} is not a regular stack of numeric matrices (ragged rows or "
+                             "non-numbers)") from None
+        mats[key] = a
+    n = mats["Dk"].shape[0]
+    nk = mats["Ak"].shape[1] if mats["Ak"].ndim == 3 else 0
+    shapes = {"Ak": (n, nk, nk), "Bk": (n, nk, ny), "Ck": (n, 1, nk), "Dk": (n, 1, ny)}
+    for key, a in mats.items():
+        if a.size == 0 and np.prod(shapes[key]) == 0:
+            mats[key] = np.zeros(shapes[key])
+            continue
+        if a.shape != shapes[key]:
+            raise InputError(f"{where}: {key} has shape {a.shape}; expected {shapes[key]} "
+                             f"({n} schedule entries, {nk} states, {ny} measurements, one command)")
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"{where}: {key} has non-finite entries")
+    times = doc.get("times")
+    if times is not None:
+        if not isinstance(times, list) or not all(isinstance(t, (int, float)) and not isinstance(t, bool)
+                                                  for t in times):
+            raise InputError(f"{where}: times must be a list of numbers or null")
+        times = np.array(times, float)
+    gamma = doc.get("gamma")
+    if gamma is not None and (isinstance(gamma, bool) or not isinstance(gamma, (int, float)) or not gamma > 0):
+        raise InputError(f"{where}: gamma must be a positive number or null; got {gamma!r:.40}")
+    for key in ("name", "description", "certificate"):
+        if key in doc and not isinstance(doc[key], str):
+            raise InputError(f"{where}: {key} must be a string")
+    metadata = doc.get("metadata") or {}
+    if not isinstance(metadata, dict):
+        raise InputError(f"{where}: metadata must be a table (object)")
+    try:
+        controller = Controller(tuple(measurements), mats["Ak"], mats["Bk"], mats["Ck"], mats["Dk"], times=times,
+                                name=doc.get("name") or stem, description=doc.get("description", ""))
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+    return ControllerFile(controller, where.removeprefix("controller file "), None if gamma is None else float(gamma), doc.get("certificate", ""),
+                          metadata)
