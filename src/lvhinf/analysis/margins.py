@@ -35,6 +35,14 @@ class MarginRequirements:
     aero_gm_db: float | None = 6.0  # |aero GM| >= this (a gain-reduction margin)
     rigid_gm_db: float | None = 6.0  # rigid-body gain margin >= this
     rigid_pm_deg: float | None = 30.0  # rigid-body phase margin >= this
+    delay_margin_s: float | None = None  # the smallest delay margin (over every gain crossing) >= this
+
+    def __post_init__(self) -> None:
+        for name in ("aero_gm_db", "rigid_gm_db", "rigid_pm_deg", "delay_margin_s"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or not (math.isfinite(value) and value >= 0)):
+                raise InputError(f"margin requirement {name} must be a number >= 0 or None; got {value!r:.40}")
 
     def violations(self, m: LoopMargins) -> list[str]:
         """Which requirements ``m`` fails (an unstable loop fails 'stable').
@@ -52,6 +60,8 @@ class MarginRequirements:
             out.append("rigid_gm")
         if self.rigid_pm_deg is not None and (m.rigid_pm_deg is None or m.rigid_pm_deg < self.rigid_pm_deg):
             out.append("rigid_pm")
+        if self.delay_margin_s is not None and m.delay_margin_s is not None and m.delay_margin_s < self.delay_margin_s:
+            out.append("delay")
         return out
 
     def describe(self, violation: str) -> str:
@@ -61,6 +71,7 @@ class MarginRequirements:
             "aero_gm": f"|gain-reduction margin| < {self.aero_gm_db:g} dB",
             "rigid_gm": f"gain-increase margin < {self.rigid_gm_db:g} dB",
             "rigid_pm": f"rigid PM < {self.rigid_pm_deg:g} deg",
+            "delay": f"delay margin < {self.delay_margin_s:g} s",
         }[violation]
 
 
@@ -348,7 +359,7 @@ def margins_along_flight(
         if bar is not None:
             bar.close()
     margins = tuple(margins)
-    failing: dict[str, list[bool]] = {k: [] for k in ("stable", "aero_gm", "rigid_gm", "rigid_pm")}
+    failing: dict[str, list[bool]] = {k: [] for k in ("stable", "aero_gm", "rigid_gm", "rigid_pm", "delay")}
     for m in margins:
         v = requirements.violations(m)
         for k in failing:

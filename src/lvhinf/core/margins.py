@@ -294,3 +294,133 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
         delay_margin_s=delay, disk=disk,
         frequency_range=(float(omega[0]), float(omega[-1])),
     )
+
+
+@dataclass(frozen=True)
+class MarginScreen:
+    """Margins of N loops at once (:func:`margin_screen`), each (N,); NaN
+    where a margin does not exist (or the loop is unstable)."""
+
+    stable: np.ndarray
+    max_real_pole: np.ndarray  # of the closed loop
+    gm_reduction_db: np.ndarray  # the smallest gain-reduction margin anywhere (negative dB)
+    gm_increase_db: np.ndarray  # the smallest gain-increase margin anywhere (positive dB)
+    rigid_pm_deg: np.ndarray  # at the highest-frequency gain crossing
+    delay_margin_s: np.ndarray  # the smallest over every gain crossing
+
+
+class LoopFamily:
+    """N SISO loops ``L_i(s) = K M_i (sI - A_i)^-1 B_i`` that share their
+    plant and differ only in a gain row K (a static controller on named
+    measurements): the frequency response of ``M_i (sI - A_i)^-1 B_i`` is
+    taken apart once by an eigen-decomposition, so a new K costs one
+    contraction. This is a screen for searches (many K, many models); a margin
+    that is reported comes from :func:`loop_margins`, which shares none of it.
+
+    ``A`` (N, n, n), ``B`` (N, n, 1), ``M`` (N, m, n)."""
+
+    def __init__(self, A, B, M, *, n_per_decade: int = 100):
+        A, B, M = (np.asarray(x, float) for x in (A, B, M))
+        if A.ndim != 3 or B.shape[:2] != A.shape[:2] or M.shape[0] != A.shape[0] or M.shape[2] != A.shape[1]:
+            raise InputError(f"LoopFamily: A (N, n, n), B (N, n, 1), M (N, m, n); got {A.shape}, {B.shape}, {M.shape}")
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(M))):
+            raise InputError("LoopFamily: the loops have non-finite entries")
+        self.A, self.B, self.M = A, B, M
+        lam, V = np.linalg.eig(A)
+        self.lam = lam  # (N, n)
+        self.Mv = M @ V  # (N, m, n)
+        self.b = np.linalg.solve(V, B.astype(complex))[..., 0]  # (N, n)
+        scale = np.abs(lam)
+        big = float(np.max(scale)) if scale.size else 1.0
+        small = scale[scale > 1e-9]
+        lo = min(1e-3, 1e-2 * float(small.min())) if small.size else 1e-3
+        hi = max(1e2, 1e2 * big)
+        self.omega = np.geomspace(lo, hi, int(math.ceil(np.log10(hi / lo) * n_per_decade)) + 1)
+        self._origin = np.all(np.abs(lam) > 1e-9, axis=1)  # L(0) finite
+
+    def response(self, K, omega) -> np.ndarray:
+        """L_i(jω) for K (m,) or (N, m) and ω (F,) or (N, F): (N, F)."""
+        K = np.asarray(K, float)
+        c = np.einsum("...m,nmk->nk", K, self.Mv) if K.ndim == 1 else np.einsum("nm,nmk->nk", K, self.Mv)
+        omega = np.asarray(omega, float)
+        w = omega[None, :, None] if omega.ndim == 1 else omega[:, :, None]
+        return np.sum((c * self.b)[:, None, :] / (1j * w - self.lam[:, None, :]), axis=-1)
+
+    def closed_loop_poles(self, K) -> np.ndarray:
+        """(N, n) poles of A_i - B_i K M_i."""
+        K = np.broadcast_to(np.asarray(K, float), (self.A.shape[0], self.M.shape[1]))
+        return np.linalg.eigvals(self.A - self.B @ (K[:, None, :] @ self.M))
+
+    def _refine(self, K, rows, lo, hi, f):
+        """Illinois false position in log ω on f(L) for the brackets (rows, lo, hi)."""
+        a, b = np.log(lo), np.log(hi)
+        fa = f(self._at(K, rows, np.exp(a)))
+        fb = f(self._at(K, rows, np.exp(b)))
+        for _ in range(30):
+            denom = fb - fa
+            c = np.where(denom != 0.0, b - fb * (b - a) / np.where(denom != 0.0, denom, 1.0), 0.5 * (a + b))
+            c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
+            fc = f(self._at(K, rows, np.exp(c)))
+            left = np.sign(fc) == np.sign(fa)
+            a, fa, fb = np.where(left, c, a), np.where(left, fc, fa), np.where(left, 0.5 * fb, fb)
+            b = np.where(left, b, c)
+            fb = np.where(left, fb, fc)
+            if np.all(np.abs(b - a) < 1e-12):
+                break
+        w = np.exp(np.where(np.abs(fa) < np.abs(fb), a, b))
+        return w, self._at(K, rows, w)
+
+    def _at(self, K, rows, w):
+        """L at one frequency per (row): rows (P,), w (P,)."""
+        K = np.asarray(K, float)
+        Kr = K[rows] if K.ndim == 2 else K
+        c = np.einsum("pm,pmk->pk", np.atleast_2d(Kr) if K.ndim == 2 else np.broadcast_to(K, (rows.size, K.size)),
+                      self.Mv[rows])
+        return np.sum(c * self.b[rows] / (1j * w[:, None] - self.lam[rows]), axis=-1)
+
+    def screen(self, K) -> MarginScreen:
+        """The margins of every loop for the gain K ((m,) shared, or (N, m))."""
+        N = self.A.shape[0]
+        poles = self.closed_loop_poles(K)
+        max_real = np.max(poles.real, axis=1)
+        stable = max_real < 0.0
+        L = self.response(K, self.omega)
+        nan = np.full(N, np.nan)
+        red, inc, pm, dm = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+        wc = np.full(N, -np.inf)
+        # gain crossings
+        mag = np.log(np.maximum(np.abs(L), np.finfo(float).tiny))
+        r, k = np.nonzero(np.sign(mag[:, :-1]) * np.sign(mag[:, 1:]) < 0)
+        if r.size:
+            w, val = self._refine(K, r, self.omega[k], self.omega[k + 1],
+                                  lambda z: np.log(np.maximum(np.abs(z), np.finfo(float).tiny)))
+            phase = np.degrees(np.angle(val))
+            phase = np.where(phase > 0.0, phase - 360.0, phase)
+            margin = (phase + 180.0 + 180.0) % 360.0 - 180.0
+            delay = np.radians(margin % 360.0) / w
+            np.fmin.at(dm, r, delay)
+            order = np.argsort(w)
+            for i in order:  # the highest-frequency crossing of each loop wins (sorted ascending)
+                if w[i] > wc[r[i]]:
+                    wc[r[i]] = w[i]
+                    pm[r[i]] = margin[i]
+        # phase crossings (L on the negative real axis), and ω = 0
+        im = L.imag
+        r, k = np.nonzero((np.sign(im[:, :-1]) * np.sign(im[:, 1:]) < 0) & ~((L.real[:, :-1] >= 0) & (L.real[:, 1:] >= 0)))
+        gains_db = []
+        if r.size:
+            w, val = self._refine(K, r, self.omega[k], self.omega[k + 1], lambda z: z.imag / np.maximum(np.abs(z), 1e-300))
+            neg = val.real < 0.0
+            gains_db.append((r[neg], 20.0 * np.log10(np.abs(val[neg]))))
+        origin = np.flatnonzero(self._origin)
+        if origin.size:
+            dc = self._at(K, origin, np.zeros(origin.size))
+            neg = (dc.real < 0.0) & (np.abs(dc.imag) <= 1e-12 * np.abs(dc))
+            gains_db.append((origin[neg], 20.0 * np.log10(np.abs(dc[neg]))))
+        for rows, g in gains_db:
+            margin = -g
+            np.fmax.at(red, rows[margin < 0.0], margin[margin < 0.0])
+            np.fmin.at(inc, rows[margin >= 0.0], margin[margin >= 0.0])
+        for a in (red, inc, pm, dm):
+            a[~stable] = np.nan
+        return MarginScreen(stable, max_real, red, inc, pm, dm)

@@ -12,6 +12,24 @@ File format (TOML; every key optional, a missing one keeps its default,
     loss_of_control = true         # no flight may lose control (pitch error > 10°)
     peak_alpha_deg = 6.0           # |α| where the vehicle table has V
     peak_qbar_alpha_pa_deg = 1.5e5 # q̄ |α| where the table has V and qbar (off by default)
+
+    [margins]                      # frozen-loop margins (servo and gyro in the loop), for lvhinf tune
+    aero_gm_db = 6.0               # |aero (gain-reduction) GM| at least this, at every crossing
+    rigid_gm_db = 6.0              # gain-increase margin at least this, at every crossing
+    rigid_pm_deg = 30.0            # rigid-body phase margin at the control crossover
+    delay_margin_s = 0.05          # the smallest delay margin over every gain crossing
+
+    [[margins.window]]             # a flight-time window with its own values (any of the four)
+    from_s = 0.0
+    to_s = 5.0
+    aero_gm_db = 3.0
+
+The ``[margins]`` table is what :func:`read_margin_requirements` reads (its
+default, :data:`DEFAULT_MARGIN_REQUIREMENTS`, is the four values above at
+every time: the usual launch-vehicle requirements, 6 dB / 6 dB / 30°, plus a
+delay margin of 50 ms, two and a half cycles of a 50 Hz flight computer); the
+campaign reads the rest. Windows may not overlap; a time in none takes the
+table's own values.
 """
 
 from __future__ import annotations
@@ -23,9 +41,11 @@ import numpy as np
 from scipy import stats
 
 from lvhinf._validate import named_errors
+from lvhinf.analysis.margins import MarginRequirements
 from lvhinf.errors import InputError
 
-__all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "clopper_pearson_lower", "runs_needed",
+__all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "MarginSchedule",
+           "DEFAULT_MARGIN_REQUIREMENTS", "read_margin_requirements", "margin_schedule", "clopper_pearson_lower", "runs_needed",
            "percentiles", "PERCENTILES"]
 
 #: Percentiles every campaign metric is summarised by (99.73: the 3σ level).
@@ -94,6 +114,8 @@ def read_requirements(path) -> Requirements:
     from lvhinf._files import read_toml
 
     path, doc = read_toml(path, "requirements file")
+    if "margins" in doc:
+        margin_schedule(doc.pop("margins"), where=f"{path}: [margins]")  # checked here too: one file, one verdict
     known = set(Requirements.__dataclass_fields__)
     unknown = sorted(set(doc) - known)
     if unknown:
@@ -110,6 +132,110 @@ def read_requirements(path) -> Requirements:
 
 
 DEFAULT_REQUIREMENTS = Requirements()
+
+#: The margin keys of a [margins] table or window.
+MARGIN_KEYS = ("aero_gm_db", "rigid_gm_db", "rigid_pm_deg", "delay_margin_s")
+#: Upper bounds of a sane requirement (a GM of 60 dB or a PM of 180° cannot be met).
+_MARGIN_TOP = {"aero_gm_db": 60.0, "rigid_gm_db": 60.0, "rigid_pm_deg": 180.0, "delay_margin_s": 10.0}
+
+
+@dataclass(frozen=True)
+class MarginSchedule:
+    """Margin requirements that may vary with flight time: ``base`` at every
+    time, except in the ``windows`` ((from_s, to_s, requirements), not
+    overlapping), where their own apply."""
+
+    base: MarginRequirements
+    windows: tuple = ()
+
+    def at(self, t: float) -> MarginRequirements:
+        for t0, t1, req in self.windows:
+            if t0 <= t <= t1:
+                return req
+        return self.base
+
+    def as_dict(self) -> dict:
+        return {**asdict(self.base), "window": [{"from_s": a, "to_s": b, **asdict(r)} for a, b, r in self.windows]}
+
+    def describe(self) -> str:
+        def one(r):
+            parts = [f"|aero GM| >= {r.aero_gm_db:g} dB" if r.aero_gm_db is not None else None,
+                     f"rigid GM >= {r.rigid_gm_db:g} dB" if r.rigid_gm_db is not None else None,
+                     f"rigid PM >= {r.rigid_pm_deg:g} deg" if r.rigid_pm_deg is not None else None,
+                     f"delay margin >= {r.delay_margin_s:g} s" if r.delay_margin_s is not None else None]
+            return ", ".join(p for p in parts if p) or "none"
+
+        text = one(self.base)
+        for a, b, r in self.windows:
+            text += f"; over {a:g}-{b:g} s: {one(r)}"
+        return text
+
+
+def _margin_values(table: dict, where: str, base: dict) -> dict:
+    values = dict(base)
+    for key, value in table.items():
+        if key not in MARGIN_KEYS:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or not 0.0 <= value < _MARGIN_TOP[key]:
+            raise InputError(f"{where}: {key} must be a number in [0, {_MARGIN_TOP[key]:g}) (0 relaxes it; leave it "
+                             f"out to keep the default); got {value!r:.40}")
+        values[key] = float(value)
+    return values
+
+
+@named_errors
+def margin_schedule(table: dict, *, where: str = "margin requirements") -> MarginSchedule:
+    """A :class:`MarginSchedule` from a ``[margins]`` table (the TOML layout)."""
+    if not isinstance(table, dict):
+        raise InputError(f"{where}: expected a table of {', '.join(MARGIN_KEYS)} (and [[margins.window]]); got "
+                         f"{type(table).__name__}")
+    unknown = sorted(set(table) - set(MARGIN_KEYS) - {"window"})
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}; known: {', '.join(MARGIN_KEYS)}, window")
+    base_values = _margin_values(table, where, asdict(DEFAULT_MARGIN_REQUIREMENTS.base))
+    windows = table.get("window", [])
+    if not isinstance(windows, list):
+        raise InputError(f"{where}: window must be a list of [[margins.window]] tables")
+    parsed = []
+    for i, w in enumerate(windows):
+        ww = f"{where} window {i + 1}"
+        if not isinstance(w, dict):
+            raise InputError(f"{ww}: expected a table with from_s, to_s and requirement values")
+        unknown = sorted(set(w) - set(MARGIN_KEYS) - {"from_s", "to_s"})
+        if unknown:
+            raise InputError(f"{ww}: unknown key(s) {', '.join(unknown)}")
+        for key in ("from_s", "to_s"):
+            v = w.get(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputError(f"{ww}: {key} must be a flight time in seconds; got {v!r:.40}")
+        if not w["to_s"] > w["from_s"]:
+            raise InputError(f"{ww}: to_s ({w['to_s']:g}) must be after from_s ({w['from_s']:g})")
+        parsed.append((float(w["from_s"]), float(w["to_s"]), MarginRequirements(**_margin_values(w, ww, base_values))))
+    parsed.sort(key=lambda x: x[0])
+    for (a0, a1, _), (b0, b1, _) in zip(parsed, parsed[1:]):
+        if b0 <= a1:
+            raise InputError(f"{where}: the windows {a0:g}-{a1:g} s and {b0:g}-{b1:g} s overlap")
+    return MarginSchedule(MarginRequirements(**base_values), tuple(parsed))
+
+
+DEFAULT_MARGIN_REQUIREMENTS = MarginSchedule(MarginRequirements(aero_gm_db=6.0, rigid_gm_db=6.0, rigid_pm_deg=30.0,
+                                                                delay_margin_s=0.05))
+
+
+@named_errors
+def read_margin_requirements(path) -> MarginSchedule:
+    """The ``[margins]`` table of a requirements file (the default where it
+    has none); errors name the file, the window and the key."""
+    from lvhinf._files import read_toml
+
+    path, doc = read_toml(path, "requirements file")
+    unknown = sorted(set(doc) - set(Requirements.__dataclass_fields__) - {"margins"})
+    if unknown:
+        raise InputError(f"{path}: unknown requirement(s) {', '.join(unknown)}")
+    if "margins" not in doc:
+        return DEFAULT_MARGIN_REQUIREMENTS
+    return margin_schedule(doc["margins"], where=f"{path}: [margins]")
 
 
 @named_errors
