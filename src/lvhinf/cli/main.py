@@ -14,7 +14,7 @@ import numpy as np
 
 from lvhinf import __version__
 from lvhinf._files import json_safe
-from lvhinf.cli import bench, campaign, compare, design, margins, reproduce, simulate, vehicle
+from lvhinf.cli import bench, campaign, compare, design, margins, reproduce, simulate, tune, vehicle
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError
 
 # Exit codes: 2 is argparse's own for a bad command line; input errors share it.
@@ -32,6 +32,7 @@ _COMMANDS = {
     "vehicle": vehicle,
     "bench": bench,
     "campaign": campaign,
+    "tune": tune,
 }
 
 

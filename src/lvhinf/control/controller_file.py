@@ -153,7 +153,7 @@ def parse_controller(text: str, where: str = "controller file", *, stem: str = "
                              "non-numbers)") from None
         mats[key] = a
     n = mats["Dk"].shape[0]
-    nk = mats["Ak"].shape[1] if mats["Ak"].ndim == 3 else 0
+    nk = mats["Ak"].shape[1] if mats["Ak"].ndim == 3 and mats["Ak"].size else 0  # an empty Ak: no states
     shapes = {"Ak": (n, nk, nk), "Bk": (n, nk, ny), "Ck": (n, 1, nk), "Dk": (n, 1, ny)}
     for key, a in mats.items():
         if a.size == 0 and np.prod(shapes[key]) == 0:

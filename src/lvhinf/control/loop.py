@@ -44,7 +44,7 @@ from lvhinf.vehicle.body import STATE_NAMES, tracking_error_plant
 from lvhinf.vehicle.drift import DRIFT_STATES, drift_plant
 from lvhinf.vehicle.equations import FORMS
 
-__all__ = ["ActuatorLoop", "actuator_loop", "frozen_closed_loop", "MODEL_STATES"]
+__all__ = ["ActuatorLoop", "actuator_loop", "frozen_closed_loop", "MODEL_STATES", "loop_family"]
 
 #: Named states of each plant form (the static gain's columns, in order).
 MODEL_STATES = {"body": tuple(STATE_NAMES), "drift": tuple(DRIFT_STATES)}
@@ -208,3 +208,35 @@ def frozen_closed_loop(
     if gyro is not None and servo is None:
         raise InputError("frozen_closed_loop: the loop with the gyro needs the servo (pass servo= with gyro=)")
     return actuator_loop(coefficients, K, model=model, servo=servo, gyro=gyro, time_s=time_s).closed()
+
+
+def loop_family(coefficients, servos, gyros, *, model: str = "body"):
+    """The loops of a static gain on the measurements around several frozen
+    plants (one servo and gyro each), as one
+    :class:`~lvhinf.core.margins.LoopFamily`: a search can then try a gain on
+    all of them at the cost of one contraction.
+
+    The loop with every gain on fixes each loop's states; each measurement's
+    row of the loop output comes from the loop with that gain alone, placed
+    by state name (a state such a loop drops does not enter its row)."""
+    from lvhinf.core.margins import LoopFamily
+
+    ny = len(FORMS[model].measurements)
+    As, Bs, Ms = [], [], []
+    for c, servo, gyro in zip(coefficients, servos, gyros, strict=True):
+        each = [actuator_loop(c, np.eye(ny)[j:j + 1], model=model, servo=servo, gyro=gyro) for j in range(ny)]
+        if all(lp.state_names == each[0].state_names for lp in each):
+            full = each[0]
+        else:
+            full = actuator_loop(c, np.ones((1, ny)), model=model, servo=servo, gyro=gyro)
+        rows = np.zeros((ny, full.A.shape[0]))
+        for j, lp in enumerate(each):
+            for k, name in enumerate(lp.state_names):
+                rows[j, full.state_names.index(name)] = lp.C[0, k]
+        As.append(full.A)
+        Bs.append(full.B)
+        Ms.append(rows)
+    if len({a.shape for a in As}) != 1:
+        raise InputError("loop_family: the loops have different numbers of states (give one plant form, and a "
+                         "servo and gyro for each or for none)")
+    return LoopFamily(np.array(As), np.array(Bs), np.array(Ms))

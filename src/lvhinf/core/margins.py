@@ -327,6 +327,11 @@ class LoopFamily:
             raise InputError("LoopFamily: the loops have non-finite entries")
         self.A, self.B, self.M = A, B, M
         lam, V = np.linalg.eig(A)
+        # A defective (or nearly) A has no usable eigenvector basis: those
+        # loops are evaluated by solving (jωI - A) y = B instead.
+        cond = np.linalg.cond(V)
+        self._direct = ~(np.isfinite(cond) & (cond < 1e8))
+        V = np.where(self._direct[:, None, None], np.eye(A.shape[1]), V)
         self.lam = lam  # (N, n)
         self.Mv = M @ V  # (N, m, n)
         self.b = np.linalg.solve(V, B.astype(complex))[..., 0]  # (N, n)
@@ -337,14 +342,33 @@ class LoopFamily:
         hi = max(1e2, 1e2 * big)
         self.omega = np.geomspace(lo, hi, int(math.ceil(np.log10(hi / lo) * n_per_decade)) + 1)
         self._origin = np.all(np.abs(lam) > 1e-9, axis=1)  # L(0) finite
+        # M (jωI - A)^-1 B on the whole grid at once: (N, F, m)
+        w = self.omega
+        self._Ygrid = np.einsum("nmk,nfk->nfm", self.Mv, self.b[:, None, :] / (1j * w[None, :, None] - lam[:, None, :]))
+        for r in np.flatnonzero(self._direct):
+            sys = 1j * w[:, None, None] * np.eye(A.shape[1]) - A[r]
+            self._Ygrid[r] = np.einsum("mk,fk->fm", M[r], np.linalg.solve(sys, np.broadcast_to(
+                B[r].astype(complex), (w.size,) + B[r].shape))[..., 0])
 
-    def response(self, K, omega) -> np.ndarray:
-        """L_i(jω) for K (m,) or (N, m) and ω (F,) or (N, F): (N, F)."""
-        K = np.asarray(K, float)
-        c = np.einsum("...m,nmk->nk", K, self.Mv) if K.ndim == 1 else np.einsum("nm,nmk->nk", K, self.Mv)
-        omega = np.asarray(omega, float)
-        w = omega[None, :, None] if omega.ndim == 1 else omega[:, :, None]
-        return np.sum((c * self.b)[:, None, :] / (1j * w - self.lam[:, None, :]), axis=-1)
+    def _y(self, rows, w) -> np.ndarray:
+        """M (jωI - A)^-1 B at one frequency per row: (P, m)."""
+        out = np.einsum("pmk,pk->pm", self.Mv[rows], self.b[rows] / (1j * w[:, None] - self.lam[rows]))
+        direct = self._direct[rows]
+        if np.any(direct):
+            r = rows[direct]
+            n = self.A.shape[1]
+            sys = 1j * w[direct][:, None, None] * np.eye(n) - self.A[r]
+            out[direct] = np.einsum("pmk,pk->pm", self.M[r], np.linalg.solve(sys, self.B[r].astype(complex))[..., 0])
+        return out
+
+    def response(self, K, omega=None) -> np.ndarray:
+        """L_i(jω) on the family's grid (omega None) or at ω (F,): (N, F)."""
+        K = np.broadcast_to(np.asarray(K, float), (self.A.shape[0], self.M.shape[1]))
+        if omega is None:
+            return np.einsum("nm,nfm->nf", K, self._Ygrid)
+        rows = np.arange(self.A.shape[0])
+        return np.stack([np.einsum("nm,nm->n", K, self._y(rows, np.full(rows.size, w))) for w in np.atleast_1d(omega)],
+                        axis=1)
 
     def closed_loop_poles(self, K) -> np.ndarray:
         """(N, n) poles of A_i - B_i K M_i."""
@@ -372,11 +396,8 @@ class LoopFamily:
 
     def _at(self, K, rows, w):
         """L at one frequency per (row): rows (P,), w (P,)."""
-        K = np.asarray(K, float)
-        Kr = K[rows] if K.ndim == 2 else K
-        c = np.einsum("pm,pmk->pk", np.atleast_2d(Kr) if K.ndim == 2 else np.broadcast_to(K, (rows.size, K.size)),
-                      self.Mv[rows])
-        return np.sum(c * self.b[rows] / (1j * w[:, None] - self.lam[rows]), axis=-1)
+        K = np.broadcast_to(np.asarray(K, float), (self.A.shape[0], self.M.shape[1]))
+        return np.einsum("pm,pm->p", K[rows], self._y(rows, np.asarray(w, float)))
 
     def screen(self, K) -> MarginScreen:
         """The margins of every loop for the gain K ((m,) shared, or (N, m))."""
@@ -384,7 +405,7 @@ class LoopFamily:
         poles = self.closed_loop_poles(K)
         max_real = np.max(poles.real, axis=1)
         stable = max_real < 0.0
-        L = self.response(K, self.omega)
+        L = self.response(K)
         nan = np.full(N, np.nan)
         red, inc, pm, dm = nan.copy(), nan.copy(), nan.copy(), nan.copy()
         wc = np.full(N, -np.inf)

@@ -1,0 +1,162 @@
+"""``lvhinf tune``: design a scheduled H∞ autopilot to margin requirements on
+the dispersed envelope, write it as a controller file, verify and compare it."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from lvhinf.cli._paths import non_negative_int, output_dir
+from lvhinf.errors import InputError
+
+
+def _sigma(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and 0.0 <= value <= 6.0):
+        raise argparse.ArgumentTypeError(f"{value:g}: the corners lie at ±K sigma with K in [0, 6] (0: nominal only)")
+    return value
+
+
+def _step(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and 0.05 <= value <= 50.0):
+        raise argparse.ArgumentTypeError(f"{value:g}: the check step lies in [0.05, 50] s")
+    return value
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "tune", help="design a scheduled H∞ autopilot to margin requirements over the dispersed envelope",
+        description="Search the H∞ weights at each design time (rate, integral and drift weights, and the level) "
+        "so that the frozen-loop margins (servo and gyro in the loop) meet the requirements on the nominal vehicle "
+        "and on every ±Kσ corner of the dispersions, with the best H∞ performance; check the interpolated schedule "
+        "every 0.5 s on every model (worst cases by the independent margin code); write it as a controller file "
+        "(--controller FILE of simulate, margins, campaign, compare) and compare it with the paper's LTV law, the "
+        "RDE law and the optimal-γ schedule, campaigns included. Where the requirements cannot all be met it says "
+        "where, by how much and which binds, and keeps the best compromise. About 4 minutes (--quick: about 1).")
+    p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
+    p.add_argument("--requirements", metavar="FILE",
+                   help="requirements file (TOML): its [margins] table (flight-time windows allowed); default "
+                   "|aero GM| >= 6 dB, rigid GM >= 6 dB, rigid PM >= 30 deg, delay margin >= 0.05 s")
+    p.add_argument("--dispersions", metavar="FILE|NAME", help="dispersion file (TOML) or 'default' / 'physical'")
+    p.add_argument("--vertices", type=_sigma, default=3.0, metavar="K",
+                   help="the models are the ±K sigma corners of the loop parameters' box (default 3; 0: nominal only)")
+    p.add_argument("--samples", type=non_negative_int, default=0, metavar="N",
+                   help="also N Monte Carlo samples of the dispersions as models (default 0)")
+    p.add_argument("--synthesis", choices=("riccati", "lmi"), default="riccati",
+                   help="riccati: nominal H∞ state feedback at the tuned knobs (default); lmi: one gain for all the "
+                   "models' plants at once (polytopic, needs cvxpy: pip install 'lvhinf[robust]')")
+    p.add_argument("--check-step", type=_step, default=0.5, metavar="S", help="check every S seconds (default 0.5)")
+    p.add_argument("--flights", type=non_negative_int, default=1000, metavar="N",
+                   help="campaign size of each compared law (default 1000; 0: no campaigns)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the samples and campaigns (default 0)")
+    p.add_argument("--no-compare", action="store_true", help="skip the comparison with the other laws")
+    p.add_argument("--quick", action="store_true",
+                   help="a quicker, coarser run: check every 2 s, a smaller search, 200-flight campaigns")
+    p.add_argument("--out", default="tune", help="output folder (default: tune/)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+
+
+def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.studies.dispersions import dispersions_from
+    from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, read_margin_requirements
+    from lvhinf.studies.tuning import tune
+    from lvhinf.vehicle.io import read_table
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    requirements = (read_margin_requirements(args.requirements) if args.requirements is not None
+                    else DEFAULT_MARGIN_REQUIREMENTS)
+    dispersions = dispersions_from(args.dispersions)
+    table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
+    if args.synthesis == "lmi":
+        try:
+            import cvxpy  # noqa: F401
+        except ImportError:
+            raise InputError("--synthesis lmi needs cvxpy and Clarabel: pip install 'lvhinf[robust]'") from None
+    out = output_dir(args.out)  # checked writable before the work
+    check_step = 2.0 if args.quick and args.check_step == 0.5 else args.check_step
+    flights = 200 if args.quick and args.flights == 1000 else args.flights
+    bar = _progress(not args.json and sys.stderr.isatty())
+    try:
+        result = tune(table, requirements=requirements, dispersions=dispersions, k_sigma=args.vertices,
+                      samples=args.samples, seed=args.seed, synthesis=args.synthesis, check_step_s=check_step,
+                      evals=60 if args.quick else 120, progress=bar)
+        return _finish(args, table, result, out, flights, bar)
+    finally:
+        bar.close()
+
+
+def _finish(args, table, result, out, flights, bar):
+    from lvhinf.control.controller_file import write_controller
+    from lvhinf.report.tuning_report import (
+        knobs_figure, margins_figure, report_markdown, summary_lines, to_json, tracking_figure,
+    )
+    from lvhinf.studies.tuning import tuning_comparison
+    from lvhinf.vehicle.reference import reference_vehicle
+    from lvhinf._files import atomic_write_text
+    import json
+
+    from lvhinf._files import json_safe
+
+    notes = []
+    metadata = {"synthesis": result.synthesis, "requirements_met": result.requirements_met,
+                "requirements": result.requirements.as_dict(), "models": result.n_models,
+                "vertex_sigma": result.k_sigma, "design_points": [p.as_dict() for p in result.points]}
+    verdict = "meets" if result.requirements_met else "does NOT meet (best compromise)"
+    certificate = (f"margins {verdict} the requirements at {result.check_times.size} check times on {result.n_models} "
+                   f"models; the worst of each re-computed by the independent margin code; design γ certified on "
+                   f"each model's plant (largest {max(p.gamma_robust for p in result.points):.4g})")
+    controller_path = write_controller(out / "controller.json", result.controller, certificate=certificate,
+                                       metadata=metadata)
+    files = {"controller": str(controller_path)}
+    comparison = None
+    if not args.no_compare:
+        reference = table.source == reference_vehicle().source
+        if not reference and flights:
+            notes.append("The campaigns fly the reference vehicle only: with --vehicle FILE none was run.")
+        comparison = tuning_comparison(result, table, controller_doc=controller_path.read_text(encoding="utf-8"),
+                                       flights=flights if reference else 0, seed=args.seed,
+                                       campaign_folder=out if reference else None, progress=bar)
+        files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
+    files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
+    files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))
+    payload = to_json(result, comparison, files)
+    files["summary"] = str(out / "tune.json")
+    files["report"] = str(out / "tune.md")
+    payload["files"] = files
+    report_markdown(result, comparison, files, out / "tune.md", notes=notes)
+    atomic_write_text(out / "tune.json", json.dumps(json_safe(payload), indent=1) + "\n")  # last: the run is complete
+    lines = summary_lines(result, comparison) + [f"controller: {controller_path}", f"report: {files['report']}"]
+    return payload, "\n".join(lines)
+
+
+class _progress:
+    """One progress bar per stage (tqdm on stderr), or nothing."""
+
+    def __init__(self, on: bool):
+        self.on, self.bar, self.stage = on, None, None
+
+    def __call__(self, stage, done, total):
+        if not self.on:
+            return
+        if stage != self.stage:
+            self.close()
+            from tqdm import tqdm
+
+            self.stage = stage
+            self.bar = tqdm(total=total, desc=stage, unit="step", leave=False)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+            self.stage = None

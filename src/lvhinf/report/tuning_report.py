@@ -1,0 +1,239 @@
+"""Rendering of ``lvhinf tune``: the margins along the flight (nominal and
+worst model), the knobs along the flight, the comparison with the paper's
+LTV law, the RDE law and the optimal-γ schedule, the Markdown report and
+the JSON payload. Nothing here computes a margin: every number is a field of
+:class:`~lvhinf.studies.tuning.TuningResult` or of its comparison."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from lvhinf._files import atomic_write_text
+from lvhinf.analysis.margins import format_intervals
+from lvhinf.report._common import save
+from lvhinf.studies.tuning import REQUIREMENTS, TuningResult
+
+__all__ = ["margins_figure", "knobs_figure", "tracking_figure", "to_json", "report_markdown", "summary_lines"]
+
+_TITLES = {"aero_gm": ("|aero GM| (gain reduction)", "dB", "aero_gm_db"),
+           "rigid_gm": ("rigid GM (gain increase)", "dB", "rigid_gm_db"),
+           "rigid_pm": ("rigid PM", "deg", "rigid_pm_deg"),
+           "delay": ("delay margin", "s", "delay_margin_s")}
+_LAW_LABELS = {"tuned": "tuned (lvhinf tune)", "ltv": "paper LTV (Eqs. 12-13)", "rde": "RDE time-varying H∞",
+               "scheduled": "optimal-γ schedule"}
+
+
+def _fmt(v, spec=".4g"):
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
+
+
+def margins_figure(result: TuningResult, path):
+    import matplotlib.pyplot as plt
+
+    t = result.check_times
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), sharex=True, constrained_layout=True)
+    design = np.array([p.time_s for p in result.points])
+    for ax, name in zip(axes.flat, REQUIREMENTS[1:], strict=True):
+        title, unit, field = _TITLES[name]
+        worst, nominal = result.certified[name], result.nominal[name]
+        ax.plot(t, nominal, color="C0", lw=1.2, ls="--", label="nominal vehicle")
+        ax.plot(t, worst, color="C3", lw=1.3, label=f"worst of the {result.n_models} models (certified)")
+        need = np.array([getattr(result.requirements.at(x), field) or np.nan for x in t], float)
+        ax.plot(t, need, color="black", lw=1.0, drawstyle="steps-mid", label="requirement")
+        failing = np.any(result.screen_slack[:, :, REQUIREMENTS.index(name)] < 0.0, axis=1)
+        for a, b in _runs(t, failing):
+            ax.axvspan(a - 0.25, b + 0.25, color="C3", alpha=0.12, lw=0)
+        unstable = np.any(result.screen_slack[:, :, 0] < 0.0, axis=1)
+        for a, b in _runs(t, unstable):
+            ax.axvspan(a - 0.25, b + 0.25, color="0.3", alpha=0.15, lw=0)
+        top = np.nanmax(np.concatenate([worst[np.isfinite(worst)], nominal[np.isfinite(nominal)], need[np.isfinite(need)]]
+                                       or [np.array([1.0])]))
+        ax.set_ylim(0.0, min(top * 1.1, {"dB": 40.0, "deg": 90.0, "s": 1.0}[unit]))
+        ax.plot(design, np.zeros_like(design), "|", color="0.4", ms=8, label="design times")
+        ax.set_title(title, fontsize=10)
+        ax.set_ylabel(unit)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("flight time [s]")
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    verdict = "all requirements met" if result.requirements_met else "requirements NOT all met: best compromise"
+    fig.suptitle(f"Tuned autopilot ({result.synthesis}): frozen-loop margins, servo and gyro in the loop, on the "
+                 f"nominal vehicle and {result.n_models - 1} dispersed models (±{result.k_sigma:g}σ) — {verdict}\n"
+                 "red band: some model fails the requirement; grey: some model's frozen loop unstable", fontsize=10)
+    return save(fig, path)
+
+
+def _runs(t, mask):
+    edges = np.diff(np.concatenate([[0], np.asarray(mask, int), [0]]))
+    return [(float(t[a]), float(t[b - 1])) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1),
+                                                            strict=True)]
+
+
+def knobs_figure(result: TuningResult, path):
+    import matplotlib.pyplot as plt
+
+    pts = result.points
+    t = np.array([p.time_s for p in pts])
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True, constrained_layout=True)
+    series = [("rate weight w_rate (bandwidth)", [p.knobs.rate for p in pts], True),
+              ("integral weight w_int", [p.knobs.integral for p in pts], True),
+              ("drift weight w_drift (on vz)", [p.knobs.drift for p in pts], True),
+              ("design level γ / γ*", [p.knobs.gamma / p.gamma_star for p in pts], False),
+              ("gains K_int, K_e", None, False),
+              ("gain K_vz", [p.K[0, 2] for p in pts], False)]
+    for ax, (title, values, log) in zip(axes.flat, series, strict=True):
+        if values is None:
+            ax.plot(t, [p.K[0, 0] for p in pts], "o-", ms=3, lw=1, label="K_int [1/s]")
+            ax.plot(t, [p.K[0, 1] for p in pts], "s-", ms=3, lw=1, label="K_e [-]")
+            ax.legend(fontsize=8)
+        else:
+            ax.plot(t, values, "o-", ms=3, lw=1, color="C2")
+        if log:
+            ax.set_yscale("log")
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes[1]:
+        ax.set_xlabel("flight time [s]")
+    missed = [p.time_s for p in pts if not p.met]
+    fig.suptitle(f"The knobs chosen along the flight ({len(pts)} design times; "
+                 + (f"best compromise at {len(missed)} of them" if missed else "each meets every requirement on every model")
+                 + ")", fontsize=10)
+    return save(fig, path)
+
+
+def tracking_figure(comparison: dict, path):
+    import matplotlib.pyplot as plt
+
+    from lvhinf.studies.common import LOSS_OF_CONTROL_DEG
+
+    scenarios = list(next(iter(comparison.values())).flights)
+    fig, axes = plt.subplots(2, len(scenarios), figsize=(13, 7), sharex=True, constrained_layout=True, squeeze=False)
+    for col, s in enumerate(scenarios):
+        for k, (name, o) in enumerate(comparison.items()):
+            f = o.flights[s]
+            lost = f.figures.loss_of_control_s
+            keep = f.t < lost if lost is not None else np.ones_like(f.t, bool)
+            label = _LAW_LABELS.get(name, name) + ("" if lost is None else f" (lost at {lost:.0f} s)")
+            axes[0, col].plot(f.t[keep], np.degrees(f.pitch_error[keep]), color=f"C{k}", lw=1.0, label=label)
+            delta = np.asarray(f.result.histories["delta"][:, 0], float)
+            axes[1, col].plot(f.t[keep], np.degrees(delta[keep]), color=f"C{k}", lw=1.0, label=label)
+            if lost is not None:
+                axes[0, col].plot(lost, np.sign(np.degrees(f.pitch_error[keep][-1]) or 1.0) * LOSS_OF_CONTROL_DEG, "x",
+                                  color=f"C{k}", ms=9, mew=2)
+        axes[0, col].set_title({"paper": "paper-style w1/w2", "wind": "jet-stream wind + 1-cos gust"}.get(s, s),
+                               fontsize=10)
+        axes[1, col].set_xlabel("flight time [s]")
+    axes[0, 0].set_ylabel(r"pitch error $\theta_c - \theta$ [deg]")
+    axes[1, 0].set_ylabel(r"deflection $\delta$ [deg]")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+    axes[0, -1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.suptitle("The tuned autopilot beside the paper's LTV law, the RDE law and the optimal-γ schedule "
+                 "(nominal vehicle; a lost flight is drawn until its loss, marked x)", fontsize=10)
+    return save(fig, path)
+
+
+def to_json(result: TuningResult, comparison: dict | None, files: dict) -> dict:
+    return {
+        "requirements_met": result.requirements_met,
+        "controller_file": files.get("controller"),
+        "synthesis": result.synthesis,
+        "requirements": result.requirements.as_dict(),
+        "models": result.n_models, "vertex_sigma": result.k_sigma,
+        "check_step_s": float(result.check_times[1] - result.check_times[0]) if result.check_times.size > 1 else None,
+        "check_times": int(result.check_times.size),
+        "design_times_s": [p.time_s for p in result.points], "refinements": result.refinements,
+        "per_requirement": {k: o.as_dict() for k, o in result.outcomes.items()},
+        "design_points": [p.as_dict() for p in result.points],
+        "screen_agreement": result.screen_agreement,
+        "comparison": None if comparison is None else {k: o.as_dict() for k, o in comparison.items()},
+        "files": files,
+    }
+
+
+def _requirement_rows(result: TuningResult) -> list[str]:
+    rows = ["| requirement | met | worst value | at | model | required | failing at | short by |",
+            "|---|---|---|---|---|---|---|---|"]
+    for name, o in result.outcomes.items():
+        label = "closed loop stable" if name == "stable" else _TITLES[name][0]
+        unit = "" if name == "stable" else " " + _TITLES[name][1]
+        rows.append(f"| {label} | {'yes' if o.met else '**no**'} | {_fmt(o.worst_value)}{unit if o.worst_value is not None else ''} "
+                    f"| {_fmt(o.worst_time_s, 'g')} s | {o.worst_model or '-'} | {_fmt(o.required, 'g')} | "
+                    f"{format_intervals([tuple(f) for f in o.failing])} | {_fmt(o.deficit)} |")
+    return rows
+
+
+def report_markdown(result: TuningResult, comparison: dict | None, files: dict, path, *, notes=()) -> Path:
+    L = ["# lvhinf tune: a scheduled H∞ autopilot designed to margin requirements", ""]
+    verdict = ("**Every requirement is met** at every check time on every model." if result.requirements_met else
+               "**The requirements are not all met**: the controller is the best compromise the search found "
+               "(below: where, by how much, and which requirement binds).")
+    dt = result.check_times[1] - result.check_times[0] if result.check_times.size > 1 else 0.0
+    L += [verdict, "",
+          f"- Requirements: {result.requirements.describe()}.",
+          f"- Models: the nominal vehicle and {result.n_models - 1} dispersed ones (±{result.k_sigma:g}σ corners of the "
+          "loop parameters' box, and samples if asked); servo and gyro in every loop.",
+          f"- Checked every {dt:g} s from {result.check_times[0]:g} to {result.check_times[-1]:g} s "
+          f"({result.check_times.size} times) on every model by the margin screen; the nominal and the worst model of "
+          "each requirement at each time re-computed by the independent margin code (largest disagreement "
+          f"{result.screen_agreement:.2g} of its tolerance).",
+          f"- Synthesis: {result.synthesis}; {len(result.points)} design times ({result.refinements} added where the "
+          "interpolation failed between passing points).", ""]
+    L += ["## Requirements over the flight and the models", ""] + _requirement_rows(result) + [""]
+    L += ["## Design points", "", "| t [s] | w_rate | w_int | w_drift | γ | γ* | γ on all models | K_int | K_e | K_vz | "
+          "worst slack | binds | model |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for p in result.points:
+        L.append(f"| {p.time_s:g} | {p.knobs.rate:.3g} | {p.knobs.integral:.3g} | {p.knobs.drift:.3g} | "
+                 f"{p.knobs.gamma:.4g} | {p.gamma_star:.4g} | {p.gamma_robust:.4g} | {p.K[0, 0]:.4g} | {p.K[0, 1]:.4g} | "
+                 f"{p.K[0, 2]:.4g} | {p.slack:+.3f} | {p.binding} | {p.binding_model} |")
+    L += ["", "γ on all models: the largest closed-loop ‖T_zw‖∞ (design model, the design's weights) over the models' "
+          "plants, by level sets. Slack: (margin - requirement) / unit (6 dB, 30°, the delay requirement), the screen's.",
+          ""]
+    if comparison:
+        L += ["## Comparison", "", "| law | margins met | worst |aero GM| | worst rigid GM | worst rigid PM | worst delay "
+              "margin | peak pitch error (paper / wind) [deg] | peak δ̇ [deg/s] | campaign: failed | success ≥ |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+        for name, o in comparison.items():
+            w = o.margins.worst
+
+            def cell(r):
+                v, t, _ = w[r]
+                return f"{_fmt(v)} at {t:g} s"
+
+            peaks = " / ".join(_fmt(f.figures.peak_pitch_error_deg, ".3g") + (" (lost)" if f.figures.lost else "")
+                               for f in o.flights.values())
+            rate = max((f.figures.peak_delta_rate_deg_s for f in o.flights.values()
+                        if f.figures.peak_delta_rate_deg_s is not None), default=None)
+            c = o.campaign
+            camp = ("-", "-") if c is None else (f"{c.flights_failed} of {c.flights_completed}",
+                                                 f"{100 * c.success_lower_bound:.2f} % ({100 * c.spec.confidence:g} % conf.)")
+            L.append(f"| {_LAW_LABELS.get(name, name)} | {'yes' if o.margins.met else 'no'} | {cell('aero_gm')} | "
+                     f"{cell('rigid_gm')} | {cell('rigid_pm')} | {cell('delay')} | {peaks} | {_fmt(rate, '.3g')} | "
+                     f"{camp[0]} | {camp[1]} |")
+        L += ["", "Margins: the worst over the same models and check times (screen-ranked, the worst certified). "
+              "Campaign: default dispersions, the campaign's flight requirements (a failure is any requirement "
+              "missed or a loss of control).", ""]
+    for n in notes:
+        L.append(f"- {n}")
+    L += ["", "## Files", ""] + [f"- {k}: `{Path(v).name}`" for k, v in files.items() if v]
+    return atomic_write_text(Path(path), "\n".join(L) + "\n")
+
+
+def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
+    lines = [result.summary()]
+    for name, o in result.outcomes.items():
+        if not o.met:
+            extra = f"; short by {o.deficit:.3g}" if o.deficit is not None else ""
+            lines.append(f"  NOT MET {name}: failing at {format_intervals([tuple(f) for f in o.failing])}; worst "
+                         f"{_fmt(o.worst_value)} at {_fmt(o.worst_time_s, 'g')} s on {o.worst_model}{extra}")
+    if comparison:
+        for name, o in comparison.items():
+            c = o.campaign
+            camp = "" if c is None else (f"; campaign {c.flights_failed} of {c.flights_completed} failing, success >= "
+                                         f"{100 * c.success_lower_bound:.2f} %")
+            lines.append(f"  {_LAW_LABELS.get(name, name):26s} margins {'met' if o.margins.met else 'NOT met'}, worst "
+                         f"rigid PM {_fmt(o.margins.worst['rigid_pm'][0], '.3g')} deg{camp}")
+    return lines

@@ -1,0 +1,756 @@
+"""Design to requirements: a scheduled H∞ state-feedback autopilot whose
+frozen-loop margins (servo and gyro in the loop) hold at every flight time on
+the nominal vehicle and on every dispersed model (``lvhinf tune``).
+
+Models. The dispersion set's parameters that enter the frozen linear loop
+(the seven coefficient factors, the physical parameters, the servo time
+constant, the gyro's frequency and damping) span a box; its ±kσ corners
+(``k_sigma``; a uniform's ends; a truncated normal no further than its
+truncation), and optionally Monte Carlo samples of the set, are the models
+the margins must hold on, with the nominal vehicle first. The rate limit,
+the misalignment and the winds do not enter a frozen loop: the campaign that
+verifies the design flies them.
+
+Knobs. At each design time the H∞ weights are ``z = [w_int ∫e, w_rate e,
+w_drift vz, u]`` (:class:`~lvhinf.control.weights.PitchWeights`) and the
+design level is γ: the rate weight sets the bandwidth, the integral weight
+the low-frequency tracking, the drift weight the angle-of-attack (load)
+feedback, and γ/γ* how hard the design leans on the H∞ bound. They are
+searched (Nelder-Mead in their logarithms, warm-started from the previous
+design time) for the best H∞ performance, the nominal closed-loop ‖T_zw‖∞
+with the paper's weights (one yardstick for every design), subject to every
+margin requirement on every model with a small slack (``SLACK``). Where no
+knob meets them all, the search returns the knobs with the largest worst
+slack: the best compromise, reported as such.
+
+Synthesis. ``riccati``: the nominal plant's H∞ state feedback at the knobs'
+level (:func:`~lvhinf.core.hinf.hinf_state_feedback`, certified). ``lmi``:
+at the knobs the search found, one gain for all the models' vertex plants
+at once (:func:`~lvhinf.control.robust.robust_state_feedback`), its level
+certified on each vertex. Either way the γ of each design is also measured
+on every model's design plant (level sets), so the reported robust γ is
+certified model by model.
+
+Schedule. Design times are placed where the coefficients change (a new point
+once any coefficient has moved by ``change`` of its flight-wide size, at most
+``max_step_s`` apart; both table times of a jump, such as staging, so that
+no interpolation crosses it). The scheduled gain is linear in time between
+them. It is screened on the check grid (every ``check_step_s``) on every
+model; where it fails between design points that pass, a design point is
+added there (at most ``max_refinements``).
+
+Verification. The screen (:class:`~lvhinf.core.margins.LoopFamily`) ranks
+the models at each check time; at every check time the nominal model and the
+worst model of each requirement are then analysed by the independent margin
+code (:func:`~lvhinf.analysis.margins.margins_at`: every crossing refined
+and checked by closed-loop poles), and those certified values are the ones
+reported. The screen and the certified values must agree (``SCREEN_TOL``)
+or the tuning stops with a NumericalError. ``requirements_met`` is True only
+if every model meets every requirement at every check time.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from lvhinf.analysis.margins import MarginRequirements, margins_at
+from lvhinf.control.controllers import Controller, scheduled_gain
+from lvhinf.control.design import DEFAULT_WEIGHTS
+from lvhinf.control.loop import loop_family
+from lvhinf.control.weights import PitchWeights
+from lvhinf.core.hinf import closed_loop_state_feedback, hinf_state_feedback
+from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
+from lvhinf.errors import InfeasibleError, InputError, LvhinfError, NumericalError
+from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, DispersionSet, sample
+from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, MarginSchedule
+from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
+from lvhinf.vehicle.body import tracking_error_plant
+from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS, physical_coefficients
+from lvhinf.vehicle.table import PITCH, CoefficientTable
+
+__all__ = ["Model", "tuning_models", "design_times", "Knobs", "DesignPoint", "RequirementOutcome", "TuningResult",
+           "tune", "REQUIREMENTS", "SYNTHESES", "LOOP_PARAMETERS"]
+
+#: The requirements, in the order of every table (``stable`` first).
+REQUIREMENTS = ("stable", "aero_gm", "rigid_gm", "rigid_pm", "delay")
+#: Units of the normalised slack: (value - required) / unit.
+_UNITS = {"aero_gm": 6.0, "rigid_gm": 6.0, "rigid_pm": 30.0}
+SYNTHESES = ("riccati", "lmi")
+#: Dispersed parameters that enter the frozen loop besides the coefficients.
+LOOP_PARAMETERS = ("servo_time_constant", "gyro_frequency", "gyro_damping")
+#: The slack the search keeps beyond each requirement (normalised: 0.02 is
+#: 0.12 dB of a 6 dB margin, 0.6° of a 30° one): room for the interpolation
+#: between design points and the screen's refinement.
+SLACK = 0.02
+#: Largest |screen - certified| accepted (dB, deg, s).
+SCREEN_TOL = {"aero_gm": 0.05, "rigid_gm": 0.05, "rigid_pm": 0.05, "delay": 1e-3}
+MAX_MODELS = 4097
+
+
+@dataclass(frozen=True)
+class Model:
+    """One dispersed frozen loop: coefficient factors and offsets (PITCH
+    order: coefficient j is factors[j] c_j(t) + offsets[j] basis_j(t)), servo, gyro."""
+
+    label: str
+    factors: np.ndarray
+    offsets: np.ndarray | None
+    servo: Servo
+    gyro: RateGyro
+
+    def coefficients(self, nominal, basis=None) -> dict:
+        return {name: nominal[name] * self.factors[j] + (0.0 if self.offsets is None else basis[name] * self.offsets[j])
+                for j, name in enumerate(PITCH)}
+
+
+def _corner(p, k: float) -> tuple[float, float]:
+    if p.distribution == "uniform":
+        return p.low, p.high
+    kk = k if p.truncate_sigma is None else min(k, p.truncate_sigma)
+    if p.distribution == "lognormal":
+        median = p.median if p.median is not None else 1.0
+        return median * math.exp(-p.sigma * kk), median * math.exp(p.sigma * kk)
+    return p.nominal - p.sigma * kk, p.nominal + p.sigma * kk
+
+
+def _model(label: str, values: dict) -> Model:
+    factors = np.array([values.get(name, 1.0) for name in PITCH], float)
+    offsets = None
+    physical = {k: np.array([v]) for k, v in values.items() if k in PHYSICAL_PARAMETERS}
+    if physical:
+        f, o = physical_coefficients(physical, 1)
+        offsets = factors * o[0]
+        factors = factors * f[0]
+    servo = Servo(time_constant_s=PAPER_SERVO.time_constant_s * values.get("servo_time_constant", 1.0),
+                  rate_limit_deg_s=math.degrees(PAPER_SERVO.rate_limit))
+    gyro = RateGyro(PAPER_GYRO.natural_frequency_rad_s * values.get("gyro_frequency", 1.0),
+                    PAPER_GYRO.damping * values.get("gyro_damping", 1.0))
+    return Model(label, factors, offsets, servo, gyro)
+
+
+def tuning_models(dispersions: DispersionSet = DEFAULT_DISPERSIONS, *, k_sigma: float = 3.0, samples: int = 0,
+                  seed: int = 0) -> tuple[Model, ...]:
+    """The nominal model, the ±kσ corners of the loop parameters' box, and
+    ``samples`` Monte Carlo samples of the whole set (its loop parameters)."""
+    if not isinstance(dispersions, DispersionSet):
+        raise InputError(f"dispersions must be a DispersionSet; got {type(dispersions).__name__}")
+    if isinstance(k_sigma, bool) or not isinstance(k_sigma, (int, float)) or not 0.0 <= k_sigma <= 6.0:
+        raise InputError(f"--vertices K: the corners are at ±K sigma, K in [0, 6]; got {k_sigma!r:.40}")
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 0 <= samples <= 4096:
+        raise InputError(f"samples must be a whole number in [0, 4096]; got {samples!r:.40}")
+    loop = [p for p in dispersions.parameters
+            if p.name in PITCH or p.name in PHYSICAL_PARAMETERS or p.name in LOOP_PARAMETERS]
+    models = [_model("nominal", {})]
+    if loop and k_sigma > 0:
+        if 2 ** len(loop) + 1 + samples > MAX_MODELS:
+            raise InputError(f"{len(loop)} dispersed loop parameters have 2^{len(loop)} corners; at most "
+                             f"{MAX_MODELS - 1} models (give a dispersion file with fewer, or --vertices 0 "
+                             "and samples)")
+        corners = [_corner(p, k_sigma) for p in loop]
+        for bits in itertools.product((0, 1), repeat=len(loop)):
+            values = {p.name: corners[j][b] for j, (p, b) in enumerate(zip(loop, bits, strict=True))}
+            label = " ".join(f"{p.name}{'+-'[1 - b]}" for p, b in zip(loop, bits, strict=True))
+            models.append(_model(label, values))
+    if samples:
+        names = dispersions.names
+        drawn = sample(dispersions, n=samples, seed=seed)
+        for i, row in enumerate(drawn):
+            values = {n: float(v) for n, v in zip(names, row, strict=True) if n in {p.name for p in loop}}
+            models.append(_model(f"sample {i}", values))
+    return tuple(models)
+
+
+def design_times(table, *, change: float = 0.08, max_step_s: float = 10.0, jump: float = 0.15,
+                 span=None) -> np.ndarray:
+    """Design times on the table's grid where the coefficients change: a new
+    point once any coefficient has moved by ``change`` of its largest
+    magnitude over the span, or ``max_step_s`` after the last; both grid
+    times around a step of more than ``jump`` (staging)."""
+    grid = np.asarray(table.time, float)
+    lo, hi = table.span if span is None else span
+    grid = grid[(grid >= lo - 1e-9) & (grid <= hi + 1e-9)]
+    if grid.size < 2:
+        return np.array([float(lo)]) if grid.size else np.array([float(lo), float(hi)])
+    values = np.array(table.values_many(tuple(PITCH), grid))
+    scale = np.max(np.abs(values), axis=1, keepdims=True)
+    scale = np.where(scale > 0, scale, 1.0)
+    v = values / scale
+    keep = {0, grid.size - 1}
+    steps = np.max(np.abs(np.diff(v, axis=1)), axis=0)
+    for k in np.flatnonzero(steps > jump):
+        keep.update((int(k), int(k) + 1))
+    last = 0
+    for k in range(1, grid.size):
+        if k in keep:
+            last = k
+            continue
+        if np.max(np.abs(v[:, k] - v[:, last])) > change or grid[k] - grid[last] >= max_step_s - 1e-9:
+            keep.add(k)
+            last = k
+    return grid[sorted(keep)]
+
+
+@dataclass(frozen=True)
+class Knobs:
+    """The H∞ weights of one design, in the terms of a GNC engineer."""
+
+    rate: float  # weight on the rate error e
+    integral: float  # weight on ∫e
+    drift: float  # weight on vz
+    gamma: float  # the design level
+
+    def weights(self) -> PitchWeights:
+        return PitchWeights.diagonal(self.integral, self.rate, self.drift, 1.0, name="tuned")
+
+    def as_dict(self) -> dict:
+        return {"rate": self.rate, "integral": self.integral, "drift": self.drift, "gamma": self.gamma}
+
+
+#: Where the search starts (the diagonal of the paper's LTI weights' size).
+START = Knobs(rate=1.7, integral=1.2, drift=2e-3, gamma=1.0)
+
+
+class _Frozen:
+    """The models' loops and design plants at one flight time."""
+
+    def __init__(self, table, basis, models, t):
+        self.t = float(t)
+        nominal = table.at(t)
+        b = basis.at(t) if basis is not None else None
+        self.coeffs = [m.coefficients(nominal, b) for m in models]
+        self.family = loop_family(self.coeffs, [m.servo for m in models], [m.gyro for m in models])
+        # the distinct design plants (servo and gyro do not enter them)
+        keys, self.plants = {}, []
+        for c in self.coeffs:
+            key = tuple(np.round([c[n] for n in PITCH], 12))
+            if key not in keys:
+                keys[key] = len(self.plants)
+                p = tracking_error_plant(c)
+                self.plants.append((p.A, p.Bw, p.B))
+        self.nominal_plant = self.plants[0]
+
+
+def _slack(screen, req: MarginRequirements) -> np.ndarray:
+    """(N, 5) normalised slack per model and requirement (REQUIREMENTS order)."""
+    N = screen.stable.size
+    s = np.full((N, len(REQUIREMENTS)), 1.0)
+    s[:, 0] = np.where(screen.stable, 1.0, -1.0 - np.minimum(screen.max_real_pole, 10.0))
+    pairs = (("aero_gm", 1, -screen.gm_reduction_db, req.aero_gm_db),
+             ("rigid_gm", 2, screen.gm_increase_db, req.rigid_gm_db),
+             ("rigid_pm", 3, screen.rigid_pm_deg, req.rigid_pm_deg),
+             ("delay", 4, screen.delay_margin_s, req.delay_margin_s))
+    for name, j, value, need in pairs:
+        if need is None:
+            continue
+        unit = _UNITS.get(name, max(need, 1e-2))
+        if name == "rigid_pm":  # a loop with no gain crossing has no PM: it fails the requirement
+            v = np.where(np.isnan(value), -np.inf, value)
+        else:
+            v = np.where(np.isnan(value), np.inf, value)
+        s[:, j] = np.clip((v - need) / unit, -5.0, 1.0)
+    s[~screen.stable, 1:] = np.minimum(s[~screen.stable, 1:], s[~screen.stable, :1])
+    return s
+
+
+def _screen_value(screen, name: str) -> np.ndarray:
+    """The screen's value of a requirement's margin (aero GM as a positive
+    reduction in dB), NaN where it has none."""
+    return {"aero_gm": -screen.gm_reduction_db, "rigid_gm": screen.gm_increase_db,
+            "rigid_pm": screen.rigid_pm_deg, "delay": screen.delay_margin_s}[name]
+
+
+def _certified_value(lm, name: str) -> float:
+    """The same from the certified margin code (stability: the largest
+    closed-loop real part); NaN where it has none or the loop is unstable."""
+    if name == "stable":
+        return float(np.max(lm.closed_loop_poles.real))
+    if not lm.stable:
+        return math.nan
+    v = {"aero_gm": None if lm.gm_reduction_db is None else -lm.gm_reduction_db,
+         "rigid_gm": lm.gm_increase_db, "rigid_pm": lm.rigid_pm_deg, "delay": lm.delay_margin_s}[name]
+    return math.nan if v is None else float(v)
+
+
+def _performance(plant, K) -> float:
+    """The nominal ‖T_zw‖∞ with the paper's weights (inf if unstable)."""
+    C1, D12 = DEFAULT_WEIGHTS.matrices()
+    cl = closed_loop_state_feedback(*plant, C1, D12, np.zeros((4, 2)), K)
+    if not is_hurwitz(cl[0]):
+        return math.inf
+    return float(hinf_norm_peak(*cl).upper)
+
+
+def _riccati_gain(plant, knobs: Knobs):
+    C1, D12 = knobs.weights().matrices()
+    try:
+        return hinf_state_feedback(*plant, C1, D12, gamma=knobs.gamma).K
+    except (InfeasibleError, NumericalError):
+        return None
+
+
+@dataclass(frozen=True)
+class DesignPoint:
+    """One design time: the knobs, the gain and what backs it."""
+
+    time_s: float
+    knobs: Knobs
+    K: np.ndarray  # (1, 3)
+    gamma_star: float  # γ* of the nominal plant with these weights
+    gamma_robust: float  # max over the models' design plants of ‖T_zw‖∞ (certified, level sets)
+    performance: float  # nominal ‖T_zw‖∞ with the paper's weights
+    slack: float  # the screen's worst normalised slack over models and requirements
+    binding: str  # the requirement of that slack
+    binding_model: str
+    met: bool
+    synthesis: str
+
+    def as_dict(self) -> dict:
+        return {"time_s": self.time_s, "knobs": self.knobs.as_dict(), "K": self.K[0].tolist(),
+                "gamma_star": self.gamma_star, "gamma_robust": self.gamma_robust, "performance": self.performance,
+                "slack": self.slack, "binding": self.binding, "binding_model": self.binding_model, "met": self.met,
+                "synthesis": self.synthesis}
+
+
+def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: int) -> tuple[Knobs, np.ndarray, float]:
+    """The knobs at one time: (knobs, K, worst slack)."""
+    plant = frozen.nominal_plant
+    C1, D12 = start.weights().matrices()
+    cache = {}
+
+    def evaluate(x):
+        key = tuple(np.round(x, 10))
+        if key in cache:
+            return cache[key]
+        knobs = Knobs(*np.exp(x))
+        K = _riccati_gain(plant, knobs)
+        if K is None:
+            out = (None, -10.0, math.inf)
+        else:
+            s = float(np.min(_slack(frozen.family.screen(K[0]), req)))
+            out = (K, s, _performance(plant, K) if s >= SLACK else math.inf)
+        cache[key] = out
+        return out
+
+    # start: the previous knobs, with γ raised to a feasible level for these weights
+    w = start.weights()
+    g_star = hinf_state_feedback(*plant, *w.matrices(), gamma=None, rtol=1e-2).gamma_opt
+    gamma0 = max(start.gamma, 1.2 * g_star)
+    x0 = np.log([start.rate, start.integral, start.drift, gamma0])
+
+    def phase1(x):
+        return -evaluate(x)[1]
+
+    def phase2(x):
+        K, s, perf = evaluate(x)
+        return perf if s >= SLACK else 1e6 * (1.0 + SLACK - s)
+
+    simplex = x0 + np.vstack([np.zeros(4), np.diag([0.7, 0.7, 0.7, 0.5])])
+    best = x0
+    if evaluate(x0)[1] < SLACK:
+        r = optimize.minimize(phase1, x0, method="Nelder-Mead",
+                              options={"initial_simplex": simplex, "maxfev": evals // 2, "xatol": 1e-3, "fatol": 1e-4})
+        best = min(cache, key=lambda k: -cache[k][1])
+        best = np.array(best)
+    if evaluate(best)[1] >= SLACK:
+        simplex = best + np.vstack([np.zeros(4), np.diag([0.4, 0.4, 0.4, 0.3])])
+        optimize.minimize(phase2, best, method="Nelder-Mead",
+                          options={"initial_simplex": simplex, "maxfev": evals // 2, "xatol": 1e-3, "fatol": 1e-5})
+        feasible = [k for k in cache if cache[k][1] >= SLACK]
+        best = np.array(min(feasible, key=lambda k: cache[k][2]))
+    else:
+        best = np.array(max(cache, key=lambda k: cache[k][1]))
+    K, s, _ = evaluate(best)
+    del C1, D12
+    return Knobs(*np.exp(best)), K, s
+
+
+def _point(frozen: _Frozen, req: MarginRequirements, knobs: Knobs, K, synthesis: str, models) -> DesignPoint:
+    w = knobs.weights()
+    C1, D12 = w.matrices()
+    gamma_star = hinf_state_feedback(*frozen.nominal_plant, C1, D12, gamma=None, rtol=1e-3).gamma_opt
+    norms = []
+    for plant in frozen.plants:
+        cl = closed_loop_state_feedback(*plant, C1, D12, np.zeros((4, 2)), K)
+        norms.append(float(hinf_norm_peak(*cl).upper) if is_hurwitz(cl[0]) else math.inf)
+    s = _slack(frozen.family.screen(K[0]), req)
+    i, j = np.unravel_index(int(np.argmin(s)), s.shape)
+    return DesignPoint(frozen.t, knobs, np.asarray(K), float(gamma_star), float(max(norms)),
+                       _performance(frozen.nominal_plant, K), float(s[i, j]), REQUIREMENTS[j], models[i].label,
+                       bool(s[i, j] >= 0.0), synthesis)
+
+
+@dataclass(frozen=True)
+class RequirementOutcome:
+    """One requirement over the flight and the models (certified values)."""
+
+    name: str
+    met: bool
+    worst_value: float | None  # dB, deg or s (aero GM: the gain-reduction margin, negative dB); None: stability
+    worst_time_s: float | None
+    worst_model: str | None
+    required: float | None  # at the worst time
+    failing: list = field(default_factory=list)  # (start, end) intervals of check times where it fails
+    deficit: float | None = None  # how far the worst value is short of the requirement (units of the value)
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True, eq=False)
+class TuningResult:
+    """The tuned autopilot, its design points and its verification."""
+
+    controller: Controller
+    points: tuple
+    synthesis: str
+    requirements: MarginSchedule
+    n_models: int
+    k_sigma: float
+    check_times: np.ndarray
+    screen_slack: np.ndarray  # (T, N, 5) normalised slack of every model at every check time
+    certified: dict  # requirement -> (T,) certified worst value (NaN where none)
+    certified_model: dict  # requirement -> list of model labels (T,)
+    nominal: dict  # requirement -> (T,) certified nominal value
+    outcomes: dict  # requirement -> RequirementOutcome
+    refinements: int
+    models: tuple = field(repr=False, default=())
+    screen_agreement: float = 0.0  # largest |screen - certified| found (in units of SCREEN_TOL)
+    loops: object = field(repr=False, default=None)  # the models' frozen loops (ModelLoops), for comparisons
+
+    @property
+    def requirements_met(self) -> bool:
+        return bool(np.all(self.screen_slack >= 0.0)) and all(o.met for o in self.outcomes.values())
+
+    def summary(self) -> str:
+        verdict = "ALL requirements met" if self.requirements_met else "requirements NOT all met (best compromise)"
+        parts = [f"{o.name} worst {o.worst_value:.4g} at {o.worst_time_s:g} s ({o.worst_model})"
+                 for o in self.outcomes.values() if o.worst_value is not None]
+        return (f"tuned {self.synthesis} schedule of {len(self.points)} designs, checked every "
+                f"{self.check_times[1] - self.check_times[0] if self.check_times.size > 1 else 0:g} s on "
+                f"{self.n_models} models: {verdict}; " + "; ".join(parts))
+
+
+def _certify(table, basis, models, controller, t, req, slack, frozen) -> tuple[dict, dict, dict, float]:
+    """Certified values at one check time: the nominal model and each
+    requirement's worst model (ranked by the screen)."""
+    K = controller.gains(np.array([t]))[0]
+    screen = frozen.family.screen(K)
+    values = {name: _screen_value(screen, name) for name in REQUIREMENTS[1:]}
+    # each requirement's worst model by the screen's own values (the slack is
+    # capped, so it does not rank models that all pass well)
+    which = {"stable": int(np.argmax(screen.max_real_pole))}
+    for name in REQUIREMENTS[1:]:
+        v = values[name]
+        ranked = np.where(np.isnan(v), -np.inf if name == "rigid_pm" else np.inf, v)
+        ranked = np.where(screen.stable, ranked, -np.inf)  # an unstable model is the worst of all
+        which[name] = int(np.argmin(ranked))
+    worst, model, nominal = {}, {}, {}
+    agreement = 0.0
+    cache = {}
+
+    def certified(i):
+        if i not in cache:
+            m = models[i]
+            cache[i] = margins_at(frozen.coeffs[i], controller.at(t), servo=m.servo, gyro=m.gyro, time_s=None).margins
+        return cache[i]
+
+    read = _certified_value
+
+    for name in REQUIREMENTS:
+        i = which[name]
+        lm = certified(i)
+        worst[name], model[name] = read(lm, name), models[i].label
+        nominal[name] = read(certified(0), name)
+        if name != "stable":
+            for idx in {i, 0}:
+                a, b = values[name][idx], read(certified(idx), name)
+                if math.isfinite(a) and math.isfinite(b):
+                    agreement = max(agreement, abs(a - b) / SCREEN_TOL[name])
+                elif math.isfinite(a) != math.isfinite(b) and certified(idx).stable:
+                    agreement = max(agreement, math.inf)
+        if (certified(i).stable) != bool(screen.stable[i]):
+            agreement = math.inf
+    return worst, model, nominal, agreement
+
+
+def _outcome(name, times, worst, model, schedule: MarginSchedule, slack) -> RequirementOutcome:
+    failing_t = np.any(slack < 0.0, axis=1)
+    from lvhinf.analysis.margins import intervals
+
+    fails = intervals(times, failing_t)
+    if name == "stable":
+        v = worst
+        i = int(np.nanargmax(v)) if np.any(np.isfinite(v)) else 0
+        return RequirementOutcome(name, not fails, None, float(times[i]), model[i], None,
+                                  [list(f) for f in fails], None)
+    need = np.array([getattr(schedule.at(t), _REQ_FIELD[name]) for t in times], dtype=object)
+    active = np.array([n is not None for n in need])
+    if not active.any():
+        return RequirementOutcome(name, True, None, None, None, None, [], None)
+    unit = np.array([(_UNITS.get(name, max(n, 1e-2)) if n is not None else 1.0) for n in need])
+    margin = np.where(active & np.isfinite(worst), (worst - np.where(active, need, 0.0).astype(float)) / unit, np.inf)
+    finite = np.isfinite(worst) & active
+    i = int(np.argmin(margin)) if finite.any() else int(np.argmax(active))
+    value = float(worst[i]) if finite.any() else None
+    deficit = None if value is None or margin[i] >= 0 else float(need[i] - value)
+    return RequirementOutcome(name, not fails, value, float(times[i]), model[i],
+                              None if need[i] is None else float(need[i]), [list(f) for f in fails], deficit)
+
+
+_REQ_FIELD = {"aero_gm": "aero_gm_db", "rigid_gm": "rigid_gm_db", "rigid_pm": "rigid_pm_deg", "delay": "delay_margin_s"}
+
+
+def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMENTS,
+         dispersions: DispersionSet = DEFAULT_DISPERSIONS, k_sigma: float = 3.0, samples: int = 0, seed: int = 0,
+         synthesis: str = "riccati", check_step_s: float = 0.5, times=None, evals: int = 120,
+         max_refinements: int = 12, span=None, progress=None) -> TuningResult:
+    """Tune a scheduled autopilot to ``requirements`` on the models of
+    ``dispersions`` (module docstring). ``times``: the design times (default
+    :func:`design_times`); ``span``: the flight times (t0, t1) to tune and
+    check over (default the table's); ``progress``: a callable(stage, done, total)."""
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    table = reference_vehicle() if table is None else table
+    if not isinstance(table, CoefficientTable):
+        raise InputError("lvhinf tune designs on the body-form model (paper Eq. 11): give a coefficient table "
+                         f"(read_table); got {type(table).__name__}")
+    if not isinstance(requirements, MarginSchedule):
+        raise InputError(f"requirements must be a MarginSchedule (read_margin_requirements); got "
+                         f"{type(requirements).__name__}")
+    if synthesis not in SYNTHESES:
+        raise InputError(f"synthesis {synthesis!r:.40}; expected one of {', '.join(SYNTHESES)}")
+    if isinstance(check_step_s, bool) or not isinstance(check_step_s, (int, float)) or not 0.01 <= check_step_s <= 50:
+        raise InputError(f"check_step_s must be a number in [0.01, 50] s; got {check_step_s!r:.40}")
+    if isinstance(evals, bool) or not isinstance(evals, int) or not 8 <= evals <= 10_000:
+        raise InputError(f"evals must be a whole number in [8, 10000]; got {evals!r:.40}")
+    models = tuning_models(dispersions, k_sigma=k_sigma, samples=samples, seed=seed)
+    physical = any(m.offsets is not None for m in models)
+    basis = None
+    if physical:
+        from lvhinf.studies.campaign import _basis
+
+        if table is not reference_vehicle() and table.source != reference_vehicle().source:
+            raise InputError("physical dispersions are defined on the reference vehicle; with --vehicle FILE "
+                             "disperse the coefficients (the default set)")
+        basis = _basis()
+    lo, hi = table.span
+    if span is not None:
+        try:
+            a, b = (float(x) for x in span)
+        except (TypeError, ValueError):
+            raise InputError(f"span must be two flight times (t0, t1); got {span!r:.40}") from None
+        if not (lo <= a < b <= hi):
+            raise InputError(f"span [{a:g}, {b:g}] s must be increasing and within the table's [{lo:g}, {hi:g}] s")
+        lo, hi = a, b
+    design = design_times(table, span=(lo, hi)) if times is None else np.asarray(times, float)
+    if design.ndim != 1 or design.size < 1 or not np.all(np.isfinite(design)) or np.any(np.diff(design) <= 0) \
+            or design[0] < lo or design[-1] > hi:
+        raise InputError(f"design times must be increasing flight times within the table's span [{lo:g}, {hi:g}] s")
+    loops = ModelLoops(table, basis, models)
+    frozen = loops.at
+
+    def design_at(t, start):
+        f = frozen(t)
+        req = requirements.at(t)
+        knobs, K, _ = _search(f, req, start, evals=evals)
+        used = "riccati"
+        if synthesis == "lmi":
+            from lvhinf.control.robust import robust_state_feedback
+
+            C1, D12 = knobs.weights().matrices()
+            try:
+                r = robust_state_feedback(f.plants, C1, D12)
+                K, used = r.K, "lmi"
+            except (InfeasibleError, NumericalError) as exc:
+                used = f"riccati (the LMI failed here: {str(exc)[:80]})"
+        return _point(f, req, knobs, K, used, models)
+
+    points = {}
+    start = START
+    for i, t in enumerate(design):
+        p = design_at(t, start)
+        points[float(t)] = p
+        start = p.knobs
+        if progress is not None:
+            progress("design", i + 1, design.size)
+    check = np.arange(lo, hi + 1e-9, check_step_s)
+    check = np.unique(np.concatenate([check, design]))
+    refinements = 0
+
+    def schedule():
+        ts = np.array(sorted(points))
+        return scheduled_gain(ts, np.array([points[t].K[0] for t in ts]), name="tuned",
+                              description=f"H∞ state feedback tuned to margin requirements ({synthesis}), "
+                              f"{ts.size} design times, linear in between")
+
+    while True:
+        controller = schedule()
+        gains = controller.gains(check)
+        slack = np.stack([_slack(frozen(t).family.screen(gains[k]), requirements.at(t)) for k, t in enumerate(check)])
+        worst_t = np.min(slack, axis=(1, 2))
+        ts = np.array(sorted(points))
+        met_points = {t for t in ts if points[t].met}
+        # a failing check time between two design points that both pass: add a point there
+        candidates = [k for k in np.argsort(worst_t) if worst_t[k] < 0 and float(check[k]) not in points]
+        target = None
+        for k in candidates:
+            j = int(np.searchsorted(ts, check[k]))
+            if 0 < j < ts.size and ts[j - 1] in met_points and ts[j] in met_points:
+                target = float(check[k])
+                break
+        if target is None or refinements >= max_refinements:
+            break
+        j = int(np.searchsorted(ts, target))
+        points[target] = design_at(target, points[ts[j - 1]].knobs)
+        refinements += 1
+        if progress is not None:
+            progress("refine", refinements, max_refinements)
+    certified = {r: np.full(check.size, np.nan) for r in REQUIREMENTS}
+    nominal = {r: np.full(check.size, np.nan) for r in REQUIREMENTS}
+    certified_model = {r: [""] * check.size for r in REQUIREMENTS}
+    agreement = 0.0
+    for k, t in enumerate(check):
+        w, m, n, a = _certify(table, basis, models, controller, float(t), requirements.at(t), slack[k], frozen(t))
+        agreement = max(agreement, a)
+        for r in REQUIREMENTS:
+            certified[r][k], nominal[r][k], certified_model[r][k] = w[r], n[r], m[r]
+        if progress is not None and (k % 20 == 0 or k == check.size - 1):
+            progress("verify", k + 1, check.size)
+    if agreement > 1.0:
+        raise NumericalError(f"the margin screen and the certified margin code disagree by {agreement:.3g} x their "
+                             "tolerance at some check time; the tuning's verdict cannot be trusted (please report)")
+    outcomes = {r: _outcome(r, check, certified[r], certified_model[r], requirements, slack[:, :, j])
+                for j, r in enumerate(REQUIREMENTS)}
+    return TuningResult(controller=controller, points=tuple(points[t] for t in sorted(points)), synthesis=synthesis,
+                        requirements=requirements, n_models=len(models), k_sigma=float(k_sigma), check_times=check,
+                        screen_slack=slack, certified=certified, certified_model=certified_model, nominal=nominal,
+                        outcomes=outcomes, refinements=refinements, models=models, screen_agreement=agreement,
+                        loops=loops)
+
+
+class ModelLoops:
+    """The models' frozen loops at flight times, built once per time."""
+
+    def __init__(self, table, basis, models):
+        self.table, self.basis, self.models = table, basis, models
+        self._cache: dict[float, _Frozen] = {}
+
+    def at(self, t) -> _Frozen:
+        t = float(t)
+        if t not in self._cache:
+            self._cache[t] = _Frozen(self.table, self.basis, self.models, t)
+        return self._cache[t]
+
+
+@dataclass(frozen=True)
+class LawMargins:
+    """Any static (scheduled) law's margins on the tuning's models: per
+    requirement the worst certified value, its time and model, and the share
+    of check times at which some model fails it."""
+
+    name: str
+    worst: dict  # requirement -> (value or None, time, model label)
+    failing_fraction: dict  # requirement -> fraction of check times failing
+    met: bool
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "met": self.met,
+                "worst": {k: {"value": v, "time_s": t, "model": m} for k, (v, t, m) in self.worst.items()},
+                "failing_fraction": self.failing_fraction}
+
+
+def law_margins(result: TuningResult, controller, name: str) -> LawMargins:
+    """Screen ``controller`` (a static gain law) on the tuning's models at its
+    check times; certify the worst (time, model) of each requirement."""
+    if not controller.is_static or controller.per_flight:
+        raise InputError(f"law_margins screens static (scheduled) gain laws; {controller.name!r} is not one")
+    loops, check, req = result.loops, result.check_times, result.requirements
+    gains = controller.gains(check)
+    screens = [loops.at(t).family.screen(gains[k]) for k, t in enumerate(check)]
+    slack = np.stack([_slack(sc, req.at(t)) for sc, t in zip(screens, check, strict=True)])
+    worst, failing = {}, {}
+    for j, r in enumerate(REQUIREMENTS):
+        if r == "stable":
+            ranked = -np.stack([sc.max_real_pole for sc in screens])
+        else:
+            v = np.stack([_screen_value(sc, r) for sc in screens])
+            ranked = np.where(np.isnan(v), -np.inf if r == "rigid_pm" else np.inf, v)
+            ranked = np.where(np.stack([sc.stable for sc in screens]), ranked, -np.inf)
+        k, i = np.unravel_index(int(np.argmin(ranked)), ranked.shape)
+        t = float(check[k])
+        m = result.models[i]
+        lm = margins_at(loops.at(t).coeffs[i], controller.at(t), servo=m.servo, gyro=m.gyro).margins
+        value = _certified_value(lm, r)
+        worst[r] = (None if value is None or math.isnan(value) else value, t, m.label)
+        failing[r] = float(np.mean(np.any(slack[:, :, j] < 0.0, axis=1)))
+    return LawMargins(name, worst, failing, bool(np.all(slack >= 0.0)))
+
+
+#: The laws the tuned autopilot is compared with (``lvhinf tune``'s report).
+COMPARED = ("ltv", "rde", "scheduled")
+
+
+@dataclass(frozen=True, eq=False)
+class LawOutcome:
+    """One law of the comparison: margins on the models, nominal flights, campaign."""
+
+    name: str
+    controller: Controller
+    margins: LawMargins
+    flights: dict  # scenario -> Flight (studies.common)
+    campaign: object | None  # CampaignResult, or None (no campaign run)
+
+    def as_dict(self) -> dict:
+        flights = {s: {k: getattr(f.figures, k) for k in ("rms_rate_error_deg_s", "peak_pitch_error_deg",
+                                                            "peak_delta_deg", "peak_delta_rate_deg_s",
+                                                            "time_at_rate_limit_s", "loss_of_control_s",
+                                                            "diverged_at_s")}
+                   for s, f in self.flights.items()}
+        c = self.campaign
+        campaign = None if c is None else {
+            "flights": c.flights_completed, "failed": c.flights_failed, "success_lower_bound": c.success_lower_bound,
+            "confidence": c.spec.confidence, "target_met": c.target_met,
+            "lost": int(np.sum(c.lost)) if c.lost is not None else None}
+        return {"name": self.name, "margins": self.margins.as_dict(), "flights": flights, "campaign": campaign}
+
+
+def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
+                      campaign_folder=None, laws=COMPARED, progress=None) -> dict:
+    """The tuned law beside the paper's LTV law, the RDE law and the optimal-γ
+    schedule: margins on the tuning's models, the nominal flights (paper-style
+    disturbances; jet-stream wind and gust), and a default-dispersion campaign
+    of ``flights`` flights each (reference vehicle only; ``campaign_folder``
+    holds one run folder per law, which resumes)."""
+    from pathlib import Path
+
+    from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
+    from lvhinf.studies.common import fly
+    from lvhinf.studies.laws import built_in_law
+    from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
+    from lvhinf.vehicle.reference import nominal_normal_wind
+
+    controllers = {"tuned": result.controller}
+    for name in laws:
+        controllers[name] = built_in_law(name, table)[0]
+    disturbances = {"paper": PaperDisturbance(),
+                    "wind": WindDisturbance(table, nominal_normal_wind(t_end_s=table.span[1]))}
+    out = {}
+    for k, (name, c) in enumerate(controllers.items()):
+        margins = law_margins(result, c, name)
+        fl = {s: fly(table, c, w, table.span) for s, w in disturbances.items()}
+        campaign = None
+        if flights and campaign_folder is not None:
+            spec = (CampaignSpec(controller="tuned", controller_doc=controller_doc, n=flights, seed=seed)
+                    if name == "tuned" else CampaignSpec(controller=name, n=flights, seed=seed))
+            folder = Path(campaign_folder) / f"campaign_{name}"
+            run_campaign(spec, folder)
+            campaign = summarize(folder, spec)
+        out[name] = LawOutcome(name, c, margins, fl, campaign)
+        if progress is not None:
+            progress("compare", k + 1, len(controllers))
+    return out
