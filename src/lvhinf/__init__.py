@@ -45,6 +45,9 @@ _LAZY = {
     "SimulationConfig": "lvhinf.sim.closed_loop",
     "margins_at": "lvhinf.analysis.margins",
     "margins_along_flight": "lvhinf.analysis.margins",
+    "write_controller": "lvhinf.control.controller_file",
+    "read_controller": "lvhinf.control.controller_file",
+    "tune": "lvhinf.studies.tuning",
 }
 
 __all__ = [
@@ -59,6 +62,9 @@ __all__ = [
     "SimulationConfig",
     "margins_at",
     "margins_along_flight",
+    "write_controller",
+    "read_controller",
+    "tune",
     # the numerical core
     "hinf_state_feedback",
     "StateFeedbackResult",

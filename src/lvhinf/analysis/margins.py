@@ -66,13 +66,12 @@ class MarginRequirements:
 
     def describe(self, violation: str) -> str:
         """Plain words for a violation key."""
-        return {
-            "stable": "closed loop unstable",
-            "aero_gm": f"|gain-reduction margin| < {self.aero_gm_db:g} dB",
-            "rigid_gm": f"gain-increase margin < {self.rigid_gm_db:g} dB",
-            "rigid_pm": f"rigid PM < {self.rigid_pm_deg:g} deg",
-            "delay": f"delay margin < {self.delay_margin_s:g} s",
-        }[violation]
+        if violation == "stable":
+            return "closed loop unstable"
+        value = {"aero_gm": self.aero_gm_db, "rigid_gm": self.rigid_gm_db, "rigid_pm": self.rigid_pm_deg,
+                 "delay": self.delay_margin_s}[violation]
+        return {"aero_gm": f"|gain-reduction margin| < {value:g} dB", "rigid_gm": f"gain-increase margin < {value:g} dB",
+                "rigid_pm": f"rigid PM < {value:g} deg", "delay": f"delay margin < {value:g} s"}[violation]
 
 
 def gain_vector(gains: dict[str, float], model: str) -> np.ndarray:

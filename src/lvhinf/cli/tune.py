@@ -31,6 +31,16 @@ def _step(text: str) -> float:
     return value
 
 
+def _span(text: str) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START:STOP in seconds, e.g. 20:90") from None
+    if not (math.isfinite(a) and math.isfinite(b) and b > a):
+        raise argparse.ArgumentTypeError(f"{text!r}: STOP must be after START, both finite")
+    return a, b
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "tune", help="design a scheduled H∞ autopilot to margin requirements over the dispersed envelope",
@@ -40,7 +50,7 @@ def add_parser(sub) -> None:
         "every 0.5 s on every model (worst cases by the independent margin code); write it as a controller file "
         "(--controller FILE of simulate, margins, campaign, compare) and compare it with the paper's LTV law, the "
         "RDE law and the optimal-γ schedule, campaigns included. Where the requirements cannot all be met it says "
-        "where, by how much and which binds, and keeps the best compromise. About 4 minutes (--quick: about 1).")
+        "where, by how much and which binds, and keeps the best compromise. About 5 minutes on 2 cores (--quick: about 2).")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
     p.add_argument("--requirements", metavar="FILE",
                    help="requirements file (TOML): its [margins] table (flight-time windows allowed); default "
@@ -53,6 +63,8 @@ def add_parser(sub) -> None:
     p.add_argument("--synthesis", choices=("riccati", "lmi"), default="riccati",
                    help="riccati: nominal H∞ state feedback at the tuned knobs (default); lmi: one gain for all the "
                    "models' plants at once (polytopic, needs cvxpy: pip install 'lvhinf[robust]')")
+    p.add_argument("--span", type=_span, metavar="START:STOP",
+                   help="tune and check over these flight times only (default: the whole table)")
     p.add_argument("--check-step", type=_step, default=0.5, metavar="S", help="check every S seconds (default 0.5)")
     p.add_argument("--flights", type=non_negative_int, default=1000, metavar="N",
                    help="campaign size of each compared law (default 1000; 0: no campaigns)")
@@ -86,7 +98,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     bar = _progress(not args.json and sys.stderr.isatty())
     try:
         result = tune(table, requirements=requirements, dispersions=dispersions, k_sigma=args.vertices,
-                      samples=args.samples, seed=args.seed, synthesis=args.synthesis, check_step_s=check_step,
+                      samples=args.samples, seed=args.seed, synthesis=args.synthesis, check_step_s=check_step, span=args.span,
                       evals=60 if args.quick else 120, progress=bar)
         return _finish(args, table, result, out, flights, bar)
     finally:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lvhinf._validate import readonly
+from lvhinf._validate import named_errors, readonly
 from lvhinf.control.controllers import Controller, as_controller
 from lvhinf.errors import InputError
 from lvhinf.vehicle.actuators import RateGyro, Servo
@@ -210,6 +210,7 @@ def frozen_closed_loop(
     return actuator_loop(coefficients, K, model=model, servo=servo, gyro=gyro, time_s=time_s).closed()
 
 
+@named_errors
 def loop_family(coefficients, servos, gyros, *, model: str = "body"):
     """The loops of a static gain on the measurements around several frozen
     plants (one servo and gyro each), as one

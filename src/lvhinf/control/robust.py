@@ -23,6 +23,7 @@ loop (:func:`robust_state_feedback` raises if a vertex exceeds it).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,7 +105,9 @@ def robust_state_feedback(plants, C1, D12, *, backoff: float = 0.1, margin: floa
     def solve(problem, what):
         for solver in (cp.CLARABEL, cp.SCS):  # Clarabel first; SCS (first-order) where it stalls
             try:
-                problem.solve(solver=solver)
+                with warnings.catch_warnings():  # "may be inaccurate": the answer is checked vertex by vertex below
+                    warnings.simplefilter("ignore")
+                    problem.solve(solver=solver)
                 used.append(solver)
                 break
             except cp.error.SolverError as exc:

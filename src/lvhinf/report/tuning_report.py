@@ -18,7 +18,7 @@ from lvhinf.studies.tuning import REQUIREMENTS, TuningResult
 
 __all__ = ["margins_figure", "knobs_figure", "tracking_figure", "to_json", "report_markdown", "summary_lines"]
 
-_TITLES = {"aero_gm": ("|aero GM| (gain reduction)", "dB", "aero_gm_db"),
+_TITLES = {"aero_gm": ("aero GM (gain reduction, magnitude)", "dB", "aero_gm_db"),
            "rigid_gm": ("rigid GM (gain increase)", "dB", "rigid_gm_db"),
            "rigid_pm": ("rigid PM", "deg", "rigid_pm_deg"),
            "delay": ("delay margin", "s", "delay_margin_s")}
@@ -81,7 +81,7 @@ def knobs_figure(result: TuningResult, path):
     series = [("rate weight w_rate (bandwidth)", [p.knobs.rate for p in pts], True),
               ("integral weight w_int", [p.knobs.integral for p in pts], True),
               ("drift weight w_drift (on vz)", [p.knobs.drift for p in pts], True),
-              ("design level γ / γ*", [p.knobs.gamma / p.gamma_star for p in pts], False),
+              ("design level γ / γ* (nominal plant)", [p.knobs.gamma / p.gamma_star for p in pts], True),
               ("gains K_int, K_e", None, False),
               ("gain K_vz", [p.K[0, 2] for p in pts], False)]
     for ax, (title, values, log) in zip(axes.flat, series, strict=True):
@@ -193,29 +193,39 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
           "plants, by level sets. Slack: (margin - requirement) / unit (6 dB, 30°, the delay requirement), the screen's.",
           ""]
     if comparison:
-        L += ["## Comparison", "", "| law | margins met | worst |aero GM| | worst rigid GM | worst rigid PM | worst delay "
-              "margin | peak pitch error (paper / wind) [deg] | peak δ̇ [deg/s] | campaign: failed | success ≥ |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+        L += ["## Comparison", "", "| law | margins met | worst aero GM | worst rigid GM | worst rigid PM | worst delay "
+              "margin | peak pitch error (paper / wind) [deg] | peak δ̇ [deg/s] | campaign: failed | success ≥ | "
+              "failures by requirement |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
         for name, o in comparison.items():
             w = o.margins.worst
 
             def cell(r):
                 v, t, _ = w[r]
-                return f"{_fmt(v)} at {t:g} s"
+                return f"unstable at {t:g} s" if v is None else f"{_fmt(v)} at {t:g} s"
 
             peaks = " / ".join(_fmt(f.figures.peak_pitch_error_deg, ".3g") + (" (lost)" if f.figures.lost else "")
                                for f in o.flights.values())
             rate = max((f.figures.peak_delta_rate_deg_s for f in o.flights.values()
                         if f.figures.peak_delta_rate_deg_s is not None), default=None)
             c = o.campaign
-            camp = ("-", "-") if c is None else (f"{c.flights_failed} of {c.flights_completed}",
-                                                 f"{100 * c.success_lower_bound:.2f} % ({100 * c.spec.confidence:g} % conf.)")
+            camp = ("-", "-", "-") if c is None else (
+                f"{c.flights_failed} of {c.flights_completed}",
+                f"{100 * c.success_lower_bound:.2f} % ({100 * c.spec.confidence:g} % conf.)",
+                ", ".join(f"{o.name} {o.failures}" for o in c.requirements if o.failures) or "none")
             L.append(f"| {_LAW_LABELS.get(name, name)} | {'yes' if o.margins.met else 'no'} | {cell('aero_gm')} | "
                      f"{cell('rigid_gm')} | {cell('rigid_pm')} | {cell('delay')} | {peaks} | {_fmt(rate, '.3g')} | "
-                     f"{camp[0]} | {camp[1]} |")
-        L += ["", "Margins: the worst over the same models and check times (screen-ranked, the worst certified). "
-              "Campaign: default dispersions, the campaign's flight requirements (a failure is any requirement "
-              "missed or a loss of control).", ""]
+                     f"{camp[0]} | {camp[1]} | {camp[2]} |")
+        L += ["", "Margins: the worst over the same models and check times (screen-ranked, the worst certified); "
+              "'unstable at t': some model's frozen loop is unstable there. Campaign: default dispersions, the "
+              "campaign's flight requirements (a failure is any requirement missed or a loss of control).", ""]
+        campaigns = {k: o.campaign for k, o in comparison.items() if o.campaign is not None}
+        if campaigns:
+            every = [o.name for o in next(iter(campaigns.values())).requirements
+                     if all(any(r.name == o.name and r.failures == c.flights_completed for r in c.requirements)
+                            for c in campaigns.values())]
+            if every:
+                L += [f"No compared law meets {', '.join(every)} on any campaign flight.", ""]
     for n in notes:
         L.append(f"- {n}")
     L += ["", "## Files", ""] + [f"- {k}: `{Path(v).name}`" for k, v in files.items() if v]

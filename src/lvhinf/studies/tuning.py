@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import optimize
@@ -65,7 +65,8 @@ from lvhinf.control.loop import loop_family
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import closed_loop_state_feedback, hinf_state_feedback
 from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
-from lvhinf.errors import InfeasibleError, InputError, LvhinfError, NumericalError
+from lvhinf._validate import named_errors
+from lvhinf.errors import InfeasibleError, InputError, NumericalError
 from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, DispersionSet, sample
 from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, MarginSchedule
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
@@ -90,6 +91,15 @@ SLACK = 0.02
 #: Largest |screen - certified| accepted (dB, deg, s).
 SCREEN_TOL = {"aero_gm": 0.05, "rigid_gm": 0.05, "rigid_pm": 0.05, "delay": 1e-3}
 MAX_MODELS = 4097
+#: Every design stays this factor above its nominal γ* (checked by a
+#: feasible design at γ / GAMMA_FLOOR): near γ* the H∞ gains grow without
+#: bound, and what such gains do with a rate-limited servo at staging (a
+#: large integral gain stepping on the accumulated attitude error) is not in
+#: a frozen loop's margins.
+GAMMA_FLOOR = 1.2
+#: The continuation penalty of the knob search (a relative performance cost
+#: per unit squared change of the log-knobs from the previous design time).
+SMOOTHING = 0.05
 
 
 @dataclass(frozen=True)
@@ -133,6 +143,7 @@ def _model(label: str, values: dict) -> Model:
     return Model(label, factors, offsets, servo, gyro)
 
 
+@named_errors
 def tuning_models(dispersions: DispersionSet = DEFAULT_DISPERSIONS, *, k_sigma: float = 3.0, samples: int = 0,
                   seed: int = 0) -> tuple[Model, ...]:
     """The nominal model, the ±kσ corners of the loop parameters' box, and
@@ -165,6 +176,7 @@ def tuning_models(dispersions: DispersionSet = DEFAULT_DISPERSIONS, *, k_sigma: 
     return tuple(models)
 
 
+@named_errors
 def design_times(table, *, change: float = 0.08, max_step_s: float = 10.0, jump: float = 0.15,
                  span=None) -> np.ndarray:
     """Design times on the table's grid where the coefficients change: a new
@@ -300,7 +312,8 @@ class DesignPoint:
     time_s: float
     knobs: Knobs
     K: np.ndarray  # (1, 3)
-    gamma_star: float  # γ* of the nominal plant with these weights
+    gamma_star: float  # γ* of the nominal plant with these weights: a certified feasible level, at most γ
+    gamma_lower: float  # a proven infeasible level (γ* lies in [gamma_lower, gamma_star])
     gamma_robust: float  # max over the models' design plants of ‖T_zw‖∞ (certified, level sets)
     performance: float  # nominal ‖T_zw‖∞ with the paper's weights
     slack: float  # the screen's worst normalised slack over models and requirements
@@ -311,15 +324,15 @@ class DesignPoint:
 
     def as_dict(self) -> dict:
         return {"time_s": self.time_s, "knobs": self.knobs.as_dict(), "K": self.K[0].tolist(),
-                "gamma_star": self.gamma_star, "gamma_robust": self.gamma_robust, "performance": self.performance,
+                "gamma_star": self.gamma_star, "gamma_lower": self.gamma_lower, "gamma_robust": self.gamma_robust, "performance": self.performance,
                 "slack": self.slack, "binding": self.binding, "binding_model": self.binding_model, "met": self.met,
                 "synthesis": self.synthesis}
 
 
-def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: int) -> tuple[Knobs, np.ndarray, float]:
+def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: int,
+            smooth: bool = True) -> tuple[Knobs, np.ndarray, float]:
     """The knobs at one time: (knobs, K, worst slack)."""
     plant = frozen.nominal_plant
-    C1, D12 = start.weights().matrices()
     cache = {}
 
     def evaluate(x):
@@ -328,7 +341,10 @@ def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: in
             return cache[key]
         knobs = Knobs(*np.exp(x))
         K = _riccati_gain(plant, knobs)
-        if K is None:
+        if K is not None and _riccati_gain(plant, replace(knobs, gamma=knobs.gamma / GAMMA_FLOOR)) is None:
+            # γ/GAMMA_FLOOR infeasible: γ is within GAMMA_FLOOR of γ*, where the gains grow without bound
+            out = (None, -9.0, math.inf)
+        elif K is None:
             out = (None, -10.0, math.inf)
         else:
             s = float(np.min(_slack(frozen.family.screen(K[0]), req)))
@@ -339,21 +355,28 @@ def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: in
     # start: the previous knobs, with γ raised to a feasible level for these weights
     w = start.weights()
     g_star = hinf_state_feedback(*plant, *w.matrices(), gamma=None, rtol=1e-2).gamma_opt
-    gamma0 = max(start.gamma, 1.2 * g_star)
+    gamma0 = max(start.gamma, 1.05 * GAMMA_FLOOR * g_star)
     x0 = np.log([start.rate, start.integral, start.drift, gamma0])
 
     def phase1(x):
         return -evaluate(x)[1]
 
+    # Continuation: knobs far from the previous design time's cost a little
+    # performance (SMOOTHING per unit of log-knob squared), so the schedule
+    # does not jump between equally good optima from one time to the next.
+    previous = np.log([start.rate, start.integral, start.drift, start.gamma])
+
     def phase2(x):
         K, s, perf = evaluate(x)
-        return perf if s >= SLACK else 1e6 * (1.0 + SLACK - s)
+        if s < SLACK:
+            return 1e6 * (1.0 + SLACK - s)
+        return perf * (1.0 + (SMOOTHING * float(np.sum((x - previous) ** 2)) if smooth else 0.0))
 
     simplex = x0 + np.vstack([np.zeros(4), np.diag([0.7, 0.7, 0.7, 0.5])])
     best = x0
     if evaluate(x0)[1] < SLACK:
-        r = optimize.minimize(phase1, x0, method="Nelder-Mead",
-                              options={"initial_simplex": simplex, "maxfev": evals // 2, "xatol": 1e-3, "fatol": 1e-4})
+        optimize.minimize(phase1, x0, method="Nelder-Mead",
+                          options={"initial_simplex": simplex, "maxfev": evals // 2, "xatol": 1e-3, "fatol": 1e-4})
         best = min(cache, key=lambda k: -cache[k][1])
         best = np.array(best)
     if evaluate(best)[1] >= SLACK:
@@ -361,25 +384,28 @@ def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: in
         optimize.minimize(phase2, best, method="Nelder-Mead",
                           options={"initial_simplex": simplex, "maxfev": evals // 2, "xatol": 1e-3, "fatol": 1e-5})
         feasible = [k for k in cache if cache[k][1] >= SLACK]
-        best = np.array(min(feasible, key=lambda k: cache[k][2]))
+        best = np.array(min(feasible, key=lambda k: phase2(np.array(k))))
     else:
         best = np.array(max(cache, key=lambda k: cache[k][1]))
     K, s, _ = evaluate(best)
-    del C1, D12
+    if K is None:
+        raise InfeasibleError(f"t = {frozen.t:g} s: no setting of the knobs gave an H∞ design of the nominal plant "
+                              f"({len(cache)} tried from {start}); is the plant stabilisable there?")
     return Knobs(*np.exp(best)), K, s
 
 
 def _point(frozen: _Frozen, req: MarginRequirements, knobs: Knobs, K, synthesis: str, models) -> DesignPoint:
     w = knobs.weights()
     C1, D12 = w.matrices()
-    gamma_star = hinf_state_feedback(*frozen.nominal_plant, C1, D12, gamma=None, rtol=1e-3).gamma_opt
+    opt = hinf_state_feedback(*frozen.nominal_plant, C1, D12, gamma=None, rtol=1e-3)
+    gamma_star = min(opt.gamma_opt, knobs.gamma)  # the knobs' level was designed, so it is feasible too
     norms = []
     for plant in frozen.plants:
         cl = closed_loop_state_feedback(*plant, C1, D12, np.zeros((4, 2)), K)
         norms.append(float(hinf_norm_peak(*cl).upper) if is_hurwitz(cl[0]) else math.inf)
     s = _slack(frozen.family.screen(K[0]), req)
     i, j = np.unravel_index(int(np.argmin(s)), s.shape)
-    return DesignPoint(frozen.t, knobs, np.asarray(K), float(gamma_star), float(max(norms)),
+    return DesignPoint(frozen.t, knobs, np.asarray(K), float(gamma_star), float(opt.gamma_lower), float(max(norms)),
                        _performance(frozen.nominal_plant, K), float(s[i, j]), REQUIREMENTS[j], models[i].label,
                        bool(s[i, j] >= 0.0), synthesis)
 
@@ -505,6 +531,7 @@ def _outcome(name, times, worst, model, schedule: MarginSchedule, slack) -> Requ
 _REQ_FIELD = {"aero_gm": "aero_gm_db", "rigid_gm": "rigid_gm_db", "rigid_pm": "rigid_pm_deg", "delay": "delay_margin_s"}
 
 
+@named_errors
 def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMENTS,
          dispersions: DispersionSet = DEFAULT_DISPERSIONS, k_sigma: float = 3.0, samples: int = 0, seed: int = 0,
          synthesis: str = "riccati", check_step_s: float = 0.5, times=None, evals: int = 120,
@@ -557,7 +584,7 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
     def design_at(t, start):
         f = frozen(t)
         req = requirements.at(t)
-        knobs, K, _ = _search(f, req, start, evals=evals)
+        knobs, K, _ = _search(f, req, start, evals=evals, smooth=start is not START)
         used = "riccati"
         if synthesis == "lmi":
             from lvhinf.control.robust import robust_state_feedback
@@ -664,6 +691,7 @@ class LawMargins:
                 "failing_fraction": self.failing_fraction}
 
 
+@named_errors
 def law_margins(result: TuningResult, controller, name: str) -> LawMargins:
     """Screen ``controller`` (a static gain law) on the tuning's models at its
     check times; certify the worst (time, model) of each requirement."""
@@ -719,6 +747,7 @@ class LawOutcome:
         return {"name": self.name, "margins": self.margins.as_dict(), "flights": flights, "campaign": campaign}
 
 
+@named_errors
 def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
                       campaign_folder=None, laws=COMPARED, progress=None) -> dict:
     """The tuned law beside the paper's LTV law, the RDE law and the optimal-γ

@@ -1,0 +1,218 @@
+"""``lvhinf tune``: the tuned schedule's margins re-checked by the
+independent margin code, an unmeetable requirement reported honestly, the
+models, the design times and the comparison."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import lvhinf
+from lvhinf.analysis.margins import margins_at
+from lvhinf.cli.main import main
+from lvhinf.studies.dispersions import dispersion_set
+from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, margin_schedule
+from lvhinf.studies.tuning import REQUIREMENTS, design_times, tune, tuning_comparison, tuning_models
+
+SMALL = dispersion_set([
+    {"name": "Mv", "distribution": "normal", "sigma": 0.10, "truncate_sigma": 3.0},
+    {"name": "Mdelta", "distribution": "normal", "sigma": 0.02, "truncate_sigma": 3.0},
+    {"name": "servo_time_constant", "distribution": "normal", "sigma": 0.10, "truncate_sigma": 3.0},
+], source="test set")
+
+
+def _value(lm, name):
+    if not lm.stable:
+        return math.nan
+    return {"aero_gm": None if lm.gm_reduction_db is None else -lm.gm_reduction_db, "rigid_gm": lm.gm_increase_db,
+            "rigid_pm": lm.rigid_pm_deg, "delay": lm.delay_margin_s}[name]
+
+
+@pytest.fixture(scope="module")
+def tuned():
+    return tune(dispersions=SMALL, span=(30.0, 70.0), check_step_s=2.0, evals=60)
+
+
+def _independent(result, t):
+    """Every model's margins at t, by the certified margin code alone."""
+    table = lvhinf.reference_vehicle()
+    nominal = table.at(t)
+    out = []
+    for m in result.models:
+        c = m.coefficients(nominal)
+        out.append(margins_at(c, result.controller.at(t), servo=m.servo, gyro=m.gyro).margins)
+    return out
+
+
+def test_models_are_the_corners_and_the_nominal():
+    models = tuning_models(SMALL, k_sigma=3.0)
+    assert len(models) == 9 and models[0].label == "nominal"
+    mv = sorted({round(m.factors[4], 12) for m in models})  # PITCH order: Zv Zq Ztheta Zdelta Mv Mq Mdelta
+    assert mv == [0.7, 1.0, 1.3]
+    taus = sorted({round(m.servo.time_constant_s, 12) for m in models})
+    assert taus == [0.07, 0.1, 0.13]
+    assert len(tuning_models(SMALL, k_sigma=2.0, samples=5)) == 14
+
+
+def test_design_times_follow_the_coefficients_and_split_staging():
+    table = lvhinf.reference_vehicle()
+    t = design_times(table)
+    assert t[0] == 0.0 and t[-1] == 150.0 and np.all(np.diff(t) <= 10.0 + 1e-9)
+    # the staging jump (111.5 -> 112 s on the table grid) is bracketed by two design times
+    assert 111.5 in t and 112.0 in t
+    # denser where the coefficients move (ascent to max q) than where they settle (second stage)
+    assert np.sum((t > 10) & (t < 60)) > np.sum((t > 115) & (t < 150))
+
+
+def test_tuned_margins_hold_on_every_model_checked_independently(tuned):
+    r = tuned
+    assert r.requirements_met, r.summary()
+    req = DEFAULT_MARGIN_REQUIREMENTS.base
+    need = {"aero_gm": req.aero_gm_db, "rigid_gm": req.rigid_gm_db, "rigid_pm": req.rigid_pm_deg,
+            "delay": req.delay_margin_s}
+    design = [p.time_s for p in r.points]
+    between = [t for t in r.check_times if not np.any(np.isclose(t, design))][::3]
+    assert len(between) >= 5
+    for t in between:
+        k = int(np.flatnonzero(np.isclose(r.check_times, t))[0])
+        margins = _independent(r, t)
+        assert all(lm.stable for lm in margins)
+        for name in REQUIREMENTS[1:]:
+            values = np.array([np.inf if _value(lm, name) is None else _value(lm, name) for lm in margins], float)
+            assert np.min(values) >= need[name], (t, name)
+            # the reported worst is the worst model's independent value
+            if np.isfinite(np.min(values)):
+                assert r.certified[name][k] == pytest.approx(np.min(values), rel=1e-6), (t, name)
+
+
+def test_margins_off_the_check_grid_keep_most_of_the_slack(tuned):
+    r = tuned
+    for t in (31.3, 44.7, 57.1, 66.9):
+        for lm in _independent(r, t):
+            assert lm.stable
+            assert lm.rigid_pm_deg >= 30.0 - 1.0 and lm.delay_margin_s >= 0.05 - 0.002
+            if lm.gm_reduction_db is not None:
+                assert -lm.gm_reduction_db >= 6.0 - 0.2
+
+
+def test_design_points_are_certified_on_every_models_plant(tuned):
+    from lvhinf.core.hinf import closed_loop_state_feedback
+    from lvhinf.vehicle.body import tracking_error_plant
+
+    table = lvhinf.reference_vehicle()
+    control = pytest.importorskip("control")
+    for p in tuned.points[::2]:
+        C1, D12 = p.knobs.weights().matrices()
+        norms = []
+        for m in tuned.models:
+            plant = tracking_error_plant(m.coefficients(table.at(p.time_s)))
+            cl = closed_loop_state_feedback(plant.A, plant.Bw, plant.B, C1, D12, np.zeros((4, 2)), p.K)
+            norms.append(control.norm(control.ss(*cl), p="inf", tol=1e-10))
+        assert max(norms) == pytest.approx(p.gamma_robust, rel=1e-6)
+        assert p.gamma_lower <= p.gamma_star <= p.knobs.gamma
+
+
+def test_a_requirement_that_cannot_be_met_is_reported_honestly():
+    schedule = margin_schedule({"rigid_pm_deg": 30.0, "window": [{"from_s": 40.0, "to_s": 50.0, "rigid_pm_deg": 150.0}]},
+                               where="test")
+    r = tune(dispersions=SMALL, requirements=schedule, span=(40.0, 60.0), check_step_s=2.5, evals=40,
+             max_refinements=2)
+    assert not r.requirements_met
+    pm = r.outcomes["rigid_pm"]
+    assert not pm.met and pm.required == 150.0 and 40.0 <= pm.worst_time_s <= 50.0
+    assert pm.deficit == pytest.approx(150.0 - pm.worst_value) and pm.deficit > 0
+    assert all(40.0 <= a and b <= 50.0 for a, b in pm.failing)
+    # the worst value is the independent margin code's at that time and model
+    t = pm.worst_time_s
+    model = next(m for m in r.models if m.label == pm.worst_model)
+    lm = margins_at(model.coefficients(lvhinf.reference_vehicle().at(t)), r.controller.at(t), servo=model.servo,
+                    gyro=model.gyro).margins
+    assert lm.rigid_pm_deg == pytest.approx(pm.worst_value, rel=1e-9)
+    # the design points inside the window are marked as compromises, bound by the PM
+    inside = [p for p in r.points if 40.0 <= p.time_s <= 50.0]
+    assert inside and all(not p.met and p.binding == "rigid_pm" for p in inside)
+    # and no requirement is called met that fails somewhere
+    for name, o in r.outcomes.items():
+        assert o.met == (not np.any(r.screen_slack[:, :, REQUIREMENTS.index(name)] < 0.0))
+
+
+def test_comparison_with_a_campaign(tuned, tmp_path):
+    from lvhinf.control.controller_file import write_controller
+
+    path = write_controller(tmp_path / "tuned.json", tuned.controller)
+    table = lvhinf.reference_vehicle()
+    out = tuning_comparison(tuned, table, controller_doc=path.read_text(), flights=8, campaign_folder=tmp_path,
+                            laws=("ltv",))
+    assert list(out) == ["tuned", "ltv"]
+    assert out["tuned"].margins.met and not out["ltv"].margins.met  # the paper's law misses the aero GM at 38-42 s
+    assert out["tuned"].campaign.flights_completed == 8
+    assert (tmp_path / "campaign_tuned" / "manifest.json").exists()
+    # the report renders it: a row per law, the campaign's failures by requirement, the figures
+    from lvhinf.report.tuning_report import knobs_figure, margins_figure, report_markdown, to_json, tracking_figure
+
+    files = {"controller": str(path), "tracking_figure": str(tracking_figure(out, tmp_path / "t.png")),
+             "margins_figure": str(margins_figure(tuned, tmp_path / "m.png")),
+             "knobs_figure": str(knobs_figure(tuned, tmp_path / "k.png"))}
+    text = report_markdown(tuned, out, files, tmp_path / "tune.md").read_text()
+    assert "| paper LTV (Eqs. 12-13) | no |" in text and "| tuned (lvhinf tune) | yes |" in text
+    payload = json.loads(json.dumps(to_json(tuned, out, files), default=float))
+    assert payload["requirements_met"] is True and payload["comparison"]["ltv"]["campaign"]["flights"] == 8
+
+
+def test_cli_tune_writes_a_controller_that_simulate_flies(tmp_path, capsys):
+    disp = tmp_path / "small.toml"
+    disp.write_text('[[parameter]]\nname = "Mv"\ndistribution = "normal"\nsigma = 0.1\ntruncate_sigma = 3.0\n')
+    req = tmp_path / "req.toml"
+    req.write_text("[margins]\nrigid_pm_deg = 30.0\n")
+    out = tmp_path / "t"
+    assert main(["tune", "--dispersions", str(disp), "--requirements", str(req), "--check-step", "2", "--quick",
+                 "--span", "40:60",
+                 "--no-compare", "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert isinstance(data["requirements_met"], bool) and data["models"] == 3
+    for name in ("aero_gm", "rigid_gm", "rigid_pm", "delay"):
+        o = data["per_requirement"][name]
+        assert {"worst_value", "worst_time_s", "worst_model", "met"} <= set(o)
+    assert (out / "tune.json").exists() and (out / "tune.md").exists() and (out / "margins_along_flight.png").exists()
+    assert main(["simulate", "--controller", data["controller_file"], "--out", str(tmp_path / "s"), "--json"]) == 0
+    flight = json.loads(capsys.readouterr().out)
+    assert flight["summary"]["loss_of_control_s"] is None
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[margins]\nrigid_pm_deg = -3\n", "rigid_pm_deg must be a number in"),
+    ("[margins]\nrigid_pm = 30\n", "unknown key"),
+    ("[margins]\n[[margins.window]]\nfrom_s = 10\nto_s = 5\n", "to_s"),
+    ("[margins]\n[[margins.window]]\nfrom_s = 0\nto_s = 10\n[[margins.window]]\nfrom_s = 5\nto_s = 20\n", "overlap"),
+    ("[margins]\n[[margins.window]]\nfrom_s = 'a'\nto_s = 10\n", "from_s must be"),
+    ("[margins]\naero_gm_db = true\n", "aero_gm_db must be"),
+    ("margins = 3\n", "expected a table"),
+    ("[margins\n", "not valid TOML"),
+])
+def test_malformed_requirement_files_get_named_errors(tmp_path, capsys, text, message):
+    path = tmp_path / "req.toml"
+    path.write_text(text)
+    assert main(["tune", "--requirements", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "req.toml" in err and len(err.strip().splitlines()) == 1
+    # the campaign reads the same file and refuses it the same way
+    assert main(["campaign", "--controller", "ltv", "--n", "2", "--requirements", str(path),
+                 "--out", str(tmp_path / "c")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_lmi_synthesis_gives_one_gain_certified_on_every_model():
+    pytest.importorskip("cvxpy")
+    r = tune(dispersions=SMALL, span=(50.0, 60.0), times=[50.0, 60.0], check_step_s=5.0, evals=30,
+             synthesis="lmi", max_refinements=0)
+    assert r.synthesis == "lmi" and all(p.synthesis == "lmi" for p in r.points)
+    from lvhinf.control.robust import robust_state_feedback
+
+    for p in r.points:
+        C1, D12 = p.knobs.weights().matrices()
+        again = robust_state_feedback(r.loops.at(p.time_s).plants, C1, D12)
+        np.testing.assert_allclose(p.K, again.K, rtol=1e-6)
+        assert p.gamma_robust <= again.gamma * (1 + 1e-6)
