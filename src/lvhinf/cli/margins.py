@@ -95,6 +95,8 @@ def add_parser(sub) -> None:
     p.add_argument("--aero-gm-db", type=float, default=6.0, help="requirement |aero GM| >= (default 6 dB)")
     p.add_argument("--rigid-gm-db", type=float, default=6.0, help="requirement rigid GM >= (default 6 dB)")
     p.add_argument("--rigid-pm-deg", type=float, default=30.0, help="requirement rigid PM >= (default 30 deg)")
+    p.add_argument("--delay-margin-s", type=float, default=None,
+                   help="requirement delay margin >= (default: none; lvhinf tune's default is 0.05 s)")
     p.add_argument("--out", default="margins", help="output folder for figures and CSV (default: margins/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -194,15 +196,18 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 
     if not (math.isfinite(args.skew) and abs(args.skew) <= MAX_SKEW):
         raise InputError(f"--skew {args.skew}: must be a finite number within ±{MAX_SKEW:g}")
-    for option, value, top in (("--aero-gm-db", args.aero_gm_db, 60.0), ("--rigid-gm-db", args.rigid_gm_db, 60.0),
-                               ("--rigid-pm-deg", args.rigid_pm_deg, 180.0)):
+    limits = [("--aero-gm-db", args.aero_gm_db, 60.0), ("--rigid-gm-db", args.rigid_gm_db, 60.0),
+              ("--rigid-pm-deg", args.rigid_pm_deg, 180.0)]
+    if args.delay_margin_s is not None:
+        limits.append(("--delay-margin-s", args.delay_margin_s, 10.0))
+    for option, value, top in limits:
         if not (math.isfinite(value) and 0.0 <= value < top):
             raise InputError(f"{option} {value:g}: a requirement must lie in [0, {top:g})")
     table = _table(args)
     controller = _controller(args, table)
     servo = PAPER_SERVO if args.servo else None
     gyro = PAPER_GYRO if args.gyro else None
-    requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg)
+    requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg, args.delay_margin_s)
     out = output_dir(args.out)
     from pathlib import Path
 

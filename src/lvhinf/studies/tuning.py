@@ -505,13 +505,16 @@ def _certify(table, basis, models, controller, t, req, slack, frozen) -> tuple[d
 
 
 def _outcome(name, times, worst, model, schedule: MarginSchedule, slack) -> RequirementOutcome:
-    failing_t = np.any(slack < 0.0, axis=1)
+    """A requirement over the check times: failing where the screen finds a
+    model below it *or* the certified worst value is (never met on the
+    screen's word alone)."""
     from lvhinf.analysis.margins import intervals
 
-    fails = intervals(times, failing_t)
+    failing_t = np.any(slack < 0.0, axis=1)
     if name == "stable":
-        v = worst
-        i = int(np.nanargmax(v)) if np.any(np.isfinite(v)) else 0
+        failing_t = failing_t | (np.nan_to_num(worst, nan=-np.inf) >= 0.0)
+        fails = intervals(times, failing_t)
+        i = int(np.nanargmax(worst)) if np.any(np.isfinite(worst)) else 0
         return RequirementOutcome(name, not fails, None, float(times[i]), model[i], None,
                                   [list(f) for f in fails], None)
     need = np.array([getattr(schedule.at(t), _REQ_FIELD[name]) for t in times], dtype=object)
@@ -520,6 +523,7 @@ def _outcome(name, times, worst, model, schedule: MarginSchedule, slack) -> Requ
         return RequirementOutcome(name, True, None, None, None, None, [], None)
     unit = np.array([(_UNITS.get(name, max(n, 1e-2)) if n is not None else 1.0) for n in need])
     margin = np.where(active & np.isfinite(worst), (worst - np.where(active, need, 0.0).astype(float)) / unit, np.inf)
+    fails = intervals(times, failing_t | (margin < 0.0))
     finite = np.isfinite(worst) & active
     i = int(np.argmin(margin)) if finite.any() else int(np.argmax(active))
     value = float(worst[i]) if finite.any() else None
