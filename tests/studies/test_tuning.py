@@ -216,3 +216,26 @@ def test_lmi_synthesis_gives_one_gain_certified_on_every_model():
         again = robust_state_feedback(r.loops.at(p.time_s).plants, C1, D12)
         np.testing.assert_allclose(p.K, again.K, rtol=1e-6)
         assert p.gamma_robust <= again.gamma * (1 + 1e-6)
+
+
+def test_a_resumed_tuning_is_the_uninterrupted_one():
+    seen = []
+    kwargs = dict(dispersions=SMALL, span=(40.0, 47.0), check_step_s=3.5, evals=20)
+    full = tune(**kwargs, on_point=seen.append)
+    partial = {p.time_s: type(p).from_dict(json.loads(json.dumps(p.as_dict()))) for p in seen[:2]}
+    again = tune(**kwargs, resume=partial, on_point=lambda p: seen.append(p))
+    assert [p.as_dict() for p in again.points] == [p.as_dict() for p in full.points]
+    np.testing.assert_array_equal(again.screen_slack, full.screen_slack)
+
+
+def test_cli_tune_ignores_a_damaged_state_file(tmp_path, capsys):
+    out = tmp_path / "t"
+    out.mkdir()
+    (out / ".tune_points.json").write_bytes(b"\xff{broken")
+    disp = tmp_path / "one.toml"
+    disp.write_text('[[parameter]]\nname = "Mv"\ndistribution = "normal"\nsigma = 0.1\ntruncate_sigma = 3.0\n')
+    assert main(["tune", "--dispersions", str(disp), "--span", "40:44", "--check-step", "4", "--quick", "--no-compare",
+                 "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    saved = json.loads((out / ".tune_points.json").read_text())
+    assert [p["time_s"] for p in saved["points"]] == [p["time_s"] for p in data["design_points"]]

@@ -322,6 +322,14 @@ class DesignPoint:
     met: bool
     synthesis: str
 
+    @classmethod
+    def from_dict(cls, d: dict) -> DesignPoint:
+        """The inverse of :meth:`as_dict` (a saved point of an interrupted run)."""
+        return cls(float(d["time_s"]), Knobs(**{k: float(v) for k, v in d["knobs"].items()}),
+                   np.array([d["K"]], float), float(d["gamma_star"]), float(d["gamma_lower"]),
+                   float(d["gamma_robust"]), float(d["performance"]), float(d["slack"]), str(d["binding"]),
+                   str(d["binding_model"]), bool(d["met"]), str(d["synthesis"]))
+
     def as_dict(self) -> dict:
         return {"time_s": self.time_s, "knobs": self.knobs.as_dict(), "K": self.K[0].tolist(),
                 "gamma_star": self.gamma_star, "gamma_lower": self.gamma_lower, "gamma_robust": self.gamma_robust, "performance": self.performance,
@@ -539,11 +547,16 @@ _REQ_FIELD = {"aero_gm": "aero_gm_db", "rigid_gm": "rigid_gm_db", "rigid_pm": "r
 def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMENTS,
          dispersions: DispersionSet = DEFAULT_DISPERSIONS, k_sigma: float = 3.0, samples: int = 0, seed: int = 0,
          synthesis: str = "riccati", check_step_s: float = 0.5, times=None, evals: int = 120,
-         max_refinements: int = 12, span=None, progress=None) -> TuningResult:
+         max_refinements: int = 12, span=None, progress=None, resume: dict | None = None,
+         on_point=None) -> TuningResult:
     """Tune a scheduled autopilot to ``requirements`` on the models of
     ``dispersions`` (module docstring). ``times``: the design times (default
     :func:`design_times`); ``span``: the flight times (t0, t1) to tune and
-    check over (default the table's); ``progress``: a callable(stage, done, total)."""
+    check over (default the table's); ``progress``: a callable(stage, done, total).
+    ``on_point`` is called with each new :class:`DesignPoint`; ``resume``
+    ({time: DesignPoint}) holds points made before by a run with the same
+    inputs, which are taken as they are (the search is deterministic, so the
+    result is the uninterrupted run's)."""
     from lvhinf.vehicle.reference import reference_vehicle
 
     table = reference_vehicle() if table is None else table
@@ -601,10 +614,22 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
                 used = f"riccati (the LMI failed here: {str(exc)[:80]})"
         return _point(f, req, knobs, K, used, models)
 
+    done = {} if resume is None else {float(k): v for k, v in resume.items()}
     points = {}
+
+    def designed(t, start):
+        """The design point at t: from ``resume`` if it was made before, else designed (and reported)."""
+        t = float(t)
+        if t in done and done[t].knobs is not None:
+            return done[t]
+        p = design_at(t, start)
+        if on_point is not None:
+            on_point(p)
+        return p
+
     start = START
     for i, t in enumerate(design):
-        p = design_at(t, start)
+        p = designed(t, start)
         points[float(t)] = p
         start = p.knobs
         if progress is not None:
@@ -637,7 +662,7 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
         if target is None or refinements >= max_refinements:
             break
         j = int(np.searchsorted(ts, target))
-        points[target] = design_at(target, points[ts[j - 1]].knobs)
+        points[target] = designed(target, points[ts[j - 1]].knobs)
         refinements += 1
         if progress is not None:
             progress("refine", refinements, max_refinements)
