@@ -78,3 +78,11 @@ def test_unknown_law_or_bad_file_is_one_line(tmp_path, capsys, command):
         assert main([command, "--controller", law, "--out", str(tmp_path / "o")] + extra) == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_schedule_outside_the_flight_is_refused(tmp_path, capsys):
+    from lvhinf.control.controllers import scheduled_gain
+
+    path = write_controller(tmp_path / "late.json", scheduled_gain([1040.0, 1060.0], [[1.0, 2.0, 0.0]] * 2, name="late"))
+    assert main(["simulate", "--controller", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "does not overlap the flight" in capsys.readouterr().err

@@ -69,3 +69,28 @@ def test_family_refuses_bad_shapes():
         LoopFamily(np.zeros((2, 3, 3)), np.zeros((2, 3, 1)), np.zeros((2, 3, 4)))
     with pytest.raises(InputError, match="non-finite"):
         LoopFamily(np.full((1, 2, 2), np.nan), np.zeros((1, 2, 1)), np.zeros((1, 1, 2)))
+
+
+def test_a_near_tangent_pair_of_crossings_is_found_by_both():
+    # |L| = 1.002 at the peak of a lightly damped resonance: two gain crossings
+    # 0.1 % apart in frequency, closer than any grid spacing; likewise the
+    # phase of a second pair just touches -180 deg.
+    from lvhinf.core.margins import LoopFamily
+
+    w0, zeta = 3.0, 0.05
+    peak = 1.002
+    k = peak * 2 * zeta * np.sqrt(1 - zeta**2)
+    A = np.array([[0.0, 1.0], [-w0**2, -2 * zeta * w0]])
+    B = np.array([[0.0], [1.0]])
+    C = np.array([[k * w0**2, 0.0]])
+    m = loop_margins(A, B, C)
+    dense = np.geomspace(2.5, 3.5, 2_000_001)
+    L = (k * w0**2) / (w0**2 - dense**2 + 2j * zeta * w0 * dense)
+    truth = dense[np.flatnonzero(np.diff(np.sign(np.abs(L) - 1.0)))]
+    found = sorted(c.frequency for c in m.crossings if c.kind == "gain")
+    assert len(truth) == 2 and len(found) == 2
+    np.testing.assert_allclose(found, truth, rtol=1e-6)
+    family = LoopFamily(A[None], B[None], np.array([[[w0**2, 0.0]]]))
+    s = family.screen(np.array([k]))
+    assert s.rigid_pm_deg[0] == pytest.approx(m.rigid_pm_deg, rel=1e-9)
+    assert s.delay_margin_s[0] == pytest.approx(m.delay_margin_s, rel=1e-9)

@@ -186,7 +186,10 @@ def test_cli_tune_writes_a_controller_that_simulate_flies(tmp_path, capsys):
     ("[margins]\nrigid_pm_deg = -3\n", "rigid_pm_deg must be a number in"),
     ("[margins]\nrigid_pm = 30\n", "unknown key"),
     ("[margins]\n[[margins.window]]\nfrom_s = 10\nto_s = 5\n", "to_s"),
-    ("[margins]\n[[margins.window]]\nfrom_s = 0\nto_s = 10\n[[margins.window]]\nfrom_s = 5\nto_s = 20\n", "overlap"),
+    ("[margins]\n[[margins.window]]\nfrom_s = 0\nto_s = 10\nrigid_pm_deg = 20\n[[margins.window]]\nfrom_s = 5\n"
+     "to_s = 20\nrigid_pm_deg = 25\n", "overlap"),
+    ("[margins]\n[[margins.window]]\nfrom_s = 0\nto_s = 10\n", "sets no requirement"),
+    ("peak_delta_deg = 'abc'\n[margins]\nrigid_pm_deg = 30\n", "peak_delta_deg must be"),
     ("[margins]\n[[margins.window]]\nfrom_s = 'a'\nto_s = 10\n", "from_s must be"),
     ("[margins]\naero_gm_db = true\n", "aero_gm_db must be"),
     ("margins = 3\n", "expected a table"),
@@ -239,3 +242,25 @@ def test_cli_tune_ignores_a_damaged_state_file(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     saved = json.loads((out / ".tune_points.json").read_text())
     assert [p["time_s"] for p in saved["points"]] == [p["time_s"] for p in data["design_points"]]
+
+
+def test_a_requirement_window_between_check_times_is_checked():
+    # 41-41.9 s holds no time of a 2 s grid: the window's ends and middle join it
+    schedule = margin_schedule({"window": [{"from_s": 41.0, "to_s": 41.9, "rigid_pm_deg": 170.0}]}, where="test")
+    r = tune(dispersions=SMALL, requirements=schedule, span=(40.0, 44.0), check_step_s=2.0, evals=20,
+             max_refinements=0, k_sigma=0.0)
+    assert {41.0, 41.45, 41.9} <= set(np.round(r.check_times, 9))
+    assert not r.requirements_met and not r.outcomes["rigid_pm"].met
+    outside = margin_schedule({"window": [{"from_s": 200.0, "to_s": 300.0, "rigid_pm_deg": 40.0}]}, where="test")
+    r = tune(dispersions=SMALL, requirements=outside, span=(40.0, 44.0), check_step_s=2.0, evals=20,
+             max_refinements=0, k_sigma=0.0)
+    assert any("outside the tuned span" in n for n in r.notes) and any("nominal model only" in n for n in r.notes)
+
+
+def test_physical_dispersions_need_the_reference_vehicle_itself():
+    from lvhinf.errors import InputError
+    from lvhinf.studies.dispersions import PHYSICAL_DISPERSIONS
+
+    edited = lvhinf.reference_vehicle().with_interpolation("linear")  # same source line, other values between knots
+    with pytest.raises(InputError, match="physical dispersions are defined on the reference vehicle"):
+        tune(edited, dispersions=PHYSICAL_DISPERSIONS, span=(40.0, 42.0))

@@ -77,8 +77,10 @@ def _controller(arg: str) -> tuple[str, str | None]:
     if not looks_like_file(arg) and not Path(arg).exists():
         raise InputError(f"unknown controller {arg!r:.60}; the built-in laws are {', '.join(LAWS)}, or give a "
                          "controller file (.json, as lvhinf tune writes)")
-    read_controller(arg)  # named errors for a missing or malformed file
-    return Path(arg).stem, Path(arg).read_text(encoding="utf-8")
+    from lvhinf.studies.laws import file_label
+
+    f = read_controller(arg)  # named errors for a missing or malformed file
+    return file_label(f.controller, arg), Path(arg).read_text(encoding="utf-8")
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:

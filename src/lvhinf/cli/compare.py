@@ -37,7 +37,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     extra = {}
     for path in args.controller:
         f = read_controller(path)
-        label = Path(path).stem
+        from lvhinf.studies.laws import file_label
+
+        label = file_label(f.controller, path)
         if label in extra:
             raise InputError(f"--controller {path}: another file is labelled {label!r} too (rename one)")
         extra[label] = (f.controller, f.gamma)

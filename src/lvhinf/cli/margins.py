@@ -147,6 +147,13 @@ def _controller(args, table):
     return gain_vector(gains, args.model)
 
 
+def _file_label(path) -> str:
+    from lvhinf.control.controller_file import read_controller
+    from lvhinf.studies.laws import file_label
+
+    return file_label(read_controller(path).controller, path)
+
+
 def _check_drift_times(table, args, times) -> None:
     """The drift model divides by V: refuse times before the data's first V > 1 m/s
     grid point (the Greensite file has V = 0 at t = 0 and 412 m/s at 1 s, so an
@@ -212,7 +219,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from pathlib import Path
 
     law = ((args.controller if args.controller in ("lti", "ltv", "scheduled", "rde", "output_feedback")
-            else Path(args.controller).stem) if args.controller else "_".join(f"{n}{v:g}" for n, v in args.gain))
+            else _file_label(args.controller)) if args.controller else "_".join(f"{n}{v:g}" for n, v in args.gain))
     parts = [args.model, law] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
     tag = "_".join(parts)
     what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller in ("lti", "ltv") else

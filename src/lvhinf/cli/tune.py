@@ -50,7 +50,8 @@ def add_parser(sub) -> None:
         "every 0.5 s on every model (worst cases by the independent margin code); write it as a controller file "
         "(--controller FILE of simulate, margins, campaign, compare) and compare it with the paper's LTV law, the "
         "RDE law and the optimal-γ schedule, campaigns included. Where the requirements cannot all be met it says "
-        "where, by how much and which binds, and keeps the best compromise. About 5 minutes on 2 cores (--quick: about 2).")
+        "where, by how much and which binds, and keeps the best compromise (the exit status is 0 either way: read "
+        "requirements_met in the JSON). About 5 minutes on 2 cores (--quick: about 2).")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
     p.add_argument("--requirements", metavar="FILE",
                    help="requirements file (TOML): its [margins] table (flight-time windows allowed); default "
@@ -65,9 +66,10 @@ def add_parser(sub) -> None:
                    "models' plants at once (polytopic, needs cvxpy: pip install 'lvhinf[robust]')")
     p.add_argument("--span", type=_span, metavar="START:STOP",
                    help="tune and check over these flight times only (default: the whole table)")
-    p.add_argument("--check-step", type=_step, default=0.5, metavar="S", help="check every S seconds (default 0.5)")
-    p.add_argument("--flights", type=non_negative_int, default=1000, metavar="N",
-                   help="campaign size of each compared law (default 1000; 0: no campaigns)")
+    p.add_argument("--check-step", type=_step, default=None, metavar="S",
+                   help="check every S seconds (default 0.5; 2 with --quick)")
+    p.add_argument("--flights", type=non_negative_int, default=None, metavar="N",
+                   help="campaign size of each compared law (default 1000; 200 with --quick; 0: no campaigns)")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the samples and campaigns (default 0)")
     p.add_argument("--no-compare", action="store_true", help="skip the comparison with the other laws")
     p.add_argument("--quick", action="store_true",
@@ -93,8 +95,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         except ImportError:
             raise InputError("--synthesis lmi needs cvxpy and Clarabel: pip install 'lvhinf[robust]'") from None
     out = output_dir(args.out)  # checked writable before the work
-    check_step = 2.0 if args.quick and args.check_step == 0.5 else args.check_step
-    flights = 200 if args.quick and args.flights == 1000 else args.flights
+    check_step = args.check_step if args.check_step is not None else (2.0 if args.quick else 0.5)
+    flights = args.flights if args.flights is not None else (200 if args.quick else 1000)
     evals = 60 if args.quick else 120
     state = _State(out / STATE_FILE, _digest(table, requirements, dispersions, args, evals))
     bar = _progress(not args.json and sys.stderr.isatty())
@@ -190,7 +192,9 @@ def _finish(args, table, result, out, flights, bar):
     files = {"controller": str(controller_path)}
     comparison = None
     if not args.no_compare:
-        reference = table.source == reference_vehicle().source
+        from lvhinf.studies.tuning import _is_reference
+
+        reference = _is_reference(table)
         if not reference and flights:
             notes.append("The campaigns fly the reference vehicle only: with --vehicle FILE none was run.")
         comparison = tuning_comparison(result, table, controller_doc=controller_path.read_text(encoding="utf-8"),

@@ -39,6 +39,9 @@ FORMAT_VERSION = 1
 #: Largest controller file read (bytes): a schedule of 10^5 times of a
 #: 10-state controller is about 30 MB.
 MAX_FILE_BYTES = 200 * 1024**2
+#: Largest |entry| of a controller matrix read from a file (a gain of 1e10
+#: rad per rad is a units mistake, and the loop's analysis is round-off).
+MAX_ENTRY = 1e10
 
 
 @dataclass(frozen=True)
@@ -125,7 +128,8 @@ def parse_controller(text: str, where: str = "controller file", *, stem: str = "
     if not isinstance(doc, dict) or "lvhinf_controller" not in doc:
         raise InputError(f"{where}: not an lvhinf controller (no 'lvhinf_controller' key; write "
                          "one with lvhinf.control.write_controller or lvhinf tune)")
-    if doc["lvhinf_controller"] != FORMAT_VERSION:
+    version = doc["lvhinf_controller"]
+    if isinstance(version, bool) or not isinstance(version, int) or version != FORMAT_VERSION:
         raise InputError(f"{where}: format version {doc['lvhinf_controller']!r}; this lvhinf reads "
                          f"version {FORMAT_VERSION}")
     known = {"lvhinf_controller", "name", "description", "measurements", "times", "Ak", "Bk", "Ck", "Dk", "gamma",
@@ -148,9 +152,16 @@ def parse_controller(text: str, where: str = "controller file", *, stem: str = "
             raise InputError(f"{where}: {key} must be a non-empty list of matrices (one per schedule time)")
         try:
             a = np.array(value, dtype=float)
+            leaves = np.array(value, dtype=object)
         except (TypeError, ValueError):
             raise InputError(f"{where}: {key} is not a regular stack of numeric matrices (ragged rows or "
                              "non-numbers)") from None
+        odd = next((x for x in leaves.flat if isinstance(x, bool) or not isinstance(x, (int, float))), None)
+        if odd is not None:
+            raise InputError(f"{where}: {key} holds {odd!r:.30}, not a number (write numbers without quotes)")
+        if a.size and np.any(np.abs(a[np.isfinite(a)]) > MAX_ENTRY):
+            raise InputError(f"{where}: {key} has an entry of {np.max(np.abs(a[np.isfinite(a)])):.3g}; beyond "
+                             f"{MAX_ENTRY:.0e} it is not a controller a loop can be analysed with (check the units)")
         mats[key] = a
     n = mats["Dk"].shape[0]
     nk = mats["Ak"].shape[1] if mats["Ak"].ndim == 3 and mats["Ak"].size else 0  # an empty Ak: no states

@@ -174,6 +174,43 @@ def _phase_deg(value: complex) -> float:
     return deg - 360.0 if deg > 0.0 else deg
 
 
+#: A grid point where |f| (log|L| for gain crossings, the sine of arg L for
+#: phase crossings) has a local minimum below TANGENT_LEVEL, with no sign
+#: change beside it, may hide two crossings closer together than the grid
+#: spacing (a near-tangency of the unit circle or the real axis): the two
+#: intervals around it are sampled again at TANGENT_SAMPLES points.
+TANGENT_LEVEL = 0.1
+TANGENT_SAMPLES = 64
+
+
+def _sine(v: np.ndarray) -> np.ndarray:
+    """sin(arg L) where L is in the left half-plane, ±1 elsewhere: its zeros
+    are the crossings of the negative real axis."""
+    return np.where(v.real < 0.0, v.imag / np.maximum(np.abs(v), 1e-300), np.where(v.imag < 0.0, -1.0, 1.0))
+
+
+def _tangent_candidates(f: np.ndarray) -> np.ndarray:
+    """Indices k (along the last axis) of local minima of |f| below
+    TANGENT_LEVEL with the same sign at k-1, k, k+1; (rows, k) for 2-D f."""
+    a, b, c = f[..., :-2], f[..., 1:-1], f[..., 2:]
+    same = (np.sign(a) == np.sign(b)) & (np.sign(b) == np.sign(c)) & (b != 0)
+    low = (np.abs(b) <= np.abs(a)) & (np.abs(b) <= np.abs(c)) & (np.abs(b) < TANGENT_LEVEL)
+    hit = np.nonzero(same & low)
+    return tuple(h if i < len(hit) - 1 else h + 1 for i, h in enumerate(hit))
+
+
+def _hidden_brackets(f: np.ndarray, omega: np.ndarray, g) -> list[tuple[float, float]]:
+    """Sign changes of g (ω array -> values) hidden between the grid points
+    around each tangent candidate of the sampled f."""
+    out = []
+    for k in _tangent_candidates(f)[0]:
+        w = np.geomspace(omega[k - 1], omega[k + 1], TANGENT_SAMPLES)
+        v = g(w)
+        for j in np.flatnonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0):
+            out.append((float(w[j]), float(w[j + 1])))
+    return out
+
+
 @named_errors
 def disk_margin(A, B, C, D=None, *, skew: float = 0.0) -> DiskMargin:
     """Disk margin of a loop whose closed loop is stable (Seiler et al. 2020)."""
@@ -239,8 +276,10 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
 
     crossings = []
     mag = np.log(np.maximum(np.abs(L), np.finfo(float).tiny))  # L = 0 (a zero gain): no gain crossing
-    for k in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0):
-        w = _refine(lambda x: math.log(abs(scalar(x))), omega[k], omega[k + 1])
+    brackets = [(omega[k], omega[k + 1]) for k in np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0)]
+    brackets += _hidden_brackets(mag, omega, lambda w: np.log(np.maximum(np.abs(response(w)), np.finfo(float).tiny)))
+    for lo_w, hi_w in brackets:
+        w = _refine(lambda x: math.log(abs(scalar(x))), lo_w, hi_w)
         val = scalar(w)
         phase = _phase_deg(val)
         pm = phase + 180.0
@@ -255,10 +294,12 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
             gain_db = 20.0 * math.log10(abs(dc))
             crossings.append(Crossing("phase", 0.0, gain_db, -180.0, -gain_db, None))
     im = L.imag
-    for k in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
-        if L[k].real >= 0.0 and L[k + 1].real >= 0.0:
-            continue  # a crossing of the positive real axis
-        w = _refine(lambda x: scalar(x).imag, omega[k], omega[k + 1])
+    brackets = [(omega[k], omega[k + 1]) for k in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0)
+                if not (L[k].real >= 0.0 and L[k + 1].real >= 0.0)]  # not a crossing of the positive real axis
+
+    brackets += _hidden_brackets(_sine(L), omega, lambda w: _sine(response(w)))
+    for lo_w, hi_w in brackets:
+        w = _refine(lambda x: scalar(x).imag, lo_w, hi_w)
         val = scalar(w)
         if val.real >= 0.0:
             continue
@@ -399,6 +440,18 @@ class LoopFamily:
         K = np.broadcast_to(np.asarray(K, float), (self.A.shape[0], self.M.shape[1]))
         return np.einsum("pm,pm->p", K[rows], self._y(rows, np.asarray(w, float)))
 
+    def _with_hidden(self, K, f, of, rows, lo, hi):
+        """The brackets (rows, lo, hi) and those hidden around tangent
+        candidates of the sampled f (``of``: L -> f), as loop_margins finds them."""
+        cr, ck = _tangent_candidates(f)
+        if cr.size == 0:
+            return rows, lo, hi
+        w = np.geomspace(self.omega[ck - 1], self.omega[ck + 1], TANGENT_SAMPLES, axis=1)  # (P, S)
+        rr = np.repeat(cr, TANGENT_SAMPLES)
+        v = of(self._at(K, rr, w.ravel())).reshape(w.shape)
+        p, j = np.nonzero(np.sign(v[:, :-1]) * np.sign(v[:, 1:]) < 0)
+        return (np.concatenate([rows, cr[p]]), np.concatenate([lo, w[p, j]]), np.concatenate([hi, w[p, j + 1]]))
+
     def screen(self, K) -> MarginScreen:
         """The margins of every loop for the gain K ((m,) shared, or (N, m))."""
         N = self.A.shape[0]
@@ -410,11 +463,14 @@ class LoopFamily:
         red, inc, pm, dm = nan.copy(), nan.copy(), nan.copy(), nan.copy()
         wc = np.full(N, -np.inf)
         # gain crossings
-        mag = np.log(np.maximum(np.abs(L), np.finfo(float).tiny))
+        def logmag(z):
+            return np.log(np.maximum(np.abs(z), np.finfo(float).tiny))
+
+        mag = logmag(L)
         r, k = np.nonzero(np.sign(mag[:, :-1]) * np.sign(mag[:, 1:]) < 0)
+        r, lo_w, hi_w = self._with_hidden(K, mag, logmag, r, self.omega[k], self.omega[k + 1])
         if r.size:
-            w, val = self._refine(K, r, self.omega[k], self.omega[k + 1],
-                                  lambda z: np.log(np.maximum(np.abs(z), np.finfo(float).tiny)))
+            w, val = self._refine(K, r, lo_w, hi_w, logmag)
             phase = np.degrees(np.angle(val))
             phase = np.where(phase > 0.0, phase - 360.0, phase)
             margin = (phase + 180.0 + 180.0) % 360.0 - 180.0
@@ -428,9 +484,10 @@ class LoopFamily:
         # phase crossings (L on the negative real axis), and ω = 0
         im = L.imag
         r, k = np.nonzero((np.sign(im[:, :-1]) * np.sign(im[:, 1:]) < 0) & ~((L.real[:, :-1] >= 0) & (L.real[:, 1:] >= 0)))
+        r, lo_w, hi_w = self._with_hidden(K, _sine(L), _sine, r, self.omega[k], self.omega[k + 1])
         gains_db = []
         if r.size:
-            w, val = self._refine(K, r, self.omega[k], self.omega[k + 1], lambda z: z.imag / np.maximum(np.abs(z), 1e-300))
+            w, val = self._refine(K, r, lo_w, hi_w, lambda z: z.imag / np.maximum(np.abs(z), 1e-300))
             neg = val.real < 0.0
             gains_db.append((r[neg], 20.0 * np.log10(np.abs(val[neg]))))
         origin = np.flatnonzero(self._origin)

@@ -163,7 +163,8 @@ def text_summary(c: Comparison, rows: list[dict], files: dict) -> str:
         pm = "-" if r["worst_rigid_pm_deg"] is None else f"{r['worst_rigid_pm_deg']:.3g}"
         lines.append(f"{LABELS.get(r['controller'], r['controller']):28s} {r['scenario']:7s} {cells} {pm:>9s} {r['max_frozen_hinf_norm']:9.3g}")
     lines += ["", f"{WORST_PM_NOTE}; max ‖T‖∞: the largest frozen-time closed-loop norm with the design weights "
-              "(inf: unstable somewhere).",
+              "(inf: unstable somewhere; nan: a dynamic controller on other measurements than the output-feedback design's, "
+              "which has no generalised plant here).",
               "A diverged flight's figures are those of a lost vehicle (see 'diverged at')."]
     lines += [f"{LABELS[k]}: {v}" for k, v in notes(c).items()]
     violated = [f"{LABELS.get(k, k)}: " + ", ".join(f"{o.margins.requirements.describe(name)} {format_intervals(iv)}"

@@ -143,7 +143,7 @@ def to_json(result: TuningResult, comparison: dict | None, files: dict) -> dict:
         "synthesis": result.synthesis,
         "requirements": result.requirements.as_dict(),
         "models": result.n_models, "vertex_sigma": result.k_sigma,
-        "check_step_s": float(result.check_times[1] - result.check_times[0]) if result.check_times.size > 1 else None,
+        "check_step_s": result.check_step_s, "notes": list(result.notes),
         "check_times": int(result.check_times.size),
         "design_times_s": [p.time_s for p in result.points], "refinements": result.refinements,
         "per_requirement": {k: o.as_dict() for k, o in result.outcomes.items()},
@@ -171,12 +171,13 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
     verdict = ("**Every requirement is met** at every check time on every model." if result.requirements_met else
                "**The requirements are not all met**: the controller is the best compromise the search found "
                "(below: where, by how much, and which requirement binds).")
-    dt = result.check_times[1] - result.check_times[0] if result.check_times.size > 1 else 0.0
+    dt = result.check_step_s
     L += [verdict, "",
           f"- Requirements: {result.requirements.describe()}.",
           f"- Models: the nominal vehicle and {result.n_models - 1} dispersed ones (±{result.k_sigma:g}σ corners of the "
           "loop parameters' box, and samples if asked); servo and gyro in every loop.",
-          f"- Checked every {dt:g} s from {result.check_times[0]:g} to {result.check_times[-1]:g} s "
+          *[f"- NOTE: {n}." for n in result.notes],
+          f"- Checked every {dt:g} s (and at the design times and the requirement windows' ends and middles) from {result.check_times[0]:g} to {result.check_times[-1]:g} s "
           f"({result.check_times.size} times) on every model by the margin screen; the nominal and the worst model of "
           "each requirement at each time re-computed by the independent margin code (largest disagreement "
           f"{result.screen_agreement:.2g} of its tolerance).",
@@ -233,7 +234,7 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
 
 
 def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
-    lines = [result.summary()]
+    lines = [result.summary()] + [f"  NOTE: {n}" for n in result.notes]
     for name, o in result.outcomes.items():
         if not o.met:
             extra = f"; short by {o.deficit:.3g}" if o.deficit is not None else ""

@@ -16,7 +16,7 @@ import numpy as np
 from lvhinf.control.controllers import Controller
 from lvhinf.errors import InputError
 
-__all__ = ["Law", "LAWS", "built_in_law", "controller_from", "CONTROLLER_HELP"]
+__all__ = ["Law", "LAWS", "built_in_law", "controller_from", "CONTROLLER_HELP", "file_label"]
 
 
 @dataclass(frozen=True)
@@ -111,8 +111,24 @@ def controller_from(arg: str, table) -> tuple[Controller, float | None, str, str
     times = f.controller.times
     if times is not None:
         lo, hi = table.span
+        if times[-1] < lo or times[0] > hi:
+            raise InputError(f"controller file {arg}: its schedule ({times[0]:g}-{times[-1]:g} s) does not overlap "
+                             f"the flight ({lo:g}-{hi:g} s); flight times count from lift-off")
         if times[0] > lo + 1e-9 or times[-1] < hi - 1e-9:
             certificate = (f"{f.certificate}; " if f.certificate else "") + (
                 f"NOTE: its schedule covers {times[0]:g}-{times[-1]:g} s only; outside, the end values are held")
-            return f.controller, f.gamma, certificate, Path(arg).stem
-    return f.controller, f.gamma, f.certificate or "as read from the file (no certificate recorded)", Path(arg).stem
+            return f.controller, f.gamma, certificate, file_label(f.controller, arg)
+    return f.controller, f.gamma, f.certificate or "as read from the file (no certificate recorded)", \
+        file_label(f.controller, arg)
+
+
+def file_label(controller: Controller, path) -> str:
+    """What a controller file is called in output names and tables: its
+    controller's name when that is a plain word and no built-in law's name,
+    else the file's stem."""
+    import re
+    from pathlib import Path
+
+    name = controller.name or ""
+    plain = re.fullmatch(r"[A-Za-z0-9_.-]{1,60}", name) and name not in LAWS and name not in ("controller", "static")
+    return name if plain else Path(path).stem

@@ -28,8 +28,9 @@ The ``[margins]`` table is what :func:`read_margin_requirements` reads (its
 default, :data:`DEFAULT_MARGIN_REQUIREMENTS`, is the four values above at
 every time: the usual launch-vehicle requirements, 6 dB / 6 dB / 30°, plus a
 delay margin of 50 ms, two and a half cycles of a 50 Hz flight computer); the
-campaign reads the rest. Windows may not overlap; a time in none takes the
-table's own values.
+campaign reads the rest. Windows may not overlap (they may touch: a shared
+end belongs to the earlier window); a time in none takes the table's own
+values.
 """
 
 from __future__ import annotations
@@ -211,10 +212,12 @@ def margin_schedule(table: dict, *, where: str = "margin requirements") -> Margi
                 raise InputError(f"{ww}: {key} must be a flight time in seconds; got {v!r:.40}")
         if not w["to_s"] > w["from_s"]:
             raise InputError(f"{ww}: to_s ({w['to_s']:g}) must be after from_s ({w['from_s']:g})")
+        if not set(w) & set(MARGIN_KEYS):
+            raise InputError(f"{ww}: sets no requirement (give at least one of {', '.join(MARGIN_KEYS)})")
         parsed.append((float(w["from_s"]), float(w["to_s"]), MarginRequirements(**_margin_values(w, ww, base_values))))
     parsed.sort(key=lambda x: x[0])
     for (a0, a1, _), (b0, b1, _) in zip(parsed, parsed[1:]):
-        if b0 <= a1:
+        if b0 < a1:
             raise InputError(f"{where}: the windows {a0:g}-{a1:g} s and {b0:g}-{b1:g} s overlap")
     return MarginSchedule(MarginRequirements(**base_values), tuple(parsed))
 
@@ -229,10 +232,8 @@ def read_margin_requirements(path) -> MarginSchedule:
     has none); errors name the file, the window and the key."""
     from lvhinf._files import read_toml
 
+    read_requirements(path)  # the whole file is checked: one file, one verdict for both commands
     path, doc = read_toml(path, "requirements file")
-    unknown = sorted(set(doc) - set(Requirements.__dataclass_fields__) - {"margins"})
-    if unknown:
-        raise InputError(f"{path}: unknown requirement(s) {', '.join(unknown)}")
     if "margins" not in doc:
         return DEFAULT_MARGIN_REQUIREMENTS
     return margin_schedule(doc["margins"], where=f"{path}: [margins]")

@@ -455,6 +455,8 @@ class TuningResult:
     models: tuple = field(repr=False, default=())
     screen_agreement: float = 0.0  # largest |screen - certified| found (in units of SCREEN_TOL)
     loops: object = field(repr=False, default=None)  # the models' frozen loops (ModelLoops), for comparisons
+    check_step_s: float = 0.5  # the check grid's step (design times and requirement windows' edges join it)
+    notes: tuple = ()  # what the verdict does not cover, in words
 
     @property
     def requirements_met(self) -> bool:
@@ -465,7 +467,7 @@ class TuningResult:
         parts = [f"{o.name} worst {o.worst_value:.4g} at {o.worst_time_s:g} s ({o.worst_model})"
                  for o in self.outcomes.values() if o.worst_value is not None]
         return (f"tuned {self.synthesis} schedule of {len(self.points)} designs, checked every "
-                f"{self.check_times[1] - self.check_times[0] if self.check_times.size > 1 else 0:g} s on "
+                f"{self.check_step_s:g} s on "
                 f"{self.n_models} models: {verdict}; " + "; ".join(parts))
 
 
@@ -543,6 +545,19 @@ def _outcome(name, times, worst, model, schedule: MarginSchedule, slack) -> Requ
 _REQ_FIELD = {"aero_gm": "aero_gm_db", "rigid_gm": "rigid_gm_db", "rigid_pm": "rigid_pm_deg", "delay": "delay_margin_s"}
 
 
+def _is_reference(table) -> bool:
+    """The table is the reference vehicle's, value for value (a copy with its
+    source line kept but a column edited is not)."""
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    ref = reference_vehicle()
+    if table is ref:
+        return True
+    return (np.array_equal(np.asarray(table.time), np.asarray(ref.time)) and set(table.columns) == set(ref.columns)
+            and all(np.array_equal(np.asarray(table.columns[k]), np.asarray(ref.columns[k])) for k in ref.columns)
+            and table.interpolation == ref.interpolation)
+
+
 @named_errors
 def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMENTS,
          dispersions: DispersionSet = DEFAULT_DISPERSIONS, k_sigma: float = 3.0, samples: int = 0, seed: int = 0,
@@ -578,7 +593,7 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
     if physical:
         from lvhinf.studies.campaign import _basis
 
-        if table is not reference_vehicle() and table.source != reference_vehicle().source:
+        if not _is_reference(table):
             raise InputError("physical dispersions are defined on the reference vehicle; with --vehicle FILE "
                              "disperse the coefficients (the default set)")
         basis = _basis()
@@ -635,7 +650,19 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
         if progress is not None:
             progress("design", i + 1, design.size)
     check = np.arange(lo, hi + 1e-9, check_step_s)
-    check = np.unique(np.concatenate([check, design]))
+    # every requirement window is checked: its ends and middle join the grid
+    notes = []
+    edges = []
+    for a, b, _ in requirements.windows:
+        if b < lo or a > hi:
+            notes.append(f"the requirement window {a:g}-{b:g} s lies outside the tuned span {lo:g}-{hi:g} s: not "
+                         "checked")
+            continue
+        edges += [min(max(x, lo), hi) for x in (a, 0.5 * (a + b), b)]
+    check = np.unique(np.concatenate([check, design, np.array(edges, float)]))
+    if len(models) == 1:
+        notes.append("the nominal model only (--vertices 0, or no dispersed parameter of the set enters the frozen "
+                     "loop)")
     refinements = 0
 
     def schedule():
@@ -686,7 +713,7 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
                         requirements=requirements, n_models=len(models), k_sigma=float(k_sigma), check_times=check,
                         screen_slack=slack, certified=certified, certified_model=certified_model, nominal=nominal,
                         outcomes=outcomes, refinements=refinements, models=models, screen_agreement=agreement,
-                        loops=loops)
+                        loops=loops, check_step_s=float(check_step_s), notes=tuple(notes))
 
 
 class ModelLoops:

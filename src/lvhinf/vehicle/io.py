@@ -150,7 +150,10 @@ def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
             raise InputError(f"{path}: line {hline}, column {col}: column {name!r} appears twice")
         if col == 1:
             if name != "time":
-                raise InputError(f"{path}: line {hline}, column 1: the first column must be 'time [s]', not {name!r}")
+                hint = (" (this looks like a Greensite drift-form file: read it with read_greensite, or lvhinf "
+                        "margins --model drift)") if name.split()[:1] == ["time"] and "[" not in name else ""
+                raise InputError(f"{path}: line {hline}, column 1: the first column must be 'time [s]', not "
+                                 f"{name[:40]!r}{' ...' if len(name) > 40 else ''}{hint}")
             if unit not in (None, "s"):
                 raise InputError(f"{path}: line {hline}, column 1: time must be in s, not {unit!r}")
         elif name not in known:
