@@ -76,3 +76,23 @@ def test_bad_loop_requests_are_named():
         frozen_closed_loop(coefficients, PAPER_K_LTI, gyro=PAPER_GYRO)
     with pytest.raises(InputError, match="K"):
         frozen_closed_loop(coefficients, [[1.0, 2.0]])
+
+
+def test_a_controller_integrating_the_rate_error_has_the_static_gains_margins():
+    # δc = -12 xk - 4.5 e_m with ẋk = e_m is the static gain [12, 4.5, 0] on
+    # [∫e_m, e_m, vz]: the same loop, with one more integrator whose difference
+    # from ∫e_m is a conserved quantity (an exact zero eigenvalue), which the
+    # loop leaves out; the margins must agree.
+    import lvhinf
+    from lvhinf.analysis.margins import margins_at
+    from lvhinf.control.controllers import state_space
+
+    table = lvhinf.reference_vehicle()
+    pi = state_space([[0.0]], [[1.0, 0.0]], [[-12.0]], [[-4.5, -0.01]], measurements=("e_m", "vz"))
+    for t in (20.0, 50.0, 90.0):
+        a = margins_at(table, pi, time_s=t).margins
+        b = margins_at(table, np.array([[12.0, 4.5, 0.01]]), time_s=t).margins
+        assert a.stable == b.stable
+        for name in ("rigid_pm_deg", "gm_reduction_db", "gm_increase_db", "delay_margin_s"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert (x is None) == (y is None) and (x is None or abs(x - y) <= 1e-7 * max(1.0, abs(y))), (t, name)

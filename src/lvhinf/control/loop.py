@@ -109,11 +109,11 @@ def actuator_loop(
         raise InputError(f"model must be one of {sorted(MODEL_STATES)}; got {model!r}")
     if model == "body":
         p = tracking_error_plant(coefficients)
-        Ap, Bp = p.A, p.B
+        Ap, Bp, Bwp = p.A, p.B, p.Bw
         rate_row = np.array([[0.0, -1.0, 0.0]])  # q = q_c - e: the gyro sees -e
     else:
         p = drift_plant(coefficients, time_s=time_s)
-        Ap, Bp = p.A, p.B
+        Ap, Bp, Bwp = p.A, p.B, p.Bw
         rate_row = np.array([[0.0, 0.0, 0.0, 1.0]])
     names = list(MODEL_STATES[model])
     n_p = Ap.shape[0]
@@ -136,6 +136,8 @@ def actuator_loop(
     B = np.zeros((n, 1))
     P = index["plant"]
     A[P, P] = Ap
+    Bw = np.zeros((n, Bwp.shape[1]))  # the disturbances, for the invariants below
+    Bw[P, :] = Bwp
     # δ: the servo state, or the command itself.
     if servo is not None:
         S = index["servo"]
@@ -183,15 +185,39 @@ def actuator_loop(
         T[0, index["int_e_m"].start - 1] = 1.0
         T[0, g0 - 1] = -two_zeta_wn / wn2
         T[0, g0] = -1.0 / wn2
-        A, B, C = A[1:, :] @ T, B[1:, :], C @ T
+        A, B, C, Bw = A[1:, :] @ T, B[1:, :], C @ T, Bw[1:, :]
         names = names[1:]
     # A state nothing depends on (a zero column in A and C, e.g. the drift z
     # with no gain on z) is an output of the loop, not part of it; its
     # eigenvalue is an exact 0 that says nothing about stability. Drop it.
     keep = ~(np.all(A == 0.0, axis=0) & (C[0] == 0.0))
-    A, B, C = A[np.ix_(keep, keep)], B[keep], C[:, keep]
+    A, B, C, Bw = A[np.ix_(keep, keep)], B[keep], C[:, keep], Bw[keep]
     names = [name for name, k in zip(names, keep, strict=True) if k]
+    if nk:
+        A, B, C, names = _without_invariants(A, B, C, Bw, names)
     return ActuatorLoop(readonly(A), readonly(B), readonly(C), readonly(np.zeros((1, 1))), tuple(names))
+
+
+def _without_invariants(A, B, C, Bw, names):
+    """The loop without its conserved quantities: a direction w with
+    wᵀA = 0, wᵀB = 0 and wᵀBw = 0 makes wᵀx constant whatever the command and
+    the disturbances (a controller that integrates the measured rate error
+    next to the loop's own ∫e_m: their difference is such a quantity, by the
+    gyro's kinematics of the module docstring). Its eigenvalue is an exact 0
+    that moves no other and is neither excited nor seen; the loop evolves in
+    the invariant subspace wᵀx = 0, where it is kept (an orthonormal basis,
+    states named mode1, mode2, ...). Loops without one are returned as they are."""
+    n = A.shape[0]
+    M = np.hstack([A, B, Bw])
+    U, sv, _ = np.linalg.svd(M)
+    scale = max(float(np.max(np.abs(M))), 1.0)
+    null = np.zeros(n, bool)
+    null[:sv.size] = sv < 1e-12 * scale * n
+    null[sv.size:] = True
+    if not null.any() or null.all():
+        return A, B, C, names
+    T = U[:, ~null]  # orthonormal basis of the invariant subspace (it holds A's range, B and Bw)
+    return T.T @ A @ T, T.T @ B, C @ T, [f"mode{i + 1}" for i in range(T.shape[1])]
 
 
 def frozen_closed_loop(
