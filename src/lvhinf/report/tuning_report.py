@@ -53,7 +53,7 @@ def margins_figure(result: TuningResult, path):
                                        or [np.array([1.0])]))
         ax.set_ylim(0.0, min(top * 1.1, {"dB": 40.0, "deg": 90.0, "s": 1.0}[unit]))
         ax.plot(design, np.zeros_like(design), "|", color="0.4", ms=8, label="design times")
-        ax.set_title(title, fontsize=10)
+        ax.set_title(title + ("; gaps: no such crossing" if name == "aero_gm" else ""), fontsize=10)
         ax.set_ylabel(unit)
         ax.grid(alpha=0.3)
     for ax in axes[1]:
