@@ -156,7 +156,10 @@ def test_damaged_campaign_folders(tmp_path, capsys):
     assert all(np.array_equal(before[k], after[k], equal_nan=True) for k in before)
 
 
-def test_an_unreachable_scheduler_is_named(tmp_path, capsys):
+def test_an_unreachable_scheduler_is_named(tmp_path, capsys, monkeypatch):
+    import lvhinf.studies.campaign as campaign
+
+    monkeypatch.setattr(campaign, "SCHEDULER_TIMEOUT_S", 2)  # the message, not the wait, is under test
     _fails(["campaign", "--controller", "lti", "--n", "2", "--scheduler", "tcp://127.0.0.1:9", "--out",
             str(tmp_path / "c")], capsys, "cannot connect to a Dask scheduler")
 

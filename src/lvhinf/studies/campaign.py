@@ -183,6 +183,9 @@ def _law(spec: CampaignSpec):
     return _built_in(spec.controller) if spec.controller_doc is None else _file_law(spec.controller_doc)
 
 
+#: How long a campaign waits for the Dask scheduler at --scheduler ADDRESS (s).
+SCHEDULER_TIMEOUT_S = 30
+
 #: The grid of the flights' Dryden turbulence (interpolated to the kernel's stage grid).
 TURBULENCE_STEP_S = 0.01
 
@@ -543,7 +546,7 @@ def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
         raise InputError("--workers/--scheduler need Dask distributed (pip install distributed)") from None
     if scheduler is not None:
         try:
-            client, cluster = Client(scheduler, timeout="30s"), None
+            client, cluster = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"), None
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise InputError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
                              f"({type(exc).__name__}: {str(exc)[:120]})") from None
