@@ -29,7 +29,6 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     )
     from lvhinf.studies.comparison import compare_controllers
 
-    from pathlib import Path
 
     from lvhinf.control.controller_file import read_controller
     from lvhinf.errors import InputError

@@ -216,7 +216,6 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     gyro = PAPER_GYRO if args.gyro else None
     requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg, args.delay_margin_s)
     out = output_dir(args.out)
-    from pathlib import Path
 
     law = ((args.controller if args.controller in ("lti", "ltv", "scheduled", "rde", "output_feedback")
             else _file_label(args.controller)) if args.controller else "_".join(f"{n}{v:g}" for n, v in args.gain))

@@ -173,7 +173,6 @@ def _finish(args, table, result, out, flights, bar):
         knobs_figure, margins_figure, report_markdown, summary_lines, to_json, tracking_figure,
     )
     from lvhinf.studies.tuning import tuning_comparison
-    from lvhinf.vehicle.reference import reference_vehicle
     from lvhinf._files import atomic_write_text
     import json
 
