@@ -245,6 +245,8 @@ def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
             c = o.campaign
             camp = "" if c is None else (f"; campaign {c.flights_failed} of {c.flights_completed} failing, success >= "
                                          f"{100 * c.success_lower_bound:.2f} %")
-            lines.append(f"  {_LAW_LABELS.get(name, name):26s} margins {'met' if o.margins.met else 'NOT met'}, worst "
-                         f"rigid PM {_fmt(o.margins.worst['rigid_pm'][0], '.3g')} deg{camp}")
+            pm, at, _ = o.margins.worst["rigid_pm"]
+            worst = f"a model's frozen loop unstable at {at:g} s" if pm is None else f"worst rigid PM {pm:.3g} deg"
+            lines.append(f"  {_LAW_LABELS.get(name, name):26s} margins {'met' if o.margins.met else 'NOT met'}, "
+                         f"{worst}{camp}")
     return lines
