@@ -212,6 +212,78 @@ def test_any_dispersion_or_requirement_file_deep(data, tmp_path):
     _check_dispersion_file(data, tmp_path)
 
 
+def _check_margin_table(data, tmp_path):
+    """A requirements file's [margins] table and windows: read (and then a
+    schedule that answers at any time) or a named error."""
+    from lvhinf.studies.requirements import MarginSchedule, read_margin_requirements
+
+    keys = ["aero_gm_db", "rigid_gm_db", "rigid_pm_deg", "delay_margin_s", "from_s", "to_s", "junk"]
+    lines = ["[margins]"]
+    for key in data.draw(st.lists(st.sampled_from(keys), max_size=3, unique=True)):
+        lines.append(f"{key} = {_toml(data.draw(TOML_VALUES))}")
+    for _ in range(data.draw(st.integers(0, 3))):
+        lines.append("[[margins.window]]")
+        for key in data.draw(st.lists(st.sampled_from(keys), max_size=4, unique=True)):
+            lines.append(f"{key} = {_toml(data.draw(TOML_VALUES))}")
+    path = tmp_path / "m.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    try:
+        schedule = read_margin_requirements(path)
+    except LvhinfError:
+        return
+    assert isinstance(schedule, MarginSchedule)
+    for t in (0.0, 60.0, 1e9):
+        r = schedule.at(t)
+        assert all(v is None or (math.isfinite(v) and v >= 0) for v in
+                   (r.aero_gm_db, r.rigid_gm_db, r.rigid_pm_deg, r.delay_margin_s))
+
+
+JSON_VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(max_size=6) | st.sampled_from(["e_m", "vz", "int_e_m", "q_m"]),
+    lambda inner: st.lists(inner, max_size=3), max_leaves=12)
+
+
+def _check_controller_file(data, tmp_path):
+    """Any controller document: a named error, or a controller whose matrices
+    are finite at any time and that a loop can be built around."""
+    from lvhinf.control.controller_file import parse_controller
+
+    keys = ["lvhinf_controller", "name", "measurements", "times", "Ak", "Bk", "Ck", "Dk", "gamma", "junk"]
+    doc = {k: data.draw(JSON_VALUES) for k in data.draw(st.lists(st.sampled_from(keys), max_size=9, unique=True))}
+    if data.draw(st.booleans()):
+        doc.update({"lvhinf_controller": 1, "measurements": data.draw(st.sampled_from([["e_m"], ["int_e_m", "e_m", "vz"]]))})
+    if data.draw(st.booleans()):  # a well-formed schedule of static gains with any numbers in it
+        n = data.draw(st.integers(1, 3))
+        ny = len(doc.get("measurements", ["e_m"])) if isinstance(doc.get("measurements"), list) else 1
+        number = st.floats(-1e12, 1e12, allow_nan=False)
+        doc.update({"lvhinf_controller": 1, "Ak": [[] for _ in range(n)], "Bk": [[] for _ in range(n)],
+                    "Ck": [[[]] for _ in range(n)],
+                    "Dk": [[[data.draw(number) for _ in range(ny)]] for _ in range(n)],
+                    "times": None if n == 1 else sorted(data.draw(st.lists(number, min_size=n, max_size=n)))})
+    try:
+        f = parse_controller(json.dumps(doc), "fuzz")
+    except LvhinfError:
+        return
+    for t in (0.0, 60.0, 150.0):
+        assert all(np.all(np.isfinite(m)) for m in f.controller.matrices(t))
+
+
+@QUICK
+@given(data=st.data())
+def test_any_margin_table_or_controller_file_is_read_or_named(data, tmp_path):
+    _check_margin_table(data, tmp_path)
+    _check_controller_file(data, tmp_path)
+
+
+@pytest.mark.slow
+@DEEP
+@given(data=st.data())
+def test_any_margin_table_or_controller_file_deep(data, tmp_path):
+    _check_margin_table(data, tmp_path)
+    _check_controller_file(data, tmp_path)
+
+
 MAGNITUDE = st.sampled_from([1e-200, 1e-70, 1e-8, 1.0, 1e8, 1e70, 1e200])
 
 
