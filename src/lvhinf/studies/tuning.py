@@ -66,7 +66,7 @@ from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import closed_loop_state_feedback, hinf_state_feedback
 from lvhinf.core.norms import hinf_norm_peak, is_hurwitz
 from lvhinf._validate import named_errors
-from lvhinf.errors import InfeasibleError, InputError, NumericalError
+from lvhinf.errors import AssumptionError, InfeasibleError, InputError, NumericalError
 from lvhinf.studies.dispersions import DEFAULT_DISPERSIONS, DispersionSet, sample
 from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, MarginSchedule
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
@@ -616,7 +616,11 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
     def design_at(t, start):
         f = frozen(t)
         req = requirements.at(t)
-        knobs, K, _ = _search(f, req, start, evals=evals, smooth=start is not START)
+        try:
+            knobs, K, _ = _search(f, req, start, evals=evals, smooth=start is not START)
+        except (AssumptionError, InputError) as exc:  # say where in the flight, and in which table
+            source = getattr(table, "source", "") or "the vehicle table"
+            raise type(exc)(f"{source}, design time t = {t:g} s: {exc}") from None
         used = "riccati"
         if synthesis == "lmi":
             from lvhinf.control.robust import robust_state_feedback
@@ -726,7 +730,12 @@ class ModelLoops:
     def at(self, t) -> _Frozen:
         t = float(t)
         if t not in self._cache:
-            self._cache[t] = _Frozen(self.table, self.basis, self.models, t)
+            try:
+                self._cache[t] = _Frozen(self.table, self.basis, self.models, t)
+            except InputError as exc:  # name the table and the time, not only the function that tripped
+                source = getattr(self.table, "source", "") or "the vehicle table"
+                raise InputError(f"{source}: the frozen loops at t = {t:g} s cannot be built ({exc}); check the "
+                                 "table's values around that time") from None
         return self._cache[t]
 
 
