@@ -69,18 +69,13 @@ def _controller(arg: str) -> tuple[str, str | None]:
     """(label, file text or None) of ``--controller``: a built-in law or a file."""
     from pathlib import Path
 
-    from lvhinf.control.controller_file import looks_like_file, read_controller
-    from lvhinf.studies.laws import LAWS
+    from lvhinf.studies.laws import LAWS, controller_file_for
+    from lvhinf.vehicle.reference import reference_vehicle
 
     if arg in LAWS:
         return arg, None
-    if not looks_like_file(arg) and not Path(arg).exists():
-        raise InputError(f"unknown controller {arg!r:.60}; the built-in laws are {', '.join(LAWS)}, or give a "
-                         "controller file (.json, as lvhinf tune writes)")
-    from lvhinf.studies.laws import file_label
-
-    f = read_controller(arg)  # named errors for a missing or malformed file
-    return file_label(f.controller, arg), Path(arg).read_text(encoding="utf-8")
+    _, label, _ = controller_file_for(arg, reference_vehicle())  # named errors for a missing or malformed file
+    return label, Path(arg).read_text(encoding="utf-8")
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:

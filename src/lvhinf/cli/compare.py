@@ -30,15 +30,13 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.studies.comparison import compare_controllers
 
 
-    from lvhinf.control.controller_file import read_controller
     from lvhinf.errors import InputError
+    from lvhinf.studies.laws import controller_file_for
+    from lvhinf.vehicle.reference import reference_vehicle
 
     extra = {}
     for path in args.controller:
-        f = read_controller(path)
-        from lvhinf.studies.laws import file_label
-
-        label = file_label(f.controller, path)
+        f, label, _ = controller_file_for(path, reference_vehicle())
         if label in extra:
             raise InputError(f"--controller {path}: another file is labelled {label!r} too (rename one)")
         extra[label] = (f.controller, f.gamma)

@@ -135,23 +135,17 @@ def _controller(args, table):
             raise InputError(f"--controller {args.controller} is a body-form law; use --gain (or a drift-form "
                              "controller file) with --model drift")
         if args.controller == "lti":
-            return paper_lti_controller()
+            return paper_lti_controller(), "lti"
         if args.controller == "ltv":
-            return paper_ltv_controller(table)
-        return controller_from(args.controller, table)[0]
+            return paper_ltv_controller(table), "ltv"
+        controller, _, _, label = controller_from(args.controller, table)
+        return controller, label
     gains: dict[str, float] = {}
     for name, value in args.gain:
         if name in gains:
             raise InputError(f"--gain {name} given twice")
         gains[name] = value
-    return gain_vector(gains, args.model)
-
-
-def _file_label(path) -> str:
-    from lvhinf.control.controller_file import read_controller
-    from lvhinf.studies.laws import file_label
-
-    return file_label(read_controller(path).controller, path)
+    return gain_vector(gains, args.model), "_".join(f"{n}{v:g}" for n, v in args.gain)
 
 
 def _check_drift_times(table, args, times) -> None:
@@ -211,14 +205,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         if not (math.isfinite(value) and 0.0 <= value < top):
             raise InputError(f"{option} {value:g}: a requirement must lie in [0, {top:g})")
     table = _table(args)
-    controller = _controller(args, table)
+    controller, law = _controller(args, table)
     servo = PAPER_SERVO if args.servo else None
     gyro = PAPER_GYRO if args.gyro else None
     requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg, args.delay_margin_s)
     out = output_dir(args.out)
 
-    law = ((args.controller if args.controller in ("lti", "ltv", "scheduled", "rde", "output_feedback")
-            else _file_label(args.controller)) if args.controller else "_".join(f"{n}{v:g}" for n, v in args.gain))
     parts = [args.model, law] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
     tag = "_".join(parts)
     what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller in ("lti", "ltv") else

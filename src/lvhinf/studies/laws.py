@@ -16,7 +16,8 @@ import numpy as np
 from lvhinf.control.controllers import Controller
 from lvhinf.errors import InputError
 
-__all__ = ["Law", "LAWS", "built_in_law", "controller_from", "CONTROLLER_HELP", "file_label"]
+__all__ = ["Law", "LAWS", "built_in_law", "controller_from", "controller_file_for", "CONTROLLER_HELP",
+           "file_label"]
 
 
 @dataclass(frozen=True)
@@ -86,19 +87,30 @@ CONTROLLER_HELP = ("a built-in law (" + "; ".join(f"{k}: {v.description}" for k,
 def controller_from(arg: str, table) -> tuple[Controller, float | None, str, str]:
     """What ``--controller ARG`` means: a built-in law by name, or a
     controller file. Returns (controller, γ, certificate, label); the label
-    names output files (the law's name, or the file's stem). A file's
-    controller must measure what the table's loop measures."""
+    names output files (the law's name, or :func:`file_label`)."""
+    if isinstance(arg, str) and arg in LAWS:
+        controller, gamma, certificate = built_in_law(arg, table)
+        return controller, gamma, certificate, arg
+    f, label, note = controller_file_for(arg, table)
+    certificate = f.certificate or "as read from the file (no certificate recorded)"
+    if note:
+        certificate = (f"{f.certificate}; " if f.certificate else "") + note
+    return f.controller, f.gamma, certificate, label
+
+
+def controller_file_for(arg: str, table):
+    """The controller file ``--controller ARG`` names, for flights on
+    ``table``: (ControllerFile, label, note). Its controller must measure what
+    the table's loop measures and its schedule must overlap the flight; the
+    note says when it covers only part of it (the end values are held)."""
+    from pathlib import Path
+
     from lvhinf.control.controller_file import looks_like_file, read_controller
     from lvhinf.vehicle.equations import FORMS
     from lvhinf.vehicle.table import DriftTable
 
     if not isinstance(arg, str) or not arg.strip():
         raise InputError(f"--controller: give a built-in law ({', '.join(LAWS)}) or a controller file; got {arg!r:.40}")
-    if arg in LAWS:
-        controller, gamma, certificate = built_in_law(arg, table)
-        return controller, gamma, certificate, arg
-    from pathlib import Path
-
     if not looks_like_file(arg) and not Path(arg).exists():
         raise InputError(f"unknown controller {arg!r:.60}; the built-in laws are {', '.join(LAWS)}, or give a "
                          "controller file (.json, as lvhinf tune writes)")
@@ -108,6 +120,7 @@ def controller_from(arg: str, table) -> tuple[Controller, float | None, str, str
     if unknown:
         raise InputError(f"controller file {arg}: it measures {', '.join(unknown)}, which this vehicle's loop does "
                          f"not have (it measures {', '.join(measured)})")
+    note = ""
     times = f.controller.times
     if times is not None:
         lo, hi = table.span
@@ -115,11 +128,8 @@ def controller_from(arg: str, table) -> tuple[Controller, float | None, str, str
             raise InputError(f"controller file {arg}: its schedule ({times[0]:g}-{times[-1]:g} s) does not overlap "
                              f"the flight ({lo:g}-{hi:g} s); flight times count from lift-off")
         if times[0] > lo + 1e-9 or times[-1] < hi - 1e-9:
-            certificate = (f"{f.certificate}; " if f.certificate else "") + (
-                f"NOTE: its schedule covers {times[0]:g}-{times[-1]:g} s only; outside, the end values are held")
-            return f.controller, f.gamma, certificate, file_label(f.controller, arg)
-    return f.controller, f.gamma, f.certificate or "as read from the file (no certificate recorded)", \
-        file_label(f.controller, arg)
+            note = f"NOTE: its schedule covers {times[0]:g}-{times[-1]:g} s only; outside, the end values are held"
+    return f, file_label(f.controller, arg), note
 
 
 def file_label(controller: Controller, path) -> str:
