@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from lvhinf._files import atomic_write_text
-from lvhinf.analysis.margins import format_intervals
+from lvhinf.analysis.margins import format_intervals, intervals
 from lvhinf.report._common import save
 from lvhinf.studies.tuning import REQUIREMENTS, TuningResult
 
@@ -44,10 +44,10 @@ def margins_figure(result: TuningResult, path):
         need = np.array([getattr(result.requirements.at(x), field) or np.nan for x in t], float)
         ax.plot(t, need, color="black", lw=1.0, drawstyle="steps-mid", label="requirement")
         failing = np.any(result.screen_slack[:, :, REQUIREMENTS.index(name)] < 0.0, axis=1)
-        for a, b in _runs(t, failing):
+        for a, b in intervals(t, failing):
             ax.axvspan(a - 0.25, b + 0.25, color="C3", alpha=0.12, lw=0)
         unstable = np.any(result.screen_slack[:, :, 0] < 0.0, axis=1)
-        for a, b in _runs(t, unstable):
+        for a, b in intervals(t, unstable):
             ax.axvspan(a - 0.25, b + 0.25, color="0.3", alpha=0.15, lw=0)
         top = np.nanmax(np.concatenate([worst[np.isfinite(worst)], nominal[np.isfinite(nominal)], need[np.isfinite(need)]]
                                        or [np.array([1.0])]))
@@ -64,12 +64,6 @@ def margins_figure(result: TuningResult, path):
                  f"nominal vehicle and {result.n_models - 1} dispersed models (±{result.k_sigma:g}σ) — {verdict}\n"
                  "red band: some model fails the requirement; grey: some model's frozen loop unstable", fontsize=10)
     return save(fig, path)
-
-
-def _runs(t, mask):
-    edges = np.diff(np.concatenate([[0], np.asarray(mask, int), [0]]))
-    return [(float(t[a]), float(t[b - 1])) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1),
-                                                            strict=True)]
 
 
 def knobs_figure(result: TuningResult, path):

@@ -81,6 +81,8 @@ __all__ = ["Model", "tuning_models", "design_times", "Knobs", "DesignPoint", "Re
 REQUIREMENTS = ("stable", "aero_gm", "rigid_gm", "rigid_pm", "delay")
 #: Units of the normalised slack: (value - required) / unit.
 _UNITS = {"aero_gm": 6.0, "rigid_gm": 6.0, "rigid_pm": 30.0}
+#: Requirement -> its MarginRequirements field.
+_REQ_FIELD = {"aero_gm": "aero_gm_db", "rigid_gm": "rigid_gm_db", "rigid_pm": "rigid_pm_deg", "delay": "delay_margin_s"}
 SYNTHESES = ("riccati", "lmi")
 #: Dispersed parameters that enter the frozen loop besides the coefficients.
 LOOP_PARAMETERS = ("servo_time_constant", "gyro_frequency", "gyro_damping")
@@ -252,11 +254,8 @@ def _slack(screen, req: MarginRequirements) -> np.ndarray:
     N = screen.stable.size
     s = np.full((N, len(REQUIREMENTS)), 1.0)
     s[:, 0] = np.where(screen.stable, 1.0, -1.0 - np.minimum(screen.max_real_pole, 10.0))
-    pairs = (("aero_gm", 1, -screen.gm_reduction_db, req.aero_gm_db),
-             ("rigid_gm", 2, screen.gm_increase_db, req.rigid_gm_db),
-             ("rigid_pm", 3, screen.rigid_pm_deg, req.rigid_pm_deg),
-             ("delay", 4, screen.delay_margin_s, req.delay_margin_s))
-    for name, j, value, need in pairs:
+    for j, name in enumerate(REQUIREMENTS[1:], start=1):
+        need, value = getattr(req, _REQ_FIELD[name]), _screen_value(screen, name)
         if need is None:
             continue
         unit = _UNITS.get(name, max(need, 1e-2))
@@ -274,6 +273,18 @@ def _screen_value(screen, name: str) -> np.ndarray:
     reduction in dB), NaN where it has none."""
     return {"aero_gm": -screen.gm_reduction_db, "rigid_gm": screen.gm_increase_db,
             "rigid_pm": screen.rigid_pm_deg, "delay": screen.delay_margin_s}[name]
+
+
+def _ranking(screen, name: str) -> np.ndarray:
+    """The models ordered for a requirement, smallest worst: the screen's own
+    values (the slack is capped, so it does not rank models that all pass
+    well); an unstable model is the worst of all, a stable one without a PM
+    fails the PM requirement."""
+    if name == "stable":
+        return -screen.max_real_pole
+    v = _screen_value(screen, name)
+    ranked = np.where(np.isnan(v), -np.inf if name == "rigid_pm" else np.inf, v)
+    return np.where(screen.stable, ranked, -np.inf)
 
 
 def _certified_value(lm, name: str) -> float:
@@ -471,20 +482,11 @@ class TuningResult:
                 f"{self.n_models} models: {verdict}; " + "; ".join(parts))
 
 
-def _certify(table, basis, models, controller, t, req, slack, frozen) -> tuple[dict, dict, dict, float]:
+def _certify(models, controller, t, screen, frozen) -> tuple[dict, dict, dict, float]:
     """Certified values at one check time: the nominal model and each
-    requirement's worst model (ranked by the screen)."""
-    K = controller.gains(np.array([t]))[0]
-    screen = frozen.family.screen(K)
+    requirement's worst model (ranked by the screen of the same gain)."""
     values = {name: _screen_value(screen, name) for name in REQUIREMENTS[1:]}
-    # each requirement's worst model by the screen's own values (the slack is
-    # capped, so it does not rank models that all pass well)
-    which = {"stable": int(np.argmax(screen.max_real_pole))}
-    for name in REQUIREMENTS[1:]:
-        v = values[name]
-        ranked = np.where(np.isnan(v), -np.inf if name == "rigid_pm" else np.inf, v)
-        ranked = np.where(screen.stable, ranked, -np.inf)  # an unstable model is the worst of all
-        which[name] = int(np.argmin(ranked))
+    which = {name: int(np.argmin(_ranking(screen, name))) for name in REQUIREMENTS}
     worst, model, nominal = {}, {}, {}
     agreement = 0.0
     cache = {}
@@ -496,7 +498,6 @@ def _certify(table, basis, models, controller, t, req, slack, frozen) -> tuple[d
         return cache[i]
 
     read = _certified_value
-
     for name in REQUIREMENTS:
         i = which[name]
         lm = certified(i)
@@ -541,8 +542,6 @@ def _outcome(name, times, worst, model, schedule: MarginSchedule, slack) -> Requ
     return RequirementOutcome(name, not fails, value, float(times[i]), model[i],
                               None if need[i] is None else float(need[i]), [list(f) for f in fails], deficit)
 
-
-_REQ_FIELD = {"aero_gm": "aero_gm_db", "rigid_gm": "rigid_gm_db", "rigid_pm": "rigid_pm_deg", "delay": "delay_margin_s"}
 
 
 def _is_reference(table) -> bool:
@@ -678,7 +677,8 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
     while True:
         controller = schedule()
         gains = controller.gains(check)
-        slack = np.stack([_slack(frozen(t).family.screen(gains[k]), requirements.at(t)) for k, t in enumerate(check)])
+        screens = [frozen(t).family.screen(gains[k]) for k, t in enumerate(check)]
+        slack = np.stack([_slack(sc, requirements.at(t)) for sc, t in zip(screens, check, strict=True)])
         worst_t = np.min(slack, axis=(1, 2))
         ts = np.array(sorted(points))
         met_points = {t for t in ts if points[t].met}
@@ -702,7 +702,7 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
     certified_model = {r: [""] * check.size for r in REQUIREMENTS}
     agreement = 0.0
     for k, t in enumerate(check):
-        w, m, n, a = _certify(table, basis, models, controller, float(t), requirements.at(t), slack[k], frozen(t))
+        w, m, n, a = _certify(models, controller, float(t), screens[k], frozen(t))
         agreement = max(agreement, a)
         for r in REQUIREMENTS:
             certified[r][k], nominal[r][k], certified_model[r][k] = w[r], n[r], m[r]
@@ -768,12 +768,7 @@ def law_margins(result: TuningResult, controller, name: str) -> LawMargins:
     slack = np.stack([_slack(sc, req.at(t)) for sc, t in zip(screens, check, strict=True)])
     worst, failing = {}, {}
     for j, r in enumerate(REQUIREMENTS):
-        if r == "stable":
-            ranked = -np.stack([sc.max_real_pole for sc in screens])
-        else:
-            v = np.stack([_screen_value(sc, r) for sc in screens])
-            ranked = np.where(np.isnan(v), -np.inf if r == "rigid_pm" else np.inf, v)
-            ranked = np.where(np.stack([sc.stable for sc in screens]), ranked, -np.inf)
+        ranked = np.stack([_ranking(sc, r) for sc in screens])
         k, i = np.unravel_index(int(np.argmin(ranked)), ranked.shape)
         t = float(check[k])
         m = result.models[i]
