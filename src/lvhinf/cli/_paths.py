@@ -48,3 +48,22 @@ def non_negative_int(text: str) -> int:
 def positive_int(text: str) -> int:
     """A whole number >= 1 (a number of flights, of workers)."""
     return _whole_number(text, 1)
+
+
+def number_in(low: float, high: float, meaning: str, *, open_interval: bool = False):
+    """An argparse type: a finite number in [low, high] ((low, high) with
+    ``open_interval``); ``meaning`` completes the refusal, e.g. "the check
+    step lies in [0.05, 50] s"."""
+    import math
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        inside = low < value < high if open_interval else low <= value <= high
+        if not (math.isfinite(value) and inside):
+            raise argparse.ArgumentTypeError(f"{value:g}: {meaning}")
+        return value
+
+    return parse

@@ -6,18 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from lvhinf.cli._paths import non_negative_int, output_dir, positive_int
+from lvhinf.cli._paths import non_negative_int, number_in, output_dir, positive_int
 from lvhinf.errors import InputError
 
 
-def _confidence(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 < value < 1.0:
-        raise argparse.ArgumentTypeError(f"{value}: a confidence lies in (0, 1), e.g. 0.9")
-    return value
+_confidence = number_in(0.0, 1.0, "a confidence lies in (0, 1), e.g. 0.9", open_interval=True)
 
 
 def _times(text: str) -> tuple[float, ...]:

@@ -7,28 +7,12 @@ import argparse
 import math
 import sys
 
-from lvhinf.cli._paths import non_negative_int, output_dir
+from lvhinf.cli._paths import non_negative_int, number_in, output_dir
 from lvhinf.errors import InputError
 
 
-def _sigma(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and 0.0 <= value <= 6.0):
-        raise argparse.ArgumentTypeError(f"{value:g}: the corners lie at ±K sigma with K in [0, 6] (0: nominal only)")
-    return value
-
-
-def _step(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and 0.05 <= value <= 50.0):
-        raise argparse.ArgumentTypeError(f"{value:g}: the check step lies in [0.05, 50] s")
-    return value
+_sigma = number_in(0.0, 6.0, "the corners lie at ±K sigma with K in [0, 6] (0: nominal only)")
+_step = number_in(0.05, 50.0, "the check step lies in [0.05, 50] s")
 
 
 def _span(text: str) -> tuple[float, float]:
