@@ -14,6 +14,7 @@ minute; ``-m slow`` runs the same fronts deeper.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import warnings
@@ -88,6 +89,30 @@ def _mutated_table(data) -> bytes:
     return json.dumps(doc, allow_nan=True).encode()
 
 
+def _fronts(check):
+    """The quick test (every run) and the deep one (-m slow) of one fuzz
+    front; ``check`` takes the drawn data and whichever of tmp_path and capsys
+    it names."""
+    wanted = inspect.signature(check).parameters
+
+    def call(data, tmp_path, capsys):
+        fixtures = {"tmp_path": tmp_path, "capsys": capsys}
+        check(data, **{k: v for k, v in fixtures.items() if k in wanted})
+
+    @QUICK
+    @given(data=st.data())
+    def quick(data, tmp_path, capsys):
+        call(data, tmp_path, capsys)
+
+    @pytest.mark.slow
+    @DEEP
+    @given(data=st.data())
+    def deep(data, tmp_path, capsys):
+        call(data, tmp_path, capsys)
+
+    return quick, deep
+
+
 def _check_vehicle_bytes(data, tmp_path, capsys):
     raw = _mutated_table(data)
     suffix = data.draw(st.sampled_from([".csv", ".json"]))
@@ -96,17 +121,7 @@ def _check_vehicle_bytes(data, tmp_path, capsys):
     _run_cli(["design", "--time", "60", "--gamma", "20", "--vehicle", str(path), "--json"], capsys)
 
 
-@QUICK
-@given(data=st.data())
-def test_any_vehicle_file_gives_a_named_error_or_a_design(data, tmp_path, capsys):
-    _check_vehicle_bytes(data, tmp_path, capsys)
-
-
-@pytest.mark.slow
-@DEEP
-@given(data=st.data())
-def test_any_vehicle_file_deep(data, tmp_path, capsys):
-    _check_vehicle_bytes(data, tmp_path, capsys)
+test_any_vehicle_file_gives_a_named_error_or_a_design, test_any_vehicle_file_deep = _fronts(_check_vehicle_bytes)
 
 
 def _check_arguments(data, tmp_path, capsys):
@@ -141,17 +156,7 @@ def _small_sweep(start, stop, step) -> bool:
         or (b - a) / c < 5
 
 
-@QUICK
-@given(data=st.data())
-def test_any_argument_gives_a_named_error_or_a_result(data, tmp_path, capsys):
-    _check_arguments(data, tmp_path, capsys)
-
-
-@pytest.mark.slow
-@DEEP
-@given(data=st.data())
-def test_any_argument_deep(data, tmp_path, capsys):
-    _check_arguments(data, tmp_path, capsys)
+test_any_argument_gives_a_named_error_or_a_result, test_any_argument_deep = _fronts(_check_arguments)
 
 
 TOML_VALUES = st.recursive(
@@ -199,17 +204,8 @@ def _check_dispersion_file(data, tmp_path):
         pass
 
 
-@QUICK
-@given(data=st.data())
-def test_any_dispersion_or_requirement_file_is_read_or_named(data, tmp_path):
-    _check_dispersion_file(data, tmp_path)
-
-
-@pytest.mark.slow
-@DEEP
-@given(data=st.data())
-def test_any_dispersion_or_requirement_file_deep(data, tmp_path):
-    _check_dispersion_file(data, tmp_path)
+(test_any_dispersion_or_requirement_file_is_read_or_named,
+ test_any_dispersion_or_requirement_file_deep) = _fronts(_check_dispersion_file)
 
 
 def _check_margin_table(data, tmp_path):
@@ -244,6 +240,11 @@ JSON_VALUES = st.recursive(
     lambda inner: st.lists(inner, max_size=3), max_leaves=12)
 
 
+def _check_margin_table_and_controller_file(data, tmp_path):
+    _check_margin_table(data, tmp_path)
+    _check_controller_file(data, tmp_path)
+
+
 def _check_controller_file(data, tmp_path):
     """Any controller document: a named error, or a controller whose matrices
     are finite at any time and that a loop can be built around."""
@@ -269,19 +270,8 @@ def _check_controller_file(data, tmp_path):
         assert all(np.all(np.isfinite(m)) for m in f.controller.matrices(t))
 
 
-@QUICK
-@given(data=st.data())
-def test_any_margin_table_or_controller_file_is_read_or_named(data, tmp_path):
-    _check_margin_table(data, tmp_path)
-    _check_controller_file(data, tmp_path)
-
-
-@pytest.mark.slow
-@DEEP
-@given(data=st.data())
-def test_any_margin_table_or_controller_file_deep(data, tmp_path):
-    _check_margin_table(data, tmp_path)
-    _check_controller_file(data, tmp_path)
+(test_any_margin_table_or_controller_file_is_read_or_named,
+ test_any_margin_table_or_controller_file_deep) = _fronts(_check_margin_table_and_controller_file)
 
 
 MAGNITUDE = st.sampled_from([1e-200, 1e-70, 1e-8, 1.0, 1e8, 1e70, 1e200])
@@ -328,14 +318,5 @@ def _check_core(data):
         assert s.gamma_lower <= s.gamma_opt <= s.gamma
 
 
-@QUICK
-@given(data=st.data())
-def test_the_core_on_any_magnitude_names_its_error_or_is_verified(data):
-    _check_core(data)
-
-
-@pytest.mark.slow
-@DEEP
-@given(data=st.data())
-def test_the_core_on_any_magnitude_deep(data):
-    _check_core(data)
+(test_the_core_on_any_magnitude_names_its_error_or_is_verified,
+ test_the_core_on_any_magnitude_deep) = _fronts(_check_core)
