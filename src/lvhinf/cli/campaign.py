@@ -46,6 +46,10 @@ def add_parser(sub) -> None:
                    "scrambled Sobol, or the vertices of the ±kσ box")
     p.add_argument("--confidence", type=_confidence, default=0.9, help="confidence of the bounds (default 0.9)")
     p.add_argument("--chunk", type=positive_int, default=256, help="flights per chunk (default 256)")
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
+                   help="linear: Eq. 11 on the reference vehicle's table (default); nonlinear: its rigid-body "
+                   "pitch-plane ascent, the dispersions acting on the physics and the wind on each flight's own "
+                   "trajectory (about 15x slower)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=positive_int, help="start a local Dask cluster of W processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
@@ -85,7 +89,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
             raise InputError("--n is required (the number of flights), except for --sampling vertices")
         n = n_vertices(dispersions)
     label, doc = _controller(args.controller)
-    spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,
+    spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling, plant=args.plant,
                         dispersions=dispersions, requirements=requirements, confidence=args.confidence,
                         chunk=args.chunk)
     out = output_dir(args.out)

@@ -7,7 +7,7 @@ import sys
 import textwrap
 
 
-from lvhinf.cli._paths import non_negative_int, output_dir
+from lvhinf.cli._paths import non_negative_int, number_in, output_dir
 from lvhinf.errors import InputError
 
 from lvhinf.sim import SimulationConfig, simulate
@@ -35,6 +35,14 @@ def add_parser(sub) -> None:
                    "Dryden turbulence (sigma 2 m/s, --seed); or none")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the turbulence (default 0)")
     p.add_argument("--ideal-gyro", action="store_true", help="the controller sees the true pitch rate")
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
+                   help="linear: paper Eq. 11 on the coefficient table (default); nonlinear: the reference "
+                   "vehicle's rigid-body pitch-plane ascent (lvhinf.vehicle.nonlinear), also compared with the "
+                   "linear flight")
+    p.add_argument("--wind-direction-deg", type=number_in(-360.0, 360.0, "the wind direction lies in [-360, 360] deg"), default=0.0,
+                   metavar="PSI",
+                   help="nonlinear plant: the direction the wind blows towards, above the downrange horizontal "
+                   "(0: along downrange, the linear model's wind; 180: head wind)")
     p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -58,6 +66,11 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     out = output_dir(args.out)  # checked writable before the work
     if args.campaign is not None:
         return _campaign_flight(args, out)
+    if args.plant == "nonlinear":
+        return _nonlinear_flight(args, out)
+    if args.wind_direction_deg != 0.0:
+        raise InputError("--wind-direction-deg is the nonlinear plant's (--plant nonlinear); the linear model's "
+                         "wind is the normal component along the nominal trajectory")
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
     controller, gamma, certificate, label = controller_from(args.controller, table)
     disturbance = {
@@ -124,3 +137,99 @@ def _campaign_flight(args, out):
     lines += [f"  {k:26s} {v if v is None else f'{v:.6g}'}" for k, v in summary.items()]
     lines += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(lines)
+
+
+def _nonlinear_flight(args, out):
+    """The flight on the nonlinear pitch-plane plant, and the same controller,
+    disturbance and wind on the linear Eq. 11 model beside it."""
+    import numpy as np
+
+    from lvhinf.report.nonlinear_figures import nonlinear_flight_figure
+    from lvhinf.vehicle.disturbances import dryden_turbulence, sampled
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle, PlaneWind
+
+    if args.vehicle:
+        raise InputError("--plant nonlinear flies the reference vehicle's physics (thrust, mass, aerodynamics, "
+                         "atmosphere); a coefficient table has no physics to fly: drop --vehicle")
+    if args.disturbance not in ("wind", "turbulence") and args.wind_direction_deg != 0.0:
+        raise InputError("--wind-direction-deg needs a wind: --disturbance wind or turbulence")
+    vehicle = NonlinearVehicle()
+    table = vehicle.table
+    controller, gamma, certificate, label = controller_from(args.controller, table)
+    paper = PaperDisturbance() if args.disturbance == "paper" else None
+    wind = None
+    linear_disturbance = paper
+    if args.disturbance in ("wind", "turbulence"):
+        turbulence = None
+        if args.disturbance == "turbulence":
+            grid = np.arange(0.0, 150.0 + 1e-9, 0.01)
+            speed = np.interp(grid, vehicle.flight.t, vehicle.flight.velocity)
+            turbulence = sampled(grid, dryden_turbulence(grid, speed, sigma_m_s=2.0,
+                                                         rng=np.random.default_rng(args.seed)))
+        wind = PlaneWind(direction_deg=args.wind_direction_deg, normal_turbulence=turbulence)
+        linear_disturbance = _linear_wind(vehicle, wind)
+    config = SimulationConfig(gyro=not args.ideal_gyro)
+    result = simulate(vehicle, controller, disturbance=paper, wind=wind, config=config)
+    linear = simulate(table, controller, disturbance=linear_disturbance, config=config)
+    csv_path = result.write_csv(out / f"flight_{label}_nonlinear.csv")
+    json_path = result.write_json(out / f"summary_{label}_nonlinear.json")
+    fig = nonlinear_flight_figure(result, linear, out / f"flight_{label}_nonlinear.png",
+                                  title=f"{label} autopilot on the nonlinear vehicle, {args.disturbance} disturbance")
+    summary = result.summary.flight()
+    difference = flight_difference(result, linear)
+    payload = {"controller": label, "plant": "nonlinear", "controller_file": None if args.controller in LAWS
+               else args.controller, "gamma": gamma, "certificate": certificate, "disturbance": args.disturbance,
+               "wind_direction_deg": args.wind_direction_deg if wind is not None else None,
+               "summary": summary, "linear_summary": linear.summary.flight(), "against_linear": difference,
+               "t_start_s": config.t_start_s, "t_end_s": config.t_end_s,
+               "histories": str(csv_path), "summary_file": str(json_path), "figure": str(fig)}
+    lines = [f"{label} autopilot on the NONLINEAR pitch-plane vehicle, {args.disturbance} disturbance"
+             + (f" (wind towards {args.wind_direction_deg:g} deg)" if wind is not None else "")
+             + f", {'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s",
+             f"  controller: {controller!r}; {certificate}",
+             f"  {'figure':26s} {'nonlinear':>12s} {'linear Eq. 11':>14s}"]
+    lin = linear.summary.flight()
+    for k, v in summary.items():
+        w = lin.get(k)
+        lines.append(f"  {k:26s} {'-' if v is None else f'{v:.6g}':>12s} {'-' if w is None else f'{w:.6g}':>14s}")
+    lines.append("  against the linear flight (max |difference| / max |linear|): "
+                 + ", ".join(f"{k} {v:.3g}" for k, v in difference.items()))
+    lines.append("  (the pitch program is not a zero-lift turn: the nonlinear vehicle flies at the trim angle of "
+                 "attack that turns its velocity, and its speed and altitude respond; Eq. 11 drops those couplings)")
+    if summary["loss_of_control_s"] is not None:
+        lines.append(f"  LOST: the pitch error passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
+    lines += [f"histories: {csv_path}", f"figure: {fig}"]
+    return payload, "\n".join(lines)
+
+
+def _linear_wind(vehicle, wind):
+    """The linear model's w(t) of a PlaneWind along the nominal trajectory:
+    the component of the wind normal to the body axis, vw⊥ = W sin(θ - ψ)
+    (+ the normal turbulence), w1 = -Zv vw⊥, w2 = Mv vw⊥."""
+    import numpy as np
+
+    f = vehicle.flight
+    psi = np.radians(wind.direction_deg)
+    program = vehicle.program
+
+    def normal(t):
+        t = np.asarray(t, float)
+        h = np.interp(t, f.t, f.altitude)
+        speed = np.zeros(t.shape) if wind.profile is None else wind.scale * wind.profile(h - wind.altitude_shift_m)
+        speed = speed + (0.0 if wind.gust is None else wind.gust(t))
+        vw = speed * np.sin(program.attitude(t) - psi)
+        return vw if wind.normal_turbulence is None else vw + wind.normal_turbulence(t)
+
+    return WindDisturbance(vehicle.table, normal)
+
+
+def flight_difference(result, linear) -> dict:
+    """max |nonlinear - linear| / max |linear| of the pitch-rate error, the
+    pitch error and the deflection histories."""
+    import numpy as np
+
+    out = {}
+    for name in ("e", "int_e", "delta"):
+        a, b = result.histories[name][:, 0], linear.histories[name][:, 0]
+        out[name] = float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
+    return out

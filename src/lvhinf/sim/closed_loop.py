@@ -29,7 +29,7 @@ import json
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -42,6 +42,7 @@ from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY, HISTORY_UNITS, SUMMARY
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
 from lvhinf.vehicle.loop import PitchLoop
+from lvhinf.vehicle.nonlinear import MACH_STEP, NONLINEAR, NonlinearVehicle, as_winds, nonlinear_basis
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import CoefficientTable, DriftTable
 
@@ -158,13 +159,16 @@ class FlightSummary:
     peak_normal_velocity_m_s: np.ndarray
     peak_alpha_deg: np.ndarray
     peak_qbar_alpha_pa_deg: np.ndarray  # q̄ |α| (Pa deg), where the table has V and qbar
+    peak_load_factor_g: np.ndarray | None = None  # |normal load factor| (g), the nonlinear plant (NaN otherwise)
 
     #: The figures a diverged flight does not have.
     FIGURES = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
                "peak_delta_rate_deg_s", "time_at_rate_limit_s", "peak_normal_velocity_m_s", "peak_alpha_deg",
-               "peak_qbar_alpha_pa_deg")
+               "peak_qbar_alpha_pa_deg", "peak_load_factor_g")
 
     def __post_init__(self) -> None:
+        if self.peak_load_factor_g is None:
+            object.__setattr__(self, "peak_load_factor_g", np.full(np.shape(self.peak_delta_deg), np.nan))
         diverged = np.isfinite(np.asarray(self.diverged_at_s, float))
         if np.any(diverged):
             for name in self.FIGURES:
@@ -187,6 +191,7 @@ class FlightSummary:
             peak_normal_velocity_m_s=col["peak_normal_velocity"].copy(),
             peak_alpha_deg=col["peak_alpha"] * _DEG,
             peak_qbar_alpha_pa_deg=col["peak_qbar_alpha"] * _DEG,
+            peak_load_factor_g=col["peak_load_factor"].copy(),
         )
 
     @property
@@ -334,6 +339,31 @@ def _actuators(actuators, N: int, use_gyro: bool, dt: float) -> dict:
     return out
 
 
+def _nonlinear_plant(vehicle, program, wind):
+    """The nonlinear plant if ``vehicle`` is one (the program must be its own)."""
+    if not isinstance(vehicle, NonlinearVehicle):
+        if wind is not None:
+            raise InputError("wind= is the nonlinear plant's; a linear plant takes wind through disturbance= "
+                             "(lvhinf.vehicle.disturbances.WindDisturbance)")
+        return None
+    if program is not DEFAULT_PROGRAM and program != vehicle.program:
+        raise InputError("simulate: the nonlinear vehicle flies its own pitch program (NonlinearVehicle(program=...))")
+    return vehicle
+
+
+def _nonlinear_inputs(nonlinear, winds, t0: float) -> dict:
+    """The kernel's nonlinear-plant inputs (one-element placeholders for a linear plant)."""
+    if nonlinear is None:
+        return dict(plant0=np.zeros(3), geometry=np.zeros(3), atm=np.zeros((3, 2)), atm_step=1.0,
+                    aero=np.zeros((4, 2)), mach_step=1.0, wind_profile=np.array([0.0, 1.0]))
+    step, atm = nonlinear.atmosphere
+    u0, _, _, _, h0 = nonlinear.nominal_state(t0)
+    x0 = float(np.interp(t0, nonlinear.flight.t, nonlinear.downrange))
+    return dict(plant0=np.array([u0, x0, h0]), geometry=_plain(nonlinear.geometry), atm=_plain(atm),
+                atm_step=float(step), aero=_plain(nonlinear.aero), mach_step=float(MACH_STEP),
+                wind_profile=winds.profile_array)
+
+
 def _plain(a) -> np.ndarray:
     # One compiled signature: every array writable, aligned, C-contiguous
     # float64 (read-only or strided views would each trigger a new
@@ -371,15 +401,20 @@ def simulate(
     progress: bool = False,
     chunk_size: int = 1024,
     actuators: Mapping[str, np.ndarray] | None = None,
+    wind=None,
 ) -> SimulationResult:
     """Fly the closed loop; N flights at once when any input is batched.
 
     Parameters
     ----------
-    vehicle : CoefficientTable, DriftTable or PitchLoop
+    vehicle : CoefficientTable, DriftTable, PitchLoop or NonlinearVehicle
         The vehicle (its grid must cover the simulated interval), or a whole
         loop description (then its servo, gyro, program and disturbance are
-        used, not the config's).
+        used, not the config's), or the nonlinear pitch-plane plant
+        (:class:`~lvhinf.vehicle.nonlinear.NonlinearVehicle`: the same
+        measurements as Eq. 11; ``dispersion`` then holds factors on its
+        rows, :func:`~lvhinf.vehicle.nonlinear.nonlinear_dispersion`, and
+        ``offsets`` need no basis).
     controller : Controller, design, python-control StateSpace or gain
         Anything :func:`~lvhinf.control.controllers.as_controller` accepts;
         a design is flown as returned (its ``.controller``).
@@ -413,6 +448,9 @@ def simulate(
         ``servo_time_constant_s``, ``rate_limit_rad_s``, ``gyro_frequency_rad_s``,
         ``gyro_damping``, ``misalignment_rad`` (a thrust misalignment: the
         plant sees δ + misalignment). Missing keys take the loop's values.
+    wind : PlaneWind or PlaneWinds, optional
+        The nonlinear plant's wind (:mod:`lvhinf.vehicle.nonlinear`); the
+        linear forms take wind through ``disturbance``.
 
     Returns
     -------
@@ -427,8 +465,11 @@ def simulate(
         raise InputError(f"config must be a SimulationConfig; got {type(config).__name__}")
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise InputError(f"chunk_size must be a positive integer; got {chunk_size!r}")
+    nonlinear = _nonlinear_plant(vehicle, program, wind)
+    if nonlinear is not None:
+        program, vehicle = nonlinear.program, nonlinear.table
     loop = _loop(vehicle, program, disturbance, config)
-    form = loop.form
+    form = loop.form if nonlinear is None else NONLINEAR
     ctrl = as_controller(controller, measurements=form.measurements)
     unknown = [m for m in ctrl.measurements if m not in form.measurements]
     if unknown:
@@ -441,6 +482,12 @@ def simulate(
     tg[-1] = cfg.t_end_s  # no round-off past the table's last time
     stride = cfg.disturbance_stride()
     stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
+    if nonlinear is not None:
+        stage = replace(stage, coefficients=nonlinear.rows(tg))
+        if offset_basis is not None:
+            raise InputError("the nonlinear plant's offsets move x_cg and x_cp (m) and need no offset_basis")
+        if offsets is not None:
+            offset_basis = nonlinear_basis(tg)
     nc = len(form.coefficients)
     dispersion = _per_flight(dispersion, "dispersion", nc)
     offsets = _per_flight(offsets, "offsets", nc)
@@ -448,6 +495,8 @@ def simulate(
         raise InputError("offsets and offset_basis go together: give both or neither")
     if offset_basis is None:
         basis = np.zeros((nc, 1))
+    elif isinstance(offset_basis, np.ndarray):
+        basis = offset_basis
     else:
         if not hasattr(offset_basis, "values_many"):
             raise InputError(f"offset_basis must be a coefficient table; got {type(offset_basis).__name__}")
@@ -464,7 +513,9 @@ def simulate(
                                       and 1 <= n_flights <= MAX_FLIGHTS):
         raise InputError(f"n_flights must be a whole number in [1, {MAX_FLIGHTS:,}]; got {n_flights!r:.40} "
                          "(larger runs: lvhinf campaign, which stores and resumes them)")
+    winds = None if nonlinear is None else as_winds(wind, tg[::stride] if stride > 1 else tg)
     N = _flight_count(
+        wind=None if winds is None else winds.n_flights,
         dispersion=None if dispersion is None else dispersion.shape[0],
         offsets=None if offsets is None else offsets.shape[0],
         controller=ctrl.n_flights,
@@ -509,6 +560,7 @@ def simulate(
         coeff=_plain(stage.coefficients), ref=_plain(stage.reference), theta_c=_plain(stage.attitude_command),
         speed=_plain(stage.speed), qbar=_plain(stage.dynamic_pressure), cA=_plain(cA), cB=_plain(cB), cC=_plain(cC), every=int(every),
         divergence_limit=float(DIVERGENCE_LIMIT), loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
+        **_nonlinear_inputs(nonlinear, winds, tg[0]),
     )
     act = _actuators(actuators, N, use_gyro, dt)
     wn = act.get("gyro_frequency_rad_s", np.full(N, g.natural_frequency_rad_s))
@@ -522,6 +574,7 @@ def simulate(
         else np.full(N, g.two_zeta_wn),
         delta_bias=act.get("misalignment_rad", np.zeros(N)),
     )
+    wind_params = None if winds is None else winds.parameters(N)
     chunks = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
     timings = {"setup": time.perf_counter() - started}
     started = time.perf_counter()
@@ -544,6 +597,9 @@ def simulate(
                 **{k: _plain(v[a:b]) for k, v in per_flight.items()},
                 cD=_plain(cD[:, :, a:b] if ctrl.per_flight else cD),
                 n_record=int(n_rec_here),
+                wind_params=_plain(np.zeros((4, 1)) if wind_params is None else wind_params[:, a:b]),
+                gust=_plain(np.zeros((1, 1, 2)) if winds is None
+                            else (winds.time_part[:, a:b] if winds.time_part.shape[1] > 1 else winds.time_part)),
             )
             chunk_hist = hist[a:a + n_rec_here] if n_rec_here else np.zeros((1, n_rec, len(HISTORY)))
             chunk_summary = np.zeros((b - a, len(SUMMARY)))

@@ -25,22 +25,27 @@ SUMMARY = (
     "peak_normal_velocity",
     "peak_alpha",  # |vz| / V, body form with V in the table (NaN otherwise)
     "flown_s",  # span integrated before the end or the divergence
-    "peak_qbar_alpha",  # q̄ |α|, Pa rad, body form with V and qbar in the table (NaN otherwise)
+    "peak_qbar_alpha",  # q̄ |α|, Pa rad, body form with V and qbar in the table, or the nonlinear plant (NaN otherwise)
+    "peak_load_factor",  # |normal load factor|, g: the nonlinear plant (NaN otherwise)
 )
 S_INTEGRAL_E2, S_PEAK_E, S_PEAK_PITCH, S_PEAK_DELTA, S_PEAK_DELTA_RATE, S_T_LIMIT, S_DIVERGED, S_LOST, S_PEAK_VN, \
-    S_PEAK_ALPHA, S_FLOWN, S_PEAK_QA = range(len(SUMMARY))
+    S_PEAK_ALPHA, S_FLOWN, S_PEAK_QA, S_PEAK_LOAD = range(len(SUMMARY))
 
 #: Recorded histories (decimated), SI units; per form only the columns of
 #: :data:`FORM_HISTORIES` are meaningful.
 HISTORY = ("theta", "theta_c", "q", "q_c", "q_measured", "e", "int_e", "vz", "alpha", "delta_c", "delta",
-           "delta_dot", "w1", "w2", "z", "zdot", "alpha_w")
+           "delta_dot", "w1", "w2", "z", "zdot", "alpha_w", "u", "downrange", "altitude", "qbar", "load_factor", "mach")
 H_THETA, H_THETA_C, H_Q, H_QC, H_QM, H_E, H_INT_E, H_VZ, H_ALPHA, H_DELTA_C, H_DELTA, H_DELTA_DOT, H_W1, H_W2, \
-    H_Z, H_ZDOT, H_ALPHA_W = range(len(HISTORY))
+    H_Z, H_ZDOT, H_ALPHA_W, H_U, H_DOWNRANGE, H_ALTITUDE, H_QBAR, H_LOAD, H_MACH = range(len(HISTORY))
 HISTORY_UNITS = {"theta": "rad", "theta_c": "rad", "q": "rad/s", "q_c": "rad/s", "q_measured": "rad/s", "e": "rad/s",
                  "int_e": "rad", "vz": "m/s", "alpha": "rad", "delta_c": "rad", "delta": "rad", "delta_dot": "rad/s",
-                 "w1": "m/s^2", "w2": "rad/s^2", "z": "m", "zdot": "m/s", "alpha_w": "rad"}
+                 "w1": "m/s^2", "w2": "rad/s^2", "z": "m", "zdot": "m/s", "alpha_w": "rad",
+                 "u": "m/s", "downrange": "m", "altitude": "m", "qbar": "Pa", "load_factor": "g", "mach": "1"}
 FORM_HISTORIES = {
     "body": ("theta", "theta_c", "q", "q_c", "q_measured", "e", "int_e", "vz", "alpha", "delta_c", "delta",
              "delta_dot", "w1", "w2"),
     "drift": ("theta", "q", "q_measured", "z", "zdot", "delta_c", "delta", "delta_dot", "alpha_w"),
+    # The nonlinear pitch plane: vz is the body normal velocity w, alpha the air-relative angle of attack.
+    "nonlinear": ("theta", "theta_c", "q", "q_c", "q_measured", "e", "int_e", "vz", "alpha", "delta_c", "delta",
+                  "delta_dot", "w1", "w2", "u", "downrange", "altitude", "qbar", "load_factor", "mach"),
 }

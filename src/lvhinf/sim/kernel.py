@@ -32,12 +32,14 @@ import numpy as np
 from numba import njit, prange
 
 from lvhinf.sim.columns import (
-    H_ALPHA, H_ALPHA_W, H_DELTA, H_DELTA_C, H_DELTA_DOT, H_E, H_INT_E, H_Q, H_QC, H_QM, H_THETA, H_THETA_C, H_VZ,
-    H_W1, H_W2, H_Z, H_ZDOT, S_DIVERGED, S_FLOWN, S_INTEGRAL_E2, S_LOST, S_PEAK_ALPHA, S_PEAK_DELTA,
-    S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_PITCH, S_PEAK_QA, S_PEAK_VN, S_T_LIMIT,
+    H_ALPHA, H_ALPHA_W, H_ALTITUDE, H_DELTA, H_DELTA_C, H_DELTA_DOT, H_DOWNRANGE, H_E, H_INT_E, H_LOAD, H_MACH,
+    H_Q, H_QBAR, H_QC, H_QM, H_THETA, H_THETA_C, H_U, H_VZ, H_W1, H_W2, H_Z, H_ZDOT, S_DIVERGED, S_FLOWN,
+    S_INTEGRAL_E2, S_LOST, S_PEAK_ALPHA, S_PEAK_DELTA, S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_LOAD, S_PEAK_PITCH,
+    S_PEAK_QA, S_PEAK_VN, S_T_LIMIT,
 )
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import body_rhs, drift_rhs
+from lvhinf.vehicle.nonlinear import pitch_plane_rhs
 
 __all__ = ["KernelInputs", "run", "fly", "BLOCK", "compiled_before", "flops_per_step"]
 
@@ -67,6 +69,14 @@ KernelInputs = namedtuple("KernelInputs", [
     "cD",  # (TD, ny, ND); TD = 1 or T, ND = 1 or N (one static gain per flight)
     "every", "n_record",  # histories: every `every` steps for the first n_record flights
     "divergence_limit", "loss_limit",
+    # The nonlinear plant (form 2, lvhinf.vehicle.nonlinear); placeholders of one element otherwise.
+    "plant0",  # (3,): u, x, h at t0
+    "geometry",  # (3,): reference area S, diameter d, gimbal station (m from the nose)
+    "atm", "atm_step",  # (3, NA) log ρ, log p, speed of sound on the uniform altitude grid
+    "aero", "mach_step",  # (4, NM) C_Nα, x_cp, C_mq, C_A on the uniform Mach grid
+    "wind_profile",  # (2,): jet-stream peak speed (m/s) and altitude (m) of the wind profile
+    "wind_params",  # (4, N): profile scale, altitude shift (m), cos and sin of the wind's direction
+    "gust",  # (TW, MG, 2), MG = 1 or N: the wind's time part along its direction and the body-normal turbulence
 ])
 
 
@@ -86,23 +96,32 @@ def _sel_max(a, b):
 # Every row offset is a compile-time constant and every inner loop runs over
 # exactly BLOCK flights, so the compiler can prove the rows disjoint and
 # vectorise without run-time alias checks.
-NX = 8  # loop states: plant (3 body / 4 drift), δ, q_m, q̇_m, ∫e_m (drift: the last unused)
-R_X, R_K1, R_K2, R_K3, R_K4 = 0, 16, 24, 32, 40  # rows 8-15 spare
-R_W = 48  # 2 disturbance channels
-R_M = 50  # 4 measurements
-R_U = 54  # the command δc
-R_UK = 55  # Ck xk, the controller-state part of δc
-R_D = 56  # 4 entries of Dk
-R_TAU, R_RL, R_PL, R_WN2, R_TZW = 60, 61, 62, 63, 64
-R_F = 65  # 7 coefficient factors
-R_DS = 72  # 2 disturbance scales
-R_ALIVE, R_BAD = 74, 75
-R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(76, 87)
-R_DB = 87  # misalignment (a deflection bias the plant sees)
-R_PQA = 88  # peak q̄ |α|
-R_O = 89  # 7 coefficient offsets (on the basis profiles)
-R_C = 96  # 7 coefficients of the stage being evaluated
-N_ROWS = 103
+#: Loop states of the linear forms: plant (3 body / 4 drift), δ, q_m, q̇_m,
+#: ∫e_m (drift: the last unused). The nonlinear plant adds u, x, h in rows
+#: 8-10 (its first three states are the body form's ∫e, e, vz = w).
+NX = 8
+NX_NONLINEAR = 11
+NC = 12  # coefficient rows: 7 body, 6 drift, 12 nonlinear
+R_X, R_K1, R_K2, R_K3, R_K4 = 0, 12, 24, 36, 48  # 12 rows each
+R_W = 60  # 2 disturbance channels
+R_M = 62  # 4 measurements
+R_U = 66  # the command δc
+R_UK = 67  # Ck xk, the controller-state part of δc
+R_D = 68  # 4 entries of Dk
+R_TAU, R_RL, R_PL, R_WN2, R_TZW = 72, 73, 74, 75, 76
+R_F = 77  # NC coefficient factors
+R_DS = 89  # 2 disturbance scales
+R_ALIVE, R_BAD = 91, 92
+R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(93, 104)
+R_DB = 104  # misalignment (a deflection bias the plant sees)
+R_PQA = 105  # peak q̄ |α|
+R_O = 106  # NC coefficient offsets (on the basis profiles)
+R_C = 118  # NC coefficients of the stage being evaluated
+R_WP = 130  # nonlinear: 4 wind parameters (scale, altitude shift, cos ψ, sin ψ)
+R_GW = 134  # nonlinear: the wind's 2 time-dependent channels at this stage
+R_AUX = 136  # nonlinear, at the last evaluation: α, q̄, airspeed, load factor, Mach
+R_PNZ = 141  # nonlinear: peak |load factor|
+N_ROWS = 142
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -171,6 +190,54 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             G[rk + 5, b] = g_on * g1
             G[rk + 6, b] = e_m
             G[rk + 7, b] = 0.0
+    elif inp.form == 2:
+        qc, qcd, thc = inp.ref[0, i], inp.ref[1, i], inp.theta_c[i]
+        area, diameter, x_gimbal = inp.geometry[0], inp.geometry[1], inp.geometry[2]
+        peak_speed, peak_altitude = inp.wind_profile[0], inp.wind_profile[1]
+        for b in range(BLOCK):
+            int_e = G[R_X, b] + h * G[rin, b]
+            e = G[R_X + 1, b] + h * G[rin + 1, b]
+            vz = G[R_X + 2, b] + h * G[rin + 2, b]
+            delta = G[R_X + 3, b] + h * G[rin + 3, b]
+            q_m = G[R_X + 4, b] + h * G[rin + 4, b]
+            q_md = G[R_X + 5, b] + h * G[rin + 5, b]
+            y0 = G[R_X + 6, b] + h * G[rin + 6, b]
+            u = G[R_X + 8, b] + h * G[rin + 8, b]
+            alt = G[R_X + 10, b] + h * G[rin + 10, b]
+            e_m = g_on * (qc - q_m) + g_off * e
+            G[R_M, b] = y0
+            G[R_M + 1, b] = e_m
+            G[R_M + 2, b] = vz
+            cmd = G[R_UK, b] + G[R_D, b] * y0
+            cmd += G[R_D + 1, b] * e_m
+            cmd += G[R_D + 2, b] * vz
+            G[R_U, b] = cmd
+            hw = alt - G[R_WP + 1, b]
+            hw = (hw if hw > 0.0 else 0.0) / peak_altitude
+            wind = G[R_WP, b] * peak_speed * hw * math.exp(1.0 - hw) + G[R_GW, b]
+            r = pitch_plane_rhs(G[R_C, b], G[R_C + 1, b], G[R_C + 2, b], G[R_C + 3, b], G[R_C + 4, b],
+                                G[R_C + 5, b], G[R_C + 6, b], G[R_C + 7, b], G[R_C + 8, b], G[R_C + 9, b],
+                                G[R_C + 10, b], G[R_C + 11, b], area, diameter, x_gimbal, inp.atm, inp.atm_step,
+                                inp.aero, inp.mach_step, qc - e, thc - int_e, vz, u, alt, delta + G[R_DB, b],
+                                G[R_W, b], G[R_W + 1, b], wind * G[R_WP + 2, b], wind * G[R_WP + 3, b],
+                                G[R_GW + 1, b])
+            G[rk, b] = e
+            G[rk + 1, b] = qcd - r[2]
+            G[rk + 2, b] = r[1]
+            G[rk + 3, b] = servo_rate(delta, cmd, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
+            g0, g1 = gyro_rhs(qc - e, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
+            G[rk + 4, b] = g_on * g0
+            G[rk + 5, b] = g_on * g1
+            G[rk + 6, b] = e_m
+            G[rk + 7, b] = 0.0
+            G[rk + 8, b] = r[0]
+            G[rk + 9, b] = r[3]
+            G[rk + 10, b] = r[4]
+            G[R_AUX, b] = r[5]
+            G[R_AUX + 1, b] = r[6]
+            G[R_AUX + 2, b] = r[7]
+            G[R_AUX + 3, b] = r[8]
+            G[R_AUX + 4, b] = r[9]
     else:
         for b in range(BLOCK):
             z = G[R_X, b] + h * G[rin, b]
@@ -237,6 +304,19 @@ def _stage_inputs(inp, i, a, last, G, per_flight_gain):
             wj = d0 + f * (inp.dist[r1, 0, j] - d0)
             for b in range(BLOCK):
                 G[R_W + j, b] = wj * G[R_DS + j, b]
+    if inp.form == 2:
+        if inp.gust.shape[1] > 1:
+            for j in range(2):
+                for b in range(BLOCK):
+                    n = min(a + b, last)
+                    d0 = inp.gust[r, n, j]
+                    G[R_GW + j, b] = d0 + f * (inp.gust[r1, n, j] - d0)
+        else:
+            for j in range(2):
+                d0 = inp.gust[r, 0, j]
+                wj = d0 + f * (inp.gust[r1, 0, j] - d0)
+                for b in range(BLOCK):
+                    G[R_GW + j, b] = wj
     if inp.cD.shape[0] > 1 and not per_flight_gain:
         for j in range(inp.cD.shape[1]):
             dj = inp.cD[i, j, 0]
@@ -246,7 +326,9 @@ def _stage_inputs(inp, i, a, last, G, per_flight_gain):
 
 @njit(cache=True, error_model="numpy")
 def _fly_block(inp, a, nb, summary, hist):
-    body = inp.form == 0
+    nonlinear = inp.form == 2
+    body = inp.form == 0 or nonlinear  # the nonlinear plant's first states are the body form's
+    nx = NX_NONLINEAR if nonlinear else NX
     nk = inp.cA.shape[1]
     ny = inp.cD.shape[1]
     dt, t0 = inp.dt, inp.t0
@@ -271,6 +353,11 @@ def _fly_block(inp, a, nb, summary, hist):
             G[R_O + j, b] = inp.offsets[j, n]
         G[R_DS, b] = inp.dist_scale[n, 0]
         G[R_DS + 1, b] = inp.dist_scale[n, 1]
+        if nonlinear:
+            for j in range(4):
+                G[R_WP + j, b] = inp.wind_params[j, n]
+            for j in range(3):
+                G[R_X + 8 + j, b] = inp.plant0[j]
         G[R_ALIVE, b] = 1.0
         G[R_LOST, b] = np.nan
         G[R_DIV, b] = np.nan
@@ -282,6 +369,8 @@ def _fly_block(inp, a, nb, summary, hist):
     if body and inp.use_gyro:
         for b in range(BLOCK):
             G[R_X + 4, b] = inp.ref[0, 0]  # the gyro at rest on the initial command
+    nl_on = 1.0 if nonlinear else 0.0  # the nonlinear plant's air data, as factors (see the gyro switch)
+    nl_off = 1.0 - nl_on
     n_alive = nb
     limit = inp.divergence_limit
     for k in range(inp.n_steps + 1):
@@ -310,8 +399,11 @@ def _fly_block(inp, a, nb, summary, hist):
             G[R_PD, b] = _sel_max(G[R_PD, b], live * abs(G[R_X + i_delta, b]))
             G[R_PDD, b] = _sel_max(G[R_PDD, b], live * abs(ddot))
             G[R_PVN, b] = _sel_max(G[R_PVN, b], live * vn)
-            G[R_PA, b] = _sel_max(G[R_PA, b], live * vn * inv_v)
-            G[R_PQA, b] = _sel_max(G[R_PQA, b], live * vn * inv_v * qbar)
+            a_nl = abs(G[R_AUX, b]) if G[R_AUX + 2, b] > 1.0 else 0.0
+            alpha_abs = nl_on * a_nl + nl_off * (vn * inv_v)
+            G[R_PA, b] = _sel_max(G[R_PA, b], live * alpha_abs)
+            G[R_PQA, b] = _sel_max(G[R_PQA, b], live * alpha_abs * (nl_on * G[R_AUX + 1, b] + nl_off * qbar))
+            G[R_PNZ, b] = _sel_max(G[R_PNZ, b], live * abs(G[R_AUX + 3, b]))
             e2 = rate_err * rate_err
             G[R_SE2, b] += counted * (0.5 * (e2 + G[R_E2P, b]) * dt)
             G[R_TL, b] += counted * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
@@ -330,7 +422,7 @@ def _fly_block(inp, a, nb, summary, hist):
         _derivatives(inp, i + 1, R_K2, 0.5 * dt, R_K3, G, XK, KK2, YK, KK3)
         _stage_inputs(inp, i + 2, a, last, G, per_flight_gain)
         _derivatives(inp, i + 2, R_K3, dt, R_K4, G, XK, KK3, YK, KK4)
-        for s in range(NX):
+        for s in range(nx):
             for b in range(BLOCK):
                 G[R_X + s, b] += dt / 6.0 * (G[R_K1 + s, b] + 2.0 * G[R_K2 + s, b] + 2.0 * G[R_K3 + s, b]
                                              + G[R_K4 + s, b])
@@ -345,7 +437,7 @@ def _fly_block(inp, a, nb, summary, hist):
         # time) is stopped and flagged, not integrated into inf/NaN.
         for b in range(BLOCK):
             G[R_BAD, b] = 0.0
-        for s in range(NX):
+        for s in range(nx):
             for b in range(BLOCK):
                 G[R_BAD, b] = G[R_BAD, b] if abs(G[R_X + s, b]) < limit else 1.0  # NaN is out of bounds too
         for m in range(nk):
@@ -360,7 +452,7 @@ def _fly_block(inp, a, nb, summary, hist):
                     G[R_DIV, b] = t0 + (k + 1) * dt
                     G[R_ALIVE, b] = 0.0
                     n_alive -= 1
-                    for s in range(NX):
+                    for s in range(nx):
                         G[R_X + s, b] = 0.0
                     for m in range(nk):
                         XK[m, b] = 0.0
@@ -375,16 +467,17 @@ def _fly_block(inp, a, nb, summary, hist):
         summary[n, S_DIVERGED] = G[R_DIV, b]
         summary[n, S_LOST] = G[R_LOST, b]
         summary[n, S_PEAK_VN] = G[R_PVN, b]
-        summary[n, S_PEAK_ALPHA] = G[R_PA, b] if not math.isnan(inp.speed[0]) else np.nan
-        known = not (math.isnan(inp.speed[0]) or math.isnan(inp.qbar[0]))
+        summary[n, S_PEAK_ALPHA] = G[R_PA, b] if (nonlinear or not math.isnan(inp.speed[0])) else np.nan
+        known = nonlinear or not (math.isnan(inp.speed[0]) or math.isnan(inp.qbar[0]))
         summary[n, S_PEAK_QA] = G[R_PQA, b] if known else np.nan
+        summary[n, S_PEAK_LOAD] = G[R_PNZ, b] if nonlinear else np.nan
         div = G[R_DIV, b]
         summary[n, S_FLOWN] = (div - t0) if not math.isnan(div) else inp.n_steps * dt
 
 
 @njit(cache=True, error_model="numpy")
 def _record(inp, hist, n, r, i, body, G, b, i_delta, V):
-    X = G[R_X:R_X + NX]
+    X = G[R_X:R_X + NX_NONLINEAR]
     hist[n, r, H_DELTA_C] = G[R_U, b]
     hist[n, r, H_DELTA] = X[i_delta, b]
     hist[n, r, H_DELTA_DOT] = G[R_K1 + i_delta, b]
@@ -398,9 +491,18 @@ def _record(inp, hist, n, r, i, body, G, b, i_delta, V):
         hist[n, r, H_E] = X[1, b]
         hist[n, r, H_INT_E] = X[0, b]
         hist[n, r, H_VZ] = X[2, b]
-        hist[n, r, H_ALPHA] = X[2, b] / V if V > 1.0 else (0.0 if not math.isnan(V) else np.nan)
         hist[n, r, H_W1] = G[R_W, b]
         hist[n, r, H_W2] = G[R_W + 1, b]
+        if inp.form == 2:
+            hist[n, r, H_ALPHA] = G[R_AUX, b]
+            hist[n, r, H_U] = X[8, b]
+            hist[n, r, H_DOWNRANGE] = X[9, b]
+            hist[n, r, H_ALTITUDE] = X[10, b]
+            hist[n, r, H_QBAR] = G[R_AUX + 1, b]
+            hist[n, r, H_LOAD] = G[R_AUX + 3, b]
+            hist[n, r, H_MACH] = G[R_AUX + 4, b]
+        else:
+            hist[n, r, H_ALPHA] = X[2, b] / V if V > 1.0 else (0.0 if not math.isnan(V) else np.nan)
     else:
         hist[n, r, H_Z] = X[0, b]
         hist[n, r, H_ZDOT] = X[1, b]

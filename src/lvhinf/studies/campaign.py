@@ -80,10 +80,15 @@ class CampaignSpec:
     #: folder's manifest holds the controller itself, so a resumed run and
     #: every worker fly exactly it.
     controller_doc: str | None = None
+    #: "linear" (Eq. 11 on the reference vehicle's table) or "nonlinear" (its
+    #: rigid-body pitch-plane ascent, :mod:`lvhinf.vehicle.nonlinear`).
+    plant: str = "linear"
 
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
 
+        if self.plant not in PLANTS:
+            raise InputError(f"plant {self.plant!r:.40}; expected one of {', '.join(PLANTS)}")
         if self.controller_doc is not None:
             if not isinstance(self.controller_doc, str):
                 raise InputError("controller_doc must be a controller file's text")
@@ -126,7 +131,8 @@ class CampaignSpec:
         return {"controller": self.controller, "n": self.n, "seed": self.seed, "sampling": self.sampling,
                 "dispersions": self.dispersions.as_dict(), "requirements": self.requirements.as_dict(),
                 "confidence": self.confidence, "chunk": self.chunk, "t_end_s": self.t_end_s,
-                **({} if self.controller_doc is None else {"controller_doc": self.controller_doc})}
+                **({} if self.controller_doc is None else {"controller_doc": self.controller_doc}),
+                **({} if self.plant == "linear" else {"plant": self.plant})}
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), sort_keys=True)
@@ -139,7 +145,7 @@ class CampaignSpec:
             return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
                        dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
                        requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
-                       t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"))
+                       t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"), plant=d.get("plant", "linear"))
         except KeyError as exc:
             raise InputError(f"campaign spec: the key {exc} is missing") from None
         except (TypeError, ValueError, AttributeError, RecursionError) as exc:
@@ -148,6 +154,56 @@ class CampaignSpec:
     def digest(self) -> str:
         """What a resumed run must match (the dispersions' source file name does not count)."""
         return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+
+#: The plants a campaign flies.
+PLANTS = ("linear", "nonlinear")
+
+
+@lru_cache(maxsize=1)
+def _nonlinear_vehicle():
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    return NonlinearVehicle()
+
+
+def _nonlinear_flights(spec: CampaignSpec, flights: np.ndarray, params: dict[str, np.ndarray], turbulence):
+    """simulate's vehicle, dispersion, offsets and wind for flights of a
+    nonlinear campaign: the coefficient factors act on their terms, the
+    physical parameters on the physics (trajectory included), the wind on the
+    flight's own altitude and attitude (:mod:`lvhinf.vehicle.nonlinear`)."""
+    from lvhinf.vehicle.disturbances import Gust, WindProfile, _bump
+    from lvhinf.vehicle.nonlinear import PlaneWinds, nonlinear_dispersion
+    from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
+    from lvhinf.vehicle.table import PITCH
+
+    m = flights.size
+    coefficient = np.ones((m, len(PITCH)))
+    for j, c in enumerate(PITCH):
+        if c in params:
+            coefficient[:, j] = params[c]
+    physical = {k: v for k, v in params.items() if k in PHYSICAL_PARAMETERS}
+    try:
+        factors, offsets = nonlinear_dispersion(m, coefficient_factors=coefficient, physical=physical)
+    except InputError as exc:
+        raise InputError(f"{spec.dispersions.source}: {exc}") from None
+    gust = Gust()
+    amplitude = params.get("gust_amplitude_m_s", np.full(m, gust.amplitude_m_s))
+    start = gust.start_s + params.get("gust_time_s", np.zeros(m))
+
+    def time_part(t):
+        out = np.zeros((t.size, m, 2))
+        for k in range(m):
+            out[:, k, 0] = amplitude[k] * _bump(t, start[k], gust.duration_s)
+        if turbulence is not None:
+            grid, values = turbulence
+            for k in range(m):
+                out[:, k, 1] = np.interp(t, grid, values[:, k])
+        return out
+
+    winds = PlaneWinds(WindProfile(), params.get("wind_scale", np.ones(m)),
+                       params.get("wind_altitude_shift_m", np.zeros(m)), np.zeros(m), time_part)
+    return {"dispersion": factors, "offsets": offsets if np.any(offsets) else None, "wind": winds}
 
 
 @lru_cache(maxsize=2)
@@ -323,9 +379,13 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     config = _config(spec, record_dt_s, 1)
     turbulence = (_turbulence(spec, np.array([int(flight)]), params["turbulence_sigma_m_s"])
                   if "turbulence_sigma_m_s" in params else None)
-    result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence, offsets),
-                      dispersion=factors, actuators=actuators, config=config, n_flights=1,
-                      **_offset_inputs(offsets, 0, 1))
+    if spec.plant == "nonlinear":
+        result = simulate(_nonlinear_vehicle(), controller, actuators=actuators, config=config, n_flights=1,
+                          **_nonlinear_flights(spec, np.array([int(flight)]), params, turbulence))
+    else:
+        result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence, offsets),
+                          dispersion=factors, actuators=actuators, config=config, n_flights=1,
+                          **_offset_inputs(offsets, 0, 1))
     return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
 
 
@@ -351,10 +411,15 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
         turbulence = (_turbulence(spec, np.arange(start + a, start + b), sub["turbulence_sigma_m_s"])
                       if "turbulence_sigma_m_s" in sub else None)
         chunk_offsets = None if offsets is None else offsets[a:b]
-        result = simulate(table, controller,
-                          disturbance=_wind(table, flight, sub, factors[a:b], turbulence, chunk_offsets),
-                          dispersion=factors[a:b], actuators={k: v[a:b] for k, v in actuators.items()},
-                          config=config, n_flights=b - a, **_offset_inputs(offsets, a, b))
+        if spec.plant == "nonlinear":
+            result = simulate(_nonlinear_vehicle(), controller, actuators={k: v[a:b] for k, v in actuators.items()},
+                              config=config, n_flights=b - a,
+                              **_nonlinear_flights(spec, np.arange(start + a, start + b), sub, turbulence))
+        else:
+            result = simulate(table, controller,
+                              disturbance=_wind(table, flight, sub, factors[a:b], turbulence, chunk_offsets),
+                              dispersion=factors[a:b], actuators={k: v[a:b] for k, v in actuators.items()},
+                              config=config, n_flights=b - a, **_offset_inputs(offsets, a, b))
         for name in METRICS:
             out[name].append(getattr(result.summary, name))
         h = result.histories

@@ -17,11 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 from ambiance import Atmosphere
 
-__all__ = ["AtmosphereState", "atmosphere", "CEILING_M", "SCALE_HEIGHT_M"]
+__all__ = ["AtmosphereState", "atmosphere", "atmosphere_table", "CEILING_M", "SCALE_HEIGHT_M", "EARTH_RADIUS_M", "G0"]
 
 CEILING_M = 81_000.0
 SCALE_HEIGHT_M = 6_500.0
 EARTH_RADIUS_M = 6_356_766.0
+G0 = 9.80665
 _GRID = np.linspace(0.0, CEILING_M, 8101)
 _SAMPLE = Atmosphere(_GRID)
 _LOG_RHO = np.log(_SAMPLE.density)
@@ -46,5 +47,13 @@ def atmosphere(altitude_m) -> AtmosphereState:
         density=np.exp(np.interp(below, _GRID, _LOG_RHO) - above),
         pressure=np.exp(np.interp(below, _GRID, _LOG_P) - above),
         speed_of_sound=np.interp(below, _GRID, _SOUND),
-        gravity=9.80665 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h)) ** 2,
+        gravity=G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h)) ** 2,
     )
+
+
+def atmosphere_table() -> tuple[float, np.ndarray]:
+    """(step in m, rows (3, n)) of what :func:`atmosphere` interpolates: log
+    density, log pressure and speed of sound on the uniform grid from 0 m to
+    the ceiling, for compiled code that evaluates the same atmosphere
+    (linear in between, the fixed scale height above)."""
+    return float(_GRID[1] - _GRID[0]), np.ascontiguousarray(np.stack([_LOG_RHO, _LOG_P, _SOUND]))

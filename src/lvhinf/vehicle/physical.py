@@ -39,7 +39,7 @@ from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.vehicle.table import PITCH, CoefficientTable
 
-__all__ = ["PHYSICAL_PARAMETERS", "physical_coefficients", "offset_basis"]
+__all__ = ["PHYSICAL_PARAMETERS", "physical_parameters", "physical_coefficients", "offset_basis"]
 
 #: Physical parameter -> (kind, what it is); "factor" multiplies the nominal,
 #: "offset" is added to it (m, positive aft).
@@ -57,11 +57,9 @@ _NOMINAL = {name: (1.0 if kind == "factor" else 0.0) for name, (kind, _) in PHYS
 
 
 @named_errors
-def physical_coefficients(params, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-flight (factors, offsets), each (m, 7) in the order of
-    :data:`~lvhinf.vehicle.table.PITCH`, for the physical parameters in
-    ``params`` (name -> (m,) array; a missing name is nominal). Flight k's
-    coefficient j is ``factors[k, j] * c_j(t) + offsets[k, j] * basis_j(t)``."""
+def physical_parameters(params, m: int) -> dict[str, np.ndarray]:
+    """Every physical parameter as an (m,) array (nominal where ``params``
+    lacks it), checked: known names, finite, positive factors."""
     if not isinstance(params, dict):
         raise InputError(f"physical dispersion: params must be a dict of name -> per-flight values; got "
                          f"{type(params).__name__}")
@@ -90,6 +88,16 @@ def physical_coefficients(params, m: int) -> tuple[np.ndarray, np.ndarray]:
             raise InputError(f"physical dispersion: {name} must be a positive factor (1e-6 to 1e6); flight "
                              f"{int(np.argmax(bad))} has {float(p[name][bad][0])!r} (truncate its distribution or use a "
                              "lognormal)")
+    return p
+
+
+@named_errors
+def physical_coefficients(params, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-flight (factors, offsets), each (m, 7) in the order of
+    :data:`~lvhinf.vehicle.table.PITCH`, for the physical parameters in
+    ``params`` (name -> (m,) array; a missing name is nominal). Flight k's
+    coefficient j is ``factors[k, j] * c_j(t) + offsets[k, j] * basis_j(t)``."""
+    p = physical_parameters(params, m)
     names = tuple(PITCH)
     factors = np.ones((m, len(names)))
     offsets = np.zeros((m, len(names)))

@@ -65,6 +65,10 @@ __all__ = [
     "reference_flight",
     "reference_vehicle",
     "nominal_normal_wind",
+    "time_profiles",
+    "aerodynamics",
+    "calibration",
+    "reference_table",
 ]
 
 G0 = 9.80665
@@ -203,21 +207,42 @@ def _knotted(knots, values, x):
     return v0 + (v1 - v0) * (3 * s**2 - 2 * s**3)
 
 
+def time_profiles(data: VehicleData, cal: Calibration, t) -> dict[str, np.ndarray]:
+    """The calibrated vehicle's properties that depend on flight time alone:
+    vacuum thrust, nozzle exit area, mass, pitch inertia, centre of gravity
+    (from the nose) and gimballed fraction κ (SI), at the times ``t``."""
+    t = np.asarray(t, dtype=float)
+    thrust_vac, exit_area, mass, first = _stage(data, cal, t)
+    burnt = np.clip((data.liftoff_mass_kg - mass) / (data.liftoff_mass_kg - data.upper_mass_kg), 0.0, 1.0)
+    x_cg = np.where(first, data.x_cg_liftoff_m + (data.x_cg_burnout_m - data.x_cg_liftoff_m) * burnt, data.x_cg_upper_m)
+    return {"thrust_vac": thrust_vac, "exit_area": exit_area, "mass": mass,
+            "inertia": mass * _knotted(cal.knots_s, cal.gyration_m2, t), "x_cg": x_cg,
+            "kappa": _knotted(cal.knots_s, cal.kappa, t)}
+
+
+def aerodynamics(data: VehicleData, cal: Calibration, mach) -> dict[str, np.ndarray]:
+    """The calibrated aerodynamic coefficients at Mach numbers ``mach``:
+    normal-force slope C_Nα (per rad), centre of pressure (m from the nose),
+    pitch damping C_mq (per rad, on S d²/(2V)) and axial force C_A = C_D (at
+    zero angle of attack), each on the reference area S."""
+    mach = np.asarray(mach, dtype=float)
+    return {"cna": _table(data.cna_mach, data.cna)(mach) * _knotted(cal.knots_mach, cal.cna_factor, mach),
+            "x_cp": _table(data.xcp_mach, data.xcp_m)(mach) + _knotted(cal.knots_mach, cal.xcp_offset_m, mach),
+            "cmq": _table(data.cmq_mach, data.cmq)(mach) * _knotted(cal.knots_mach, cal.cmq_factor, mach),
+            "cd": _table(data.cd_mach, data.cd)(mach)}
+
+
 def _flight(data: VehicleData, cal: Calibration, program: PitchProgram, t: np.ndarray, gravity: str):
     V, h = _fly(data, cal, program, t)
     atm = atmosphere(h)
     mach = V / atm.speed_of_sound
     qbar = 0.5 * atm.density * V**2
-    thrust_vac, exit_area, mass, first = _stage(data, cal, t)
-    thrust = thrust_vac - atm.pressure * exit_area
-    burnt = np.clip((data.liftoff_mass_kg - mass) / (data.liftoff_mass_kg - data.upper_mass_kg), 0.0, 1.0)
-    x_cg = np.where(first, data.x_cg_liftoff_m + (data.x_cg_burnout_m - data.x_cg_liftoff_m) * burnt, data.x_cg_upper_m)
-    kappa = _knotted(cal.knots_s, cal.kappa, t)
-    control_thrust = kappa * thrust
-    inertia = mass * _knotted(cal.knots_s, cal.gyration_m2, t)
-    cna = _table(data.cna_mach, data.cna)(mach) * _knotted(cal.knots_mach, cal.cna_factor, mach)
-    x_cp = _table(data.xcp_mach, data.xcp_m)(mach) + _knotted(cal.knots_mach, cal.xcp_offset_m, mach)
-    cmq = _table(data.cmq_mach, data.cmq)(mach) * _knotted(cal.knots_mach, cal.cmq_factor, mach)
+    prof = time_profiles(data, cal, t)
+    mass, x_cg, inertia = prof["mass"], prof["x_cg"], prof["inertia"]
+    thrust = prof["thrust_vac"] - atm.pressure * prof["exit_area"]
+    control_thrust = prof["kappa"] * thrust
+    aero = aerodynamics(data, cal, mach)
+    cna, x_cp, cmq = aero["cna"], aero["x_cp"], aero["cmq"]
     S, d = data.area_m2, data.diameter_m
     # N_α / V written as ½ρ V S C_Nα so that V = 0 at lift-off is harmless.
     n_alpha_over_v = 0.5 * atm.density * V * S * cna
@@ -297,6 +322,11 @@ def _calibration(data: VehicleData, program: PitchProgram) -> Calibration:
     return calibrate(data, program)
 
 
+def calibration(data: VehicleData = VehicleData(), program: PitchProgram = DEFAULT_PROGRAM) -> Calibration:
+    """The (cached) calibration of ``data`` flying ``program``."""
+    return _calibration(data, program)
+
+
 @named_errors
 def reference_flight(
     *,
@@ -305,8 +335,11 @@ def reference_flight(
     t_end_s: float = 150.0,
     dt_s: float = 0.5,
     gravity: str = "paper",
+    calibration: Calibration | None = None,
 ) -> ReferenceFlight:
-    """The calibrated nominal flight on ``0, dt, ..., t_end`` (s)."""
+    """The calibrated nominal flight on ``0, dt, ..., t_end`` (s); the
+    vehicle calibrated to fly ``program`` unless ``calibration`` is given
+    (then that vehicle flies ``program``)."""
     for name, value in (("dt_s", dt_s), ("t_end_s", t_end_s)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise InputError(f"reference_flight: {name} must be a finite number; got {value!r:.40}")
@@ -318,13 +351,19 @@ def reference_flight(
     for knot in (60.0, 100.0):  # the design points are always grid times
         if knot <= t[-1] and not np.any(np.isclose(t, knot)):
             t = np.sort(np.append(t, knot))
-    return _flight(data, _calibration(data, program), program, t, gravity)
+    if calibration is not None and not isinstance(calibration, Calibration):
+        raise InputError(f"reference_flight: calibration must be a Calibration; got {type(calibration).__name__}")
+    return _flight(data, _calibration(data, program) if calibration is None else calibration, program, t, gravity)
 
 
 @named_errors
 def reference_vehicle(*, interpolation: str = "pchip", gravity: str = "paper", dt_s: float = 0.5) -> CoefficientTable:
     """The paper's vehicle as a :class:`CoefficientTable` over 0-150 s."""
-    flight = reference_flight(dt_s=dt_s, gravity=gravity)
+    return reference_table(reference_flight(dt_s=dt_s, gravity=gravity), interpolation)
+
+
+def reference_table(flight: ReferenceFlight, interpolation: str = "pchip") -> CoefficientTable:
+    """The coefficient table (with V and q̄) of a reference flight."""
     return CoefficientTable(
         flight.t,
         {**{name: flight.coefficients[name] for name in PITCH}, "V": flight.velocity, "qbar": flight.qbar},

@@ -1,0 +1,451 @@
+"""The nonlinear reference vehicle in the pitch plane: rigid-body ascent with
+three degrees of freedom, the plant the autopilots are verified on.
+
+Frames: a flat, non-rotating Earth with x horizontal (downrange) and h up;
+body axes x forward along the vehicle, z "down" (at θ = 0), so the body x axis
+is (cos θ, sin θ) and the body z axis (sin θ, -cos θ) in (x, h); θ is the
+pitch attitude above the horizontal and q = θ̇. With the body velocities u, w
+(inertial, in body axes) the equations are the pitch-plane rows of the paper's
+Eq. 5 (F_x = m(U̇ + qW - rV), F_z = m(Ẇ + pV - qU), M_y = I_y q̇ + (I_x - I_y)pr
+with p = r = V = 0), with gravity written out:
+
+    u̇ = F_x/m - q w - g(h) sin θ
+    ẇ = F_z/m + q u + g(h) cos θ + w1
+    q̇ = M_y/I - w2
+    θ̇ = q,    ẋ = u cos θ + w sin θ,    ḣ = u sin θ - w cos θ
+
+Forces and moment (the reference vehicle's physics, :mod:`lvhinf.vehicle.reference`):
+
+    air-relative velocity   u_a = u - (W_x cos θ + W_h sin θ),  w_a = w - (W_x sin θ - W_h cos θ) - w_n
+    α = atan2(w_a, u_a),  V_a = |(u_a, w_a)|,  q̄ = ½ ρ(h) V_a²,  M = V_a / a(h)
+    thrust                  T = T_vac(t) - p(h) A_e(t), gimballed part T_c = κ(t) T deflected by δ
+    normal force            N = q̄ S C_Nα(M) α          (at the centre of pressure x_cp(M))
+    axial force             A = q̄ S C_A(M),  C_A = C_D at zero incidence
+    F_x = T - T_c (1 - cos δ) - A
+    F_z = -N - T_c sin δ
+    M_y = N (x_cg - x_cp) - T_c sin δ (x_gimbal - x_cg) + ¼ ρ V_a S d² C_mq(M) q
+
+with the ICAO atmosphere (ρ, p, a; the same table as
+:func:`lvhinf.vehicle.atmosphere.atmosphere`), gravity g(h) = g0 (R/(R + h))²,
+and mass m(t), inertia I(t), centre of gravity x_cg(t) and κ(t) of the
+calibrated vehicle (functions of time alone: the propellant flows at the rate
+of the nominal thrust). Wind: a horizontal-plane wind of speed
+``W(h, t) = s W_profile(h - Δh) + W_gust(t)`` blowing towards the direction
+ψ above the downrange horizontal (W_x = W cos ψ, W_h = W sin ψ; ψ = 0 is the
+wind that the linear model's vw⊥ = W sin θ describes), and a turbulence w_n
+normal to the body. w1 and w2 are the paper's disturbance accelerations on
+the same rows as in Eq. 11 (w2 on the error row ė = q̇c - q̇, hence -w2 here).
+Neglected, as in the linear model: jet damping and İ, the rotation and
+curvature of the Earth, the inertia of the nozzle, bending and slosh.
+
+Relation to Eq. 6 (pitch rows). Along the reference trajectory (w = 0,
+θ = θc(t), u = V(t), no wind, δ = 0) the axial and altitude equations hold
+exactly (they are the trajectory's own equations), and the Jacobian of the
+(ẇ, q̇) rows is the coefficient table:
+
+    ∂ẇ/∂w = -q̄ S C_Nα/(m V) = Zv     ∂ẇ/∂q = V = Zq      ∂ẇ/∂θ = -g sin θc = Zθ
+    ∂ẇ/∂δ = -T_c/m = Zδ              ∂q̇/∂w = q̄ S C_Nα (x_cg - x_cp)/(I V) = Mv
+    ∂q̇/∂q = ¼ρ V S d² C_mq / I = Mq  ∂q̇/∂δ = -T_c l_c / I = Mδ
+
+(``gravity="trajectory"``; the paper's Zθ is a fixed-attitude value, see
+:mod:`lvhinf.vehicle.reference`). The reference trajectory is not itself a
+solution of the normal and moment equations: a pitch program is not a
+zero-lift turn, and ẇ = V qc + g cos θc ≠ 0 there. Eq. 11 carries that
+mismatch as its command term r(t) = [0, q̇c - Mq qc, Zq qc + Zθ ∫qc]; the
+nonlinear flight carries it exactly, as the angle of attack (and the trim
+deflection) that the autopilot needs to turn the velocity with the attitude.
+
+The autopilot flies this plant through the same servo and rate gyro on the
+same measurements as Eq. 11 (∫e_m, e_m = qc - q_m, vz = w), so every
+controller works unchanged. Compiled: :func:`pitch_plane_rhs` is inlined in
+the flight kernel (:mod:`lvhinf.sim.kernel`) and called from Python by the
+tests and :meth:`NonlinearVehicle.derivative`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numba import njit
+
+from lvhinf.errors import InputError
+from lvhinf.vehicle.atmosphere import CEILING_M, EARTH_RADIUS_M, G0, SCALE_HEIGHT_M, atmosphere_table
+from lvhinf.vehicle.disturbances import Gust, WindProfile
+from lvhinf.vehicle.equations import BODY, PlantForm
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
+from lvhinf.vehicle.table import PITCH
+
+__all__ = ["NonlinearVehicle", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs", "TIME_ROWS", "TERM_ROWS", "ROWS",
+           "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT"]
+
+#: Properties of the vehicle that depend on time alone (rows of the kernel's
+#: coefficient array for the nonlinear plant).
+TIME_ROWS = ("thrust_vac", "exit_area", "mass", "inertia", "x_cg", "kappa")
+#: Constant rows, 1 (or 0 for the shift) nominally, that a dispersion scales:
+#: the normal force (in ẇ), its static moment (in q̇), the centre-of-pressure
+#: shift (m, aft), the aerodynamic damping, the control force and moment.
+TERM_ROWS = ("normal_force", "static_moment", "xcp_shift", "damping", "control_force", "control_moment")
+ROWS = TIME_ROWS + TERM_ROWS
+#: A coefficient factor of the linear model acts on the nonlinear term whose
+#: linearisation that coefficient is (Zq and Zθ are kinematics and gravity:
+#: they have no factor on the nonlinear plant).
+TERM_OF_COEFFICIENT = {"Zv": "normal_force", "Mv": "static_moment", "Mq": "damping", "Zdelta": "control_force",
+                       "Mdelta": "control_moment"}
+
+#: The nonlinear pitch-plane plant as the kernel's third form: Eq. 11's
+#: measurements and disturbances; states ∫e, e, vz = w (as Eq. 11) and u, x, h.
+NONLINEAR = PlantForm("nonlinear", ROWS, ("int_e", "e", "vz", "u", "x", "h"), BODY.measurements,
+                      BODY.disturbances, 2)
+
+#: The aerodynamic tables are sampled on this uniform Mach grid (linear in
+#: between: within 1e-5 of the calibrated smooth curves) up to MACH_MAX
+#: (constant beyond; the reference flight reaches Mach 8).
+MACH_STEP = 0.002
+MACH_MAX = 12.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lerp(table, row, x, step):
+    """Row ``row`` of a table on the uniform grid 0, step, ... at x (clamped)."""
+    n = table.shape[1]
+    s = x / step
+    s = 0.0 if s < 0.0 else s
+    s = n - 1.0 if s > n - 1.0 else s
+    i = int(s)
+    i = n - 2 if i > n - 2 else i
+    f = s - i
+    a = table[row, i]
+    return a + f * (table[row, i + 1] - a)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal, f_static, xcp_shift, f_damping,
+                    f_control_force, f_control_moment, area, diameter, x_gimbal, atm, atm_step, aero, mach_step,
+                    q, theta, w, u, h, delta, w1, w2, wind_x, wind_h, wind_n):
+    """The pitch-plane equations of the module docstring: returns
+    (u̇, ẇ, q̇, ẋ, ḣ, α, q̄, V_a, n_z, Mach), n_z the normal load factor
+    -F_z/(m g0) in g."""
+    c = math.cos(theta)
+    s = math.sin(theta)
+    ua = u - (wind_x * c + wind_h * s)
+    wa = w - (wind_x * s - wind_h * c) - wind_n
+    va = math.sqrt(ua * ua + wa * wa)
+    alpha = math.atan2(wa, ua)
+    hc = h if h > 0.0 else 0.0
+    hb = hc if hc < CEILING_M else CEILING_M
+    above = (hc - hb) / SCALE_HEIGHT_M
+    rho = math.exp(_lerp(atm, 0, hb, atm_step) - above)
+    pressure = math.exp(_lerp(atm, 1, hb, atm_step) - above)
+    sound = _lerp(atm, 2, hb, atm_step)
+    ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + hc)
+    g = G0 * ratio * ratio
+    mach = va / sound
+    qbar = 0.5 * rho * va * va
+    cna = _lerp(aero, 0, mach, mach_step)
+    xcp = _lerp(aero, 1, mach, mach_step) + xcp_shift
+    cmq = _lerp(aero, 2, mach, mach_step)
+    ca = _lerp(aero, 3, mach, mach_step)
+    thrust = thrust_vac - pressure * exit_area
+    tc = kappa * thrust
+    sd = math.sin(delta)
+    normal = qbar * area * cna * alpha
+    fx = thrust - tc * (1.0 - math.cos(delta)) - qbar * area * ca
+    fz = -f_normal * normal - f_control_force * tc * sd
+    my = (f_static * normal * (x_cg - xcp) - f_control_moment * tc * sd * (x_gimbal - x_cg)
+          + f_damping * 0.25 * rho * va * area * diameter * diameter * cmq * q)
+    u_dot = fx / mass - q * w - g * s
+    w_dot = fz / mass + q * u + g * c + w1
+    q_dot = my / inertia - w2
+    return (u_dot, w_dot, q_dot, u * c + w * s, u * s - w * c, alpha, qbar, va, -fz / (mass * G0), mach)
+
+
+@dataclass(frozen=True)
+class PlaneWind:
+    """Wind of the nonlinear pitch-plane flight (SI; degrees only in the name).
+
+    Speed ``scale W_profile(h - altitude_shift_m) + gust(t)`` blowing towards
+    ``direction_deg`` above the downrange horizontal (0: along downrange, the
+    wind whose normal component the linear model's vw⊥ = W sin θ is; 180: a
+    head wind; 90: an updraught), plus an optional turbulence normal to the
+    body (a callable of time, m/s). ``profile=None`` / ``gust=None``: none."""
+
+    profile: WindProfile | None = WindProfile()
+    gust: Gust | None = Gust()
+    direction_deg: float = 0.0
+    scale: float = 1.0
+    altitude_shift_m: float = 0.0
+    normal_turbulence: object = None
+
+    def __post_init__(self) -> None:
+        for name in ("direction_deg", "scale", "altitude_shift_m"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InputError(f"PlaneWind: {name} must be a finite number; got {value!r:.40}")
+        if self.profile is not None and not isinstance(self.profile, WindProfile):
+            raise InputError(f"PlaneWind: profile must be a WindProfile or None; got {type(self.profile).__name__}")
+        if self.gust is not None and not isinstance(self.gust, Gust):
+            raise InputError(f"PlaneWind: gust must be a Gust or None; got {type(self.gust).__name__}")
+        if self.normal_turbulence is not None and not callable(self.normal_turbulence):
+            raise InputError("PlaneWind: normal_turbulence must be a callable of times (m/s) or None")
+
+    def time_part(self, t) -> np.ndarray:
+        """(T, 1, 2): the gust along the wind and the normal turbulence at ``t``."""
+        t = np.asarray(t, float)
+        gust = np.zeros(t.size) if self.gust is None else np.asarray(self.gust(t), float)
+        turb = np.zeros(t.size) if self.normal_turbulence is None else np.asarray(self.normal_turbulence(t), float)
+        if turb.shape != t.shape or not np.all(np.isfinite(turb)):
+            raise InputError(f"PlaneWind: normal_turbulence must return finite values of shape {t.shape}")
+        return np.stack([gust, turb], axis=-1)[:, None, :]
+
+
+@dataclass(frozen=True)
+class PlaneWinds:
+    """The winds of N nonlinear flights: one profile shape, per-flight scale,
+    altitude shift and direction ((N,) arrays), and the time part (T, N or
+    1, 2) on the flight's disturbance grid, or a callable of those times
+    that returns it (see :class:`PlaneWind`)."""
+
+    profile: WindProfile | None
+    scale: np.ndarray
+    altitude_shift_m: np.ndarray
+    direction_deg: np.ndarray
+    time_part: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = np.shape(self.scale)
+        for name in ("scale", "altitude_shift_m", "direction_deg"):
+            v = np.asarray(getattr(self, name), float)
+            if v.ndim != 1 or v.shape != n or not np.all(np.isfinite(v)):
+                raise InputError(f"PlaneWinds: {name} must be a finite (N,) array like scale; got shape {v.shape}")
+            object.__setattr__(self, name, v)
+        if callable(self.time_part):
+            return
+        tp = np.asarray(self.time_part, float)
+        if tp.ndim != 3 or tp.shape[2] != 2 or tp.shape[1] not in (1, n[0]) or not np.all(np.isfinite(tp)):
+            raise InputError(f"PlaneWinds: time_part must be finite (T, 1 or N, 2); got shape {tp.shape}")
+        object.__setattr__(self, "time_part", tp)
+
+    @property
+    def n_flights(self) -> int | None:
+        return None if self.scale.size == 1 else int(self.scale.size)
+
+    @property
+    def profile_array(self) -> np.ndarray:
+        """(peak speed, peak altitude) of the profile shape; (0, 1) without one."""
+        if self.profile is None:
+            return np.array([0.0, 1.0])
+        return np.array([float(self.profile.peak_speed_m_s), float(self.profile.peak_altitude_m)])
+
+    def parameters(self, n: int) -> np.ndarray:
+        """(4, n): scale, altitude shift, cos ψ, sin ψ of every flight."""
+        psi = np.radians(self.direction_deg)
+        rows = np.stack([self.scale, self.altitude_shift_m, np.cos(psi), np.sin(psi)])
+        return np.ascontiguousarray(np.broadcast_to(rows, (4, n)))
+
+
+def as_winds(wind, t) -> PlaneWinds:
+    """The winds of a flight batch from a PlaneWind (or PlaneWinds, as is;
+    None: calm), the time part evaluated on ``t``."""
+    t = np.asarray(t, float)
+    if wind is None:
+        return PlaneWinds(None, np.ones(1), np.zeros(1), np.zeros(1), np.zeros((t.size, 1, 2)))
+    if isinstance(wind, PlaneWinds):
+        if callable(wind.time_part):
+            try:
+                part = wind.time_part(t)
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"PlaneWinds: the time part could not be evaluated on the flight's grid: {exc}") from None
+            wind = PlaneWinds(wind.profile, wind.scale, wind.altitude_shift_m, wind.direction_deg, part)
+        if wind.time_part.shape[0] != t.size:
+            raise InputError(f"PlaneWinds: time_part has {wind.time_part.shape[0]} samples; the flight's "
+                             f"disturbance grid has {t.size}")
+        return wind
+    if not isinstance(wind, PlaneWind):
+        raise InputError(f"wind must be a PlaneWind or PlaneWinds; got {type(wind).__name__}")
+    return PlaneWinds(wind.profile, np.array([wind.scale]), np.array([wind.altitude_shift_m]),
+                      np.array([wind.direction_deg]), wind.time_part(t))
+
+
+def nonlinear_basis(t) -> np.ndarray:
+    """(len(ROWS), T): the profiles the nonlinear rows' offsets multiply
+    (1 on x_cg and the x_cp shift: the offsets are in metres)."""
+    out = np.zeros((len(ROWS), np.size(t)))
+    out[ROWS.index("x_cg")] = 1.0
+    out[ROWS.index("xcp_shift")] = 1.0
+    return out
+
+
+@dataclass(frozen=True)
+class NonlinearVehicle:
+    """The calibrated reference vehicle as a nonlinear pitch-plane plant.
+
+    ``table`` is the coefficient table the controllers are designed on (the
+    reference vehicle with ``gravity``'s Zθ); the plant itself always has the
+    physical gravity."""
+
+    program: PitchProgram = DEFAULT_PROGRAM
+    gravity: str = "paper"
+    data: object = None  # VehicleData; None: the documented reference data
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.program, PitchProgram):
+            raise InputError(f"NonlinearVehicle: program must be a PitchProgram; got {type(self.program).__name__}")
+        if self.gravity not in ("paper", "trajectory"):
+            raise InputError(f"NonlinearVehicle: gravity must be 'paper' or 'trajectory'; got {self.gravity!r:.40}")
+        from lvhinf.vehicle.reference import VehicleData
+
+        if self.data is None:
+            object.__setattr__(self, "data", VehicleData())
+        elif not isinstance(self.data, VehicleData):
+            raise InputError(f"NonlinearVehicle: data must be a VehicleData; got {type(self.data).__name__}")
+
+    @cached_property
+    def calibration(self):
+        """The vehicle's calibration (to the paper's tables, on the default
+        program: a vehicle is the same whatever program it then flies)."""
+        from lvhinf.vehicle.reference import calibration
+
+        return calibration(self.data, DEFAULT_PROGRAM)
+
+    @cached_property
+    def flight(self):
+        """The reference (nominal) trajectory, with the trajectory's gravity."""
+        from lvhinf.vehicle.reference import reference_flight
+
+        return reference_flight(data=self.data, program=self.program, gravity="trajectory",
+                                calibration=self.calibration)
+
+    @cached_property
+    def downrange(self) -> np.ndarray:
+        """Downrange distance (m) of the reference trajectory on its grid."""
+        from scipy.integrate import cumulative_trapezoid
+
+        f = self.flight
+        return cumulative_trapezoid(f.velocity * np.cos(f.theta), f.t, initial=0.0)
+
+    @cached_property
+    def table(self):
+        from lvhinf.vehicle.reference import reference_flight, reference_table
+
+        return reference_table(reference_flight(data=self.data, program=self.program, gravity=self.gravity,
+                                                calibration=self.calibration))
+
+    @cached_property
+    def aero(self) -> np.ndarray:
+        """(4, n): C_Nα, x_cp, C_mq, C_A on the uniform Mach grid."""
+        from lvhinf.vehicle.reference import aerodynamics
+
+        mach = np.linspace(0.0, MACH_MAX, int(round(MACH_MAX / MACH_STEP)) + 1)
+        a = aerodynamics(self.data, self.calibration, mach)
+        return np.ascontiguousarray(np.stack([a["cna"], a["x_cp"], a["cmq"], a["cd"]]))
+
+    @cached_property
+    def atmosphere(self) -> tuple[float, np.ndarray]:
+        return atmosphere_table()
+
+    @property
+    def geometry(self) -> np.ndarray:
+        """(S, d, x_gimbal)."""
+        return np.array([self.data.area_m2, self.data.diameter_m, self.data.x_gimbal_m])
+
+    @property
+    def span(self) -> tuple[float, float]:
+        return self.table.span
+
+    def rows(self, t) -> np.ndarray:
+        """(len(ROWS), T): the time rows at ``t`` and the nominal term rows."""
+        from lvhinf.vehicle.reference import time_profiles
+
+        t = np.asarray(t, float)
+        prof = time_profiles(self.data, self.calibration, t)
+        out = np.ones((len(ROWS), t.size))
+        for k, name in enumerate(TIME_ROWS):
+            out[k] = prof[name]
+        out[ROWS.index("xcp_shift")] = 0.0
+        return out
+
+    def derivative(self, t: float, state, delta: float = 0.0, *, w=(0.0, 0.0), wind=(0.0, 0.0, 0.0),
+                   rows=None) -> dict[str, float]:
+        """The right-hand side at one time for ``state`` = (u, w, q, θ, h):
+        a dict of u̇, ẇ, q̇, ẋ, ḣ and α, q̄, airspeed, n_z, Mach. ``rows``:
+        the row values (default the nominal at ``t``); ``wind`` = (W_x, W_h, w_n)."""
+        r = self.rows(np.array([float(t)]))[:, 0] if rows is None else np.asarray(rows, float)
+        u, wv, q, theta, h = (float(v) for v in state)
+        step, atm = self.atmosphere
+        out = pitch_plane_rhs(*(float(v) for v in r), *(float(v) for v in self.geometry), atm, step, self.aero,
+                              MACH_STEP, q, theta, wv, u, h, float(delta), float(w[0]), float(w[1]),
+                              *(float(v) for v in wind))
+        return dict(zip(("u_dot", "w_dot", "q_dot", "x_dot", "h_dot", "alpha", "qbar", "airspeed", "load_factor",
+                         "mach"), (float(v) for v in out), strict=True))
+
+    def nominal_state(self, t: float) -> tuple[float, float, float, float, float]:
+        """(u, w, q, θ, h) of the reference trajectory at ``t`` (α = 0)."""
+        f = self.flight
+        return (float(np.interp(t, f.t, f.velocity)), 0.0, float(self.program.rate(t)),
+                float(self.program.attitude(t)), float(np.interp(t, f.t, f.altitude)))
+
+    def linearise(self, t: float, *, relative_step: float = 1e-6) -> dict[str, float]:
+        """The coefficients of Eq. 6 (pitch rows) by central differences of
+        :meth:`derivative` about the reference trajectory at ``t``: the
+        table's columns, Zθ the physical -g sin θc."""
+        x0 = self.nominal_state(t)
+        u0 = x0[0]
+        if not u0 > 1.0:
+            raise InputError(f"linearise: the vehicle is at rest at t = {t:g} s (V = {u0:g} m/s); the "
+                             "coefficients divide by V")
+        steps = {"w": relative_step * u0, "q": 1e-6, "theta": 1e-6, "delta": 1e-6}
+
+        def f(dw=0.0, dq=0.0, dth=0.0, dd=0.0):
+            u, w, q, th, h = x0
+            d = self.derivative(t, (u, w + dw, q + dq, th + dth, h), dd)
+            return np.array([d["w_dot"], d["q_dot"]])
+
+        out = {}
+        for name, key in (("w", "dw"), ("q", "dq"), ("theta", "dth"), ("delta", "dd")):
+            hstep = steps[name]
+            col = (f(**{key: hstep}) - f(**{key: -hstep})) / (2 * hstep)
+            out[name] = col
+        return {"Zv": float(out["w"][0]), "Zq": float(out["q"][0]), "Ztheta": float(out["theta"][0]),
+                "Zdelta": float(out["delta"][0]), "Mv": float(out["w"][1]), "Mq": float(out["q"][1]),
+                "Mdelta": float(out["delta"][1])}
+
+
+def nonlinear_dispersion(m: int, *, coefficient_factors=None, physical=None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-flight (factors, offsets), each (m, len(ROWS)), of the nonlinear
+    plant's rows for coefficient factors (columns of :data:`PITCH`; each acts
+    on its term, :data:`TERM_OF_COEFFICIENT`) and physical parameters
+    (:data:`lvhinf.vehicle.physical.PHYSICAL_PARAMETERS`, acting on the
+    physics itself, the trajectory included). A row's value is
+    ``factor x nominal + offset`` (the offsets move x_cg and x_cp, in m)."""
+    from lvhinf.vehicle.physical import physical_parameters
+
+    factors = np.ones((m, len(ROWS)))
+    offsets = np.zeros((m, len(ROWS)))
+    if coefficient_factors is not None:
+        cf = np.asarray(coefficient_factors, float)
+        if cf.shape != (m, len(PITCH)):
+            raise InputError(f"coefficient factors must be ({m}, {len(PITCH)}); got {cf.shape}")
+        for j, name in enumerate(PITCH):
+            if name in TERM_OF_COEFFICIENT:
+                factors[:, ROWS.index(TERM_OF_COEFFICIENT[name])] *= cf[:, j]
+            elif np.any(cf[:, j] != 1.0):
+                raise InputError(f"a factor on {name} has no meaning on the nonlinear plant ({name} is "
+                                 f"{'the kinematic V' if name == 'Zq' else 'gravity'}); disperse the physical "
+                                 "parameters instead")
+    if physical:
+        p = physical_parameters(physical, m)
+        r = ROWS.index
+        factors[:, r("thrust_vac")] *= p["thrust"]
+        factors[:, r("exit_area")] *= p["thrust"]
+        factors[:, r("mass")] *= p["mass"]
+        factors[:, r("inertia")] *= p["mass"]
+        factors[:, r("kappa")] *= p["gimballed_fraction"]
+        factors[:, r("normal_force")] *= p["CNalpha"]
+        factors[:, r("static_moment")] *= p["CNalpha"]
+        factors[:, r("damping")] *= p["Cmq"]
+        offsets[:, r("x_cg")] = p["xcg_shift_m"]
+        offsets[:, r("xcp_shift")] = p["xcp_shift_m"]
+    return factors, offsets
