@@ -38,6 +38,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"kernel / kernel before the redesign (same flights, same process): {r['ratio_vs_old_kernel']:.3g}x",
         f"dynamic ({r['dynamic_controller_states']}-state) / static flight rate: "
         f"{r['dynamic_vs_static_flight_rate']:.3g}",
+        f"nonlinear pitch-plane plant / linear Eq. 11 flight rate (same batch, same law): "
+        f"{1.0 / r['nonlinear_vs_linear_flight_rate']:.3g}",
         f"batched throughput / python-control: {r['ratio_vs_python_control']:.4g}x   "
         f"(single flight: {r['ratio_single_vs_python_control']:.4g}x)",
         f"batched throughput / solve_ivp loop: {r['ratio_vs_solve_ivp']:.4g}x",

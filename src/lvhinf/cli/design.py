@@ -6,7 +6,11 @@ import argparse
 
 import numpy as np
 
+from lvhinf.analysis.margins import margins_at
+from lvhinf.analysis.channel_margins import channel_margins_at
+from lvhinf.control.channels import CHANNELS, design_roll_autopilot, roll_coefficients, yaw_table
 from lvhinf.control.design import DEFAULT_WEIGHTS, PitchDesign, design_pitch_autopilot
+from lvhinf.errors import InputError
 from lvhinf.control.paper import PAPER_WEIGHTS
 from lvhinf.vehicle.body import STATE_NAMES
 from lvhinf.vehicle import reference_vehicle
@@ -18,9 +22,13 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "design",
         help="H∞ state-feedback design at one flight time",
-        description="Design u = -K x̂ on the paper's Eq. 11 plant at a flight time, "
-        "certify its gamma and print X, K, the closed-loop poles and ‖T_zw‖∞.",
+        description="Design u = -K x̂ on the paper's Eq. 11 plant at a flight time (or on the yaw or roll "
+        "channel's model), certify its gamma and print X, K, the closed-loop poles, ‖T_zw‖∞ and the loop's "
+        "margins with the servo and the rate gyro.",
     )
+    p.add_argument("--channel", choices=CHANNELS, default="pitch",
+                   help="pitch (Eq. 11, the default); yaw (Eq. 6 rows 3-4: the table's yaw columns, the pitch ones "
+                   "for an axisymmetric vehicle); roll (Eq. 6 row 5, dp/dt = Mp p + Mdelta_a delta_a)")
     p.add_argument("--time", type=float, required=True, metavar="T", help="flight time, s")
     p.add_argument(
         "--vehicle",
@@ -52,14 +60,41 @@ def coefficients_at(time_s: float, vehicle: str | None):
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
-    coefficients, source = coefficients_at(args.time, args.vehicle)
-    design = design_pitch_autopilot(
-        coefficients, time_s=args.time, gamma=None if args.gamma_opt else args.gamma,
-        weights=PAPER_WEIGHTS[args.weights],
-    )
+    gamma = None if args.gamma_opt else args.gamma
+    if args.channel == "pitch":
+        coefficients, source = coefficients_at(args.time, args.vehicle)
+        design = design_pitch_autopilot(coefficients, time_s=args.time, gamma=gamma,
+                                        weights=PAPER_WEIGHTS[args.weights])
+        margins = margins_at(coefficients, design, time_s=args.time)
+    else:
+        table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
+        source = str(args.vehicle) if args.vehicle else "lvhinf reference vehicle"
+        if args.channel == "yaw":
+            yaw = yaw_table(table)
+            coefficients = yaw.at(args.time) if yaw.span[0] <= args.time <= yaw.span[1] else {}
+            source = yaw.source
+            design = design_pitch_autopilot(yaw, time_s=args.time, gamma=gamma, weights=PAPER_WEIGHTS[args.weights])
+        else:
+            if args.weights != "lti":
+                raise InputError("--weights chooses the pitch and yaw weights (the paper's); the roll channel has "
+                                 "its own (lvhinf.control.channels.RollWeights)")
+            design = design_roll_autopilot(table, time_s=args.time, gamma=gamma)
+            mp, md = roll_coefficients(table, args.time)
+            coefficients = {"Mp": mp, "Mdelta_a": md}
+        margins = channel_margins_at(table, design.controller, args.channel, time_s=args.time)
     payload = to_json(design, coefficients)
+    payload["channel"] = args.channel
     payload["coefficients_source"] = source
-    return payload, to_text(design) + f"\ncoefficients: {source}"
+    payload["margins"] = margin_json(margins)
+    return payload, (to_text(design, args.channel) + f"\ncoefficients: {source}\n"
+                     f"margins (servo and rate gyro in the loop): {margins.summary()}")
+
+
+def margin_json(m) -> dict:
+    """The checked margins of a design's loop."""
+    return {"stable": bool(m.stable), "rigid_pm_deg": m.rigid_pm_deg, "rigid_gm_db": m.rigid_gm_db,
+            "aero_gm_db": m.aero_gm_db, "delay_margin_s": m.delay_margin_s,
+            "disk_alpha": None if m.disk is None else m.disk.alpha}
 
 
 def _matrix(M) -> list:
@@ -78,7 +113,8 @@ def to_json(design: PitchDesign, coefficients) -> dict:
         "gamma_lower": r.gamma_lower if design.gamma_requested is None else None,
         "X": _matrix(r.X),
         "K": _matrix(r.K),
-        "control_law": "u = -K x, x = [int_e, e, vz]",
+        "control_law": ("u = -K x, x = [int_e_p, e_p]" if getattr(design, "channel", "") == "roll"
+                        else "u = -K x, x = [int_e, e, vz]"),
         "closed_loop_hinf_norm": r.closed_loop_norm.value,
         "closed_loop_hinf_norm_upper": r.closed_loop_norm.upper,
         "peak_frequency_rad_s": r.closed_loop_norm.peak_frequency,
@@ -97,10 +133,11 @@ def _fmt_matrix(M, indent: str = "    ") -> str:
     return "\n".join(indent + "  ".join(f"{v:12.6g}" for v in row) for row in rows)
 
 
-def to_text(design: PitchDesign) -> str:
+def to_text(design: PitchDesign, channel: str = "pitch") -> str:
     r = design.result
     w = design.weights
-    lines = [f"H∞ state-feedback pitch autopilot at t = {design.time_s:g} s (x = [{', '.join(STATE_NAMES)}])"]
+    states = ("int_e_p", "e_p") if channel == "roll" else STATE_NAMES
+    lines = [f"H∞ state-feedback {channel} autopilot at t = {design.time_s:g} s (x = [{', '.join(states)}])"]
     if design.gamma_requested is None:
         lines.append(
             f"optimal gamma in [{r.gamma_lower:.6g}, {r.gamma_opt:.6g}]; controller designed "

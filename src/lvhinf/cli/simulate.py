@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import textwrap
 
@@ -30,15 +31,25 @@ def add_parser(sub) -> None:
                    "its summary exactly as stored, with full histories and the figure")
     p.add_argument("--flight", type=non_negative_int, metavar="K", help="the flight index of --campaign")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
-    p.add_argument("--disturbance", choices=("paper", "wind", "turbulence", "none"), default="paper",
-                   help="paper-style w1/w2 (default); jet-stream wind with a 1-cos gust; the same plus "
-                   "Dryden turbulence (sigma 2 m/s, --seed); or none")
+    p.add_argument("--disturbance", choices=("paper", "wind", "turbulence", "none"), default=None,
+                   help="paper-style w1/w2 (the default, except --plant 6dof: wind); jet-stream wind with a 1-cos "
+                   "gust; the same plus Dryden turbulence (sigma 2 m/s, --seed; linear and nonlinear plants); or "
+                   "none")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the turbulence (default 0)")
     p.add_argument("--ideal-gyro", action="store_true", help="the controller sees the true pitch rate")
-    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
+    p.add_argument("--plant", choices=("linear", "nonlinear", "6dof"), default="linear",
                    help="linear: paper Eq. 11 on the coefficient table (default); nonlinear: the reference "
                    "vehicle's rigid-body pitch-plane ascent (lvhinf.vehicle.nonlinear), also compared with the "
-                   "linear flight")
+                   "linear flight; 6dof: its six-degree-of-freedom ascent with the pitch, yaw (the same law on the "
+                   "yaw channel) and roll (scheduled H∞) autopilots and a crosswind (lvhinf.sim.six_dof)")
+    p.add_argument("--wind-azimuth-deg", type=number_in(-360.0, 360.0, "the wind azimuth lies in [-360, 360] deg"),
+                   default=90.0, metavar="CHI",
+                   help="--plant 6dof: the horizontal direction the wind blows towards, from downrange (90, the "
+                   "default: a crosswind towards +Y; 0: along downrange)")
+    p.add_argument("--roll-misalignment-deg", type=number_in(-5.0, 5.0, "the misalignment lies in [-5, 5] deg"),
+                   default=0.1, metavar="DEG",
+                   help="--plant 6dof: differential misalignment of the two nozzles, the roll torque the roll "
+                   "autopilot holds (default 0.1 deg)")
     p.add_argument("--wind-direction-deg", type=number_in(-360.0, 360.0, "the wind direction lies in [-360, 360] deg"), default=0.0,
                    metavar="PSI",
                    help="nonlinear plant: the direction the wind blows towards, above the downrange horizontal "
@@ -63,9 +74,17 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         raise InputError("--campaign and --flight go together (re-fly flight K of a campaign folder)")
     if args.campaign is None and args.controller is None:
         raise InputError("give --controller (a built-in law or a controller file), or --campaign DIR --flight K")
+    six = args.plant == "6dof"
+    given = {"--wind-azimuth-deg": args.wind_azimuth_deg != 90.0, "--roll-misalignment-deg": args.roll_misalignment_deg != 0.1}
+    if not six and any(given.values()):
+        raise InputError(f"{', '.join(k for k, v in given.items() if v)}: only with --plant 6dof")
+    if args.disturbance is None:
+        args.disturbance = "wind" if six else "paper"
     out = output_dir(args.out)  # checked writable before the work
     if args.campaign is not None:
         return _campaign_flight(args, out)
+    if six:
+        return _six_dof_flight(args, out)
     if args.plant == "nonlinear":
         return _nonlinear_flight(args, out)
     if args.wind_direction_deg != 0.0:
@@ -117,9 +136,9 @@ def _campaign_flight(args, out):
     from lvhinf.report.flight_figures import flight_figure
     from lvhinf.studies.campaign import refly
 
-    if args.controller or args.vehicle or args.disturbance != "paper" or args.ideal_gyro:
-        raise InputError("--campaign re-flies the campaign's own flight: --controller, --vehicle, --disturbance and "
-                         "--ideal-gyro do not apply")
+    if args.controller or args.vehicle or args.disturbance != "paper" or args.ideal_gyro or args.plant != "linear":
+        raise InputError("--campaign re-flies the campaign's own flight: --controller, --vehicle, --disturbance, "
+                         "--plant and --ideal-gyro do not apply")
     spec, params, result = refly(args.campaign, args.flight)
     tag = f"campaign_flight_{args.flight}"
     csv_path = result.write_csv(out / f"{tag}.csv")
@@ -233,3 +252,59 @@ def flight_difference(result, linear) -> dict:
         a, b = result.histories[name][:, 0], linear.histories[name][:, 0]
         out[name] = float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
     return out
+
+
+def _six_dof_flight(args, out):
+    """The 6-DOF flight: the law on pitch and (the vehicle being axisymmetric)
+    on yaw, the scheduled roll H∞ design on roll, a crosswind."""
+    import math
+
+    from lvhinf._files import atomic_write_text, json_safe
+    from lvhinf.control.channels import scheduled_roll_design, yaw_table
+    from lvhinf.report.six_dof_figures import six_dof_figure
+    from lvhinf.sim.six_dof import CrossWind, simulate_6dof
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    if args.vehicle:
+        raise InputError("--plant 6dof flies the reference vehicle's physics; a coefficient table has no physics to "
+                         "fly: drop --vehicle")
+    if args.disturbance == "turbulence":
+        raise InputError("--plant 6dof takes --disturbance wind (the crosswind, the default), paper (the paper's w "
+                         "on the pitch rows and the crosswind) or none; turbulence is flown on the linear and "
+                         "nonlinear plants")
+    if args.wind_direction_deg != 0.0:
+        raise InputError("--wind-direction-deg is the pitch-plane wind of --plant nonlinear; the 6-DOF wind's "
+                         "direction is --wind-azimuth-deg")
+    vehicle = NonlinearVehicle()
+    table = vehicle.table
+    pitch, gamma, certificate, label = controller_from(args.controller, table)
+    yaw, _, _, _ = controller_from(args.controller, yaw_table(table))
+    roll = scheduled_roll_design(table)
+    wind = None if args.disturbance == "none" else CrossWind(azimuth_deg=args.wind_azimuth_deg)
+    result = simulate_6dof(vehicle, pitch, yaw, roll.controller, wind=wind,
+                           disturbance=PaperDisturbance() if args.disturbance == "paper" else None,
+                           ideal_gyro=args.ideal_gyro,
+                           misalignment_rad=(0.0, 0.0, math.radians(args.roll_misalignment_deg)))
+    names = list(result.histories)
+    lines_csv = [",".join(["time [s]"] + names)]
+    for k, t in enumerate(result.t):
+        lines_csv.append(",".join([f"{t:.6f}"] + [repr(float(result.histories[n][k])) for n in names]))
+    csv_path = atomic_write_text(out / f"flight_{label}_6dof.csv", "\n".join(lines_csv) + "\n")
+    summary = result.summary()
+    json_path = atomic_write_text(out / f"summary_{label}_6dof.json",
+                                  json.dumps(json_safe(summary), indent=1, allow_nan=False))
+    fig = six_dof_figure(result, out / f"flight_{label}_6dof.png",
+                         title=f"{label} autopilot (pitch and yaw) and the roll H∞ schedule on the 6-DOF vehicle")
+    payload = {"controller": label, "plant": "6dof", "gamma": gamma, "certificate": certificate,
+               "roll_controller": roll.controller.description, "disturbance": args.disturbance,
+               "wind_azimuth_deg": None if wind is None else args.wind_azimuth_deg,
+               "roll_misalignment_deg": args.roll_misalignment_deg, "summary": summary, "histories": str(csv_path),
+               "summary_file": str(json_path), "figure": str(fig)}
+    text = [f"{label} autopilot on pitch and yaw, {roll.controller.description} on roll: 6-DOF reference vehicle, "
+            f"{args.disturbance} disturbance" + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
+            + f", roll misalignment {args.roll_misalignment_deg:g} deg"]
+    text += [f"  {k:30s} {'-' if v is None else f'{v:.6g}'}" for k, v in summary.items()]
+    if summary["diverged_at_s"] is not None:
+        text.append(f"  the flight DIVERGED at t = {summary['diverged_at_s']:.1f} s")
+    text += [f"histories: {csv_path}", f"figure: {fig}"]
+    return payload, "\n".join(text)

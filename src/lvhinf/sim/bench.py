@@ -163,6 +163,23 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
     n_dyn = 200 if quick else 2000
     dyn = batch(dynamic, n_dyn, dynamic_flops, f"lvhinf kernel, {dynamic.n_states}-state output feedback", "dynamic")
     static_same = batch(controller, n_dyn, static_flops, "lvhinf kernel, static gain (same batch)", "static")
+    # The nonlinear pitch-plane plant (lvhinf.vehicle.nonlinear) through the
+    # same kernel, the same law and disturbance, beside the linear Eq. 11
+    # flights of the same batch.
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    nonlinear = NonlinearVehicle()
+    simulate(nonlinear, controller, disturbance=disturbance, disturbance_scale=np.ones((40, 2)), config=short)
+    n_nl = 64 if quick else 256
+    scale_nl = 1.0 + 0.2 * np.random.default_rng(n_nl).standard_normal((n_nl, 2))
+    nl_wall = _time(lambda: simulate(nonlinear, controller, disturbance=disturbance, disturbance_scale=scale_nl,
+                                     config=config))
+    lin_wall = _time(lambda: simulate(table, controller, disturbance=disturbance, disturbance_scale=scale_nl,
+                                      config=config))
+    cases.append(Case("lvhinf kernel, nonlinear pitch-plane plant", "static", n_nl, flight_s, nl_wall,
+                      n_nl * flight_s / nl_wall, n_nl / nl_wall))
+    cases.append(Case("lvhinf kernel, linear Eq. 11 (same batch as the nonlinear)", "static", n_nl, flight_s,
+                      lin_wall, n_nl * flight_s / lin_wall, n_nl / lin_wall))
 
     # One flight's set-up: everything simulate does before the kernel (the
     # loop's inputs and the controller's matrices on the stage grid, packing).
@@ -203,6 +220,7 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
             "python-control input_output_response", float("nan")),
         "dynamic_vs_static_flight_rate": dyn.flights_per_s / static_same.flights_per_s,
         "dynamic_controller_states": dynamic.n_states,
+        "nonlinear_vs_linear_flight_rate": lin_wall / nl_wall,
         "flops_per_step_per_flight": static_flops,
         "flops_per_step_per_flight_dynamic": dynamic_flops,
         "flop_count": "operations counted from the kernel's code (add, subtract, multiply, divide, negation, "

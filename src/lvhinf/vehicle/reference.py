@@ -55,7 +55,7 @@ from lvhinf.errors import InputError, NumericalError
 from lvhinf.vehicle.atmosphere import atmosphere
 from lvhinf.vehicle.paper import PAPER_DESIGN_POINTS
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
-from lvhinf.vehicle.table import PITCH, CoefficientTable
+from lvhinf.vehicle.table import PITCH, ROLL, CoefficientTable
 
 __all__ = [
     "VehicleData",
@@ -103,6 +103,14 @@ class VehicleData:
     xcp_m: tuple = (12.0, 12.2, 13.0, 12.6, 11.8, 11.0, 11.0)  # from the nose
     cmq_mach: tuple = (0.0, 1.0, 2.0, 5.0, 30.0)
     cmq: tuple = (-60.0, -70.0, -50.0, -35.0, -30.0)  # per rad, on S d²/(2V)
+    # Roll (generic values, not from the paper, which gives no roll data): the
+    # first stage's gimballed thrust is shared by two nozzles at ±nozzle_offset_m
+    # on the body y axis, deflected differentially for roll; the upper stage's
+    # roll-control thrusters act at the same arm. Roll inertia m k_x², roll
+    # damping C_lp per rad on S d²/(2V) (a finless body: small).
+    nozzle_offset_m: float = 0.9
+    roll_gyration_m: float = 1.1
+    clp: float = -0.05
 
     @property
     def area_m2(self) -> float:
@@ -261,6 +269,9 @@ def _flight(data: VehicleData, cal: Calibration, program: PitchProgram, t: np.nd
         "Mv": n_alpha_over_v * (x_cg - x_cp) / inertia,
         "Mq": 0.25 * atm.density * V * S * d**2 * cmq / inertia,
         "Mdelta": -control_thrust * lever / inertia,
+        # Roll (Eq. 6 row 5): ṗ = Mp p + Mδa δa, the two nozzles' differential deflection δa.
+        "Mp": 0.25 * atm.density * V * S * d**2 * data.clp / (mass * data.roll_gyration_m**2),
+        "Mdelta_a": -control_thrust * data.nozzle_offset_m / (mass * data.roll_gyration_m**2),
     }
     return ReferenceFlight(
         t=t, velocity=V, altitude=h, theta=program.attitude(t), mach=mach, qbar=qbar,
@@ -363,11 +374,12 @@ def reference_vehicle(*, interpolation: str = "pchip", gravity: str = "paper", d
 
 
 def reference_table(flight: ReferenceFlight, interpolation: str = "pchip") -> CoefficientTable:
-    """The coefficient table (with V and q̄) of a reference flight."""
+    """The coefficient table (pitch and roll columns, V and q̄) of a reference
+    flight; the yaw columns default to the pitch ones (the vehicle is axisymmetric)."""
     return CoefficientTable(
         flight.t,
-        {**{name: flight.coefficients[name] for name in PITCH}, "V": flight.velocity, "qbar": flight.qbar},
-        {**PITCH, "V": "m/s", "qbar": "Pa"},
+        {**{name: flight.coefficients[name] for name in (*PITCH, *ROLL)}, "V": flight.velocity, "qbar": flight.qbar},
+        {**PITCH, **ROLL, "V": "m/s", "qbar": "Pa"},
         interpolation,
         source="lvhinf reference vehicle (calibrated to Graells & Carrabina, Tables 1-2)",
     )

@@ -1,0 +1,230 @@
+"""The nonlinear pitch-plane plant against independent references: the
+coefficient table (its linearisation), closed forms (ballistic flight,
+torque-free rotation), an adaptive integration of the same closed loop, and
+the linear Eq. 11 flight for small disturbances."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.integrate as si
+
+import lvhinf
+from lvhinf import InputError
+from lvhinf.cli.main import main
+from lvhinf.sim import SimulationConfig
+from lvhinf.studies.laws import built_in_law
+from lvhinf.vehicle.actuators import servo_rate
+from lvhinf.vehicle.atmosphere import EARTH_RADIUS_M, G0
+from lvhinf.vehicle.disturbances import PaperDisturbance
+from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS, NonlinearVehicle, PlaneWind, nonlinear_dispersion, pitch_plane_rhs
+from lvhinf.vehicle.pitch_program import PitchProgram
+from lvhinf.vehicle.reference import reference_vehicle
+from lvhinf.vehicle.table import PITCH
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return NonlinearVehicle()
+
+
+@pytest.fixture(scope="module")
+def vertical():
+    """The same vehicle on a vertical ascent (no pitch-over): its nominal
+    trajectory has α = 0 and w = 0 exactly, so Eq. 11 is its linearisation
+    along the whole flight, command terms included."""
+    return NonlinearVehicle(program=PitchProgram(q_peak_deg_s=0.0), gravity="trajectory")
+
+
+def test_the_coefficient_table_is_the_linearisation_of_the_nonlinear_model(vehicle):
+    # Central differences of the compiled right-hand side about the reference
+    # trajectory. Tolerance 2e-5: the aerodynamic curves are sampled every
+    # 0.002 Mach and linear in between (the worst measured is 2.1e-6 on Zv and
+    # Mv), the differences are exact to ~1e-8.
+    table = reference_vehicle(gravity="trajectory")
+    for t in (5.0, 20.0, 40.0, 60.0, 80.0, 100.0, 111.0, 113.0, 130.0, 150.0):
+        lin, ref = vehicle.linearise(t), table.at(t)
+        for name in PITCH:
+            assert lin[name] == pytest.approx(ref[name], rel=2e-5, abs=1e-12), (t, name)
+    # The default (paper) table differs only in Zθ, the paper's fixed-attitude gravity term.
+    paper = reference_vehicle().at(100.0)
+    assert paper["Ztheta"] == pytest.approx(-6.4939, rel=1e-9)
+    assert vehicle.linearise(100.0)["Ztheta"] == pytest.approx(table.at(100.0)["Ztheta"], rel=1e-6)
+
+
+def test_the_reference_trajectory_solves_the_axial_and_altitude_equations(vehicle):
+    f = vehicle.flight
+    for t in (30.0, 60.0, 100.0, 140.0):
+        d = vehicle.derivative(t, vehicle.nominal_state(t))
+        k = int(np.argmin(np.abs(f.t - t)))
+        dv = (f.velocity[k + 1] - f.velocity[k - 1]) / (f.t[k + 1] - f.t[k - 1])
+        assert d["u_dot"] == pytest.approx(dv, rel=2e-3)
+        assert d["h_dot"] == pytest.approx(f.velocity[k] * math.sin(f.theta[k]), rel=1e-9)
+        assert d["alpha"] == 0.0
+
+
+def _free_rhs(vehicle, omega_drift=0.0):
+    """The plant with thrust and aerodynamics off (zero aerodynamic table)."""
+    step, atm = vehicle.atmosphere
+    no_aero = np.zeros_like(vehicle.aero)
+    rows = vehicle.rows(np.array([50.0]))[:, 0]
+    rows[ROWS.index("thrust_vac")] = 0.0
+    rows[ROWS.index("exit_area")] = 0.0
+    S, d, xg = vehicle.geometry
+
+    def f(t, y):
+        u, w, q, theta, x, h = y
+        r = pitch_plane_rhs(*rows, S, d, xg, atm, step, no_aero, MACH_STEP, q, theta, w, u, h, 0.0, 0.0, 0.0,
+                            0.0, 0.0, 0.0)
+        return [r[0], r[1], r[2], q, r[3], r[4]]
+
+    return f
+
+
+def test_ballistic_flight_and_torque_free_rotation_keep_their_invariants(vehicle):
+    # Thrust off, no aerodynamics: the energy ½|v|² - g0 R²/(R + h) and the
+    # horizontal velocity are invariant, and the vehicle turns at a constant
+    # rate, whatever the body axes do (here they spin at 0.3 rad/s).
+    f = _free_rhs(vehicle)
+    q0, th0 = 0.3, 1.0
+    y0 = [800.0 * math.cos(0.2), 800.0 * math.sin(0.2), q0, th0, 0.0, 20_000.0]  # velocity 11.5° above the body axis
+    sol = si.solve_ivp(f, (0.0, 60.0), y0, rtol=1e-11, atol=1e-9, dense_output=True, method="DOP853")
+    t = np.linspace(0.0, 60.0, 61)
+    u, w, q, th, x, h = sol.sol(t)
+    vx = u * np.cos(th) + w * np.sin(th)
+    vh = u * np.sin(th) - w * np.cos(th)
+    energy = 0.5 * (vx**2 + vh**2) - G0 * EARTH_RADIUS_M**2 / (EARTH_RADIUS_M + h)
+    assert np.max(np.abs(energy - energy[0])) < 1e-7 * abs(energy[0])
+    assert np.max(np.abs(vx - vx[0])) < 1e-7 * 800.0
+    np.testing.assert_allclose(q, q0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(th, th0 + q0 * t, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(x, vx[0] * t, rtol=1e-9, atol=1e-6)
+    # Near uniform gravity the closed form is the parabola: over the first
+    # 20 s the height changes by under 6 km, g by under 0.2 %.
+    g = G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + 20_000.0)) ** 2
+    first = t <= 20.0
+    np.testing.assert_allclose(vh[first], vh[0] - g * t[first], rtol=0, atol=2e-3 * g * 20.0)
+    np.testing.assert_allclose(h[first], 20_000.0 + vh[0] * t[first] - 0.5 * g * t[first] ** 2, rtol=0,
+                               atol=2e-3 * g * 200.0)
+
+
+def _adaptive_closed_loop(vehicle, controller, t_end):
+    """The nonlinear plant, the limited servo and a static gain on the true
+    rate (ideal gyro), integrated by DOP853: an independent integration of
+    what the kernel flies."""
+    step, atm = vehicle.atmosphere
+    S, d, xg = vehicle.geometry
+    program = vehicle.program
+    servo = SimulationConfig().servo
+
+    def f(t, y):
+        u, w, q, theta, x, h, delta, int_e = y
+        qc, qcd, _, _ = program.profile(np.array([t]))
+        qc, qcd = float(qc[0]), float(qcd[0])
+        rows = vehicle.rows(np.array([t]))[:, 0]
+        _, _, _, Dk = controller.matrices(np.array([t]))
+        e = qc - q
+        cmd = float(Dk[0, 0] @ np.array([int_e, e, w]))
+        r = pitch_plane_rhs(*rows, S, d, xg, atm, step, vehicle.aero, MACH_STEP, q, theta, w, u, h, delta, 0.0, 0.0,
+                            0.0, 0.0, 0.0)
+        return [r[0], r[1], r[2], q, r[3], r[4],
+                servo_rate(delta, cmd, servo.time_constant_s, servo.rate_limit, servo.position_limit), e]
+
+    y0 = [0.0, 0.0, 0.0, math.radians(90.0), 0.0, 0.0, 0.0, 0.0]
+    return si.solve_ivp(f, (0.0, t_end), y0, rtol=1e-10, atol=1e-10, dense_output=True, method="DOP853",
+                        max_step=0.25)
+
+
+def test_the_kernel_flies_the_nonlinear_loop_as_an_adaptive_integrator_does(vehicle):
+    law = built_in_law("ltv", vehicle.table)[0]
+    config = SimulationConfig(t_end_s=60.0, gyro=False)
+    flown = lvhinf.simulate(vehicle, law, config=config)
+    ref = _adaptive_closed_loop(vehicle, law, 60.0)
+    y = ref.sol(flown.t)
+    h = flown.histories
+    assert np.max(np.abs(h["theta"][:, 0] - y[3])) < 1e-7
+    assert np.max(np.abs(h["delta"][:, 0] - y[6])) < 1e-7 * np.max(np.abs(y[6])) + 1e-12
+    np.testing.assert_allclose(h["u"][:, 0], y[0], rtol=1e-7, atol=1e-6)
+    np.testing.assert_allclose(h["altitude"][:, 0], y[5], rtol=1e-7, atol=1e-5)
+    np.testing.assert_allclose(h["vz"][:, 0], y[1], rtol=0, atol=1e-6 * np.max(np.abs(y[1])))
+
+
+def _relative(a, b, keep):
+    return float(np.max(np.abs(a - b)[keep]) / np.max(np.abs(b[keep])))
+
+
+def test_small_disturbances_fly_as_the_linear_eq11_flight(vertical):
+    # On a vertical ascent the nominal is α = 0, w = 0, q = 0 for the whole
+    # flight, so Eq. 11 (with the physical Zθ) is the nonlinear plant's
+    # linearisation along it: the paper's w at 1 % and a jet-stream wind at
+    # 1 % give the same e and δ histories to 1 % (measured 0.44 % and 0.11 %)
+    # away from staging, where the table interpolates the jump of thrust and
+    # mass over its 0.5 s grid (5 % there, measured 4.3 %).
+    from lvhinf.cli.simulate import _linear_wind
+
+    law = built_in_law("ltv", vertical.table)[0]
+    paper = PaperDisturbance()
+    small = (lambda t: 0.01 * paper(t))
+    wind = PlaneWind(scale=0.01, gust=None)
+    flights = {
+        "paper w": (lvhinf.simulate(vertical, law, disturbance=small),
+                    lvhinf.simulate(vertical.table, law, disturbance=small, program=vertical.program)),
+        "wind": (lvhinf.simulate(vertical, law, wind=wind),
+                 lvhinf.simulate(vertical.table, law, disturbance=_linear_wind(vertical, wind),
+                                 program=vertical.program)),
+    }
+    for what, (nl, lin) in flights.items():
+        away = (nl.t < 111.0) | (nl.t > 114.0)
+        for name in ("e", "delta"):
+            a, b = nl.histories[name][:, 0], lin.histories[name][:, 0]
+            assert _relative(a, b, away) < 0.01, (what, name)
+            assert _relative(a, b, np.ones_like(away)) < 0.05, (what, name)
+
+
+def test_dispersions_act_on_the_physics(vehicle):
+    law = built_in_law("ltv", vehicle.table)[0]
+    config = SimulationConfig(t_end_s=40.0, record_flights=0)
+    factors, offsets = nonlinear_dispersion(3, physical={"thrust": np.array([1.0, 1.05, 1.0]),
+                                                          "xcg_shift_m": np.array([0.0, 0.0, 0.3])})
+    r = lvhinf.simulate(vehicle, law, dispersion=factors, offsets=offsets, config=config)
+    nominal = lvhinf.simulate(vehicle, law, config=config)
+    # Flight 0 is the nominal one, bit for bit; the others differ.
+    assert r.summary.peak_delta_deg[0] == nominal.summary.peak_delta_deg[0]
+    assert r.summary.peak_delta_deg[1] != nominal.summary.peak_delta_deg[0]
+    assert r.summary.peak_delta_deg[2] != nominal.summary.peak_delta_deg[0]
+    assert np.all(np.isfinite(r.summary.peak_load_factor_g))
+    # A factor on Zq (kinematics) or Zθ (gravity) has no nonlinear meaning.
+    cf = np.ones((1, len(PITCH)))
+    cf[0, list(PITCH).index("Zq")] = 1.1
+    with pytest.raises(InputError, match="no meaning on the nonlinear plant"):
+        nonlinear_dispersion(1, coefficient_factors=cf)
+
+
+def test_bad_nonlinear_inputs_are_named(vehicle):
+    law = built_in_law("ltv", vehicle.table)[0]
+    with pytest.raises(InputError, match="wind= is the nonlinear plant's"):
+        lvhinf.simulate(vehicle.table, law, wind=PlaneWind())
+    with pytest.raises(InputError, match="direction_deg must be a finite number"):
+        PlaneWind(direction_deg=float("nan"))
+    with pytest.raises(InputError, match="its own pitch program"):
+        lvhinf.simulate(vehicle, law, program=PitchProgram(q_peak_deg_s=-0.5))
+
+
+def test_simulate_cli_flies_the_nonlinear_plant_beside_the_linear(tmp_path, capsys):
+    assert main(["simulate", "--controller", "ltv", "--plant", "nonlinear", "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    s = out["summary"]
+    assert out["plant"] == "nonlinear"
+    assert 0.0 < s["peak_alpha_deg"] < 10.0 and s["peak_load_factor_g"] > 0.0 and s["peak_qbar_alpha_pa_deg"] > 0.0
+    assert out["linear_summary"]["peak_load_factor_g"] is None
+    # The difference from Eq. 11 is reported (the pitch program's trim α and
+    # the physical gravity make it tens of per cent), not hidden.
+    assert set(out["against_linear"]) == {"e", "int_e", "delta"}
+    assert all(0.0 < v < 2.0 for v in out["against_linear"].values())
+    assert (tmp_path / "flight_ltv_nonlinear.png").stat().st_size > 10_000
+    assert main(["simulate", "--controller", "ltv", "--plant", "nonlinear", "--vehicle", "x.csv",
+                 "--out", str(tmp_path)]) == 2
+    assert "has no physics to fly" in capsys.readouterr().err
