@@ -48,6 +48,13 @@ _LAZY = {
     "write_controller": "lvhinf.control.controller_file",
     "read_controller": "lvhinf.control.controller_file",
     "tune": "lvhinf.studies.tuning",
+    "NonlinearVehicle": "lvhinf.vehicle.nonlinear",
+    "PlaneWind": "lvhinf.vehicle.nonlinear",
+    "simulate_6dof": "lvhinf.sim.six_dof",
+    "CrossWind": "lvhinf.sim.six_dof",
+    "design_channel": "lvhinf.control.channels",
+    "scheduled_roll_design": "lvhinf.control.channels",
+    "channel_margins_at": "lvhinf.analysis.channel_margins",
 }
 
 __all__ = [
@@ -65,6 +72,13 @@ __all__ = [
     "write_controller",
     "read_controller",
     "tune",
+    "NonlinearVehicle",
+    "PlaneWind",
+    "simulate_6dof",
+    "CrossWind",
+    "design_channel",
+    "scheduled_roll_design",
+    "channel_margins_at",
     # the numerical core
     "hinf_state_feedback",
     "StateFeedbackResult",

@@ -336,3 +336,34 @@ def test_a_qbar_alpha_requirement_is_checked(tmp_path):
     qa = next(x for x in r.requirements if x.name == "peak_qbar_alpha_pa_deg")
     assert qa.description == "peak_qbar_alpha <= 10000 Pa deg"
     assert qa.failures == int(np.sum(r.columns["peak_qbar_alpha_pa_deg"] > 1.0e4))
+
+
+def test_a_nonlinear_campaign_flies_the_physics_and_refly_matches_it(tmp_path):
+    """The nonlinear plant: the physical dispersions act on the physics (a
+    heavier vehicle is slower: its own trajectory), chunking does not change a
+    flight, a flight flown again has its stored summary, and a linear
+    campaign's spec (and so its digest and resume) is as before."""
+    from lvhinf.studies.campaign import METRICS, refly
+    from lvhinf.studies.dispersions import PHYSICAL_DISPERSIONS
+
+    spec = _spec(n=12, chunk=12, plant="nonlinear", dispersions=PHYSICAL_DISPERSIONS)
+    run_campaign(spec, tmp_path / "a")
+    run_campaign(_spec(n=12, chunk=5, plant="nonlinear", dispersions=PHYSICAL_DISPERSIONS), tmp_path / "b")
+    a, b = _columns(tmp_path / "a"), _columns(tmp_path / "b")
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    _, params, result = refly(tmp_path / "a", 7)
+    f = result.summary.flight()
+    for m in METRICS:
+        stored = float(a[m][7])
+        assert (f[m] is None and np.isnan(stored)) or f[m] == stored, m
+    assert result.form == "nonlinear" and np.all(np.isfinite(result.histories["altitude"]))
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    nominal = NonlinearVehicle().flight
+    assert params["thrust"] != 1.0 and params["mass"] != 1.0  # the flight's own trajectory:
+    assert abs(result.histories["altitude"][-1, 0] - np.interp(SHORT, nominal.t, nominal.altitude)) > 1.0
+    r = summarize(tmp_path / "a")
+    assert r.spec.plant == "nonlinear" and r.flights_completed == 12
+    assert "plant" not in _spec().as_dict() and CampaignSpec.from_json(spec.to_json()).plant == "nonlinear"
+    with pytest.raises(InputError, match="plant 'six'"):
+        _spec(plant="six")

@@ -314,11 +314,18 @@ def margins_along_flight(
     requirements: MarginRequirements = MarginRequirements(),
     skew: float = 0.0,
     progress: bool = False,
+    channel: str = "pitch",
 ) -> FlightMargins:
     """Margins at each time of ``times`` for a fixed gain (1 x n), a
     controller or design (frozen at each time), or a callable ``t -> gain``;
     servo and gyro in the loop by default. ``progress``: a progress bar with
-    its ETA (tqdm, on stderr) over sweeps of more than 100 times."""
+    its ETA (tqdm, on stderr) over sweeps of more than 100 times.
+    ``channel``: pitch, yaw (the table's yaw columns) or roll (a gain on
+    ``int_e_m, e_m``), :mod:`lvhinf.control.channels`."""
+    from lvhinf.control.channels import CHANNELS, ROLL_MEASUREMENTS, yaw_table
+
+    if channel not in CHANNELS:
+        raise InputError(f"channel {channel!r:.40}; expected one of {', '.join(CHANNELS)}")
     if isinstance(times, (str, bytes)):
         raise InputError(f"times must be an array of flight times; got the string {times!r:.40} (in Python, e.g. "
                          "np.arange(0, 150.5, 1))")
@@ -336,12 +343,25 @@ def margins_along_flight(
     lo, hi = table.span
     if times.min() < lo or times.max() > hi:
         raise InputError(f"times [{times.min():g}, {times.max():g}] s leave the table's span [{lo:g}, {hi:g}] s")
+    if channel != "pitch" and isinstance(table, DriftTable):
+        raise InputError(f"the {channel} channel is a body-form model; a drift-form table has pitch only")
+    if channel == "yaw":
+        table = yaw_table(table)
+    measurements = ROLL_MEASUREMENTS if channel == "roll" else \
+        FORMS["drift" if isinstance(table, DriftTable) else "body"].measurements
     if callable(controller) and not isinstance(controller, Controller):
         gain_at = controller
     else:
-        fixed = as_controller(controller, measurements=FORMS["drift" if isinstance(table, DriftTable) else "body"]
-                              .measurements)
+        fixed = as_controller(controller, measurements=measurements)
         gain_at = lambda t: fixed  # noqa: E731
+    if channel == "roll":
+        from lvhinf.analysis.channel_margins import roll_margins_at
+
+        def at(t, gain):
+            return roll_margins_at(table, gain, time_s=t, servo=servo, gyro=gyro, skew=skew).margins
+    else:
+        def at(t, gain):
+            return margins_at(table, gain, model=model, servo=servo, gyro=gyro, time_s=t, skew=skew).margins
     bar = None
     if progress and times.size > 100:
         from tqdm import tqdm
@@ -350,8 +370,7 @@ def margins_along_flight(
     try:  # the bar is cleared however the sweep ends (Ctrl-C: the one line that says so stands alone)
         margins = []
         for t in times:
-            margins.append(margins_at(table, gain_at(t), model=model, servo=servo, gyro=gyro, time_s=t,
-                                      skew=skew).margins)
+            margins.append(at(t, gain_at(t)))
             if bar is not None:
                 bar.update()
     finally:

@@ -79,6 +79,10 @@ def add_parser(sub) -> None:
                    "reference vehicle; drift form: a Greensite data file, required)")
     p.add_argument("--model", choices=("body", "drift"), default="body",
                    help="body: paper Eq. 11, states int_e, e, vz; drift: Greensite, states z, zdot, theta, q")
+    p.add_argument("--channel", choices=("pitch", "yaw", "roll"), default="pitch",
+                   help="pitch (default); yaw (the table's yaw columns, the pitch ones for an axisymmetric "
+                   "vehicle); roll (dp/dt = Mp p + Mdelta_a delta_a; --gain int_e=..,e=.. or --controller roll, "
+                   "the scheduled roll H∞ design)")
     when = p.add_mutually_exclusive_group(required=True)
     when.add_argument("--time", type=float, metavar="T", help="flight time, s")
     when.add_argument("--times", type=_times, metavar="START:STOP:STEP",
@@ -124,9 +128,37 @@ def _table(args):
         raise InputError(message) from None
 
 
+def _roll_controller(args, table):
+    from lvhinf.control.channels import ROLL_MEASUREMENTS, scheduled_roll_design
+    from lvhinf.control.controllers import static_gain
+
+    if args.controller is not None:
+        if args.controller == "roll":
+            return scheduled_roll_design(table).controller, "roll"
+        from lvhinf.studies.laws import LAWS, controller_from
+
+        if args.controller in LAWS:
+            raise InputError(f"--controller {args.controller} is a pitch law; the roll channel takes --controller "
+                             "roll (the scheduled roll H∞ design), a roll controller file or --gain int_e=..,e=..")
+        controller, _, _, label = controller_from(args.controller, table)
+        return controller, label
+    gains: dict[str, float] = {}
+    for name, value in args.gain:
+        if name not in ("int_e", "e"):
+            raise InputError(f"--gain {name}: the roll loop's states are int_e and e (the roll-rate error)")
+        if name in gains:
+            raise InputError(f"--gain {name} given twice")
+        gains[name] = value
+    K = [gains.get("int_e", 0.0), gains.get("e", 0.0)]
+    return static_gain(K, measurements=ROLL_MEASUREMENTS), "_".join(f"{n}{v:g}" for n, v in args.gain)
+
+
 def _controller(args, table):
     from lvhinf.analysis.margins import gain_vector
     from lvhinf.control.paper import paper_lti_controller, paper_ltv_controller
+
+    if args.channel == "roll":
+        return _roll_controller(args, table)
 
     if args.controller is not None:
         from lvhinf.studies.laws import LAWS, controller_from
@@ -204,23 +236,35 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     for option, value, top in limits:
         if not (math.isfinite(value) and 0.0 <= value < top):
             raise InputError(f"{option} {value:g}: a requirement must lie in [0, {top:g})")
+    if args.channel != "pitch" and args.model != "body":
+        raise InputError(f"--channel {args.channel} is a body-form model (Eq. 6); --model drift has pitch only")
     table = _table(args)
+    if args.channel == "yaw":  # a law built on the table (the LTV law's K(t) = B(t)ᵀX) is built on the yaw one
+        from lvhinf.control.channels import yaw_table
+
+        table = yaw_table(table)
     controller, law = _controller(args, table)
     servo = PAPER_SERVO if args.servo else None
     gyro = PAPER_GYRO if args.gyro else None
     requirements = MarginRequirements(args.aero_gm_db, args.rigid_gm_db, args.rigid_pm_deg, args.delay_margin_s)
     out = output_dir(args.out)
 
-    parts = [args.model, law] + (["servo"] if servo else []) + (["gyro"] if gyro else [])
+    parts = ([args.model] if args.channel == "pitch" else [args.channel]) + [law] + (["servo"] if servo else []) \
+        + (["gyro"] if gyro else [])
     tag = "_".join(parts)
-    what = (f"{args.model} model, " + (f"paper {args.controller.upper()} controller" if args.controller in ("lti", "ltv") else
+    what = ((f"{args.model} model, " if args.channel == "pitch" else f"{args.channel} channel, ") + (f"paper {args.controller.upper()} controller" if args.controller in ("lti", "ltv") else
             f"{law} controller" if args.controller else
             "u = -K x with " + ", ".join(f"{n}={v:g}" for n, v in args.gain))
             + (", servo" if servo else "") + (", gyro" if gyro else ""))
     _check_drift_times(table, args, [args.time] if args.time is not None else args.times)
     if args.time is not None:
         t = args.time
-        at = margins_at(table, controller, model=args.model, servo=servo, gyro=gyro, time_s=t, skew=args.skew)
+        if args.channel == "roll":
+            from lvhinf.analysis.channel_margins import roll_margins_at
+
+            at = roll_margins_at(table, controller, time_s=t, servo=servo, gyro=gyro, skew=args.skew)
+        else:
+            at = margins_at(table, controller, model=args.model, servo=servo, gyro=gyro, time_s=t, skew=args.skew)
         loop, m = at.loop, at.margins
         fig = loop_figure(loop, m, out / f"loop_{tag}_t{t:g}.png", title=f"Loop at t = {t:g} s: {what}")
         payload = {"time_s": t, **margins_json(m), "violations": requirements.violations(m), "figure": str(fig)}
@@ -250,7 +294,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         return payload, "\n".join(lines)
 
     fm = margins_along_flight(table, controller, args.times, model=args.model, servo=servo, gyro=gyro, progress=True,
-                              requirements=requirements, skew=args.skew)
+                              requirements=requirements, skew=args.skew,
+                              channel="roll" if args.channel == "roll" else "pitch")
     fig = flight_margins_figure(fm, out / f"margins_{tag}.png", title=f"Margins along the flight: {what}")
     csv_path = out / f"margins_{tag}.csv"
     names = ("aero_gm_db", "aero_gm_freq", "rigid_gm_db", "rigid_gm_freq", "rigid_pm_deg", "rigid_pm_freq",

@@ -32,7 +32,7 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     """The ``lvhinf campaign --json`` object."""
     spec = result.spec
     out = {
-        "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling,
+        "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling, "plant": spec.plant,
         "flights_completed": result.flights_completed, "flights_failed": result.flights_failed,
         "success_lower_bound": result.success_lower_bound, "confidence": spec.confidence,
         "target_success": 0.9973, "target_met": result.target_met,
@@ -58,7 +58,8 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
 def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> list[str]:
     spec = result.spec
     conf = f"{100 * spec.confidence:g} %"
-    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}), "
+    plant = "the linear Eq. 11 model" if spec.plant == "linear" else "the nonlinear pitch-plane vehicle"
+    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}) on {plant}, "
              f"dispersions: {spec.dispersions.source}"]
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "

@@ -124,8 +124,80 @@ R_PNZ = 141  # nonlinear: peak |load factor|
 N_ROWS = 142
 
 
+@njit(cache=True, error_model="numpy")
+def _nonlinear_stage(inp, i, a, last, rin, h, rk, G, g_on, g_off):
+    """The nonlinear plant's part of :func:`_derivatives` (same rows, same
+    measurements and command as the body form). Its own function, not
+    inlined: the four RK4 stages call one compiled copy (inlined, the plant's
+    transcendental functions would be compiled four times over). The wind's
+    time part is interpolated here as the disturbance is in :func:`_stage_inputs`."""
+    e_ = inp.dist_every
+    r = i // e_
+    r1 = min(r + 1, inp.gust.shape[0] - 1)
+    f = (i - r * e_) / e_
+    if inp.gust.shape[1] > 1:
+        for j in range(2):
+            for b in range(BLOCK):
+                n = min(a + b, last)
+                d0 = inp.gust[r, n, j]
+                G[R_GW + j, b] = d0 + f * (inp.gust[r1, n, j] - d0)
+    else:
+        for j in range(2):
+            d0 = inp.gust[r, 0, j]
+            wj = d0 + f * (inp.gust[r1, 0, j] - d0)
+            for b in range(BLOCK):
+                G[R_GW + j, b] = wj
+    qc, qcd, thc = inp.ref[0, i], inp.ref[1, i], inp.theta_c[i]
+    area, diameter, x_gimbal = inp.geometry[0], inp.geometry[1], inp.geometry[2]
+    peak_speed, peak_altitude = inp.wind_profile[0], inp.wind_profile[1]
+    for b in range(BLOCK):
+        int_e = G[R_X, b] + h * G[rin, b]
+        e = G[R_X + 1, b] + h * G[rin + 1, b]
+        vz = G[R_X + 2, b] + h * G[rin + 2, b]
+        delta = G[R_X + 3, b] + h * G[rin + 3, b]
+        q_m = G[R_X + 4, b] + h * G[rin + 4, b]
+        q_md = G[R_X + 5, b] + h * G[rin + 5, b]
+        y0 = G[R_X + 6, b] + h * G[rin + 6, b]
+        u = G[R_X + 8, b] + h * G[rin + 8, b]
+        alt = G[R_X + 10, b] + h * G[rin + 10, b]
+        e_m = g_on * (qc - q_m) + g_off * e
+        G[R_M, b] = y0
+        G[R_M + 1, b] = e_m
+        G[R_M + 2, b] = vz
+        cmd = G[R_UK, b] + G[R_D, b] * y0
+        cmd += G[R_D + 1, b] * e_m
+        cmd += G[R_D + 2, b] * vz
+        G[R_U, b] = cmd
+        hw = alt - G[R_WP + 1, b]
+        hw = (hw if hw > 0.0 else 0.0) / peak_altitude
+        wind = G[R_WP, b] * peak_speed * hw * math.exp(1.0 - hw) + G[R_GW, b]
+        r = pitch_plane_rhs(G[R_C, b], G[R_C + 1, b], G[R_C + 2, b], G[R_C + 3, b], G[R_C + 4, b],
+                            G[R_C + 5, b], G[R_C + 6, b], G[R_C + 7, b], G[R_C + 8, b], G[R_C + 9, b],
+                            G[R_C + 10, b], G[R_C + 11, b], area, diameter, x_gimbal, inp.atm, inp.atm_step,
+                            inp.aero, inp.mach_step, qc - e, thc - int_e, vz, u, alt, delta + G[R_DB, b],
+                            G[R_W, b], G[R_W + 1, b], wind * G[R_WP + 2, b], wind * G[R_WP + 3, b],
+                            G[R_GW + 1, b])
+        G[rk, b] = e
+        G[rk + 1, b] = qcd - r[2]
+        G[rk + 2, b] = r[1]
+        G[rk + 3, b] = servo_rate(delta, cmd, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
+        g0, g1 = gyro_rhs(qc - e, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
+        G[rk + 4, b] = g_on * g0
+        G[rk + 5, b] = g_on * g1
+        G[rk + 6, b] = e_m
+        G[rk + 7, b] = 0.0
+        G[rk + 8, b] = r[0]
+        G[rk + 9, b] = r[3]
+        G[rk + 10, b] = r[4]
+        G[R_AUX, b] = r[5]
+        G[R_AUX + 1, b] = r[6]
+        G[R_AUX + 2, b] = r[7]
+        G[R_AUX + 3, b] = r[8]
+        G[R_AUX + 4, b] = r[9]
+
+
 @njit(cache=True, inline="always", error_model="numpy")
-def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
+def _derivatives(inp, i, a, last, rin, h, rk, G, XK, KIN, YK, KK):
     """G[rk:rk+8] = f(x + h G[rin:rin+8]) at stage index i, x = G[R_X:R_X+8]
     (the RK4 stage point formed on the fly, never stored), and KK = f of the
     controller states YK = XK + h KIN; fills the measurement rows R_M and the
@@ -191,53 +263,7 @@ def _derivatives(inp, i, rin, h, rk, G, XK, KIN, YK, KK):
             G[rk + 6, b] = e_m
             G[rk + 7, b] = 0.0
     elif inp.form == 2:
-        qc, qcd, thc = inp.ref[0, i], inp.ref[1, i], inp.theta_c[i]
-        area, diameter, x_gimbal = inp.geometry[0], inp.geometry[1], inp.geometry[2]
-        peak_speed, peak_altitude = inp.wind_profile[0], inp.wind_profile[1]
-        for b in range(BLOCK):
-            int_e = G[R_X, b] + h * G[rin, b]
-            e = G[R_X + 1, b] + h * G[rin + 1, b]
-            vz = G[R_X + 2, b] + h * G[rin + 2, b]
-            delta = G[R_X + 3, b] + h * G[rin + 3, b]
-            q_m = G[R_X + 4, b] + h * G[rin + 4, b]
-            q_md = G[R_X + 5, b] + h * G[rin + 5, b]
-            y0 = G[R_X + 6, b] + h * G[rin + 6, b]
-            u = G[R_X + 8, b] + h * G[rin + 8, b]
-            alt = G[R_X + 10, b] + h * G[rin + 10, b]
-            e_m = g_on * (qc - q_m) + g_off * e
-            G[R_M, b] = y0
-            G[R_M + 1, b] = e_m
-            G[R_M + 2, b] = vz
-            cmd = G[R_UK, b] + G[R_D, b] * y0
-            cmd += G[R_D + 1, b] * e_m
-            cmd += G[R_D + 2, b] * vz
-            G[R_U, b] = cmd
-            hw = alt - G[R_WP + 1, b]
-            hw = (hw if hw > 0.0 else 0.0) / peak_altitude
-            wind = G[R_WP, b] * peak_speed * hw * math.exp(1.0 - hw) + G[R_GW, b]
-            r = pitch_plane_rhs(G[R_C, b], G[R_C + 1, b], G[R_C + 2, b], G[R_C + 3, b], G[R_C + 4, b],
-                                G[R_C + 5, b], G[R_C + 6, b], G[R_C + 7, b], G[R_C + 8, b], G[R_C + 9, b],
-                                G[R_C + 10, b], G[R_C + 11, b], area, diameter, x_gimbal, inp.atm, inp.atm_step,
-                                inp.aero, inp.mach_step, qc - e, thc - int_e, vz, u, alt, delta + G[R_DB, b],
-                                G[R_W, b], G[R_W + 1, b], wind * G[R_WP + 2, b], wind * G[R_WP + 3, b],
-                                G[R_GW + 1, b])
-            G[rk, b] = e
-            G[rk + 1, b] = qcd - r[2]
-            G[rk + 2, b] = r[1]
-            G[rk + 3, b] = servo_rate(delta, cmd, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
-            g0, g1 = gyro_rhs(qc - e, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
-            G[rk + 4, b] = g_on * g0
-            G[rk + 5, b] = g_on * g1
-            G[rk + 6, b] = e_m
-            G[rk + 7, b] = 0.0
-            G[rk + 8, b] = r[0]
-            G[rk + 9, b] = r[3]
-            G[rk + 10, b] = r[4]
-            G[R_AUX, b] = r[5]
-            G[R_AUX + 1, b] = r[6]
-            G[R_AUX + 2, b] = r[7]
-            G[R_AUX + 3, b] = r[8]
-            G[R_AUX + 4, b] = r[9]
+        _nonlinear_stage(inp, i, a, last, rin, h, rk, G, g_on, g_off)
     else:
         for b in range(BLOCK):
             z = G[R_X, b] + h * G[rin, b]
@@ -304,19 +330,6 @@ def _stage_inputs(inp, i, a, last, G, per_flight_gain):
             wj = d0 + f * (inp.dist[r1, 0, j] - d0)
             for b in range(BLOCK):
                 G[R_W + j, b] = wj * G[R_DS + j, b]
-    if inp.form == 2:
-        if inp.gust.shape[1] > 1:
-            for j in range(2):
-                for b in range(BLOCK):
-                    n = min(a + b, last)
-                    d0 = inp.gust[r, n, j]
-                    G[R_GW + j, b] = d0 + f * (inp.gust[r1, n, j] - d0)
-        else:
-            for j in range(2):
-                d0 = inp.gust[r, 0, j]
-                wj = d0 + f * (inp.gust[r1, 0, j] - d0)
-                for b in range(BLOCK):
-                    G[R_GW + j, b] = wj
     if inp.cD.shape[0] > 1 and not per_flight_gain:
         for j in range(inp.cD.shape[1]):
             dj = inp.cD[i, j, 0]
@@ -328,7 +341,7 @@ def _stage_inputs(inp, i, a, last, G, per_flight_gain):
 def _fly_block(inp, a, nb, summary, hist):
     nonlinear = inp.form == 2
     body = inp.form == 0 or nonlinear  # the nonlinear plant's first states are the body form's
-    nx = NX_NONLINEAR if nonlinear else NX
+    nx = NX_NONLINEAR if nonlinear else NX  # the linear forms touch only their own rows
     nk = inp.cA.shape[1]
     ny = inp.cD.shape[1]
     dt, t0 = inp.dt, inp.t0
@@ -369,8 +382,7 @@ def _fly_block(inp, a, nb, summary, hist):
     if body and inp.use_gyro:
         for b in range(BLOCK):
             G[R_X + 4, b] = inp.ref[0, 0]  # the gyro at rest on the initial command
-    nl_on = 1.0 if nonlinear else 0.0  # the nonlinear plant's air data, as factors (see the gyro switch)
-    nl_off = 1.0 - nl_on
+
     n_alive = nb
     limit = inp.divergence_limit
     for k in range(inp.n_steps + 1):
@@ -379,7 +391,7 @@ def _fly_block(inp, a, nb, summary, hist):
         # Observe the state at the step boundary (K1 = f(x) serves the first stage too).
         _stage_inputs(inp, i, a, last, G, per_flight_gain)
         # h = 0 on the state itself: f(x) exactly (x + 0 x = x for finite x).
-        _derivatives(inp, i, R_X, 0.0, R_K1, G, XK, XK, YK, KK1)
+        _derivatives(inp, i, a, last, R_X, 0.0, R_K1, G, XK, XK, YK, KK1)
         V = inp.speed[i]
         inv_v = 1.0 / V if V > 1.0 else 0.0
         qbar = inp.qbar[i] if inp.qbar[i] > 0.0 else 0.0  # NaN (unknown) counts as 0; the summary says NaN
@@ -399,17 +411,21 @@ def _fly_block(inp, a, nb, summary, hist):
             G[R_PD, b] = _sel_max(G[R_PD, b], live * abs(G[R_X + i_delta, b]))
             G[R_PDD, b] = _sel_max(G[R_PDD, b], live * abs(ddot))
             G[R_PVN, b] = _sel_max(G[R_PVN, b], live * vn)
-            a_nl = abs(G[R_AUX, b]) if G[R_AUX + 2, b] > 1.0 else 0.0
-            alpha_abs = nl_on * a_nl + nl_off * (vn * inv_v)
-            G[R_PA, b] = _sel_max(G[R_PA, b], live * alpha_abs)
-            G[R_PQA, b] = _sel_max(G[R_PQA, b], live * alpha_abs * (nl_on * G[R_AUX + 1, b] + nl_off * qbar))
-            G[R_PNZ, b] = _sel_max(G[R_PNZ, b], live * abs(G[R_AUX + 3, b]))
+            G[R_PA, b] = _sel_max(G[R_PA, b], live * vn * inv_v)
+            G[R_PQA, b] = _sel_max(G[R_PQA, b], live * vn * inv_v * qbar)
             e2 = rate_err * rate_err
             G[R_SE2, b] += counted * (0.5 * (e2 + G[R_E2P, b]) * dt)
             G[R_TL, b] += counted * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
             G[R_E2P, b] = e2
             first_loss = (live > 0.0) & (abs(pitch_err) > inp.loss_limit) & math.isnan(G[R_LOST, b])
             G[R_LOST, b] = t if first_loss else G[R_LOST, b]
+        if nonlinear:  # the air-relative α, q̄ and load factor of the plant's last evaluation (K1, this step)
+            for b in range(BLOCK):
+                live = G[R_ALIVE, b]
+                alpha_abs = abs(G[R_AUX, b]) if G[R_AUX + 2, b] > 1.0 else 0.0
+                G[R_PA, b] = _sel_max(G[R_PA, b], live * alpha_abs)
+                G[R_PQA, b] = _sel_max(G[R_PQA, b], live * alpha_abs * G[R_AUX + 1, b])
+                G[R_PNZ, b] = _sel_max(G[R_PNZ, b], live * abs(G[R_AUX + 3, b]))
         if k % inp.every == 0:
             r = k // inp.every
             for b in range(min(nb, inp.n_record - a)):
@@ -418,10 +434,10 @@ def _fly_block(inp, a, nb, summary, hist):
         if k == inp.n_steps or n_alive == 0:
             break
         _stage_inputs(inp, i + 1, a, last, G, per_flight_gain)
-        _derivatives(inp, i + 1, R_K1, 0.5 * dt, R_K2, G, XK, KK1, YK, KK2)
-        _derivatives(inp, i + 1, R_K2, 0.5 * dt, R_K3, G, XK, KK2, YK, KK3)
+        _derivatives(inp, i + 1, a, last, R_K1, 0.5 * dt, R_K2, G, XK, KK1, YK, KK2)
+        _derivatives(inp, i + 1, a, last, R_K2, 0.5 * dt, R_K3, G, XK, KK2, YK, KK3)
         _stage_inputs(inp, i + 2, a, last, G, per_flight_gain)
-        _derivatives(inp, i + 2, R_K3, dt, R_K4, G, XK, KK3, YK, KK4)
+        _derivatives(inp, i + 2, a, last, R_K3, dt, R_K4, G, XK, KK3, YK, KK4)
         for s in range(nx):
             for b in range(BLOCK):
                 G[R_X + s, b] += dt / 6.0 * (G[R_K1 + s, b] + 2.0 * G[R_K2 + s, b] + 2.0 * G[R_K3 + s, b]

@@ -121,7 +121,7 @@ def _lerp(table, row, x, step):
     return a + f * (table[row, i + 1] - a)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal, f_static, xcp_shift, f_damping,
                     f_control_force, f_control_moment, area, diameter, x_gimbal, atm, atm_step, aero, mach_step,
                     q, theta, w, u, h, delta, w1, w2, wind_x, wind_h, wind_n):
