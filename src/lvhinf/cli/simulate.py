@@ -43,15 +43,15 @@ def add_parser(sub) -> None:
                    "linear flight; 6dof: its six-degree-of-freedom ascent with the pitch, yaw (the same law on the "
                    "yaw channel) and roll (scheduled H∞) autopilots and a crosswind (lvhinf.sim.six_dof)")
     p.add_argument("--wind-azimuth-deg", type=number_in(-360.0, 360.0, "the wind azimuth lies in [-360, 360] deg"),
-                   default=90.0, metavar="CHI",
+                   default=None, metavar="CHI",
                    help="--plant 6dof: the horizontal direction the wind blows towards, from downrange (90, the "
                    "default: a crosswind towards +Y; 0: along downrange)")
     p.add_argument("--roll-misalignment-deg", type=number_in(-5.0, 5.0, "the misalignment lies in [-5, 5] deg"),
-                   default=0.1, metavar="DEG",
+                   default=None, metavar="DEG",
                    help="--plant 6dof: differential misalignment of the two nozzles, the roll torque the roll "
                    "autopilot holds (default 0.1 deg)")
-    p.add_argument("--wind-direction-deg", type=number_in(-360.0, 360.0, "the wind direction lies in [-360, 360] deg"), default=0.0,
-                   metavar="PSI",
+    p.add_argument("--wind-direction-deg", type=number_in(-360.0, 360.0, "the wind direction lies in [-360, 360] deg"),
+                   default=0.0, metavar="PSI",
                    help="nonlinear plant: the direction the wind blows towards, above the downrange horizontal "
                    "(0: along downrange, the linear model's wind; 180: head wind)")
     p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
@@ -75,9 +75,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if args.campaign is None and args.controller is None:
         raise InputError("give --controller (a built-in law or a controller file), or --campaign DIR --flight K")
     six = args.plant == "6dof"
-    given = {"--wind-azimuth-deg": args.wind_azimuth_deg != 90.0, "--roll-misalignment-deg": args.roll_misalignment_deg != 0.1}
-    if not six and any(given.values()):
-        raise InputError(f"{', '.join(k for k, v in given.items() if v)}: only with --plant 6dof")
+    given = [k for k, v in (("--wind-azimuth-deg", args.wind_azimuth_deg),
+                            ("--roll-misalignment-deg", args.roll_misalignment_deg)) if v is not None]
+    if not six and given:
+        raise InputError(f"{', '.join(given)}: only with --plant 6dof")
+    args.wind_azimuth_deg = 90.0 if args.wind_azimuth_deg is None else args.wind_azimuth_deg
+    args.roll_misalignment_deg = 0.1 if args.roll_misalignment_deg is None else args.roll_misalignment_deg
     if args.disturbance is None:
         args.disturbance = "wind" if six else "paper"
     out = output_dir(args.out)  # checked writable before the work
@@ -301,7 +304,8 @@ def _six_dof_flight(args, out):
                "roll_misalignment_deg": args.roll_misalignment_deg, "summary": summary, "histories": str(csv_path),
                "summary_file": str(json_path), "figure": str(fig)}
     text = [f"{label} autopilot on pitch and yaw, {roll.controller.description} on roll: 6-DOF reference vehicle, "
-            f"{args.disturbance} disturbance" + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
+            f"{args.disturbance} disturbance"
+            + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
             + f", roll misalignment {args.roll_misalignment_deg:g} deg"]
     text += [f"  {k:30s} {'-' if v is None else f'{v:.6g}'}" for k, v in summary.items()]
     if summary["diverged_at_s"] is not None:

@@ -102,6 +102,10 @@ def _sel_max(a, b):
 NX = 8
 NX_NONLINEAR = 11
 NC = 12  # coefficient rows: 7 body, 6 drift, 12 nonlinear
+#: The nonlinear plant's peak angle of attack counts from this airspeed on: at
+#: lift-off, metres per second of turbulence over a few of airspeed make any
+#: angle (at no dynamic pressure: q̄α counts throughout).
+ALPHA_MIN_AIRSPEED_M_S = 50.0
 R_X, R_K1, R_K2, R_K3, R_K4 = 0, 12, 24, 36, 48  # 12 rows each
 R_W = 60  # 2 disturbance channels
 R_M = 62  # 4 measurements
@@ -422,7 +426,7 @@ def _fly_block(inp, a, nb, summary, hist):
         if nonlinear:  # the air-relative α, q̄ and load factor of the plant's last evaluation (K1, this step)
             for b in range(BLOCK):
                 live = G[R_ALIVE, b]
-                alpha_abs = abs(G[R_AUX, b]) if G[R_AUX + 2, b] > 1.0 else 0.0
+                alpha_abs = abs(G[R_AUX, b]) if G[R_AUX + 2, b] >= ALPHA_MIN_AIRSPEED_M_S else 0.0
                 G[R_PA, b] = _sel_max(G[R_PA, b], live * alpha_abs)
                 G[R_PQA, b] = _sel_max(G[R_PQA, b], live * alpha_abs * G[R_AUX + 1, b])
                 G[R_PNZ, b] = _sel_max(G[R_PNZ, b], live * abs(G[R_AUX + 3, b]))

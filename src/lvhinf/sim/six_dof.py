@@ -54,6 +54,7 @@ from lvhinf._validate import named_errors
 from lvhinf.control.channels import ROLL_MEASUREMENTS
 from lvhinf.control.controllers import as_controller
 from lvhinf.errors import InputError
+from lvhinf.sim.kernel import ALPHA_MIN_AIRSPEED_M_S
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, gyro_rhs, servo_rate
 from lvhinf.vehicle.atmosphere import CEILING_M, EARTH_RADIUS_M, G0, SCALE_HEIGHT_M
 from lvhinf.vehicle.disturbances import Gust, WindProfile
@@ -65,7 +66,7 @@ __all__ = ["CrossWind", "SixDofResult", "simulate_6dof", "SIX_DOF_HISTORY", "ini
 #: Recorded histories of a 6-DOF flight (SI, rad).
 SIX_DOF_HISTORY = ("theta", "psi", "phi", "p", "q", "r", "q_c", "e_pitch", "delta_pitch", "delta_yaw",
                    "delta_roll", "alpha", "beta", "qbar", "u", "v", "w", "downrange", "crossrange", "altitude",
-                   "mach", "load_factor", "side_load_factor", "quaternion_norm_error")
+                   "mach", "load_factor", "side_load_factor", "quaternion_norm_error", "airspeed")
 _NH = len(SIX_DOF_HISTORY)
 #: State layout: rigid body 13, then per channel (pitch, yaw, roll) δ, rate_m, rate_m', ∫e_m; then controllers.
 _RB = 13
@@ -317,6 +318,7 @@ def _record(hist, r, y, aux, qc):
     hist[r, 21] = aux[4]
     hist[r, 22] = aux[5]
     hist[r, 23] = math.sqrt(y[6] ** 2 + y[7] ** 2 + y[8] ** 2 + y[9] ** 2) - 1.0
+    hist[r, 24] = aux[6]
 
 
 def initial_quaternion(theta: float) -> np.ndarray:
@@ -337,7 +339,7 @@ class SixDofResult:
     def summary(self) -> dict:
         h = self.histories
         deg = 180.0 / math.pi
-        calm = h["qbar"] > 0.0
+        calm = h["airspeed"] >= ALPHA_MIN_AIRSPEED_M_S  # as the kernel's peak α (lvhinf.sim.kernel)
 
         def peak(name, scale=deg):
             return float(np.nanmax(np.abs(h[name]))) * scale

@@ -78,8 +78,8 @@ from lvhinf.vehicle.equations import BODY, PlantForm
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import PITCH
 
-__all__ = ["NonlinearVehicle", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs", "TIME_ROWS", "TERM_ROWS", "ROWS",
-           "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT"]
+__all__ = ["NonlinearVehicle", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs",
+           "TIME_ROWS", "TERM_ROWS", "ROWS", "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT"]
 
 #: Properties of the vehicle that depend on time alone (rows of the kernel's
 #: coefficient array for the nonlinear plant).
@@ -102,7 +102,7 @@ NONLINEAR = PlantForm("nonlinear", ROWS, ("int_e", "e", "vz", "u", "x", "h"), BO
 
 #: The aerodynamic tables are sampled on this uniform Mach grid (linear in
 #: between: within 1e-5 of the calibrated smooth curves) up to MACH_MAX
-#: (constant beyond; the reference flight reaches Mach 8).
+#: (constant beyond; the reference flight reaches Mach 11).
 MACH_STEP = 0.002
 MACH_MAX = 12.0
 
@@ -257,7 +257,8 @@ def as_winds(wind, t) -> PlaneWinds:
             try:
                 part = wind.time_part(t)
             except (TypeError, ValueError) as exc:
-                raise InputError(f"PlaneWinds: the time part could not be evaluated on the flight's grid: {exc}") from None
+                raise InputError(f"PlaneWinds: the time part could not be evaluated on the flight's grid: "
+                                 f"{exc}") from None
             wind = PlaneWinds(wind.profile, wind.scale, wind.altitude_shift_m, wind.direction_deg, part)
         if wind.time_part.shape[0] != t.size:
             raise InputError(f"PlaneWinds: time_part has {wind.time_part.shape[0]} samples; the flight's "
