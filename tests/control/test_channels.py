@@ -115,3 +115,22 @@ def test_design_cli_designs_and_margins_each_channel(capsys):
     assert out["control_law"] == "u = -K x, x = [int_e_p, e_p]" and len(out["K"][0]) == 2
     assert main(["design", "--time", "100", "--gamma", "5", "--channel", "roll", "--weights", "ltv"]) == 2
     assert "the roll channel has its own" in capsys.readouterr().err
+
+
+def test_margins_cli_sweeps_a_channel(tmp_path, capsys):
+    assert main(["margins", "--channel", "roll", "--controller", "roll", "--times", "0:150:50", "--servo", "--gyro",
+                 "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["times_s"] == [0.0, 50.0, 100.0, 150.0] and all(m["stable"] for m in out["margins"])
+    assert not out["violations"]
+    assert main(["margins", "--channel", "roll", "--gain", "int_e=0.3", "--gain", "vz=1", "--time", "60",
+                 "--out", str(tmp_path)]) == 2
+    assert "the roll loop's states are int_e and e" in capsys.readouterr().err
+    # Yaw on an axisymmetric vehicle: the pitch margins.
+    assert main(["margins", "--channel", "yaw", "--controller", "ltv", "--time", "60", "--servo", "--gyro",
+                 "--out", str(tmp_path), "--json"]) == 0
+    yaw = json.loads(capsys.readouterr().out)
+    assert main(["margins", "--controller", "ltv", "--time", "60", "--servo", "--gyro", "--out", str(tmp_path),
+                 "--json"]) == 0
+    pitch = json.loads(capsys.readouterr().out)
+    assert yaw["rigid_pm_deg"] == pitch["rigid_pm_deg"] and yaw["delay_margin_s"] == pitch["delay_margin_s"]

@@ -37,7 +37,7 @@ import numpy as np
 
 from lvhinf._validate import named_errors
 from lvhinf.control.controllers import Controller, static_gain
-from lvhinf.control.design import DEFAULT_WEIGHTS, Certificate, design_pitch_autopilot
+from lvhinf.control.design import DEFAULT_WEIGHTS, Certificate, CertifiedStateFeedback, design_pitch_autopilot
 from lvhinf.core.hinf import StateFeedbackResult, hinf_state_feedback
 from lvhinf.errors import InputError
 from lvhinf.vehicle.actuators import RateGyro, Servo
@@ -149,8 +149,8 @@ DEFAULT_ROLL_WEIGHTS = RollWeights()
 
 
 @dataclass(frozen=True)
-class RollDesign:
-    """A certified roll-autopilot design at one flight time."""
+class RollDesign(CertifiedStateFeedback):
+    """A certified roll-autopilot design at one flight time (δa_c = -K [∫e_p_m, e_p_m])."""
 
     time_s: float
     A: np.ndarray
@@ -160,15 +160,6 @@ class RollDesign:
     result: StateFeedbackResult
     gamma_requested: float | None
     channel: str = "roll"
-
-    @property
-    def gamma(self) -> float:
-        return self.result.gamma
-
-    @property
-    def K(self) -> np.ndarray:
-        """(1, 2): δa_c = -K [∫e_p_m, e_p_m]."""
-        return self.result.K
 
     @property
     def controller(self) -> Controller:

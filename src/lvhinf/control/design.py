@@ -75,15 +75,9 @@ def coefficients_at(vehicle, time_s) -> Mapping[str, float]:
                      f"{type(vehicle).__name__}")
 
 
-@dataclass(frozen=True)
-class PitchDesign:
-    """A certified pitch-autopilot design at one flight time."""
-
-    time_s: float
-    plant: TrackingErrorPlant
-    weights: PitchWeights
-    result: StateFeedbackResult
-    gamma_requested: float | None
+class CertifiedStateFeedback:
+    """What a certified state-feedback design at one time (``time_s``,
+    ``result``) gives: its level and gain (the pitch and roll designs)."""
 
     @property
     def gamma(self) -> float:
@@ -92,8 +86,19 @@ class PitchDesign:
 
     @property
     def K(self) -> np.ndarray:
-        """The gain (1, 3): δc = -K [∫e_m, e_m, vz]."""
+        """The gain (1, n): δc = -K on the design's measurements (pitch: ∫e_m, e_m, vz)."""
         return self.result.K
+
+
+@dataclass(frozen=True)
+class PitchDesign(CertifiedStateFeedback):
+    """A certified pitch-autopilot design at one flight time."""
+
+    time_s: float
+    plant: TrackingErrorPlant
+    weights: PitchWeights
+    result: StateFeedbackResult
+    gamma_requested: float | None
 
     @property
     def controller(self) -> Controller:

@@ -506,7 +506,7 @@ def simulate(
         basis = np.asarray(offset_basis.values_many(form.coefficients, tg), float)
         if not np.all(np.isfinite(basis)):
             raise InputError("offset_basis is not finite on the simulated interval")
-    disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", 2 if form.name == "body" else 1)
+    disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", 1 if form.name == "drift" else 2)
     if disturbance_scale is not None and disturbance_scale.shape[1] == 1:
         disturbance_scale = np.hstack([disturbance_scale, np.ones_like(disturbance_scale)])
     if n_flights is not None and not (isinstance(n_flights, (int, np.integer)) and not isinstance(n_flights, bool)

@@ -128,6 +128,62 @@ R_PNZ = 141  # nonlinear: peak |load factor|
 N_ROWS = 142
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _sampled_into(G, row, samples, every, i, a, last):
+    """Rows row, row + 1 of G: the two channels of ``samples`` (TW, 1 or N, 2),
+    given every ``every`` stages, at stage i, linear in between (every stage:
+    d[i] + 0 (d[i+1] - d[i]) = d[i] exactly); per flight when N > 1."""
+    r = i // every
+    r1 = min(r + 1, samples.shape[0] - 1)
+    f = (i - r * every) / every
+    if samples.shape[1] > 1:
+        for j in range(2):
+            for b in range(BLOCK):
+                n = min(a + b, last)
+                d0 = samples[r, n, j]
+                G[row + j, b] = d0 + f * (samples[r1, n, j] - d0)
+    else:
+        for j in range(2):
+            d0 = samples[r, 0, j]
+            wj = d0 + f * (samples[r1, 0, j] - d0)
+            for b in range(BLOCK):
+                G[row + j, b] = wj
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _body_measure(G, b, rin, h, qc, g_on, g_off):
+    """The body form's loop states at the stage point (∫e, e, vz, δ, q_m, q̇_m),
+    its measurements into rows R_M and the command into R_U (the nonlinear
+    plant's first states are the same): returns the states, e_m and δc."""
+    int_e = G[R_X, b] + h * G[rin, b]
+    e = G[R_X + 1, b] + h * G[rin + 1, b]
+    vz = G[R_X + 2, b] + h * G[rin + 2, b]
+    delta = G[R_X + 3, b] + h * G[rin + 3, b]
+    q_m = G[R_X + 4, b] + h * G[rin + 4, b]
+    q_md = G[R_X + 5, b] + h * G[rin + 5, b]
+    y0 = G[R_X + 6, b] + h * G[rin + 6, b]
+    e_m = g_on * (qc - q_m) + g_off * e
+    G[R_M, b] = y0
+    G[R_M + 1, b] = e_m
+    G[R_M + 2, b] = vz
+    u = G[R_UK, b] + G[R_D, b] * y0
+    u += G[R_D + 1, b] * e_m
+    u += G[R_D + 2, b] * vz
+    G[R_U, b] = u
+    return int_e, e, vz, delta, q_m, q_md, e_m, u
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _body_actuate(G, b, rk, delta, u, rate, q_m, q_md, e_m, g_on):
+    """The servo, the gyro (on the true rate) and ∫e_m rows of the derivative."""
+    G[rk + 3, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
+    g0, g1 = gyro_rhs(rate, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
+    G[rk + 4, b] = g_on * g0
+    G[rk + 5, b] = g_on * g1
+    G[rk + 6, b] = e_m
+    G[rk + 7, b] = 0.0
+
+
 @njit(cache=True, error_model="numpy")
 def _nonlinear_stage(inp, i, a, last, rin, h, rk, G, g_on, g_off):
     """The nonlinear plant's part of :func:`_derivatives` (same rows, same
@@ -135,43 +191,14 @@ def _nonlinear_stage(inp, i, a, last, rin, h, rk, G, g_on, g_off):
     inlined: the four RK4 stages call one compiled copy (inlined, the plant's
     transcendental functions would be compiled four times over). The wind's
     time part is interpolated here as the disturbance is in :func:`_stage_inputs`."""
-    e_ = inp.dist_every
-    r = i // e_
-    r1 = min(r + 1, inp.gust.shape[0] - 1)
-    f = (i - r * e_) / e_
-    if inp.gust.shape[1] > 1:
-        for j in range(2):
-            for b in range(BLOCK):
-                n = min(a + b, last)
-                d0 = inp.gust[r, n, j]
-                G[R_GW + j, b] = d0 + f * (inp.gust[r1, n, j] - d0)
-    else:
-        for j in range(2):
-            d0 = inp.gust[r, 0, j]
-            wj = d0 + f * (inp.gust[r1, 0, j] - d0)
-            for b in range(BLOCK):
-                G[R_GW + j, b] = wj
+    _sampled_into(G, R_GW, inp.gust, inp.dist_every, i, a, last)
     qc, qcd, thc = inp.ref[0, i], inp.ref[1, i], inp.theta_c[i]
     area, diameter, x_gimbal = inp.geometry[0], inp.geometry[1], inp.geometry[2]
     peak_speed, peak_altitude = inp.wind_profile[0], inp.wind_profile[1]
     for b in range(BLOCK):
-        int_e = G[R_X, b] + h * G[rin, b]
-        e = G[R_X + 1, b] + h * G[rin + 1, b]
-        vz = G[R_X + 2, b] + h * G[rin + 2, b]
-        delta = G[R_X + 3, b] + h * G[rin + 3, b]
-        q_m = G[R_X + 4, b] + h * G[rin + 4, b]
-        q_md = G[R_X + 5, b] + h * G[rin + 5, b]
-        y0 = G[R_X + 6, b] + h * G[rin + 6, b]
+        int_e, e, vz, delta, q_m, q_md, e_m, cmd = _body_measure(G, b, rin, h, qc, g_on, g_off)
         u = G[R_X + 8, b] + h * G[rin + 8, b]
         alt = G[R_X + 10, b] + h * G[rin + 10, b]
-        e_m = g_on * (qc - q_m) + g_off * e
-        G[R_M, b] = y0
-        G[R_M + 1, b] = e_m
-        G[R_M + 2, b] = vz
-        cmd = G[R_UK, b] + G[R_D, b] * y0
-        cmd += G[R_D + 1, b] * e_m
-        cmd += G[R_D + 2, b] * vz
-        G[R_U, b] = cmd
         hw = alt - G[R_WP + 1, b]
         hw = (hw if hw > 0.0 else 0.0) / peak_altitude
         wind = G[R_WP, b] * peak_speed * hw * math.exp(1.0 - hw) + G[R_GW, b]
@@ -184,12 +211,7 @@ def _nonlinear_stage(inp, i, a, last, rin, h, rk, G, g_on, g_off):
         G[rk, b] = e
         G[rk + 1, b] = qcd - r[2]
         G[rk + 2, b] = r[1]
-        G[rk + 3, b] = servo_rate(delta, cmd, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
-        g0, g1 = gyro_rhs(qc - e, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
-        G[rk + 4, b] = g_on * g0
-        G[rk + 5, b] = g_on * g1
-        G[rk + 6, b] = e_m
-        G[rk + 7, b] = 0.0
+        _body_actuate(G, b, rk, delta, cmd, qc - e, q_m, q_md, e_m, g_on)
         G[rk + 8, b] = r[0]
         G[rk + 9, b] = r[3]
         G[rk + 10, b] = r[4]
@@ -239,33 +261,14 @@ def _derivatives(inp, i, a, last, rin, h, rk, G, XK, KIN, YK, KK):
     if inp.form == 0:
         qc, qcd, iqc = inp.ref[0, i], inp.ref[1, i], inp.ref[2, i]
         for b in range(BLOCK):
-            int_e = G[R_X, b] + h * G[rin, b]
-            e = G[R_X + 1, b] + h * G[rin + 1, b]
-            vz = G[R_X + 2, b] + h * G[rin + 2, b]
-            delta = G[R_X + 3, b] + h * G[rin + 3, b]
-            q_m = G[R_X + 4, b] + h * G[rin + 4, b]
-            q_md = G[R_X + 5, b] + h * G[rin + 5, b]
-            y0 = G[R_X + 6, b] + h * G[rin + 6, b]
-            e_m = g_on * (qc - q_m) + g_off * e
-            G[R_M, b] = y0
-            G[R_M + 1, b] = e_m
-            G[R_M + 2, b] = vz
-            u = G[R_UK, b] + G[R_D, b] * y0
-            u += G[R_D + 1, b] * e_m
-            u += G[R_D + 2, b] * vz
-            G[R_U, b] = u
+            int_e, e, vz, delta, q_m, q_md, e_m, u = _body_measure(G, b, rin, h, qc, g_on, g_off)
             d0, d1, d2 = body_rhs(G[R_C, b], G[R_C + 1, b], G[R_C + 2, b], G[R_C + 3, b], G[R_C + 4, b],
                                   G[R_C + 5, b], G[R_C + 6, b],
                                   int_e, e, vz, delta + G[R_DB, b], G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
             G[rk, b] = d0
             G[rk + 1, b] = d1
             G[rk + 2, b] = d2
-            G[rk + 3, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
-            g0, g1 = gyro_rhs(qc - e, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
-            G[rk + 4, b] = g_on * g0
-            G[rk + 5, b] = g_on * g1
-            G[rk + 6, b] = e_m
-            G[rk + 7, b] = 0.0
+            _body_actuate(G, b, rk, delta, u, qc - e, q_m, q_md, e_m, g_on)
     elif inp.form == 2:
         _nonlinear_stage(inp, i, a, last, rin, h, rk, G, g_on, g_off)
     else:
@@ -318,22 +321,10 @@ def _stage_inputs(inp, i, a, last, G, per_flight_gain):
     """The disturbance (and a time-varying gain) at stage i into the work array.
     The disturbance is given every ``dist_every`` stages, linear in between
     (every stage: w = d[i] + 0 (d[i+1] - d[i]) = d[i] exactly)."""
-    e = inp.dist_every
-    r = i // e
-    r1 = min(r + 1, inp.dist.shape[0] - 1)
-    f = (i - r * e) / e
-    if inp.dist.shape[1] > 1:
-        for j in range(2):
-            for b in range(BLOCK):
-                n = min(a + b, last)
-                d0 = inp.dist[r, n, j]
-                G[R_W + j, b] = (d0 + f * (inp.dist[r1, n, j] - d0)) * G[R_DS + j, b]
-    else:
-        for j in range(2):
-            d0 = inp.dist[r, 0, j]
-            wj = d0 + f * (inp.dist[r1, 0, j] - d0)
-            for b in range(BLOCK):
-                G[R_W + j, b] = wj * G[R_DS + j, b]
+    _sampled_into(G, R_W, inp.dist, inp.dist_every, i, a, last)
+    for j in range(2):
+        for b in range(BLOCK):
+            G[R_W + j, b] = G[R_W + j, b] * G[R_DS + j, b]
     if inp.cD.shape[0] > 1 and not per_flight_gain:
         for j in range(inp.cD.shape[1]):
             dj = inp.cD[i, j, 0]

@@ -56,10 +56,10 @@ from lvhinf.control.controllers import as_controller
 from lvhinf.errors import InputError
 from lvhinf.sim.kernel import ALPHA_MIN_AIRSPEED_M_S
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, gyro_rhs, servo_rate
-from lvhinf.vehicle.atmosphere import CEILING_M, EARTH_RADIUS_M, G0, SCALE_HEIGHT_M
+from lvhinf.vehicle.atmosphere import G0
 from lvhinf.vehicle.disturbances import Gust, WindProfile
 from lvhinf.vehicle.equations import BODY
-from lvhinf.vehicle.nonlinear import MACH_STEP, NonlinearVehicle, _lerp
+from lvhinf.vehicle.nonlinear import MACH_STEP, NonlinearVehicle, aero_and_thrust, atmosphere_at
 
 __all__ = ["CrossWind", "SixDofResult", "simulate_6dof", "SIX_DOF_HISTORY", "initial_quaternion"]
 
@@ -125,25 +125,14 @@ def rigid_body_rhs(rows, geom, atm, atm_step, aero, mach_step, y, d_pitch, d_yaw
     ua = u - (R[0, 0] * wind[0] + R[1, 0] * wind[1] + R[2, 0] * wind[2])
     va = v - (R[0, 1] * wind[0] + R[1, 1] * wind[1] + R[2, 1] * wind[2])
     wa = w - (R[0, 2] * wind[0] + R[1, 2] * wind[1] + R[2, 2] * wind[2])
-    hc = h if h > 0.0 else 0.0
-    hb = hc if hc < CEILING_M else CEILING_M
-    above = (hc - hb) / SCALE_HEIGHT_M
-    rho = math.exp(_lerp(atm, 0, hb, atm_step) - above)
-    pressure = math.exp(_lerp(atm, 1, hb, atm_step) - above)
-    sound = _lerp(atm, 2, hb, atm_step)
-    ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + hc)
-    g = G0 * ratio * ratio
+    rho, pressure, sound, g = atmosphere_at(h, atm, atm_step)
     gx, gy, gz = -g * R[2, 0], -g * R[2, 1], -g * R[2, 2]
     va_total = math.sqrt(ua * ua + va * va + wa * wa)
     alpha = math.atan2(wa, ua)
     beta = math.atan2(va, ua)
     mach = va_total / sound
     qbar = 0.5 * rho * va_total * va_total
-    cna = _lerp(aero, 0, mach, mach_step)
-    xcp = _lerp(aero, 1, mach, mach_step) + xcp_shift
-    cmq = _lerp(aero, 2, mach, mach_step)
-    ca = _lerp(aero, 3, mach, mach_step)
-    thrust = thrust_vac - pressure * exit_area
+    cna, xcp, cmq, ca, thrust = aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pressure)
     tc = kappa * thrust
     nz = qbar * area * cna * alpha
     ny = qbar * area * cna * beta
@@ -253,6 +242,12 @@ def _loop_rhs(i, y, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p,
                    y[_RB + 2 * _CH] + servo[2, 3], wind, dist[i, 0], dist[i, 1], out, aux)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _stage_point(out, y, h, k):
+    for j in range(y.size):
+        out[j] = y[j] + h * k[j]
+
+
 @njit(cache=True, error_model="numpy")
 def _fly(y0, n_steps, dt, every, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo,
          gyros, mats, bases, hist):
@@ -268,16 +263,13 @@ def _fly(y0, n_steps, dt, every, rows_all, geom, atm, atm_step, aero, mach_step,
             _record(hist, s // every, y, aux, ref[0, i])
         if s == n_steps:
             break
-        for j in range(n):
-            tmp[j] = y[j] + 0.5 * dt * k1[j]
+        _stage_point(tmp, y, 0.5 * dt, k1)
         _loop_rhs(i + 1, tmp, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
                   mats, bases, k2, aux)
-        for j in range(n):
-            tmp[j] = y[j] + 0.5 * dt * k2[j]
+        _stage_point(tmp, y, 0.5 * dt, k2)
         _loop_rhs(i + 1, tmp, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
                   mats, bases, k3, aux)
-        for j in range(n):
-            tmp[j] = y[j] + dt * k3[j]
+        _stage_point(tmp, y, dt, k3)
         _loop_rhs(i + 2, tmp, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
                   mats, bases, k4, aux)
         for j in range(n):

@@ -121,6 +121,27 @@ def _lerp(table, row, x, step):
     return a + f * (table[row, i + 1] - a)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def atmosphere_at(h, atm, atm_step):
+    """(ρ, p, a, g) at altitude h from the atmosphere table (as
+    :func:`lvhinf.vehicle.atmosphere.atmosphere`: clamped at 0 m, the fixed
+    scale height above the ceiling, inverse-square gravity)."""
+    hc = h if h > 0.0 else 0.0
+    hb = hc if hc < CEILING_M else CEILING_M
+    above = (hc - hb) / SCALE_HEIGHT_M
+    ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + hc)
+    return (math.exp(_lerp(atm, 0, hb, atm_step) - above), math.exp(_lerp(atm, 1, hb, atm_step) - above),
+            _lerp(atm, 2, hb, atm_step), G0 * ratio * ratio)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pressure):
+    """(C_Nα, x_cp, C_mq, C_A) at ``mach`` (x_cp moved by ``xcp_shift``) and
+    the thrust T_vac - p A_e."""
+    return (_lerp(aero, 0, mach, mach_step), _lerp(aero, 1, mach, mach_step) + xcp_shift,
+            _lerp(aero, 2, mach, mach_step), _lerp(aero, 3, mach, mach_step), thrust_vac - pressure * exit_area)
+
+
 @njit(cache=True, error_model="numpy")
 def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal, f_static, xcp_shift, f_damping,
                     f_control_force, f_control_moment, area, diameter, x_gimbal, atm, atm_step, aero, mach_step,
@@ -134,21 +155,10 @@ def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal,
     wa = w - (wind_x * s - wind_h * c) - wind_n
     va = math.sqrt(ua * ua + wa * wa)
     alpha = math.atan2(wa, ua)
-    hc = h if h > 0.0 else 0.0
-    hb = hc if hc < CEILING_M else CEILING_M
-    above = (hc - hb) / SCALE_HEIGHT_M
-    rho = math.exp(_lerp(atm, 0, hb, atm_step) - above)
-    pressure = math.exp(_lerp(atm, 1, hb, atm_step) - above)
-    sound = _lerp(atm, 2, hb, atm_step)
-    ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + hc)
-    g = G0 * ratio * ratio
+    rho, pressure, sound, g = atmosphere_at(h, atm, atm_step)
     mach = va / sound
     qbar = 0.5 * rho * va * va
-    cna = _lerp(aero, 0, mach, mach_step)
-    xcp = _lerp(aero, 1, mach, mach_step) + xcp_shift
-    cmq = _lerp(aero, 2, mach, mach_step)
-    ca = _lerp(aero, 3, mach, mach_step)
-    thrust = thrust_vac - pressure * exit_area
+    cna, xcp, cmq, ca, thrust = aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pressure)
     tc = kappa * thrust
     sd = math.sin(delta)
     normal = qbar * area * cna * alpha
