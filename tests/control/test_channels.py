@@ -118,8 +118,8 @@ def test_design_cli_designs_and_margins_each_channel(capsys):
 
 
 def test_margins_cli_sweeps_a_channel(tmp_path, capsys):
-    assert main(["margins", "--channel", "roll", "--controller", "roll", "--times", "0:150:50", "--servo", "--gyro",
-                 "--out", str(tmp_path), "--json"]) == 0
+    assert main(["margins", "--channel", "roll", "--gain", "int_e=0.356", "--gain", "e=3.7", "--times", "0:150:50",
+                 "--servo", "--gyro", "--out", str(tmp_path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["times_s"] == [0.0, 50.0, 100.0, 150.0] and all(m["stable"] for m in out["margins"])
     assert not out["violations"]

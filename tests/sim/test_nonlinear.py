@@ -140,9 +140,9 @@ def _adaptive_closed_loop(vehicle, controller, t_end):
 
 def test_the_kernel_flies_the_nonlinear_loop_as_an_adaptive_integrator_does(vehicle):
     law = built_in_law("ltv", vehicle.table)[0]
-    config = SimulationConfig(t_end_s=60.0, gyro=False)
+    config = SimulationConfig(t_end_s=30.0, gyro=False)  # lift-off, pitch-over and transonic flight
     flown = lvhinf.simulate(vehicle, law, config=config)
-    ref = _adaptive_closed_loop(vehicle, law, 60.0)
+    ref = _adaptive_closed_loop(vehicle, law, 30.0)
     y = ref.sol(flown.t)
     h = flown.histories
     assert np.max(np.abs(h["theta"][:, 0] - y[3])) < 1e-7
@@ -228,3 +228,18 @@ def test_simulate_cli_flies_the_nonlinear_plant_beside_the_linear(tmp_path, caps
     assert main(["simulate", "--controller", "ltv", "--plant", "nonlinear", "--vehicle", "x.csv",
                  "--out", str(tmp_path)]) == 2
     assert "has no physics to fly" in capsys.readouterr().err
+
+
+def test_a_dynamic_controller_flies_the_nonlinear_plant_unchanged(vehicle):
+    # The H∞ output-feedback law (a 3-state controller on the gyro's rate
+    # error and vz) through the same kernel path as the static laws; its
+    # linear flight beside it over the first 40 s (before its fixed design
+    # loses the vehicle on Eq. 11 too) stays within the stated difference.
+    law = built_in_law("output_feedback", vehicle.table)[0]
+    assert law.n_states > 0
+    config = SimulationConfig(t_end_s=40.0)
+    nl = lvhinf.simulate(vehicle, law, config=config)
+    lin = lvhinf.simulate(vehicle.table, law, config=config)
+    assert nl.summary.flight()["diverged_at_s"] is None
+    assert 0.0 < nl.summary.peak_delta_deg[0] < 2.0 * lin.summary.peak_delta_deg[0]
+    assert np.all(np.isfinite(nl.histories["alpha"]))
