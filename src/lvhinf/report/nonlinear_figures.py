@@ -36,11 +36,16 @@ def nonlinear_flight_figure(result, linear, path, *, title: str, flight: int = 0
     pair(a_th, "theta", deg, "pitch attitude [deg]")
     pair(a_e, "e", deg, r"rate error $e = q_c - q$ [deg/s]")
     pair(a_d, "delta", deg, r"deflection $\delta$ [deg]")
-    pair(a_al, "alpha", deg, r"angle of attack $\alpha$ [deg]")
+    a_al.plot(t, deg * h["alpha"], color="C0", lw=1.0, label="nonlinear (air-relative)")
+    if lin is not None and "alpha" in lin:
+        a_al.plot(linear.t, deg * lin["alpha"], "--", color="C1", lw=1.0,
+                  label=r"linear Eq. 11: $v_z/V$ (inertial: no wind in it)")
+    a_al.set_ylabel(r"angle of attack $\alpha$ [deg]")
     a_qa.plot(t, h["qbar"] * deg * h["alpha"] / 1e3, color="C0", lw=1.0, label="nonlinear")
     if lin is not None and "alpha" in lin:
         qbar_lin = np.interp(linear.t, t, h["qbar"])  # the nominal trajectory's q̄ (Eq. 11 has no altitude)
-        a_qa.plot(linear.t, qbar_lin * deg * lin["alpha"] / 1e3, "--", color="C1", lw=1.0, label="linear Eq. 11")
+        a_qa.plot(linear.t, qbar_lin * deg * lin["alpha"] / 1e3, "--", color="C1", lw=1.0,
+                  label=r"linear Eq. 11 ($\bar q\,v_z/V$)")
     a_qa.set_ylabel(r"$\bar q\,\alpha$ [kPa deg]")
     a_nz.plot(t, h["load_factor"], color="C0", lw=1.0)
     a_nz.set_ylabel(r"normal load factor $n_z$ [g]")
@@ -48,7 +53,7 @@ def nonlinear_flight_figure(result, linear, path, *, title: str, flight: int = 0
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("flight time [s]")
-    a_th.legend(loc="best", fontsize=8)
-    a_al.legend(loc="best", fontsize=8)
+    for ax in (a_th, a_al, a_qa):
+        ax.legend(loc="best", fontsize=7)
     fig.suptitle(title)
     return _save(fig, Path(path))

@@ -25,7 +25,7 @@ def six_dof_figure(result, path, *, title: str) -> Path:
     (a_att, a_rate), (a_def, a_inc), (a_lat, a_qa) = axes
     a_att.plot(t, deg * (h["theta"] - h["theta_c"]), color="C0", lw=1.0, label=r"pitch error $\theta - \theta_c$")
     a_att.plot(t, deg * h["psi"], color="C1", lw=1.0, label=r"yaw $\psi$")
-    a_att.plot(t, deg * h["phi"], color="C2", lw=1.0, label=r"roll $\phi$")
+    a_att.plot(t, deg * h["phi"], color="C2", lw=1.0, label=r"roll $\phi$ (Euler: includes the coning of pitch and yaw)")
     a_att.set_ylabel("attitude [deg]")
     a_rate.plot(t, deg * h["e_pitch"], color="C0", lw=1.0, label=r"pitch-rate error $q_c - q$")
     a_rate.plot(t, deg * h["r"], color="C1", lw=1.0, label=r"yaw rate $r$")
@@ -40,7 +40,7 @@ def six_dof_figure(result, path, *, title: str) -> Path:
     a_inc.set_ylabel("incidence [deg]")
     a_inc.set_ylim(-15, 15)
     a_lat.plot(t, h["crossrange"] / 1e3, color="C1", lw=1.0, label="crossrange Y")
-    a_lat.plot(t, h["altitude"] / 1e5, color="0.4", lw=1.0, ls=":", label="altitude / 100")
+    a_lat.plot(t, h["altitude"] / 1e5, color="0.4", lw=1.0, ls=":", label="altitude [100 km]")
     a_lat.set_ylabel("position [km]")
     total = np.hypot(h["alpha"], h["beta"])
     a_qa.plot(t, h["qbar"] * deg * total / 1e3, color="C3", lw=1.0)
