@@ -489,8 +489,9 @@ def simulate(
         if offsets is not None:
             offset_basis = nonlinear_basis(tg)
     nc = len(form.coefficients)
-    dispersion = _per_flight(dispersion, "dispersion", nc)
-    offsets = _per_flight(offsets, "offsets", nc)
+    what = "" if nonlinear is None else " (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)"
+    dispersion = _per_flight(dispersion, "dispersion" + what, nc)
+    offsets = _per_flight(offsets, "offsets" + what, nc)
     if (offsets is None) != (offset_basis is None):
         raise InputError("offsets and offset_basis go together: give both or neither")
     if offset_basis is None:
