@@ -111,7 +111,7 @@ def test_the_three_autopilots_hold_a_crosswind_and_a_roll_torque(vehicle, laws):
     # The integral action holds the heading: the yaw angle returns inside 1.5° once the jet stream is passed.
     assert np.max(np.abs(flown.histories["psi"][flown.t > 100.0])) < math.radians(1.5)
     # Without the roll loop the same torque spins the vehicle up.
-    open_roll = static_gain([0.0, 0.0], measurements=("int_e_m", "e_m"))
+    open_roll = static_gain([0.0, 0.0], measurements=("int_ep_m", "ep_m"))
     spun = simulate_6dof(vehicle, laws[0], laws[1], open_roll, wind=wind, t_end_s=60.0,
                          misalignment_rad=(0.0, 0.0, math.radians(0.1)))
     assert spun.summary()["peak_roll_rate_deg_s"] > 30 * s["peak_roll_rate_deg_s"]

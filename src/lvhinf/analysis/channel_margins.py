@@ -31,6 +31,9 @@ def roll_margins_at(vehicle, controller, *, time_s: float, servo: Servo | None =
         raise InputError(f"the roll loop takes one static gain on {', '.join(ROLL_MEASUREMENTS)}; got "
                          f"{c.name!r} on {', '.join(c.measurements)} with {c.n_states} states")
     _, _, _, Dk = c.matrices(np.array([float(time_s)]))
+    if not np.all(np.abs(Dk) <= 1e8):
+        raise InputError(f"roll gain {(-Dk[0, 0]).tolist()}: beyond 1e8 the loop's frequency response is dominated "
+                         "by round-off; rescale the problem")
     loop = roll_actuator_loop(mp, md, -Dk[0], servo, gyro)
     m = loop_margins(loop.A, loop.B, loop.C, loop.D, skew=skew)
     check_margins(loop, m)

@@ -214,8 +214,15 @@ def _nonlinear_flight(args, out):
     for k, v in summary.items():
         w = lin.get(k)
         lines.append(f"  {k:26s} {'-' if v is None else f'{v:.6g}':>12s} {'-' if w is None else f'{w:.6g}':>14s}")
-    lines.append("  against the linear flight (max |difference| / max |linear|): "
-                 + ", ".join(f"{k} {v:.3g}" for k, v in difference.items()))
+    if lin["diverged_at_s"] is not None or summary["diverged_at_s"] is not None:
+        which = "the linear flight" if lin["diverged_at_s"] is not None else "the nonlinear flight"
+        at = lin["diverged_at_s"] if lin["diverged_at_s"] is not None else summary["diverged_at_s"]
+        difference = {k: None for k in difference}
+        payload["against_linear"] = difference
+        lines.append(f"  against the linear flight: no comparison, {which} diverged at {at:.1f} s")
+    else:
+        lines.append("  against the linear flight (max |difference| / max |linear|): "
+                     + ", ".join(f"{k} {v:.3g}" for k, v in difference.items()))
     lines.append("  (the pitch program is not a zero-lift turn: the nonlinear vehicle flies at the trim angle of "
                  "attack that turns its velocity, and its speed and altitude respond; Eq. 11 drops those couplings)")
     if summary["loss_of_control_s"] is not None:
@@ -271,6 +278,8 @@ def _six_dof_flight(args, out):
     if args.vehicle:
         raise InputError("--plant 6dof flies the reference vehicle's physics; a coefficient table has no physics to "
                          "fly: drop --vehicle")
+    if args.disturbance == "none" and args.wind_azimuth_deg != 90.0:
+        raise InputError("--wind-azimuth-deg needs a wind: drop --disturbance none")
     if args.disturbance == "turbulence":
         raise InputError("--plant 6dof takes --disturbance wind (the crosswind, the default), paper (the paper's w "
                          "on the pitch rows and the crosswind) or none; turbulence is flown on the linear and "
@@ -308,7 +317,9 @@ def _six_dof_flight(args, out):
             + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
             + f", roll misalignment {args.roll_misalignment_deg:g} deg"]
     text += [f"  {k:30s} {'-' if v is None else f'{v:.6g}'}" for k, v in summary.items()]
+    if summary["loss_of_control_s"] is not None:
+        text.append(f"  LOST: the pitch error or the yaw angle passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
     if summary["diverged_at_s"] is not None:
-        text.append(f"  the flight DIVERGED at t = {summary['diverged_at_s']:.1f} s")
+        text.append(f"  the flight DIVERGED (or reached the ground) at t = {summary['diverged_at_s']:.1f} s")
     text += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(text)

@@ -48,8 +48,10 @@ __all__ = ["CHANNELS", "yaw_table", "roll_coefficients", "RollWeights", "DEFAULT
            "RollSchedule", "scheduled_roll_design"]
 
 CHANNELS = ("pitch", "yaw", "roll")
-#: What the roll controller sees: the integral of the measured roll-rate error and the error.
-ROLL_MEASUREMENTS = ("int_e_m", "e_m")
+#: What the roll controller sees: the integral of the measured roll-rate error
+#: and the error (names of their own: a roll gain is refused by the pitch and
+#: yaw loops, a pitch law by the roll loop).
+ROLL_MEASUREMENTS = ("int_ep_m", "ep_m")
 #: Yaw column -> the pitch column it plays in Eq. 11.
 _YAW_AS_PITCH = {yaw: pitch for yaw, pitch in YAW_DEFAULTS.items()}
 
@@ -121,7 +123,8 @@ class RollWeights:
     u: float = 20.0
     name: str = "roll default"
     source: str = ("lvhinf: the control weighted so that the roll loop crosses over inside the servo's "
-                   "bandwidth (reference vehicle: rigid PM >= 44.8 deg, GM >= 30 dB, delay margin >= 83 ms, 5-150 s)")
+                   "bandwidth (reference vehicle, servo and gyro in the loop: rigid PM above 40 deg, GM above "
+                   "29 dB, delay margin above 70 ms over the flight)")
 
     def __post_init__(self) -> None:
         for label in ("int_e", "e", "u"):

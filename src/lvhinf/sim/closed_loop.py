@@ -42,7 +42,8 @@ from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY, HISTORY_UNITS, SUMMARY
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
 from lvhinf.vehicle.loop import PitchLoop
-from lvhinf.vehicle.nonlinear import MACH_STEP, NONLINEAR, NonlinearVehicle, as_winds, nonlinear_basis
+from lvhinf.vehicle.nonlinear import (MACH_STEP, NONLINEAR, NonlinearVehicle, as_winds, check_nonlinear_dispersion,
+                                      nonlinear_basis)
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import CoefficientTable, DriftTable
 
@@ -492,6 +493,8 @@ def simulate(
     what = "" if nonlinear is None else " (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)"
     dispersion = _per_flight(dispersion, "dispersion" + what, nc)
     offsets = _per_flight(offsets, "offsets" + what, nc)
+    if nonlinear is not None:
+        check_nonlinear_dispersion(dispersion, offsets)
     if (offsets is None) != (offset_basis is None):
         raise InputError("offsets and offset_basis go together: give both or neither")
     if offset_basis is None:

@@ -388,7 +388,7 @@ def _fly_block(inp, a, nb, summary, hist):
         # h = 0 on the state itself: f(x) exactly (x + 0 x = x for finite x).
         _derivatives(inp, i, a, last, R_X, 0.0, R_K1, G, XK, XK, YK, KK1)
         V = inp.speed[i]
-        inv_v = 1.0 / V if V > 1.0 else 0.0
+        inv_v = 1.0 / V if (V > 1.0 and not nonlinear) else 0.0  # the nonlinear α is its own (below)
         qbar = inp.qbar[i] if inp.qbar[i] > 0.0 else 0.0  # NaN (unknown) counts as 0; the summary says NaN
         ro = 1 if body else 3  # rate error row
         rp = 0 if body else 2  # pitch error row
@@ -454,6 +454,9 @@ def _fly_block(inp, a, nb, summary, hist):
         for m in range(nk):
             for b in range(BLOCK):
                 G[R_BAD, b] = G[R_BAD, b] if abs(XK[m, b]) < limit else 1.0
+        if nonlinear:  # the ground: a flight below it has ended (reported as its divergence time)
+            for b in range(BLOCK):
+                G[R_BAD, b] = G[R_BAD, b] if G[R_X + 10, b] > -1.0 else 1.0
         n_bad = 0.0
         for b in range(nb):
             n_bad += G[R_BAD, b] * G[R_ALIVE, b]

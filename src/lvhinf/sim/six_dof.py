@@ -85,10 +85,10 @@ class CrossWind:
     scale: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("azimuth_deg", "scale"):
+        for name, top in (("azimuth_deg", 360.0), ("scale", 1e3)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InputError(f"CrossWind: {name} must be a finite number; got {v!r:.40}")
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or abs(v) > top:
+                raise InputError(f"CrossWind: {name} must be a finite number within ±{top:g}; got {v!r:.40}")
 
 
 @njit(cache=True, error_model="numpy")
@@ -274,7 +274,7 @@ def _fly(y0, n_steps, dt, every, rows_all, geom, atm, atm_step, aero, mach_step,
                   mats, bases, k4, aux)
         for j in range(n):
             y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-        bad = False
+        bad = not y[12] > -1.0  # below the ground: the flight has ended
         for j in range(n):
             if not abs(y[j]) < 1e9:
                 bad = True
@@ -348,8 +348,19 @@ class SixDofResult:
             "peak_qbar_alpha_total_pa_deg": float(np.nanmax(qa)) * deg,
             "peak_crossrange_m": peak("crossrange", 1.0),
             "quaternion_norm_error": peak("quaternion_norm_error", 1.0),
+            "loss_of_control_s": self.loss_of_control_s,
             "diverged_at_s": self.diverged_at_s,
         }
+
+    @property
+    def loss_of_control_s(self) -> float | None:
+        """First time the pitch error or the yaw angle passes 10° (the 3-DOF
+        loss-of-control test, on both attitude channels), or None."""
+        from lvhinf.sim.closed_loop import LOSS_OF_CONTROL_DEG
+
+        h = self.histories
+        off = np.maximum(np.abs(h["theta"] - h["theta_c"]), np.abs(h["psi"])) > math.radians(LOSS_OF_CONTROL_DEG)
+        return float(self.t[np.argmax(off)]) if np.any(off) else None
 
     def __repr__(self) -> str:
         s = self.summary()
@@ -391,6 +402,8 @@ def simulate_6dof(vehicle: NonlinearVehicle, pitch, yaw, roll, *, wind: CrossWin
     launch frame (θ in the plane, ψ out of it, φ about the body axis)."""
     if not isinstance(vehicle, NonlinearVehicle):
         raise InputError(f"simulate_6dof needs a NonlinearVehicle; got {type(vehicle).__name__}")
+    if not isinstance(ideal_gyro, bool):
+        raise InputError(f"simulate_6dof: ideal_gyro must be True or False; got {ideal_gyro!r:.40}")
     if wind is not None and not isinstance(wind, CrossWind):
         raise InputError(f"wind must be a CrossWind or None; got {type(wind).__name__}")
     for name, value, lo, hi in (("t_end_s", t_end_s, 0.01, 150.0), ("dt_s", dt_s, 1e-4, 0.01),

@@ -79,7 +79,8 @@ from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import PITCH
 
 __all__ = ["NonlinearVehicle", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs",
-           "TIME_ROWS", "TERM_ROWS", "ROWS", "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT"]
+           "TIME_ROWS", "TERM_ROWS", "ROWS", "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT",
+           "check_nonlinear_dispersion"]
 
 #: Properties of the vehicle that depend on time alone (rows of the kernel's
 #: coefficient array for the nonlinear plant).
@@ -422,6 +423,28 @@ class NonlinearVehicle:
         return {"Zv": float(out["w"][0]), "Zq": float(out["q"][0]), "Ztheta": float(out["theta"][0]),
                 "Zdelta": float(out["delta"][0]), "Mv": float(out["w"][1]), "Mq": float(out["q"][1]),
                 "Mdelta": float(out["delta"][1])}
+
+
+#: Rows whose per-flight factor must be positive (a mass, an inertia, a thrust
+#: of zero or below is no vehicle), and the rows an offset may move.
+_POSITIVE_ROWS = ("thrust_vac", "mass", "inertia", "kappa")
+_OFFSET_ROWS = ("x_cg", "xcp_shift")
+
+
+def check_nonlinear_dispersion(factors, offsets) -> None:
+    """Refuse per-flight row factors (N, len(ROWS)) that make no vehicle and
+    offsets on rows other than x_cg and the x_cp shift (their basis is zero there)."""
+    if factors is not None:
+        for name in _POSITIVE_ROWS:
+            col = factors[:, ROWS.index(name)]
+            if np.any(col <= 0.0):
+                k = int(np.argmax(col <= 0.0))
+                raise InputError(f"dispersion: flight {k} has a factor {col[k]!r} on {name}; it must be positive")
+    if offsets is not None:
+        moved = [name for j, name in enumerate(ROWS) if name not in _OFFSET_ROWS and np.any(offsets[:, j] != 0.0)]
+        if moved:
+            raise InputError(f"offsets on {', '.join(moved)}: the nonlinear plant's offsets move {' and '.join(_OFFSET_ROWS)}"
+                             " (m); scale the other rows with dispersion factors")
 
 
 def nonlinear_dispersion(m: int, *, coefficient_factors=None, physical=None) -> tuple[np.ndarray, np.ndarray]:
