@@ -123,7 +123,7 @@ def _table(args):
 
         first = Path(args.vehicle).read_text(errors="replace").split(maxsplit=1)[:1] if Path(args.vehicle).is_file() else []
         message = str(exc) if len(str(exc)) < 400 else str(exc)[:400] + " ..."
-        if first == ["time"]:
+        if first == ["time"] and "not UTF-8" not in message:  # an encoding fault is no form question
             message += " — this looks like a Greensite drift-form file: use --model drift"
         raise InputError(message) from None
 

@@ -127,12 +127,20 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
              + ("" if (config.t_start_s, config.t_end_s) == (0.0, 150.0) else " (the table's span)"),
              f"  controller: {controller!r}; {certificate}"]
     lines += [f"  {k:24s} {v if v is None else f'{v:.6g}'}" for k, v in summary.items()]
-    if summary["loss_of_control_s"] is not None:
-        lines.append(f"  LOST: the pitch error passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
-    if summary["diverged_at_s"] is not None:
-        lines.append(f"  the loop DIVERGED at t = {summary['diverged_at_s']:.1f} s (the loop does not stabilise the vehicle)")
+    lines += _outcome_lines(summary, "the pitch error passes",
+                            "the loop DIVERGED at t = {:.1f} s (the loop does not stabilise the vehicle)")
     lines += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(lines)
+
+
+def _outcome_lines(summary: dict, lost: str, diverged: str) -> list[str]:
+    """The LOST and DIVERGED lines of a flight's summary (none if neither happened)."""
+    out = []
+    if summary["loss_of_control_s"] is not None:
+        out.append(f"  LOST: {lost} 10 deg at t = {summary['loss_of_control_s']:.2f} s")
+    if summary["diverged_at_s"] is not None:
+        out.append("  " + diverged.format(summary["diverged_at_s"]))
+    return out
 
 
 def _campaign_flight(args, out):
@@ -225,8 +233,8 @@ def _nonlinear_flight(args, out):
                      + ", ".join(f"{k} {v:.3g}" for k, v in difference.items()))
     lines.append("  (the pitch program is not a zero-lift turn: the nonlinear vehicle flies at the trim angle of "
                  "attack that turns its velocity, and its speed and altitude respond; Eq. 11 drops those couplings)")
-    if summary["loss_of_control_s"] is not None:
-        lines.append(f"  LOST: the pitch error passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
+    lines += _outcome_lines(summary, "the pitch error passes",
+                            "the flight DIVERGED (or reached the ground) at t = {:.1f} s")
     lines += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(lines)
 
@@ -317,9 +325,7 @@ def _six_dof_flight(args, out):
             + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
             + f", roll misalignment {args.roll_misalignment_deg:g} deg"]
     text += [f"  {k:30s} {'-' if v is None else f'{v:.6g}'}" for k, v in summary.items()]
-    if summary["loss_of_control_s"] is not None:
-        text.append(f"  LOST: the pitch error or the yaw angle passes 10 deg at t = {summary['loss_of_control_s']:.2f} s")
-    if summary["diverged_at_s"] is not None:
-        text.append(f"  the flight DIVERGED (or reached the ground) at t = {summary['diverged_at_s']:.1f} s")
+    text += _outcome_lines(summary, "the pitch error or the yaw angle passes",
+                           "the flight DIVERGED (or reached the ground) at t = {:.1f} s")
     text += [f"histories: {csv_path}", f"figure: {fig}"]
     return payload, "\n".join(text)

@@ -187,9 +187,9 @@ def rigid_body_rhs(rows, geom, atm, atm_step, aero, mach_step, y, d_pitch, d_yaw
 
 
 @njit(cache=True, error_model="numpy")
-def _channel_command(c, i, y, base, ymeas, A, B, C, D):
-    """δc of channel c and the derivatives of its controller states
-    (y[base:base+nk]) at stage i: ẋk = A xk + B y, δc = C xk + D y."""
+def _channel_command(i, y, base, ymeas, A, B, C, D):
+    """δc of a channel at stage i from its measurements and its controller
+    states y[base:base+nk] (δc = C xk + D y)."""
     ta = i if A.shape[0] > 1 else 0
     nk = A.shape[1]
     cmd = 0.0
@@ -202,15 +202,17 @@ def _channel_command(c, i, y, base, ymeas, A, B, C, D):
 
 @njit(cache=True, error_model="numpy")
 def _loop_rhs(i, y, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
-              mats, bases, out, aux):
-    """The closed loop's derivatives at stage i; the wind at the flight's own altitude."""
+              mats, bases, out, aux, scratch):
+    """The closed loop's derivatives at stage i; the wind at the flight's own
+    altitude. ``scratch`` (6,): the measurement vector and the wind (no
+    allocation per evaluation)."""
     rows = rows_all[:, i]
     hh = (y[12] if y[12] > 0.0 else 0.0) / wind_p[1]
     speed = wind_p[0] * hh * math.exp(1.0 - hh) + gust[i]
-    wind = np.array([speed * wind_p[2], speed * wind_p[3], 0.0])
+    wind = scratch[3:6]
+    wind[0], wind[1], wind[2] = speed * wind_p[2], speed * wind_p[3], 0.0
     qc = ref[0, i]
-    ymeas = np.zeros(3)
-    cmds = np.zeros(3)
+    ymeas = scratch[0:3]
     rates = (y[4], -y[5], y[3])  # pitch q, yaw r' = -r, roll p
     lateral = (y[2], y[1], 0.0)  # the "vz" each loop sees: w, v (roll: none)
     commands = (qc, 0.0, 0.0)
@@ -223,8 +225,7 @@ def _loop_rhs(i, y, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p,
         ymeas[2] = lateral[c]
         A, B, C, D = mats[c]
         ny = 2 if c == 2 else 3
-        cmd = _channel_command(c, i, y, bases[c], ymeas[:ny], A, B, C, D)
-        cmds[c] = cmd
+        cmd = _channel_command(i, y, bases[c], ymeas[:ny], A, B, C, D)
         ta = i if A.shape[0] > 1 else 0
         for m in range(A.shape[1]):
             acc = 0.0
@@ -255,23 +256,24 @@ def _fly(y0, n_steps, dt, every, rows_all, geom, atm, atm_step, aero, mach_step,
     y = y0.copy()
     k1, k2, k3, k4, tmp = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     aux = np.zeros(7)
+    scratch = np.zeros(6)
     for s in range(n_steps + 1):
         i = 2 * s
         _loop_rhs(i, y, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
-                  mats, bases, k1, aux)
+                  mats, bases, k1, aux, scratch)
         if s % every == 0:
             _record(hist, s // every, y, aux, ref[0, i])
         if s == n_steps:
             break
         _stage_point(tmp, y, 0.5 * dt, k1)
         _loop_rhs(i + 1, tmp, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
-                  mats, bases, k2, aux)
+                  mats, bases, k2, aux, scratch)
         _stage_point(tmp, y, 0.5 * dt, k2)
         _loop_rhs(i + 1, tmp, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
-                  mats, bases, k3, aux)
+                  mats, bases, k3, aux, scratch)
         _stage_point(tmp, y, dt, k3)
         _loop_rhs(i + 2, tmp, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p, gust, dist, servo, gyros,
-                  mats, bases, k4, aux)
+                  mats, bases, k4, aux, scratch)
         for j in range(n):
             y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         bad = not y[12] > -1.0  # below the ground: the flight has ended
