@@ -83,10 +83,18 @@ def test_paper_designs_are_reproduced_to_every_printed_digit(request, key, plant
         assert np.max(np.abs(plant.B.T @ X_ref - K_paper)) <= H
     assert rec.printed_min_eig < 0  # the printed X is not an exact solution
     assert rec.closed_loop_norm.value < gamma
-    # The shipped default weights are this recovery's result.
-    assert np.allclose(PAPER_WEIGHTS[key].Q, rec.Q, rtol=1e-6, atol=1e-12)
+    # The shipped default weights attain this recovery's optimum. The minimax
+    # optimum is a value, not a point: the set of weights that reach it is not
+    # one Q (SciPy 1.16's new SLSQP lands elsewhere in it than the older one
+    # did, 0.5 % away in Q), so the check is on the worst deviation reached,
+    # and Q lies within the recovery's spread of the rounding box.
     X_shipped = sb02md_X(plant, gamma, PAPER_WEIGHTS[key].Q)
-    assert np.max(np.abs(X_shipped - X_paper)) <= H
+    shipped_units = np.max(np.abs(X_shipped - X_paper)) / H
+    if K_paper is not None:
+        shipped_units = max(shipped_units, np.max(np.abs(plant.B.T @ X_shipped - K_paper)) / H)
+    assert shipped_units <= 1.0
+    assert abs(shipped_units - rec.max_units) <= 1e-3  # SB02MD and the toolkit's solver differ by ~1e-4 units
+    assert np.all(np.abs(PAPER_WEIGHTS[key].Q - rec.Q) <= rec.Q_spread + 1e-12)
 
 
 def test_no_diagonal_weight_reproduces_the_paper(plant60, plant100):

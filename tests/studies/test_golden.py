@@ -40,6 +40,20 @@ less exact one or reported what it should not have:
   the golden file; its flights are checked against an independent DOP853
   integration (tests/sim/test_dynamic.py), its synthesis against SB10AD
   (tests/core/test_output_feedback.py).
+
+Three tolerances follow the libraries, not the code (found when SciPy 1.17,
+with its rewritten SLSQP and LSODA, replaced the version of the capture):
+
+* the RDE law: its Riccati differential equation is integrated by SciPy's
+  LSODA to rtol 1e-8, and a new LSODA takes other steps within that
+  tolerance: its figures, margins and frozen norms agree to RDE_RTOL, its
+  histories pointwise to RDE_ATOL;
+* the weight recovery's own figures (the worst deviation from the printed
+  digits, the diagonal weight's, the printed X's residual) are optimiser
+  results: to RECOVERY_RTOL (the weight itself is the shipped constant, which
+  the reproduction certifies against the recovery, so every number derived
+  from it is still held to 1e-9);
+* histories near zero: to HISTORY_ATOL (1e-13 rad, round-off of NumPy's sums).
 """
 
 from __future__ import annotations
@@ -66,6 +80,11 @@ SCHEDULE_GAMMA_RTOL = 1e-4
 SCHEDULE_RTOL = 5e-3
 SCHEDULE_ATOL = 1e-6
 SCHEDULE_HISTORY_ATOL = 5e-4  # rad/s and rad: 2 % of the scheduled flights' peak rate error (0.022 rad/s)
+RDE_RTOL = 1e-5
+RDE_ATOL = 1e-8  # rad/s and rad: 5e-7 of the RDE flights' peak rate error
+RECOVERY_RTOL = 1e-6
+RECOVERY_FIGURES = ("max_half_units", "diagonal_weight_max_half_units", "published_X_residual")
+HISTORY_ATOL = 1e-13
 #: The figures a diverged flight does not report (first exception).
 DIVERGED_HAS_NO = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
                    "peak_delta_rate_deg_s", "time_at_rate_limit_s", "peak_normal_velocity_m_s", "peak_alpha_deg",
@@ -80,6 +99,10 @@ def _load(name: str) -> dict:
 
 
 def _tolerance(path: str) -> tuple[float, float]:
+    if ":rde:" in path or path.startswith(("margins/rde/", "frozen_norm/rde", "flight_histories/rde/")):
+        return RDE_RTOL, RDE_ATOL
+    if path.startswith("designs/") and path.rsplit("/", 1)[-1] in RECOVERY_FIGURES:
+        return RECOVERY_RTOL, 0.0
     if path == "design_gamma/output_feedback":
         return OF_DESIGN_RTOL, 0.0
     if path.startswith("gamma_curve/gamma"):
@@ -90,7 +113,7 @@ def _tolerance(path: str) -> tuple[float, float]:
             ("margins/scheduled/", "frozen_norm/scheduled")):
         return SCHEDULE_RTOL, SCHEDULE_ATOL
     if "output_feedback" not in path:
-        return RTOL, 0.0
+        return RTOL, (HISTORY_ATOL if path.startswith(("flight_histories/", "histories/")) else 0.0)
     blowup = path.startswith("rows[") and path.rsplit("/", 1)[-1].startswith(("rms_", "peak_"))
     return (OF_BLOWUP_RTOL if blowup else OF_RTOL), OF_ATOL
 

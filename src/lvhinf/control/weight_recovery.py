@@ -39,6 +39,7 @@ from lvhinf.vehicle.body import TrackingErrorPlant
 __all__ = [
     "WeightFit",
     "WeightRecovery",
+    "assess_weight",
     "implied_state_weight",
     "fit_weights",
     "recover_weight",
@@ -246,17 +247,50 @@ def recover_weight(
     lam, V = np.linalg.eigh(Q)
     Q = (V * np.maximum(lam, floor)) @ V.T  # clip round-off below the floor
     Q = 0.5 * (Q + Q.T)
-    design = _design(plant, gamma, Q)  # independent: the checked Riccati solver from Q alone
+    result = _assessed(plant, gamma, Q, Xp, Kp, half_unit, diagonal)
     X_star = X_of(best[:6])
-    if np.max(np.abs(design.X - X_star)) > 1e-3 * half_unit + 1e-9 * np.max(np.abs(X_star)):
+    if np.max(np.abs(result.X - X_star)) > 1e-3 * half_unit + 1e-9 * np.max(np.abs(X_star)):
         raise NumericalError(
             "weight recovery: the Riccati solution for the recovered weight differs from the optimiser's X "
-            f"by {np.max(np.abs(design.X - X_star)):.2g}; the recovered weight is not reported"
+            f"by {np.max(np.abs(result.X - X_star)):.2g}; the recovered weight is not reported"
         )
+    return result
+
+
+def assess_weight(
+    plant: TrackingErrorPlant,
+    gamma: float,
+    Q,
+    X_paper,
+    *,
+    K_paper=None,
+    half_unit: float = PRINTED_HALF_UNIT,
+) -> WeightRecovery:
+    """A given weight ``Q`` judged as :func:`recover_weight` judges its own:
+    its design by the checked Riccati solver, the deviations from the printed
+    X∞ (and K) in half-units, the spread and the certificate.
+
+    The minimax optimum of :func:`recover_weight` is a value, not a point:
+    where several weights reach it, the one an optimiser returns depends on
+    its version. A shipped weight is therefore certified by assessing it and
+    comparing its ``max_units`` with the recovery's, not its Q with the
+    recovered Q."""
+    Xp, Kp = _checked_printed(X_paper, K_paper)
+    Q = np.asarray(Q, dtype=float)
+    if Q.shape != (3, 3) or not np.all(np.isfinite(Q)) or not np.allclose(Q, Q.T, rtol=1e-12, atol=0.0):
+        raise InputError(f"Q must be a finite symmetric 3x3 weight; got shape {Q.shape}")
+    if np.min(np.linalg.eigvalsh(Q)) < 0.0:
+        raise InputError("Q must be positive semidefinite (a state weight)")
+    diagonal = fit_weights(plant, gamma, Xp, K_paper=Kp, half_unit=half_unit)
+    return _assessed(plant, gamma, 0.5 * (Q + Q.T), Xp, Kp, half_unit, diagonal)
+
+
+def _assessed(plant, gamma, Q, Xp, Kp, half_unit, diagonal) -> WeightRecovery:
+    design = _design(plant, gamma, Q)  # independent: the checked Riccati solver from Q alone
     x_units = np.abs(design.X - Xp) / half_unit
     k_units = None if Kp is None else np.abs(design.K - Kp) / half_unit
     worst = float(x_units.max() if k_units is None else max(x_units.max(), k_units.max()))
-    Bb = np.hstack([plant.Bw, B])
+    Bb = np.hstack([plant.Bw, plant.B])
     R = np.diag([-(gamma**2), -(gamma**2), 1.0])
     return WeightRecovery(
         gamma=float(gamma), Q=readonly(Q), C=readonly(weight_factor(Q)), X=design.X, K=design.K,

@@ -39,7 +39,7 @@ from lvhinf.control.paper import (
     paper_lti_controller,
     paper_ltv_controller,
 )
-from lvhinf.control.weight_recovery import WeightRecovery, recover_weight, weight_factor
+from lvhinf.control.weight_recovery import WeightRecovery, assess_weight, recover_weight, weight_factor
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import closed_loop_state_feedback
 from lvhinf.core.norms import NormResult, hinf_norm_peak, sigma_max
@@ -86,6 +86,10 @@ DETERMINED_RTOL = 0.1
 GAMMA_BINDS_FRACTION = 0.5
 #: Half-units within which a value rounds to the printed digit.
 ROUNDING_UNITS = 1.0
+#: A shipped weight is a recovered one when its worst deviation from the printed digits is the
+#: recovery's optimum to this many half-units (the optimisers' tolerance, and SB02MD against the
+#: toolkit's Riccati solver, are ~1e-4 half-units).
+OPTIMUM_UNITS = 1e-3
 
 
 def swept_peak(A, B, C, D, norm: NormResult, *, n: int = 600) -> float:
@@ -324,8 +328,19 @@ def _check_design(key: str) -> DesignCheck:
     gamma = PAPER_GAMMA[key]
     coefficients = dict(paper_coefficients(t))
     plant = tracking_error_plant(coefficients)
-    recovery = recover_weight(plant, gamma, X_paper, K_paper=K_paper)
-    weights = PitchWeights(recovery.C, name=f"recovered-{key}",
+    # The weight recovery is a minimax whose optimum is a value, not always a
+    # point: several weights reach it (Eq. 14's does), and which one an
+    # optimiser returns depends on its version. The package ships one of them
+    # as PAPER_WEIGHTS; it is certified here to reach the recovery's optimum
+    # (to 1e-3 half-units) and it is the weight every number below is of.
+    recovered = recover_weight(plant, gamma, X_paper, K_paper=K_paper)
+    recovery = assess_weight(plant, gamma, PAPER_WEIGHTS[key].Q, X_paper, K_paper=K_paper)
+    if not (recovery.within_rounding and abs(recovery.max_units - recovered.max_units) <= OPTIMUM_UNITS):
+        raise NumericalError(
+            f"the shipped PAPER_WEIGHTS[{key!r}] is not a recovered weight: its design is within "
+            f"{recovery.max_units:.6f} half-units of the printed digits, the recovery's optimum "
+            f"{recovered.max_units:.6f}")
+    weights = PitchWeights(PAPER_WEIGHTS[key].C, name=f"recovered-{key}",
                            source=f"recovered from {section} ({table_name}, gamma {gamma:g})")
     design = design_pitch_autopilot(coefficients, time_s=t, gamma=gamma, weights=weights)
     optimal = design_pitch_autopilot(coefficients, time_s=t, gamma=None, weights=weights)
@@ -454,12 +469,6 @@ def reproduce(*, table: CoefficientTable | None = None) -> Reproduction:
     )
     worst_coefficient = max(abs(c.relative) for c in agreement)
     designs = {key: _check_design(key) for key in ("ltv", "lti")}
-    # The recovered weights must be the ones the package ships as PAPER_WEIGHTS
-    # (else the documented defaults have drifted from what the recovery finds).
-    for key, check in designs.items():
-        shipped = check.weights.Q - PAPER_WEIGHTS[key].Q
-        if np.max(np.abs(shipped)) > 1e-6 * np.max(np.abs(check.weights.Q)):
-            raise NumericalError(f"the shipped PAPER_WEIGHTS[{key!r}] differ from the recovered weight")
     timings["designs"] = time.perf_counter() - start
     cross = _cross_checks(designs)
 
