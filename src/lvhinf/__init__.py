@@ -9,20 +9,17 @@ The notebook workflow (DESIGN.md, "Public contract") in top-level names::
     margins = lvhinf.margins_at(vehicle, design, time_s=60.0)
     design.controller.to_statespace(60.0)   # python-control, the [control] extra
 
-``import lvhinf`` itself loads only the numerical core (NumPy, SciPy). The
-workflow names above live in the vehicle, control, sim and analysis layers,
-which need numba (compiled plant equations and the flight kernel) and, for
-the reference vehicle, the atmosphere: they are imported on first access of
-the name (PEP 562 module ``__getattr__``), not by ``import lvhinf``.
+``import lvhinf`` itself loads nothing heavy (the errors and the version):
+every name above, and the numerical core's (NumPy, SciPy; the workflow's
+layers need numba and the atmosphere too), is imported on first access of
+the name (PEP 562 module ``__getattr__``). The command line relies on it: it
+is ready to answer Ctrl-C before any heavy import starts.
 """
 
 from __future__ import annotations
 
 import importlib as _importlib
 
-from lvhinf.core.hinf import StateFeedbackResult, hinf_state_feedback
-from lvhinf.core.norms import NormResult, h2_norm, hinf_norm, hinf_norm_peak
-from lvhinf.core.output_feedback import OutputFeedbackResult, hinf_output_feedback
 from lvhinf.errors import (
     AssumptionError,
     InfeasibleError,
@@ -55,6 +52,14 @@ _LAZY = {
     "design_channel": "lvhinf.control.channels",
     "scheduled_roll_design": "lvhinf.control.channels",
     "channel_margins_at": "lvhinf.analysis.channel_margins",
+    "hinf_state_feedback": "lvhinf.core.hinf",
+    "StateFeedbackResult": "lvhinf.core.hinf",
+    "hinf_output_feedback": "lvhinf.core.output_feedback",
+    "OutputFeedbackResult": "lvhinf.core.output_feedback",
+    "hinf_norm": "lvhinf.core.norms",
+    "hinf_norm_peak": "lvhinf.core.norms",
+    "h2_norm": "lvhinf.core.norms",
+    "NormResult": "lvhinf.core.norms",
 }
 
 __all__ = [

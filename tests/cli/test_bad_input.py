@@ -181,3 +181,182 @@ def test_runs_needed_for_an_extreme_target():
 
     n = runs_needed(1 - 1e-12)
     assert clopper_pearson_lower(n, n, 0.9) >= 1 - 1e-12 > clopper_pearson_lower(n - 1, n - 1, 0.9)
+
+
+# -- issue 24: the hostile trial of campaign, tune, controller files and Ctrl-C
+
+
+def test_a_huge_dispersion_file_is_answered_at_once(tmp_path, capsys):
+    import time
+
+    table = '[[parameter]]\nname = "Zv"\ndistribution = "normal"\nsigma = 0.1\n'
+    path = tmp_path / "d.toml"
+    path.write_text(table * 170_000, encoding="utf-8")
+    started = time.perf_counter()
+    _fails(["campaign", "--controller", "lti", "--n", "4", "--dispersions", str(path), "--out", str(tmp_path / "c")],
+           capsys, "Zv given twice")
+    # Quadratic, this took about five minutes; the bound is generous (a loaded host), the point is "not minutes".
+    assert time.perf_counter() - started < 60.0
+    assert not (tmp_path / "c").exists()
+
+
+def test_more_parameters_than_exist_are_refused():
+    from lvhinf.studies.dispersions import PARAMETERS, dispersion_set
+
+    entries = [{"name": f"p{i}", "distribution": "normal", "sigma": 0.1} for i in range(len(PARAMETERS) + 1)]
+    with pytest.raises(InputError, match="more than the"):
+        dispersion_set(entries)
+
+
+@pytest.mark.parametrize(("entry", "message"), [
+    ({"name": "Zv", "distribution": "normal", "sigma": 0.1, "low": 0.5, "high": 1.5}, "does not take high, low"),
+    ({"name": "Zv", "distribution": "normal", "sigma": 0.1, "median": 1.0}, "does not take median"),
+    ({"name": "Zv", "distribution": "uniform", "low": 0.5, "high": 1.5, "sigma": 0.1}, "does not take sigma"),
+    ({"name": "Zv", "distribution": "uniform", "low": 0.5, "high": 1.5, "truncate_sigma": 3.0},
+     "does not take truncate_sigma"),
+    ({"name": "Zv", "distribution": "lognormal", "sigma": 0.1, "truncate_sigma": 3.0}, "does not take truncate_sigma"),
+])
+def test_a_key_the_distribution_does_not_take_is_refused(entry, message):
+    from lvhinf.studies.dispersions import dispersion_set
+
+    with pytest.raises(InputError, match=message):
+        dispersion_set([entry])
+
+
+def test_a_correlation_pair_given_twice_is_refused(tmp_path, capsys):
+    text = "".join(f'[[parameter]]\nname = "{n}"\ndistribution = "normal"\nsigma = 0.1\n' for n in ("Zv", "Mv"))
+    text += '[[correlation]]\nbetween = ["Zv", "Mv"]\nrho = 0.5\n[[correlation]]\nbetween = ["Mv", "Zv"]\nrho = -0.5\n'
+    path = tmp_path / "d.toml"
+    path.write_text(text, encoding="utf-8")
+    _fails(["campaign", "--controller", "lti", "--n", "4", "--dispersions", str(path), "--out", str(tmp_path / "c")],
+           capsys, "already correlated by correlation 1")
+
+
+def test_a_huge_description_gives_the_flight_with_a_bounded_title(tmp_path, capsys):
+    from lvhinf.control.controller_file import write_controller
+    from lvhinf.control.paper import paper_lti_controller
+    from lvhinf.report._common import wrap_title
+
+    c = paper_lti_controller()
+    path = tmp_path / "big.json"
+    write_controller(path, c)
+    doc = json.loads(path.read_text())
+    doc["description"] = "word " * 10_000_000  # 50 MB
+    path.write_text(json.dumps(doc))
+    assert main(["simulate", "--controller", str(path), "--out", str(tmp_path / "f"), "--json"]) == 0
+    from_file = json.loads(capsys.readouterr().out)["summary"]
+    assert main(["simulate", "--controller", "lti", "--out", str(tmp_path / "g"), "--json"]) == 0
+    built_in = json.loads(capsys.readouterr().out)["summary"]
+    assert from_file == built_in
+    title = wrap_title("x " * 10_000_000, 90)
+    assert len(title.splitlines()) <= 4 and len(title) <= 4 * 91 and title.endswith("...")
+
+
+def test_the_requirements_files_margins_are_the_campaigns_margin_verdict(tmp_path, capsys):
+    strict = tmp_path / "strict.toml"
+    strict.write_text("[margins]\nrigid_pm_deg = 170\n", encoding="utf-8")
+    argv = ["campaign", "--controller", "ltv", "--n", "4", "--seed", "1", "--margin-times", "60", "--json"]
+    assert main(argv + ["--out", str(tmp_path / "a")]) == 0
+    default = json.loads(capsys.readouterr().out)["margins"]
+    assert main(argv + ["--requirements", str(strict), "--out", str(tmp_path / "b")]) == 0
+    stated = json.loads(capsys.readouterr().out)["margins"]
+    assert stated["requirements"][0]["rigid_pm_deg"] == 170.0
+    # No loop of this law has 170 deg of phase margin: the file's value fails every one.
+    pm = default["percentiles"]["rigid_pm_deg"][0]["p50"]
+    assert pm < 170.0 and stated["met"] == [0] and default["met"] != [0]
+    assert "rigid PM >= 170 deg" in (tmp_path / "b" / "report.md").read_text(encoding="utf-8")
+
+
+def test_a_chunk_of_another_campaign_is_flown_again(tmp_path, capsys):
+    import shutil
+
+    from lvhinf.studies.campaign import CampaignSpec, read_chunks, run_campaign, summarize
+
+    five, six = (CampaignSpec(controller="ltv", n=8, seed=s, chunk=4, t_end_s=5.0) for s in (5, 6))
+    run_campaign(five, tmp_path / "five")
+    run_campaign(six, tmp_path / "six")
+    clean, _ = read_chunks(tmp_path / "five")
+    # A seed-6 chunk copied into the seed-5 folder.
+    shutil.copy(tmp_path / "six" / "chunks" / "chunk-00001.parquet", tmp_path / "five" / "chunks")
+    with pytest.raises(InputError, match="not this folder's"):
+        summarize(tmp_path / "five")
+    again = run_campaign(five, tmp_path / "five")
+    assert (again.chunks_run, again.chunks_skipped, again.chunks_replaced) == (1, 1, [(1, "foreign")])
+    after, _ = read_chunks(tmp_path / "five")
+    assert all(np.array_equal(clean[k], after[k], equal_nan=True) for k in clean)
+    # A seed-6 manifest over seed-5 chunks, run with seed 6: every chunk is flown again, as the clean seed-6 run.
+    shutil.copy(tmp_path / "six" / "manifest.json", tmp_path / "five" / "manifest.json")
+    again = run_campaign(six, tmp_path / "five")
+    assert again.chunks_replaced == [(0, "foreign"), (1, "foreign")]
+    assert summarize(tmp_path / "five").flights_failed == summarize(tmp_path / "six").flights_failed
+    moved, _ = read_chunks(tmp_path / "five")
+    reference, _ = read_chunks(tmp_path / "six")
+    assert all(np.array_equal(moved[k], reference[k], equal_nan=True) for k in reference)
+
+
+def test_the_cli_names_a_replaced_chunk(tmp_path, capsys):
+    import shutil
+
+    argv = ["campaign", "--controller", "ltv", "--n", "8", "--chunk", "4", "--json"]
+    assert main(argv + ["--seed", "5", "--out", str(tmp_path / "five")]) == 0
+    assert main(argv + ["--seed", "6", "--out", str(tmp_path / "six")]) == 0
+    capsys.readouterr()
+    shutil.copy(tmp_path / "six" / "chunks" / "chunk-00000.parquet", tmp_path / "five" / "chunks")
+    assert main(argv[:-1] + ["--seed", "5", "--out", str(tmp_path / "five")]) == 0
+    out = capsys.readouterr().out
+    assert "flown again: 1 chunk file(s) written by another campaign (chunk 0)" in out
+
+
+def test_a_roll_controller_file_is_taken_by_the_roll_channel(tmp_path, capsys):
+    from lvhinf.control.channels import scheduled_roll_design
+    from lvhinf.control.controller_file import write_controller
+    from lvhinf.vehicle import reference_vehicle
+
+    path = tmp_path / "roll.json"
+    write_controller(path, scheduled_roll_design(reference_vehicle()).controller)
+    assert main(["margins", "--channel", "roll", "--controller", str(path), "--time", "60", "--out",
+                 str(tmp_path / "a"), "--json"]) == 0
+    from_file = json.loads(capsys.readouterr().out)
+    assert main(["margins", "--channel", "roll", "--controller", "roll", "--time", "60", "--out",
+                 str(tmp_path / "b"), "--json"]) == 0
+    built_in = json.loads(capsys.readouterr().out)
+    keys = ("stable", "rigid_pm_deg", "rigid_pm_freq", "delay_margin_s", "disk_margin", "crossings")
+    assert built_in["stable"] and built_in["rigid_pm_deg"] > 30.0
+    assert {k: from_file[k] for k in keys} == {k: built_in[k] for k in keys}
+    # ... and still refused by the pitch loop, which does not measure the roll error.
+    _fails(["margins", "--controller", str(path), "--time", "60", "--out", str(tmp_path / "c")], capsys,
+           "which this vehicle's loop does not have")
+
+
+def _interrupted(argv, after_s: float, tmp_path) -> tuple[int, list[str]]:
+    """Run ``python -m lvhinf ARGV``, send SIGINT to its process group (as a
+    terminal's Ctrl-C does) after ``after_s``, and return its exit code and stderr lines."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "lvhinf", *argv], cwd=tmp_path, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(after_s)
+    os.killpg(p.pid, signal.SIGINT)
+    try:
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    return p.returncode, err.decode("utf-8", "replace").splitlines()
+
+
+@pytest.mark.parametrize("after_s", [0.3, 1.0])  # (the first 0.1 s are the interpreter's own start)
+def test_ctrl_c_during_the_imports_is_one_line_and_130(tmp_path, after_s):
+    code, err = _interrupted(["design", "--time", "60", "--gamma-opt"], after_s, tmp_path)
+    assert code == 130 and len(err) == 1 and "interrupted" in err[0], (code, err)
+
+
+def test_ctrl_c_of_a_dask_campaign_is_one_line_and_130(tmp_path):
+    code, err = _interrupted(["campaign", "--controller", "ltv", "--n", "4000", "--seed", "1", "--workers", "2",
+                              "--out", str(tmp_path / "c")], 12.0, tmp_path)
+    assert code == 130 and len(err) == 1 and "interrupted" in err[0], (code, err)

@@ -79,10 +79,14 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.report.campaign_report import summary_lines, to_json, write_campaign_report
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
     from lvhinf.studies.dispersions import dispersions_from, n_vertices
-    from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, read_requirements
+    from lvhinf.studies.requirements import (DEFAULT_MARGIN_REQUIREMENTS, DEFAULT_REQUIREMENTS,
+                                             read_margin_requirements, read_requirements)
 
     dispersions = dispersions_from(args.dispersions)
     requirements = read_requirements(args.requirements) if args.requirements is not None else DEFAULT_REQUIREMENTS
+    # The file's [margins] table is the one the margin verdict checks (as lvhinf tune does).
+    margin_requirements = (read_margin_requirements(args.requirements) if args.requirements is not None
+                           else DEFAULT_MARGIN_REQUIREMENTS)
     n = args.n
     if n is None:
         if args.sampling != "vertices":
@@ -113,7 +117,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if args.margin_times:
         from lvhinf.studies.campaign import margin_dispersion
 
-        margins = margin_dispersion(spec, args.margin_times, flights=args.margin_samples)
+        margins = margin_dispersion(spec, args.margin_times, flights=args.margin_samples,
+                                    requirements=margin_requirements)
     files = write_campaign_report(result, out, result_run, margins)
     payload = to_json(result, result_run, files, margins)
     lines = summary_lines(result, result_run) + [f"report: {files['report']}", f"summary: {files['summary']}"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import re
@@ -10,11 +11,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-import numpy as np
-
 from lvhinf import __version__
-from lvhinf._files import json_safe
-from lvhinf.cli import bench, campaign, compare, design, margins, reproduce, simulate, tune, vehicle
 from lvhinf.errors import InfeasibleError, InputError, LvhinfError
 
 # Exit codes: 2 is argparse's own for a bad command line; input errors share it.
@@ -23,17 +20,13 @@ EXIT_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports it
 
-_COMMANDS = {
-    "reproduce": reproduce,
-    "design": design,
-    "simulate": simulate,
-    "margins": margins,
-    "compare": compare,
-    "vehicle": vehicle,
-    "bench": bench,
-    "campaign": campaign,
-    "tune": tune,
-}
+#: The sub-commands, each a module of this package (imported by main, where
+#: Ctrl-C is already answered: this module itself imports nothing heavy).
+_COMMAND_NAMES = ("reproduce", "design", "simulate", "margins", "compare", "vehicle", "bench", "campaign", "tune")
+
+
+def _commands() -> dict:
+    return {name: importlib.import_module(f"lvhinf.cli.{name}") for name in _COMMAND_NAMES}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"lvhinf {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in _COMMANDS.values():
+    for module in _commands().values():
         module.add_parser(sub)
     return parser
 
@@ -75,8 +68,8 @@ def _error(args, exc: BaseException, message: str, code: int) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
     try:
+        parser = build_parser()  # imports the commands' modules (and what they import)
         args = parser.parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))
     except KeyboardInterrupt:
         print("lvhinf: interrupted", file=sys.stderr)
@@ -85,12 +78,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"lvhinf: error: an argument cannot be read ({type(exc).__name__}: {exc})", file=sys.stderr)
         return EXIT_INPUT
     try:
+        import numpy as np
+
         with warnings.catch_warnings():
             # NumPy's overflow/invalid notes are the numerics' business: what
             # they mean reaches the user as a result or one named error.
             warnings.simplefilter("ignore", RuntimeWarning)
             with np.errstate(all="ignore"):
-                payload, text = _COMMANDS[args.command].run(args)
+                payload, text = importlib.import_module(f"lvhinf.cli.{args.command}").run(args)
     except KeyboardInterrupt:
         print(f"lvhinf {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -117,6 +112,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _error(args, exc, f"internal error ({type(exc).__name__}: {exc}); please report it with the command "
                       "line (LVHINF_TRACEBACK=1 shows the traceback)", EXIT_ERROR)
     try:
+        from lvhinf._files import json_safe
+
         print(json.dumps(json_safe(payload), allow_nan=False) if args.json else text)
         sys.stdout.flush()
     except BrokenPipeError:

@@ -112,7 +112,7 @@ def _table(args):
     if args.model == "drift":
         if not args.vehicle:
             raise InputError("--model drift needs --vehicle FILE (a Greensite data file, e.g. "
-                             "shared/data/greensite/GreensiteLPV_DATA.txt)")
+                             "the course data set GreensiteLPV_DATA.txt)")
         return read_greensite(args.vehicle)
     if not args.vehicle:
         return reference_vehicle()
@@ -140,7 +140,8 @@ def _roll_controller(args, table):
         if args.controller in LAWS:
             raise InputError(f"--controller {args.controller} is a pitch law; the roll channel takes --controller "
                              "roll (the scheduled roll H∞ design), a roll controller file or --gain int_e=..,e=..")
-        controller, _, _, label = controller_from(args.controller, table)
+        controller, _, _, label = controller_from(args.controller, table, measured=ROLL_MEASUREMENTS,
+                                                  loop="the roll loop")
         return controller, label
     gains: dict[str, float] = {}
     for name, value in args.gain:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import textwrap
 
 
 from lvhinf.cli._paths import non_negative_int, number_in, output_dir
@@ -67,6 +66,7 @@ def _wind_disturbance(table, *, turbulence_sigma_m_s: float = 0.0, seed: int = 0
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
+    from lvhinf.report._common import wrap_title
     from lvhinf.report.flight_figures import flight_figure
     from lvhinf.vehicle.reference import reference_vehicle
 
@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     csv_path = result.write_csv(out / f"flight_{label}.csv")
     json_path = result.write_json(out / f"summary_{label}.json")
     what = CONTROLLERS.get(args.controller) or controller.description or f"read from {args.controller}"
-    fig = flight_figure(result, out / f"flight_{label}.png", title=textwrap.fill(f"{label} autopilot: {what}", 90))
+    fig = flight_figure(result, out / f"flight_{label}.png", title=wrap_title(f"{label} autopilot: {what}", 90))
     summary = result.summary.flight()
     payload = {"controller": label, "controller_file": None if args.controller in LAWS else args.controller,
                "gamma": gamma, "certificate": certificate,
@@ -144,6 +144,7 @@ def _outcome_lines(summary: dict, lost: str, diverged: str) -> list[str]:
 
 
 def _campaign_flight(args, out):
+    from lvhinf.report._common import wrap_title
     from lvhinf.report.flight_figures import flight_figure
     from lvhinf.studies.campaign import refly
 
@@ -154,7 +155,7 @@ def _campaign_flight(args, out):
     tag = f"campaign_flight_{args.flight}"
     csv_path = result.write_csv(out / f"{tag}.csv")
     json_path = result.write_json(out / f"summary_{tag}.json")
-    fig = flight_figure(result, out / f"{tag}.png", title=textwrap.fill(
+    fig = flight_figure(result, out / f"{tag}.png", title=wrap_title(
         f"flight {args.flight} of the {spec.controller} campaign ({spec.n} flights, seed {spec.seed}): "
         + ", ".join(f"{k} {v:.3g}" for k, v in params.items()), 80))
     summary = result.summary.flight()

@@ -5,6 +5,7 @@ Every sentence that states a conclusion is chosen from its fields."""
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,7 @@ _HIST = (("peak_pitch_error_deg", "peak_pitch_error_deg", "peak |pitch error| [d
 
 def _margins_json(margins) -> dict:
     return {"times_s": list(margins.times_s), "flights": margins.flights,
+            "requirements": [asdict(margins.requirements.at(t)) for t in margins.times_s],
             "success_lower_bound": list(margins.success_lower_bound),
             "met": [int(v) for v in margins.met.sum(axis=0)], "percentiles": margins.percentiles}
 
@@ -47,6 +49,7 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     }
     if run is not None:
         out.update(chunks_run=run.chunks_run, chunks_skipped=run.chunks_skipped, chunks=spec.n_chunks,
+                   chunks_replaced=[{"chunk": k, "found": why} for k, why in run.chunks_replaced],
                    wall_s=run.wall_s, executor=run.executor, workers=run.workers)
     if margins is not None:
         out["margins"] = _margins_json(margins)
@@ -64,6 +67,12 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
                      f"{run.workers} worker(s), {run.wall_s:.1f} s)")
+        for why in ("foreign", "damaged"):
+            ks = [k for k, w in run.chunks_replaced if w == why]
+            if ks:
+                what = "written by another campaign" if why == "foreign" else "damaged"
+                lines.append(f"  flown again: {len(ks)} chunk file(s) {what} (chunk {', '.join(map(str, ks[:20]))}"
+                             f"{' ...' if len(ks) > 20 else ''})")
     lines.append(f"  {result.flights_failed} of {result.flights_completed} flights fail a requirement; the success "
                  f"probability is at least {100 * result.success_lower_bound:.2f} % at {conf} confidence "
                  f"(Clopper–Pearson)")
@@ -165,13 +174,10 @@ def _flights_csv(result: CampaignResult, path: Path) -> Path:
 
 
 def _margin_markdown(margins, confidence: float) -> list[str]:
-    from lvhinf.analysis.margins import MarginRequirements
-
-    req = MarginRequirements()
     md = ["## Margins of the dispersed loops", "",
           f"The frozen loop (servo and gyro in it, each flight's own) of the first {margins.flights} flights at "
-          f"each time, against |aero GM| >= {req.aero_gm_db:g} dB, rigid GM >= {req.rigid_gm_db:g} dB and rigid "
-          f"PM >= {req.rigid_pm_deg:g} deg (and stability); each margin checked by the closed-loop poles.", "",
+          f"each time, against {margins.requirements.describe()} (and stability); each margin checked by the "
+          "closed-loop poles.", "",
           "| time [s] | requirements met | success lower bound | rigid PM P50 / min [deg] | gain-increase margin "
           "min [dB] | gain-reduction margin (worst) [dB] | delay margin min [s] |", "|---:|---:|---:|---:|---:|---:|---:|"]
     for j, t in enumerate(margins.times_s):
@@ -197,19 +203,23 @@ def _stable_values(margins, name: str, j: int) -> np.ndarray:
 def _margin_figure(margins, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from lvhinf.analysis.margins import MarginRequirements
-
-    req = MarginRequirements()
-    panels = (("rigid_pm_deg", "rigid PM [deg]", req.rigid_pm_deg), ("gm_increase_db", "gain-increase margin [dB]",
-              req.rigid_gm_db), ("gm_reduction_db", "gain-reduction margin [dB]", -req.aero_gm_db),
-              ("delay_margin_s", "delay margin [s]", None))
+    panels = (("rigid_pm_deg", "rigid PM [deg]", lambda r: r.rigid_pm_deg),
+              ("gm_increase_db", "gain-increase margin [dB]", lambda r: r.rigid_gm_db),
+              ("gm_reduction_db", "gain-reduction margin [dB]",
+               lambda r: None if r.aero_gm_db is None else -r.aero_gm_db),
+              ("delay_margin_s", "delay margin [s]", lambda r: r.delay_margin_s))
     fig, axes = plt.subplots(1, len(panels), figsize=(14, 3.8), constrained_layout=True)
     labels = [f"{t:g} s" for t in margins.times_s]
-    for ax, (name, label, limit) in zip(axes, panels, strict=True):
+    for ax, (name, label, limit_of) in zip(axes, panels, strict=True):
         data = [_stable_values(margins, name, j) for j in range(len(margins.times_s))]
         ax.boxplot(data, tick_labels=labels, whis=(0, 100))
-        if limit is not None:
-            ax.axhline(limit, color="C3", lw=1.2, label=f"requirement {limit:g}")
+        limits = [limit_of(margins.requirements.at(t)) for t in margins.times_s]
+        drawn = False
+        for j, limit in enumerate(limits):  # each time its own requirement (windows may differ)
+            if limit is not None:
+                ax.hlines(limit, j + 0.6, j + 1.4, color="C3", lw=1.6, label=None if drawn else "requirement")
+                drawn = True
+        if drawn:
             ax.legend(fontsize=8)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

@@ -25,9 +25,13 @@ flight's own (dispersed) Zv and Mv.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import platform
+import signal
+import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -439,7 +443,7 @@ def _chunk_path(folder: Path, k: int) -> Path:
     return folder / "chunks" / f"chunk-{k:05d}.parquet"
 
 
-def _write_chunk(folder: Path, k: int, columns: dict[str, np.ndarray]) -> None:
+def _write_chunk(folder: Path, k: int, columns: dict[str, np.ndarray], digest: str) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -456,13 +460,28 @@ def _write_chunk(folder: Path, k: int, columns: dict[str, np.ndarray]) -> None:
             arr = pa.array(value)
         arrays.append(arr)
         fields_.append(name)
+    # Each chunk names the campaign that flew it, so that a chunk of another
+    # campaign (copied in, or under another manifest) is never counted as this one's.
     table = pa.Table.from_arrays(arrays, names=fields_).replace_schema_metadata(
-        {"history_t_s": json.dumps(t.tolist())})
+        {"history_t_s": json.dumps(t.tolist()), "campaign_digest": digest, "chunk": str(k)})
     atomic_write(_chunk_path(folder, k), lambda tmp: pq.write_table(table, tmp))
 
 
-def read_chunks(folder: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Every stored flight of a run folder, sorted by flight index, and the history times."""
+def _chunk_owner(metadata) -> tuple[str | None, int | None]:
+    """(campaign digest, chunk index) a chunk's schema metadata records (None where it records none)."""
+    metadata = metadata or {}
+    digest = metadata.get(b"campaign_digest")
+    chunk = metadata.get(b"chunk")
+    try:
+        index = int(chunk) if chunk is not None else None
+    except ValueError:
+        index = None
+    return (digest.decode("ascii", "replace") if digest is not None else None), index
+
+
+def read_chunks(folder: Path, digest: str | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Every stored flight of a run folder, sorted by flight index, and the
+    history times; with ``digest``, a chunk another campaign wrote is refused."""
     import pyarrow.parquet as pq
 
     files = sorted(f for f in (Path(folder) / "chunks").glob("chunk-*.parquet") if f.is_file())
@@ -475,6 +494,14 @@ def read_chunks(folder: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
         except Exception as exc:  # noqa: BLE001 - pyarrow raises several types for a damaged file
             raise InputError(f"{f}: a damaged chunk file ({type(exc).__name__}); remove it and run the same "
                              "campaign command to fly its flights again") from None
+    if digest is not None:
+        for f, tab in zip(files, tables, strict=True):
+            owner, index = _chunk_owner(tab.schema.metadata)
+            if owner != digest or index != int(f.stem.removeprefix("chunk-")):
+                raise InputError(f"{f}: written by " + ("an unnamed campaign" if owner is None else
+                                 f"campaign {owner}" + ("" if index is None else f" as its chunk {index}"))
+                                 + f", not this folder's (campaign {digest}); remove it and run the same campaign "
+                                 "command to fly its flights again")
     t = np.array(json.loads(tables[0].schema.metadata[b"history_t_s"]))
     columns: dict[str, np.ndarray] = {}
     for name in tables[0].column_names:
@@ -528,23 +555,26 @@ def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
         atomic_write_text(manifest, json.dumps({"spec_hash": spec.digest(), "spec": spec.as_dict(),
                                                 "versions": _versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                                                 "chunks": spec.n_chunks}, indent=1))
-    return [k for k in range(spec.n_chunks) if not _chunk_stored(folder, k)]
+    return [k for k in range(spec.n_chunks) if _chunk_state(folder, k, spec.digest()) != "stored"]
 
 
-def _chunk_stored(folder: Path, k: int) -> bool:
-    """Whether chunk k is stored whole (a damaged file is flown again and replaced)."""
+def _chunk_state(folder: Path, k: int, digest: str) -> str:
+    """Chunk k of campaign ``digest``: "stored" (whole, and this campaign's),
+    "missing", "damaged" or "foreign" (another campaign's, or of another
+    index); all but the first are flown again and replaced."""
     import pyarrow.parquet as pq
 
     path = _chunk_path(folder, k)
     if path.is_dir():
         raise InputError(f"{path}: a folder where the chunk file goes; remove it and run the same command again")
     if not path.exists():
-        return False
+        return "missing"
     try:
         pq.read_metadata(path)
+        metadata = pq.read_schema(path).metadata
     except Exception:  # noqa: BLE001 - any unreadable file is a chunk to fly again
-        return False
-    return True
+        return "damaged"
+    return "stored" if _chunk_owner(metadata) == (digest, k) else "foreign"
 
 
 @dataclass
@@ -555,6 +585,8 @@ class CampaignRun:
     spec: CampaignSpec
     chunks_run: int = 0
     chunks_skipped: int = 0
+    #: Chunks found in the folder but flown again: (index, "damaged" or "foreign": another campaign's).
+    chunks_replaced: list = field(default_factory=list)
     wall_s: float = 0.0
     executor: str = "in-process"
     workers: int = 1
@@ -573,6 +605,11 @@ def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, sche
     folder = Path(folder)
     todo = _prepare_folder(folder, spec)
     run = CampaignRun(folder, spec, chunks_skipped=spec.n_chunks - len(todo))
+    digest = spec.digest()
+    for k in todo:
+        state = _chunk_state(folder, k, digest)
+        if state != "missing":
+            run.chunks_replaced.append((k, state))
     started = time.perf_counter()
     bar = None
     if progress and todo:
@@ -583,7 +620,7 @@ def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, sche
                    unit="flight", desc="campaign", leave=False)
 
     def done(k, columns):
-        _write_chunk(folder, k, columns)
+        _write_chunk(folder, k, columns, digest)
         run.chunks_run += 1
         if bar is not None:
             bar.update(len(columns["flight"]))
@@ -619,8 +656,13 @@ def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
     else:
         if not (isinstance(workers, int) and 1 <= workers <= 256):
             raise InputError(f"--workers must be a whole number in 1..256; got {workers!r}")
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
+        # Ctrl-C (SIGINT to the process group) is this process's to answer:
+        # the worker processes, and the cluster's threads that start them,
+        # inherit SIGINT blocked; one pressed while the cluster starts is
+        # delivered here when the block is lifted.
+        with _sigint_blocked():
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
         run.executor = "dask LocalCluster"
     try:
         run.workers = len(client.scheduler_info().get("workers", {})) or (workers or 1)
@@ -641,10 +683,52 @@ def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
             done(k, future.result())
             if queue:
                 pending.add(submit(queue.pop(0)))
-    finally:
-        client.close()
+    except KeyboardInterrupt:
+        # Every stored chunk is whole and a resume flies the rest: end now, in
+        # silence (the cancelled tasks' and the nanny's notes are not news).
+        _quiet_dask()
         if cluster is not None:
-            cluster.close()
+            _stop_local_workers(cluster)
+        raise
+    finally:
+        try:
+            client.close(timeout=5)
+            if cluster is not None:
+                cluster.close(timeout=5)
+        except Exception:  # noqa: BLE001 - a teardown that fails has nothing left to lose
+            pass
+
+
+@contextlib.contextmanager
+def _sigint_blocked():
+    """SIGINT blocked in this thread (and the threads and processes it
+    starts) inside the block; a pending one is delivered on leaving it."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _quiet_dask() -> None:
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _stop_local_workers(cluster) -> None:
+    """Kill a local cluster's worker processes at once (a worker in the middle
+    of a chunk would otherwise be waited for; its chunk is flown on resume)."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        process = getattr(getattr(nanny, "process", None), "process", None)
+        pid = getattr(process, "pid", None)
+        if pid:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
 
 
 # -- results -----------------------------------------------------------------
@@ -718,7 +802,7 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     if missing:
         raise InputError(f"{folder}: {len(missing)} of {spec.n_chunks} chunks are missing; run the campaign again "
                          "to complete it")
-    cols, t = read_chunks(folder)
+    cols, t = read_chunks(folder, spec.digest())
     n = int(cols["flight"].size)
     if n != spec.n or not np.array_equal(cols["flight"], np.arange(n)):
         raise InputError(f"{folder}: the chunks hold {n} flights, not the campaign's {spec.n} (a damaged folder)")
@@ -808,15 +892,21 @@ class MarginDispersion:
     met: np.ndarray = field(repr=False)  # (flights, len(times)) bool: every margin requirement met
     success_lower_bound: tuple[float, ...]  # per time, Clopper–Pearson at the campaign's confidence
     percentiles: dict  # field -> per time {"p50", ...}; of the stable samples
+    requirements: object = None  # the MarginSchedule checked (its value at each time)
 
 
 @named_errors
-def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) -> MarginDispersion:
+def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
+                      requirements=None) -> MarginDispersion:
     """Margins at ``times`` for the first ``flights`` samples of the campaign
     (each with its own coefficients, servo and gyro; the controller frozen at
-    the time), checked as every margin of the toolkit is."""
-    from lvhinf.analysis.margins import MarginRequirements, margins_at
-    from lvhinf.studies.requirements import clopper_pearson_lower, percentiles
+    the time), checked as every margin of the toolkit is, against
+    ``requirements`` (a :class:`~lvhinf.studies.requirements.MarginSchedule`,
+    e.g. a requirements file's ``[margins]`` table; default: the built-in
+    margin requirements that lvhinf tune designs to)."""
+    from lvhinf.analysis.margins import margins_at
+    from lvhinf.studies.requirements import (DEFAULT_MARGIN_REQUIREMENTS, MarginSchedule, clopper_pearson_lower,
+                                             percentiles)
     from lvhinf.vehicle.actuators import RateGyro, Servo
     from lvhinf.vehicle.equations import BODY
 
@@ -825,14 +915,19 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) 
     times = tuple(float(t) for t in times)
     if not times or any(not (0.0 <= t <= spec.t_end_s) for t in times):
         raise InputError(f"margin times must lie in [0, {spec.t_end_s:g}] s; got {times}")
+    if requirements is None:
+        requirements = DEFAULT_MARGIN_REQUIREMENTS
+    if not isinstance(requirements, MarginSchedule):
+        raise InputError("requirements must be a MarginSchedule (lvhinf.studies.requirements.margin_schedule or "
+                         f"read_margin_requirements); got {type(requirements).__name__}")
     m = spec.n if flights is None else min(int(flights), spec.n)
     table, _ = _vehicle()
     controller, _, _ = _law(spec)
     _, _, factors, offsets, act = _flight_inputs(spec, 0, m)
-    req = MarginRequirements()
     values = {f: np.full((m, len(times)), np.nan) for f in MARGIN_FIELDS}
     met = np.zeros((m, len(times)), bool)
     for j, t in enumerate(times):
+        req = requirements.at(t)
         nominal = table.at(t)
         basis = _basis().at(t) if offsets is not None else None
         for k in range(m):
@@ -852,4 +947,4 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None) 
     lower = tuple(clopper_pearson_lower(int(met[:, j].sum()), m, spec.confidence) for j in range(len(times)))
     pct = {f: [percentiles(values[f][values["stable"][:, j] > 0, j]) for j in range(len(times))]
            for f in MARGIN_FIELDS[1:]}
-    return MarginDispersion(times, m, values, met, lower, pct)
+    return MarginDispersion(times, m, values, met, lower, pct, requirements)

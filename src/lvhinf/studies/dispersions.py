@@ -41,6 +41,7 @@ File format (TOML, read with the standard library)::
 
 from __future__ import annotations
 
+import collections
 import hashlib
 import itertools
 import json
@@ -82,6 +83,9 @@ PARAMETERS = {
     **PHYSICAL_PARAMETERS,
 }
 DISTRIBUTIONS = {"normal": ("sigma",), "uniform": ("low", "high"), "lognormal": ("sigma",)}
+#: The keys each distribution takes besides name and distribution (any other is refused).
+DISTRIBUTION_KEYS = {"normal": ("sigma", "truncate_sigma"), "uniform": ("low", "high"),
+                     "lognormal": ("sigma", "median")}
 #: Offsets that are intensities: no sample may be negative.
 NON_NEGATIVE = ("turbulence_sigma_m_s",)
 SAMPLINGS = ("mc", "lhs", "sobol", "vertices")
@@ -202,14 +206,16 @@ def _parameter(entry, where: str) -> Parameter:
     needed = [k for k in DISTRIBUTIONS[dist] if k not in entry]
     if needed:
         raise InputError(f"{where} ({name}): a {dist} distribution needs {', '.join(needed)}")
+    foreign = sorted(set(entry) - {"name", "distribution", *DISTRIBUTION_KEYS[dist]})
+    if foreign:
+        raise InputError(f"{where} ({name}): a {dist} distribution does not take {', '.join(foreign)} "
+                         f"(it takes {', '.join(DISTRIBUTION_KEYS[dist])})")
     p = Parameter(name, dist, sigma=_number(entry, "sigma", where, positive=True),
                   truncate_sigma=_number(entry, "truncate_sigma", where, positive=True),
                   low=_number(entry, "low", where), high=_number(entry, "high", where),
                   median=_number(entry, "median", where, positive=True))
     if dist == "uniform" and not p.high > p.low:
         raise InputError(f"{where} ({name}): uniform needs low < high; got {p.low} and {p.high}")
-    if p.truncate_sigma is not None and dist != "normal":
-        raise InputError(f"{where} ({name}): truncate_sigma applies to a normal distribution only")
     if dist == "lognormal" and p.kind == "offset" and p.median is None:
         raise InputError(f"{where} ({name}): a lognormal offset needs its median (its nominal is 0, which a "
                          "lognormal never reaches)")
@@ -238,12 +244,21 @@ def dispersion_set(parameters: list[dict], correlations: list[dict] | None = Non
     if correlations is not None and not isinstance(correlations, list):
         raise InputError(f"{where}: correlation must be a list of [[correlation]] tables; got "
                          f"{type(correlations).__name__} {correlations!r:.40}")
+    # Every dispersable parameter at most once: a longer list has a repetition, named before any
+    # entry is parsed (a file of 10^5 tables is answered at once).
+    counts = collections.Counter(e.get("name") for e in parameters
+                                 if isinstance(e, dict) and isinstance(e.get("name"), str))
+    repeated = sorted(n for n, k in counts.items() if k > 1)
+    if repeated:
+        raise InputError(f"{where}: parameter(s) {', '.join(repeated[:10])}{' ...' if len(repeated) > 10 else ''} "
+                         f"given twice ({len(parameters)} [[parameter]] tables; each parameter may be given once)")
+    if len(parameters) > len(PARAMETERS):
+        raise InputError(f"{where}: {len(parameters)} [[parameter]] tables, more than the {len(PARAMETERS)} "
+                         "dispersable parameters")
     params = tuple(_parameter(e, f"{where}: parameter {i + 1}") for i, e in enumerate(parameters))
     names = [p.name for p in params]
-    repeated = sorted({n for n in names if names.count(n) > 1})
-    if repeated:
-        raise InputError(f"{where}: parameter(s) {', '.join(repeated)} given twice")
     R = np.eye(len(params))
+    seen: dict[frozenset, int] = {}  # a list longer than the pairs meets a repetition within them: linear
     for i, c in enumerate(correlations or []):
         w = f"{where}: correlation {i + 1}"
         if not isinstance(c, dict) or set(c) != {"between", "rho"}:
@@ -254,6 +269,11 @@ def dispersion_set(parameters: list[dict], correlations: list[dict] | None = Non
         rho = _number(c, "rho", w)
         if not -1.0 < rho < 1.0:
             raise InputError(f"{w}: rho must lie in (-1, 1); got {rho}")
+        key = frozenset(pair)
+        if key in seen:
+            raise InputError(f"{w}: the pair {pair[0]}–{pair[1]} is already correlated by correlation {seen[key]}; "
+                             "give each pair once")
+        seen[key] = i + 1
         a, b = names.index(pair[0]), names.index(pair[1])
         R[a, b] = R[b, a] = rho
     if np.min(np.linalg.eigvalsh(R)) <= 1e-10:

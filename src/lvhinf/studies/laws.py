@@ -84,25 +84,30 @@ CONTROLLER_HELP = ("a built-in law (" + "; ".join(f"{k}: {v.description}" for k,
                    + ") or a controller file (.json, as lvhinf tune writes)")
 
 
-def controller_from(arg: str, table) -> tuple[Controller, float | None, str, str]:
+def controller_from(arg: str, table, *, measured: tuple[str, ...] | None = None,
+                    loop: str = "this vehicle's loop") -> tuple[Controller, float | None, str, str]:
     """What ``--controller ARG`` means: a built-in law by name, or a
     controller file. Returns (controller, γ, certificate, label); the label
-    names output files (the law's name, or :func:`file_label`)."""
+    names output files (the law's name, or :func:`file_label`). ``measured``
+    and ``loop``: see :func:`controller_file_for`."""
     if isinstance(arg, str) and arg in LAWS:
         controller, gamma, certificate = built_in_law(arg, table)
         return controller, gamma, certificate, arg
-    f, label, note = controller_file_for(arg, table)
+    f, label, note = controller_file_for(arg, table, measured=measured, loop=loop)
     certificate = f.certificate or "as read from the file (no certificate recorded)"
     if note:
         certificate = (f"{f.certificate}; " if f.certificate else "") + note
     return f.controller, f.gamma, certificate, label
 
 
-def controller_file_for(arg: str, table):
+def controller_file_for(arg: str, table, *, measured: tuple[str, ...] | None = None,
+                        loop: str = "this vehicle's loop"):
     """The controller file ``--controller ARG`` names, for flights on
     ``table``: (ControllerFile, label, note). Its controller must measure what
-    the table's loop measures and its schedule must overlap the flight; the
-    note says when it covers only part of it (the end values are held)."""
+    the loop measures (``measured``, called ``loop`` in errors; default: the
+    table's own pitch loop, body or drift form) and its schedule must overlap
+    the flight; the note says when it covers only part of it (the end values
+    are held)."""
     from pathlib import Path
 
     from lvhinf.control.controller_file import looks_like_file, read_controller
@@ -115,10 +120,11 @@ def controller_file_for(arg: str, table):
         raise InputError(f"unknown controller {arg!r:.60}; the built-in laws are {', '.join(LAWS)}, or give a "
                          "controller file (.json, as lvhinf tune writes)")
     f = read_controller(arg)
-    measured = FORMS["drift" if isinstance(table, DriftTable) else "body"].measurements
+    if measured is None:
+        measured = FORMS["drift" if isinstance(table, DriftTable) else "body"].measurements
     unknown = [m for m in f.controller.measurements if m not in measured]
     if unknown:
-        raise InputError(f"controller file {arg}: it measures {', '.join(unknown)}, which this vehicle's loop does "
+        raise InputError(f"controller file {arg}: it measures {', '.join(unknown)}, which {loop} does "
                          f"not have (it measures {', '.join(measured)})")
     note = ""
     times = f.controller.times
