@@ -29,7 +29,7 @@ from lvhinf.control.design import DEFAULT_WEIGHTS
 from lvhinf.vehicle import paper_coefficients, tracking_error_plant
 
 HERE = Path(__file__).resolve().parent
-COMPLEIB = HERE.parent.parent / "shared" / "benchmarks" / "compleib"
+COMPLEIB = HERE.parent / "tests" / "data" / "compleib"  # the COMPleib problems of the tests
 SUBSET = ["AC4", "AC6", "AC15", "DIS2", "DIS4", "HE1", "HE4", "NN4", "REA1", "EB1", "AC10", "CM2"]
 
 

@@ -17,7 +17,7 @@ import pytest
 
 import lvhinf
 from lvhinf import InputError
-from reference_data import require_shared
+from reference_data import GREENSITE
 
 control = pytest.importorskip("control")
 
@@ -121,7 +121,7 @@ def test_design_input_errors_are_clear(vehicle):
 
 
 def test_a_drift_form_table_is_refused_by_name():
-    greensite = lvhinf.read_greensite(require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt")
+    greensite = lvhinf.read_greensite(GREENSITE)
     for time_s in (60.0, None):
         with pytest.raises(InputError, match="drift-form table"):
             lvhinf.design_pitch_autopilot(greensite, time_s=time_s)
@@ -249,7 +249,7 @@ def test_results_print_as_one_short_line(vehicle, design, optimal):
     flight = lvhinf.simulate(vehicle, design, config=SHORT)
     along = lvhinf.margins_along_flight(vehicle, design, [30.0, 60.0, 90.0])
     at = lvhinf.margins_at(vehicle, design, time_s=60.0)
-    greensite = lvhinf.read_greensite(require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt")
+    greensite = lvhinf.read_greensite(GREENSITE)
     results = [
         design, optimal, design.result, optimal.result, design.result.riccati, design.result.closed_loop_norm,
         design.certificate, design.controller, schedule, schedule.curve, schedule.certificate, rde, rde.solution,

@@ -16,7 +16,7 @@ from lvhinf.errors import InputError
 from lvhinf.vehicle import reference_vehicle, tracking_error_plant
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO
 from lvhinf.vehicle.io import read_greensite
-from reference_data import require_shared
+from reference_data import GREENSITE
 
 
 def static(D, inputs, outputs):
@@ -73,7 +73,7 @@ def test_greensite_drift_loop_is_conditionally_stable():
     airframe): an aerodynamic gain-reduction margin below the crossover and a
     rigid-body gain margin above it; the drift z (no gain on it) is not a loop
     state."""
-    table = read_greensite(require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt")
+    table = read_greensite(GREENSITE)
     at = margins_at(table, gain_vector({"theta": 2.0, "q": 0.5}, "drift"), time_s=60.0)
     loop, m = at.loop, at.margins
     assert "z" not in loop.state_names

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lvhinf.cli.main import EXIT_INPUT, main
-from reference_data import require_shared
+from reference_data import GREENSITE
 
 
 def run(capsys, *argv):
@@ -40,7 +40,7 @@ def test_paper_controller_option_equals_its_gains(capsys, tmp_path):
 
 
 def test_greensite_file_loads_with_the_drift_model(capsys, tmp_path):
-    path = require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt"
+    path = GREENSITE
     code, out, _ = run(capsys, "margins", "--vehicle", str(path), "--model", "drift", "--time", "60",
                        "--gain", "theta=2", "--gain", "q=0.5", "--servo", "--gyro", "--json", "--out", str(tmp_path))
     assert code == 0
@@ -106,7 +106,7 @@ def test_absurd_numbers_are_refused(capsys, tmp_path, argv, message):
 
 
 def test_greensite_before_the_first_moving_time_is_refused(capsys, tmp_path):
-    path = require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt"
+    path = GREENSITE
     code, _, err = run(capsys, "margins", "--vehicle", str(path), "--model", "drift", "--time", "0.5",
                        "--gain", "theta=2", "--out", str(tmp_path))
     assert code == EXIT_INPUT and "V > 1 m/s" in err

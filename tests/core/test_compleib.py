@@ -1,4 +1,4 @@
-"""hinf_state_feedback on the COMPleib benchmark (shared/benchmarks/compleib).
+"""hinf_state_feedback on the COMPleib benchmark (tests/data/compleib).
 
 For every problem: D12 rank-deficient -> AssumptionError naming D12; (A, B2)
 not stabilisable -> AssumptionError, confirmed here independently (PBH test

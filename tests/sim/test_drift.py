@@ -15,7 +15,7 @@ from lvhinf.sim import simulate
 from lvhinf.vehicle.equations import DRIFT
 from lvhinf.vehicle import read_greensite
 from lvhinf.vehicle.disturbances import Gust
-from reference_data import require_shared
+from reference_data import GREENSITE
 
 # A stabilising attitude gain on [z, ż, θ, q] for the Greensite vehicle near max-q
 # (an LQR design at t = 60 s; any stabilising gain would do for this check).
@@ -24,7 +24,7 @@ K = np.array([-1.0e-3, -1.54e-2, 10.709, 2.519])
 
 @pytest.fixture(scope="module")
 def table():
-    return read_greensite(require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt")
+    return read_greensite(GREENSITE)
 
 
 def reference(table, t0, t1, aw, dt):

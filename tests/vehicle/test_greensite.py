@@ -9,12 +9,12 @@ import pytest
 from lvhinf import InputError
 from lvhinf.vehicle import read_greensite
 from lvhinf.vehicle.drift import drift_plant
-from reference_data import require_shared
+from reference_data import GREENSITE
 
 
 @pytest.fixture(scope="module")
 def path():
-    return require_shared() / "data" / "greensite" / "GreensiteLPV_DATA.txt"
+    return GREENSITE
 
 
 def raw_rows(path):

@@ -1,4 +1,5 @@
-"""The paper's published controllers (Graells & Carrabina, shared/reference).
+"""The paper's published controllers (A. Graells, F. Carrabina, "Robust
+Design of H∞ Controller for a Launch Vehicle Autopilot against Disturbances").
 
 * Eq. 12: X∞ of the "LTV" design at t = 100 s (Table 1), γ = 7.8, used through
   Eq. 13 as K(t) = B(t)ᵀ X with B(t) from the vehicle;

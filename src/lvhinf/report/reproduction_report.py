@@ -567,7 +567,7 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
     add("# Reproduction of Graells & Carrabina, *Robust Design of H∞ Controller for a Launch Vehicle "
         "Autopilot against Disturbances*\n")
     add(f"Produced by `lvhinf reproduce` (lvhinf {__version__}). Every number below was computed by this run; "
-        "the paper's numbers are quoted from the paper (`shared/reference/`). Half-units: differences are counted "
+        "the paper's numbers are quoted from the paper (A. Graells, F. Carrabina, *Robust Design of H∞ Controller for a Launch Vehicle Autopilot against Disturbances*, Technical University of Madrid). Half-units: differences are counted "
         "in units of 5e-5, half of the fourth decimal in which the paper prints almost every entry, so ≤ 1 means "
         "the value rounds to the printed one (the few entries printed with three decimals, 0.034 and 0.809, are "
         "held to the same, stricter, tolerance).\n")
@@ -602,7 +602,9 @@ def _markdown(rep: Reproduction, fig: dict, tables: list) -> str:
         "closed loop is stable. `recover_weight` searches the X closest to the printed one (largest deviation in "
         "half-units, over X∞ and, for the LTI design, the gain) subject to Q(X) ⪰ 0, then hands Q to the checked "
         "Riccati solver, which must return that X; the agreement below is of the solver's X, not the "
-        "optimiser's.\n")
+        "optimiser's. The optimum (the smallest largest deviation) is a value that several weights can reach; "
+        "the one shipped as `PAPER_WEIGHTS` (the toolkit's default weight) is certified by this run to reach it, "
+        "to 1e-3 half-units, and the figures below are of that weight.\n")
     for d in (d_ltv, d_lti):
         r = d.recovery
         add(f"### {d.section}: {_LABEL[d.key]}, t = {d.time_s:g} s ({d.table_name}), γ = {d.gamma:g}\n")

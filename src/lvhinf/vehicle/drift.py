@@ -1,4 +1,5 @@
-"""Greensite's rigid-body drift-form pitch model (shared/data/greensite README).
+"""Greensite's rigid-body drift-form pitch model (Greensite, NASA CR-820 series; the
+GreensiteLPV_DATA.txt course data set).
 
 State ``x = [z, ż, θ, θ̇]``, input δ, disturbance the wind angle αw:
 

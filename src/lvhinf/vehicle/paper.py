@@ -1,7 +1,7 @@
 """The two design points the paper prints (its Tables 1 and 2).
 
 Source: A. Graells, F. Carrabina, "Robust Design of H∞ Controller for a Launch
-Vehicle Autopilot against Disturbances" (shared/reference), Table 1 (t = 100 s)
+Vehicle Autopilot against Disturbances", Table 1 (t = 100 s)
 and Table 2 (t = 60 s). Body-axis pitch coefficients of its Eq. 6, SI units
 (1/s, m/s, m/s² per rad, 1/s² per rad) and the paper's sign convention.
 The whole flight history (its Fig. 2) is only shown as a picture; the
