@@ -46,11 +46,13 @@ def optimal(vehicle):
 
 def test_import_lvhinf_is_light_and_names_the_workflow():
     """In a fresh interpreter: `import lvhinf` loads neither numba nor
-    matplotlib nor the atmosphere, yet lists every workflow name; the first
-    access of a name imports what it needs."""
+    matplotlib nor the atmosphere, nor even NumPy and SciPy (the command line
+    answers Ctrl-C before any heavy import), yet lists every workflow name;
+    the first access of a name imports what it needs."""
     code = (
         "import sys, json, lvhinf\n"
-        "heavy = ['numba', 'matplotlib', 'ambiance', 'lvhinf.vehicle.atmosphere', 'lvhinf.vehicle', 'control']\n"
+        "heavy = ['numba', 'matplotlib', 'ambiance', 'lvhinf.vehicle.atmosphere', 'lvhinf.vehicle', 'control',\n"
+        "         'scipy', 'numpy']\n"
         "before = [m for m in heavy if m in sys.modules]\n"
         "f = lvhinf.simulate\n"
         "print(json.dumps({'before': before, 'all': lvhinf.__all__, 'dir': dir(lvhinf),\n"
@@ -291,3 +293,25 @@ def test_a_controller_that_is_not_one_is_named(bad):
         lvhinf.margins_at(vehicle, bad, time_s=60.0)
     with pytest.raises(lvhinf.InputError, match="controller|K"):
         lvhinf.simulate(vehicle, bad)
+
+
+def test_a_built_in_law_by_name_flies_as_its_controller(vehicle):
+    from lvhinf.control.paper import paper_ltv_controller
+
+    by_name = lvhinf.simulate(vehicle, "ltv")
+    assert by_name.summary.flight() == lvhinf.simulate(vehicle, paper_ltv_controller(vehicle)).summary.flight()
+    with pytest.raises(InputError, match="unknown controller 'ltw'"):
+        lvhinf.simulate(vehicle, "ltw")
+    with pytest.raises(InputError, match="Eq. 11"):
+        lvhinf.simulate(lvhinf.read_greensite(GREENSITE), "ltv")
+
+
+def test_a_shorter_table_is_flown_to_its_end(vehicle, design):
+    # (It died with an error about 100.001 s, where the CLI flies the table's span.)
+    from lvhinf.vehicle.table import CoefficientTable
+
+    keep = vehicle.time <= 100.0
+    short = CoefficientTable(vehicle.time[keep], {k: v[keep] for k, v in vehicle.columns.items()}, vehicle.units)
+    flight = lvhinf.simulate(short, "ltv")
+    assert flight.t[-1] == pytest.approx(100.0) and flight.summary.flight()["diverged_at_s"] is None
+    assert lvhinf.simulate(short, design).t[-1] == pytest.approx(100.0)

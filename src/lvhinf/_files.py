@@ -12,7 +12,8 @@ from pathlib import Path
 
 from lvhinf.errors import InputError
 
-__all__ = ["atomic_write_text", "atomic_write", "atomic_open", "check_writable", "json_safe", "read_toml"]
+__all__ = ["atomic_write_text", "atomic_write", "atomic_open", "check_writable", "json_safe", "read_toml",
+           "staged_outputs"]
 
 
 def _read_umask() -> int:
@@ -63,6 +64,32 @@ def atomic_open(path, *, newline: str | None = None):
     temporary name and renamed to ``path`` when the block ends without error."""
     with _temporary_beside(Path(path)) as tmp, tmp.open("w", encoding="utf-8", newline=newline) as handle:
         yield handle
+
+
+@contextmanager
+def staged_outputs(folder):
+    """``with staged_outputs(folder) as stage:`` the files of one result
+    written into ``stage`` (a hidden folder inside ``folder``) appear in
+    ``folder`` together when the block succeeds; if it fails or is
+    interrupted, none of them does (a flight's CSV and JSON never stand
+    without the figure that failed)."""
+    import shutil
+
+    folder = Path(folder)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=folder))
+    except OSError as exc:
+        raise InputError(f"cannot write in {folder}: {exc.strerror}") from None
+    try:
+        yield stage
+        for item in sorted(stage.iterdir()):
+            if (folder / item.name).is_dir():
+                raise InputError(f"cannot write {folder / item.name}: a folder of that name is in the way; remove "
+                                 "it or choose another output folder")
+        for item in sorted(stage.iterdir()):
+            os.replace(item, folder / item.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def atomic_write_text(path: Path, text: str) -> Path:

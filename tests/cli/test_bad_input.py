@@ -360,3 +360,26 @@ def test_ctrl_c_of_a_dask_campaign_is_one_line_and_130(tmp_path):
     code, err = _interrupted(["campaign", "--controller", "ltv", "--n", "4000", "--seed", "1", "--workers", "2",
                               "--out", str(tmp_path / "c")], 12.0, tmp_path)
     assert code == 130 and len(err) == 1 and "interrupted" in err[0], (code, err)
+
+
+def test_a_failed_figure_leaves_no_flight_files_and_no_empty_folder(tmp_path, capsys, monkeypatch):
+    import lvhinf.report.flight_figures as figures
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(figures, "flight_figure", broken)
+    out = tmp_path / "new" / "s"
+    _fails(["simulate", "--controller", "lti", "--out", str(out)], capsys, "No space left on device")
+    assert not (tmp_path / "new").exists()  # the run made both folders and removed both again
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    _fails(["simulate", "--controller", "lti", "--out", str(kept)], capsys, "No space left on device")
+    assert kept.is_dir() and not any(kept.iterdir())  # the user's own folder stays, with nothing in it
+
+
+def test_a_failed_tune_leaves_no_empty_folder(tmp_path, capsys):
+    bad = tmp_path / "d.toml"
+    bad.write_text('[[parameter]]\nname = "Mdelta"\ndistribution = "normal"\nsigma = 0.5\n', encoding="utf-8")
+    _fails(["tune", "--quick", "--dispersions", str(bad), "--out", str(tmp_path / "t")], capsys, "must stay positive")
+    assert not (tmp_path / "t").exists()

@@ -113,3 +113,31 @@ def test_greensite_before_the_first_moving_time_is_refused(capsys, tmp_path):
     code, _, err = run(capsys, "margins", "--vehicle", str(path), "--time", "60", "--controller", "lti",
                        "--out", str(tmp_path))
     assert code == EXIT_INPUT and "use --model drift" in err
+
+
+@pytest.mark.parametrize("rigid_gm_db", [6.0, 40.0])
+def test_the_printed_worst_is_the_one_a_violation_names(capsys, tmp_path, rigid_gm_db):
+    # (It printed "rigid_gm_db worst 43.49 dB" beside "gain-increase margin < 6 dB at 75 s": the
+    # classified GM above crossover, where the requirement reads every crossing.) The RDE law has a
+    # low-frequency gain-increase crossing (31.5 dB at 60 s) and no rigid-body GM above its crossover.
+    from lvhinf.analysis.margins import MarginRequirements
+
+    argv = ["margins", "--times", "0:150:10", "--controller", "rde", "--rigid-gm-db", str(rigid_gm_db),
+            "--out", str(tmp_path)]
+    assert main(argv + ["--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    req = MarginRequirements(rigid_gm_db=rigid_gm_db)
+    stable = [m for m in data["margins"] if m["stable"]]
+    increase = [m["gm_increase_db"] for m in stable if m["gm_increase_db"] is not None]
+    reduction = [m["gm_reduction_db"] for m in stable if m["gm_reduction_db"] is not None]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert increase and reduction  # both kinds of crossing are on this loop
+    if increase:
+        assert f"gain-increase margin               worst {min(increase):.4g} dB" in text
+        assert ("rigid_gm" in data["violations"]) == (min(increase) < req.rigid_gm_db)
+    if reduction:
+        assert f"gain-reduction margin (|aero GM|)  worst {max(reduction):.4g} dB" in text
+        assert ("aero_gm" in data["violations"]) == (-max(reduction) < req.aero_gm_db)
+    # An unstable frozen loop has no delay margin: none, not zero.
+    assert all(m["delay_margin_s"] is None for m in data["margins"] if not m["stable"])

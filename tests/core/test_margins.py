@@ -116,7 +116,7 @@ def test_symmetric_disk_closed_forms():
 def test_unstable_closed_loop_is_reported_from_the_poles():
     L = 20 / (s * (s + 1) * (s + 2))  # gain above the 6x limit
     m = loop_margins(*ss(L))
-    assert not m.stable and m.disk is None and m.delay_margin_s == 0.0
+    assert not m.stable and m.disk is None and m.delay_margin_s is None  # none, not zero
     assert np.max(m.closed_loop_poles.real) > 0
     with pytest.raises(InputError, match="closed loop is unstable"):
         disk_margin(*ss(L))

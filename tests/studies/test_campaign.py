@@ -62,7 +62,7 @@ def test_percentiles_against_numpy():
 def test_each_distribution_has_its_moments_and_the_correlation_holds():
     disp = dispersion_set([
         {"name": "Zv", "distribution": "normal", "sigma": 0.1},
-        {"name": "Mv", "distribution": "normal", "sigma": 0.2},
+        {"name": "Mv", "distribution": "normal", "sigma": 0.15},
         {"name": "Mq", "distribution": "normal", "sigma": 0.1, "truncate_sigma": 1.5},
         {"name": "wind_scale", "distribution": "lognormal", "sigma": 0.3},
         {"name": "gust_time_s", "distribution": "uniform", "low": -5.0, "high": 15.0},
@@ -230,7 +230,7 @@ def test_cli_campaign_json_and_resume(tmp_path, capsys):
 
     out = tmp_path / "cli"
     dfile = tmp_path / "d.toml"
-    dfile.write_text("[[parameter]]\nname = 'wind_scale'\ndistribution = 'normal'\nsigma = 0.2\n")
+    dfile.write_text("[[parameter]]\nname = 'wind_scale'\ndistribution = 'normal'\nsigma = 0.15\n")
     args = ["campaign", "--controller", "lti", "--n", "20", "--chunk", "10", "--dispersions", str(dfile),
             "--out", str(out), "--json"]
     assert main(args) == 0

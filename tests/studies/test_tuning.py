@@ -13,6 +13,7 @@ import pytest
 import lvhinf
 from lvhinf.analysis.margins import margins_at
 from lvhinf.cli.main import main
+from lvhinf.errors import InputError
 from lvhinf.studies.dispersions import dispersion_set
 from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, margin_schedule
 from lvhinf.studies.tuning import REQUIREMENTS, design_times, tune, tuning_comparison, tuning_models
@@ -264,3 +265,31 @@ def test_physical_dispersions_need_the_reference_vehicle_itself():
     edited = lvhinf.reference_vehicle().with_interpolation("linear")  # same source line, other values between knots
     with pytest.raises(InputError, match="physical dispersions are defined on the reference vehicle"):
         tune(edited, dispersions=PHYSICAL_DISPERSIONS, span=(40.0, 42.0))
+
+
+def test_no_knob_setting_is_an_infeasible_error_with_its_level(monkeypatch, tmp_path, capsys):
+    # (It died with "InfeasibleError.__init__() missing 'gamma'", where every Riccati design failed.)
+    import lvhinf.studies.tuning as tuning
+
+    monkeypatch.setattr(tuning, "_riccati_gain", lambda plant, knobs: None)
+    assert main(["tune", "--quick", "--span", "40:50", "--no-compare", "--out", str(tmp_path / "t")]) == 3
+    err = capsys.readouterr().err
+    assert "no setting of the knobs gave an H∞ design" in err and "internal error" not in err
+
+
+@pytest.mark.parametrize(("entry", "accepted"), [
+    ({"name": "Mdelta", "distribution": "normal", "sigma": 0.5, "truncate_sigma": 3.0}, False),  # reaches -0.5
+    ({"name": "Mdelta", "distribution": "normal", "sigma": 0.2}, False),  # its 6-sigma point is -0.2
+    ({"name": "Zv", "distribution": "uniform", "low": 0.0, "high": 1.5}, False),
+    ({"name": "servo_time_constant", "distribution": "normal", "sigma": 0.4, "truncate_sigma": 3.0}, False),
+    ({"name": "Mdelta", "distribution": "normal", "sigma": 0.1}, True),
+    ({"name": "Mdelta", "distribution": "lognormal", "sigma": 2.0}, True),
+])
+def test_a_factor_that_can_reach_zero_is_refused(entry, accepted):
+    from lvhinf.studies.dispersions import dispersion_set
+
+    if accepted:
+        assert dispersion_set([entry]).parameters[0].name == entry["name"]
+    else:
+        with pytest.raises(InputError, match="must stay positive"):
+            dispersion_set([entry])

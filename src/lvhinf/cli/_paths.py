@@ -21,12 +21,36 @@ def output_dir(path: str, option: str = "--out") -> Path:
         raise InputError(f"{option} {str(path)[:120]}: {exc.strerror}") from None
     if exists and not folder:
         raise InputError(f"{option} {path}: exists and is not a folder")
+    missing = []  # the folders this call creates, deepest first (removed again if the run leaves them empty)
+    probe = out
+    while not probe.exists() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"{option} {path}: cannot create the folder ({exc.strerror})") from None
+    _CREATED.extend(missing)
     check_writable(out, option)
     return out
+
+
+#: Output folders created by this process's command (see :func:`remove_empty_outputs`).
+_CREATED: list[Path] = []
+
+
+def settle_outputs(failed: bool) -> None:
+    """At the end of a command: after a failure or an interruption, remove
+    the output folders it created that are still empty (such a run leaves
+    nothing that looks like output); either way, forget them."""
+    if not failed:
+        _CREATED.clear()
+    while _CREATED:
+        folder = _CREATED.pop(0)
+        try:
+            folder.rmdir()  # only an empty folder goes
+        except OSError:
+            _CREATED.clear()  # not empty (or not ours to remove): its parents stay too
 
 
 def _whole_number(text: str, smallest: int) -> int:

@@ -68,6 +68,14 @@ def _error(args, exc: BaseException, message: str, code: int) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from lvhinf.cli._paths import settle_outputs
+
+    code = _main(argv)
+    settle_outputs(failed=code != 0)  # a failed or interrupted run leaves no empty output folder behind
+    return code
+
+
+def _main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = build_parser()  # imports the commands' modules (and what they import)
         args = parser.parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))

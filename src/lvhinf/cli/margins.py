@@ -316,13 +316,19 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         "figure": str(fig), "csv": str(csv_path),
     }
     lines = [f"margins along the flight, {fm.times[0]:g}-{fm.times[-1]:g} s at {fm.times.size} times ({what})"]
-    for name, unit in (("aero_gm_db", "dB"), ("rigid_gm_db", "dB"), ("rigid_pm_deg", "deg"), ("delay_margin_s", "s"),
-                       ("disk_alpha", "")):
+    # The requirements are read on every crossing (MarginRequirements.violations): the gain lines
+    # are the smallest gain-reduction and gain-increase margins anywhere, the ones a violation names;
+    # the classified rigid-body GM (the first phase crossing above the control crossover) follows.
+    for name, label, unit in (("gm_reduction_db", "gain-reduction margin (|aero GM|)", "dB"),
+                              ("gm_increase_db", "gain-increase margin", "dB"),
+                              ("rigid_gm_db", "rigid-body GM (above crossover)", "dB"),
+                              ("rigid_pm_deg", "rigid PM", "deg"), ("delay_margin_s", "delay margin", "s"),
+                              ("disk_alpha", "disk margin alpha", "")):
         worst = fm.worst(name)  # the one definition: stable times only (FlightMargins.worst_index)
         if worst is not None:
-            lines.append(f"  {name:15s} worst {worst:.4g} {unit} at t = {fm.worst_time_s(name):g} s")
+            lines.append(f"  {label:34s} worst {worst:.4g} {unit} at t = {fm.worst_time_s(name):g} s")
         else:
-            lines.append(f"  {name:15s} none where the frozen loop is stable")
+            lines.append(f"  {label:34s} none where the frozen loop is stable")
     lines.append("  violations: " + ("none" if not fm.violations else "; ".join(
         f"{fm.requirements.describe(k)} {format_intervals(v)}" for k, v in fm.violations.items())))
     lines += [f"figure: {fig}", f"table: {csv_path}"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 
 from lvhinf.cli._paths import non_negative_int, number_in, output_dir
@@ -66,10 +67,6 @@ def _wind_disturbance(table, *, turbulence_sigma_m_s: float = 0.0, seed: int = 0
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
-    from lvhinf.report._common import wrap_title
-    from lvhinf.report.flight_figures import flight_figure
-    from lvhinf.vehicle.reference import reference_vehicle
-
     if (args.campaign is None) != (args.flight is None):
         raise InputError("--campaign and --flight go together (re-fly flight K of a campaign folder)")
     if args.campaign is None and args.controller is None:
@@ -84,6 +81,22 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if args.disturbance is None:
         args.disturbance = "wind" if six else "paper"
     out = output_dir(args.out)  # checked writable before the work
+    from lvhinf._files import staged_outputs
+
+    # A flight's histories, summary and figure appear together or not at all.
+    with staged_outputs(out) as stage:
+        payload, text = _flight(args, stage)
+    payload = {k: (str(out / Path(v).name) if isinstance(v, str) and v.startswith(str(stage)) else v)
+               for k, v in payload.items()}
+    return payload, text.replace(str(stage), str(out))
+
+
+def _flight(args, out):
+    from lvhinf.report._common import wrap_title
+    from lvhinf.report.flight_figures import flight_figure
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    six = args.plant == "6dof"
     if args.campaign is not None:
         return _campaign_flight(args, out)
     if six:

@@ -322,8 +322,7 @@ def loop_margins(A, B, C, D=None, *, skew: float = 0.0, n_per_decade: int = 200)
         # The crossings of an unstable loop are distances to the stability
         # boundary, not margins: none is classified (the list stays).
         aero = rigid = control = None
-        reduction = increase = None
-        delay = 0.0 if gains else None
+        reduction = increase = delay = None  # an unstable loop has no delay margin (none, not zero)
     disk = disk_margin(A, B, C, D, skew=skew) if stable and A.size else None
     return LoopMargins(
         stable=stable, closed_loop_poles=poles, crossings=tuple(crossings),

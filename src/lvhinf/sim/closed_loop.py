@@ -372,6 +372,24 @@ def _plain(a) -> np.ndarray:
     return np.require(a, dtype=np.float64, requirements=("C", "A", "W"))
 
 
+def _default_config(vehicle) -> SimulationConfig:
+    """The flight a call without a config flies: lift-off (the drift form: 1 s,
+    the Greensite file has V = 0 at 0 s) to 150 s, within the table's span."""
+    table = getattr(vehicle, "vehicle", vehicle)
+    if hasattr(vehicle, "table") and not hasattr(table, "span"):  # the nonlinear plant: its own table
+        table = vehicle.table
+    start = 1.0 if isinstance(table, DriftTable) else 0.0
+    span = getattr(table, "span", None)
+    if span is None:
+        return SimulationConfig(t_start_s=start)
+    t0, t1 = (float(v) for v in span)
+    start, end = max(start, t0), min(150.0, t1)
+    if not end > start:
+        raise InputError(f"the vehicle's table spans {t0:g}-{t1:g} s, which leaves no flight between lift-off and "
+                         "150 s; give config=SimulationConfig(t_start_s=..., t_end_s=...) within it")
+    return SimulationConfig(t_start_s=start, t_end_s=end)
+
+
 def _loop(vehicle, program, disturbance, config: SimulationConfig) -> PitchLoop:
     if isinstance(vehicle, PitchLoop):
         if disturbance is not None:
@@ -460,8 +478,7 @@ def simulate(
     """
     started = time.perf_counter()
     if config is None:
-        config = SimulationConfig(t_start_s=1.0) if isinstance(getattr(vehicle, "vehicle", vehicle), DriftTable) \
-            else SimulationConfig()
+        config = _default_config(vehicle)
     if not isinstance(config, SimulationConfig):
         raise InputError(f"config must be a SimulationConfig; got {type(config).__name__}")
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
@@ -471,6 +488,13 @@ def simulate(
         program, vehicle = nonlinear.program, nonlinear.table
     loop = _loop(vehicle, program, disturbance, config)
     form = loop.form if nonlinear is None else NONLINEAR
+    if isinstance(controller, str):  # a built-in law by name ("lti", "ltv", ...), designed for this vehicle
+        from lvhinf.control.laws import LAWS, built_in_law
+
+        if controller in LAWS and form.name == "drift":
+            raise InputError(f"controller {controller!r}: the built-in laws are Eq. 11 (body-form) laws; a drift-form "
+                             "table takes a controller on its own measurements (z, ż, θ, q_m)")
+        controller = built_in_law(controller, loop.vehicle)[0]
     ctrl = as_controller(controller, measurements=form.measurements)
     unknown = [m for m in ctrl.measurements if m not in form.measurements]
     if unknown:

@@ -14,7 +14,13 @@ the re-derived coefficient). Two built-in sets: ``default``
 (:data:`DEFAULT_DISPERSIONS`, on the coefficients) and ``physical``
 (:data:`PHYSICAL_DISPERSIONS`, on the physical parameters). Distributions: ``normal`` (``sigma``, optional truncation at
 ``truncate_sigma`` σ), ``uniform`` (``low``, ``high``) and ``lognormal`` (the
-log is normal with ``sigma``; median 1 for a factor, ``median`` otherwise).
+log is normal with ``sigma``; median 1 for a factor, ``median`` otherwise);
+a key a distribution does not take is refused, as is a pair correlated twice.
+A factor must stay positive (one <= 0 reverses or removes what it scales, a
+control derivative's sign, a mass, a time constant): a distribution that can
+reach it is refused, except an untruncated normal whose 6σ point is still
+positive (σ < 1/6 on a coefficient or actuator factor: a factor <= 0 has a
+probability below 1e-9 per flight); physical factors must be bounded outright.
 
 Joint sampling is a Gaussian copula: each flight draws independent standard
 normals, the correlation's Cholesky factor mixes them, and each marginal is
@@ -225,12 +231,19 @@ def _parameter(entry, where: str) -> Parameter:
         if lowest < 0.0:
             raise InputError(f"{where} ({name}): an intensity cannot be negative; this {dist} distribution reaches "
                              f"{lowest:g} (use a uniform from 0, or a lognormal)")
-    if name in PHYSICAL_PARAMETERS and p.kind == "factor":  # a mass, a thrust, a slope: positive by nature
-        lowest = {"normal": (1.0 - p.sigma * p.truncate_sigma) if p.truncate_sigma is not None else -math.inf,
+    if p.kind == "factor":
+        # A factor <= 0 reverses or removes what it scales (a control derivative's sign, a mass, a time
+        # constant): refused. An untruncated normal is taken while its 6-sigma point stays positive (a
+        # factor <= 0 then has a probability below 1e-9); a physical factor (a mass, a thrust, a slope)
+        # must be bounded outright.
+        untruncated = -math.inf if name in PHYSICAL_PARAMETERS else 1.0 - 6.0 * (p.sigma or 0.0)
+        lowest = {"normal": (1.0 - p.sigma * p.truncate_sigma) if p.truncate_sigma is not None else untruncated,
                   "uniform": p.low, "lognormal": 0.5}[dist]
         if not lowest > 0.0:
-            raise InputError(f"{where} ({name}): a physical factor must stay positive; this {dist} distribution "
-                             f"reaches {lowest:g} (truncate the normal at fewer than 1/sigma sigmas, raise low, or use a lognormal)")
+            what = "a physical factor" if name in PHYSICAL_PARAMETERS else "a coefficient or actuator factor"
+            raise InputError(f"{where} ({name}): {what} must stay positive (a factor <= 0 reverses or removes what "
+                             f"it scales); this {dist} distribution reaches {lowest:g} (truncate the normal at fewer "
+                             "than 1/sigma sigmas, raise low, or use a lognormal)")
     return p
 
 

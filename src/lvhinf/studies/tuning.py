@@ -409,7 +409,9 @@ def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: in
     K, s, _ = evaluate(best)
     if K is None:
         raise InfeasibleError(f"t = {frozen.t:g} s: no setting of the knobs gave an H∞ design of the nominal plant "
-                              f"({len(cache)} tried from {start}); is the plant stabilisable there?")
+                              f"({len(cache)} tried from {start}); is the plant stabilisable there?",
+                              gamma=math.exp(float(best[3])) if len(best) > 3 else math.inf,
+                              reason="no knob setting gave a design")
     return Knobs(*np.exp(best)), K, s
 
 
