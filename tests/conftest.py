@@ -11,3 +11,15 @@ from hypothesis import settings
 settings.register_profile("default", derandomize=True, deadline=None)
 settings.register_profile("explore", derandomize=False, max_examples=400, deadline=None)
 settings.load_profile("default")
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def reproduction():
+    """``reproduce()`` computed once for the session (about 20 s): the
+    reproduction report's tests and the golden test read the same one."""
+    from lvhinf.studies.reproduction import reproduce
+
+    return reproduce()

@@ -124,7 +124,10 @@ def as_matrix(
 
 
 def as_positive_float(value: object, name: str, *, allow_inf: bool = False) -> float:
-    """Return ``value`` as a float > 0, or raise :class:`InputError`."""
+    """Return ``value`` as a float > 0, or raise :class:`InputError` (a bool,
+    which Python counts as 1 or 0, is no number here)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise InputError(f"{name} must be a positive number; got {value!r}")
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):

@@ -115,14 +115,26 @@ def test_greensite_before_the_first_moving_time_is_refused(capsys, tmp_path):
     assert code == EXIT_INPUT and "use --model drift" in err
 
 
+@pytest.fixture(scope="module")
+def rde_file(tmp_path_factory):
+    """The RDE law as a controller file (designed once: about 10 s)."""
+    from lvhinf.control.controller_file import write_controller
+    from lvhinf.control.laws import built_in_law
+    from lvhinf.vehicle import reference_vehicle
+
+    path = tmp_path_factory.mktemp("rde") / "rde.json"
+    write_controller(path, built_in_law("rde", reference_vehicle())[0], span=(0.0, 150.0))
+    return str(path)
+
+
 @pytest.mark.parametrize("rigid_gm_db", [6.0, 40.0])
-def test_the_printed_worst_is_the_one_a_violation_names(capsys, tmp_path, rigid_gm_db):
+def test_the_printed_worst_is_the_one_a_violation_names(capsys, tmp_path, rigid_gm_db, rde_file):
     # (It printed "rigid_gm_db worst 43.49 dB" beside "gain-increase margin < 6 dB at 75 s": the
     # classified GM above crossover, where the requirement reads every crossing.) The RDE law has a
     # low-frequency gain-increase crossing (31.5 dB at 60 s) and no rigid-body GM above its crossover.
     from lvhinf.analysis.margins import MarginRequirements
 
-    argv = ["margins", "--times", "0:150:10", "--controller", "rde", "--rigid-gm-db", str(rigid_gm_db),
+    argv = ["margins", "--times", "0:150:15", "--controller", rde_file, "--rigid-gm-db", str(rigid_gm_db),
             "--out", str(tmp_path)]
     assert main(argv + ["--json"]) == 0
     data = json.loads(capsys.readouterr().out)

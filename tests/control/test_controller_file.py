@@ -85,3 +85,28 @@ def test_missing_file_and_folder(tmp_path):
         read_controller(tmp_path / "none.json")
     with pytest.raises(InputError, match="is a folder"):
         read_controller(tmp_path)
+
+
+def test_a_controller_file_prints_as_one_short_line(tmp_path):
+    # (Its repr was 10 kB: every matrix of the schedule.)
+    from lvhinf.control.controller_file import read_controller, write_controller
+    from lvhinf.control.paper import paper_ltv_controller
+    from lvhinf.vehicle import reference_vehicle
+
+    path = tmp_path / "c.json"
+    write_controller(path, paper_ltv_controller(reference_vehicle()), gamma=7.8, certificate="x" * 500, span=(0.0, 150.0))
+    doc = json.loads(path.read_text())
+    doc["name"] = "n" * 5000
+    path.write_text(json.dumps(doc))
+    text = repr(read_controller(path))
+    assert len(text) < 400 and "\n" not in text and "gamma 7.8" in text and "c.json" in text
+
+
+@pytest.mark.parametrize("flag", [True, False])
+def test_a_boolean_level_is_refused(flag):
+    from lvhinf.control.channels import design_channel
+    from lvhinf.vehicle import reference_vehicle
+
+    for channel in ("pitch", "roll"):
+        with pytest.raises(InputError, match="gamma must be a positive number"):
+            design_channel(reference_vehicle(), channel, time_s=60.0, gamma=flag)

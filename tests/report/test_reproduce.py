@@ -23,11 +23,9 @@ HALF_UNIT = 5e-5  # half of the paper's fourth decimal
 
 
 @pytest.fixture(scope="module")
-def rep():
-    """The reproduction, computed once for this module (about 20 s)."""
-    from lvhinf.studies.reproduction import reproduce
-
-    return reproduce()
+def rep(reproduction):
+    """The reproduction, computed once for the session (tests/conftest.py)."""
+    return reproduction
 
 
 @pytest.fixture(scope="module")

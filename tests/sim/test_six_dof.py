@@ -135,7 +135,8 @@ def test_simulate_cli_flies_6dof(tmp_path, capsys):
     assert out["plant"] == "6dof" and out["disturbance"] == "wind" and out["wind_azimuth_deg"] == 90.0
     assert 0.0 < s["peak_yaw_deg"] < 6.0 and s["peak_delta_roll_deg"] > 0.09
     assert (tmp_path / "flight_ltv_6dof.png").stat().st_size > 10_000
-    assert (tmp_path / "flight_ltv_6dof.csv").read_text().splitlines()[0].startswith("time [s],theta,psi,phi")
+    assert (tmp_path / "flight_ltv_6dof.csv").read_text().splitlines()[0].startswith("time [s],theta [rad],psi [rad],phi [rad],p [rad/s]")
+    assert "[?]" not in (tmp_path / "flight_ltv_6dof.csv").read_text().splitlines()[0]
     assert main(["simulate", "--controller", "ltv", "--plant", "6dof", "--disturbance", "turbulence",
                  "--out", str(tmp_path)]) == 2
     assert "turbulence is flown on the linear and nonlinear plants" in capsys.readouterr().err

@@ -367,3 +367,15 @@ def test_a_nonlinear_campaign_flies_the_physics_and_refly_matches_it(tmp_path):
     assert "plant" not in _spec().as_dict() and CampaignSpec.from_json(spec.to_json()).plant == "nonlinear"
     with pytest.raises(InputError, match="plant 'six'"):
         _spec(plant="six")
+
+
+def test_a_resume_with_another_chunk_size_keeps_the_folders_chunks(tmp_path):
+    # (It was refused as "a different campaign", though the flights are byte-identical.)
+    run_campaign(_spec(n=48, chunk=16), tmp_path / "r")
+    (tmp_path / "r" / "chunks" / "chunk-00002.parquet").unlink()
+    again = run_campaign(_spec(n=48, chunk=8), tmp_path / "r")
+    assert again.spec.chunk == 16 and (again.chunks_run, again.chunks_skipped) == (1, 2)
+    run_campaign(_spec(n=48, chunk=48), tmp_path / "whole")
+    a, b = _columns(tmp_path / "r"), _columns(tmp_path / "whole")
+    assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    assert summarize(tmp_path / "r").flights_completed == 48

@@ -54,6 +54,9 @@ with its rewritten SLSQP and LSODA, replaced the version of the capture):
   the reproduction certifies against the recovery, so every number derived
   from it is still held to 1e-9);
 * histories near zero: to HISTORY_ATOL (1e-13 rad, round-off of NumPy's sums).
+
+And one change of meaning (issue 21): an unstable frozen loop has no delay
+margin, None where the golden file has 0.0.
 """
 
 from __future__ import annotations
@@ -140,6 +143,8 @@ def assert_matches(expected, actual, path: str = "") -> None:
         assert actual <= expected + 1e-9 < actual + RECORD_DT_S + 2e-9, \
             f"{path}: {actual!r} is not the golden {expected!r} (on the 0.05 s record grid) to the step"
         return
+    if "delay_margin_s" in path and expected == 0.0 and actual is None:
+        return  # an unstable loop's delay margin: none, not zero (module docstring)
     if isinstance(expected, dict):
         assert isinstance(actual, dict), f"{path}: expected a mapping, got {type(actual).__name__}"
         diverged = actual.get("diverged_at_s") is not None
@@ -167,11 +172,10 @@ def _history(values) -> list:
 
 
 @pytest.fixture(scope="module")
-def reproduction_payload():
+def reproduction_payload(reproduction):
     from lvhinf.report.reproduction_report import ReportFiles, to_json
-    from lvhinf.studies.reproduction import reproduce
 
-    rep = reproduce()
+    rep = reproduction
     payload = _json_safe(to_json(rep, ReportFiles(figures=[], tables=[], report=Path("report.md"))))
     payload["histories"] = {
         f"{key}/{which}": {name: _history(getattr(f, which).result.histories[name][:, 0]) for name in HISTORY_NAMES}

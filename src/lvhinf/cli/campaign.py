@@ -106,12 +106,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         result_run = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
                                   progress=not args.json and sys.stderr.isatty(), on_chunk=saved)
     except KeyboardInterrupt:
-        from lvhinf.studies.campaign import _chunk_path
-
-        stored = sum(1 for k in range(spec.n_chunks) if _chunk_path(out, k).exists())
-        print(f"interrupted: {stored} of {spec.n_chunks} chunks saved; run the same command to resume",
+        stored = sum(1 for _ in (out / "chunks").glob("chunk-*.parquet"))
+        total = state.get("total", spec.n_chunks)
+        print(f"interrupted: {stored} of {total} chunks saved; run the same command to resume",
               file=sys.stderr)
         raise SystemExit(130) from None
+    spec = result_run.spec  # a resumed run keeps its folder's chunk size
     result = summarize(out, spec)
     margins = None
     if args.margin_times:

@@ -320,7 +320,9 @@ def _six_dof_flight(args, out):
                            ideal_gyro=args.ideal_gyro,
                            misalignment_rad=(0.0, 0.0, math.radians(args.roll_misalignment_deg)))
     names = list(result.histories)
-    lines_csv = [",".join(["time [s]"] + names)]
+    from lvhinf.sim.six_dof import SIX_DOF_UNITS
+
+    lines_csv = [",".join(["time [s]"] + [f"{n} [{SIX_DOF_UNITS.get(n, '?')}]" for n in names])]
     for k, t in enumerate(result.t):
         lines_csv.append(",".join([f"{t:.6f}"] + [repr(float(result.histories[n][k])) for n in names]))
     csv_path = atomic_write_text(out / f"flight_{label}_6dof.csv", "\n".join(lines_csv) + "\n")

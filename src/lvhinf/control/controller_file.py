@@ -54,6 +54,13 @@ class ControllerFile:
     certificate: str = ""
     metadata: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:  # one line: the controller's, the file, γ and the certificate's start
+        cert = self.certificate if len(self.certificate) <= 60 else self.certificate[:57] + "..."
+        gamma = "none" if self.gamma is None else f"{self.gamma:.6g}"
+        return (f"ControllerFile({str(self.path)[:80]!r}: {self.controller!r}, gamma {gamma}"
+                + (f", {cert!r}" if cert else "") + (f", metadata {sorted(self.metadata)[:6]}" if self.metadata
+                                                      else "") + ")")
+
 
 def looks_like_file(arg: str) -> bool:
     """A ``--controller`` value names a file (not a built-in law): it has a

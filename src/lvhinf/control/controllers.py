@@ -193,7 +193,8 @@ class Controller:
         sched = ("constant" if self.times is None and self.dk_of_t is None else
                  "scheduled by formula" if self.dk_of_t is not None else
                  f"scheduled on {self.times.size} times {self.times[0]:g}-{self.times[-1]:g} s")
-        return f"Controller({self.name!r}: {kind}, {sched}, on {', '.join(self.measurements)})"
+        name = self.name if len(self.name) <= 60 else self.name[:57] + "..."
+        return f"Controller({name!r}: {kind}, {sched}, on {', '.join(self.measurements)})"
 
 
 

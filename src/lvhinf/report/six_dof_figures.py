@@ -23,7 +23,7 @@ def six_dof_figure(result, path, *, title: str) -> Path:
     deg = 180.0 / np.pi
     fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True, constrained_layout=True)
     (a_att, a_rate), (a_def, a_inc), (a_lat, a_qa) = axes
-    a_att.plot(t, deg * (h["theta"] - h["theta_c"]), color="C0", lw=1.0, label=r"pitch error $\theta - \theta_c$")
+    a_att.plot(t, deg * (h["theta_c"] - h["theta"]), color="C0", lw=1.0, label=r"pitch error $\theta_c - \theta$")
     a_att.plot(t, deg * h["psi"], color="C1", lw=1.0, label=r"yaw $\psi$")
     a_att.plot(t, deg * h["phi"], color="C2", lw=1.0, label=r"roll $\phi$ (Euler: includes the coning of pitch and yaw)")
     a_att.set_ylabel("attitude [deg]")
@@ -40,8 +40,12 @@ def six_dof_figure(result, path, *, title: str) -> Path:
     a_inc.set_ylabel("incidence [deg]")
     a_inc.set_ylim(-15, 15)
     a_lat.plot(t, h["crossrange"] / 1e3, color="C1", lw=1.0, label="crossrange Y")
-    a_lat.plot(t, h["altitude"] / 1e5, color="0.4", lw=1.0, ls=":", label="altitude [100 km]")
-    a_lat.set_ylabel("position [km]")
+    a_lat.set_ylabel("crossrange [km]")
+    a_alt = a_lat.twinx()  # altitude on its own axis, in the same unit
+    a_alt.plot(t, h["altitude"] / 1e3, color="0.4", lw=1.0, ls=":", label="altitude")
+    a_alt.set_ylabel("altitude [km]", color="0.4")
+    a_alt.tick_params(axis="y", colors="0.4")
+    a_alt.legend(loc="lower right", fontsize=7)
     total = np.hypot(h["alpha"], h["beta"])
     a_qa.plot(t, h["qbar"] * deg * total / 1e3, color="C3", lw=1.0)
     a_qa.set_ylabel(r"$\bar q\,\sqrt{\alpha^2+\beta^2}$ [kPa deg]")

@@ -61,13 +61,19 @@ from lvhinf.vehicle.disturbances import Gust, WindProfile
 from lvhinf.vehicle.equations import BODY
 from lvhinf.vehicle.nonlinear import MACH_STEP, NonlinearVehicle, aero_and_thrust, atmosphere_at
 
-__all__ = ["CrossWind", "SixDofResult", "simulate_6dof", "SIX_DOF_HISTORY", "initial_quaternion"]
+__all__ = ["CrossWind", "SixDofResult", "simulate_6dof", "SIX_DOF_HISTORY", "SIX_DOF_UNITS", "initial_quaternion"]
 
 #: Recorded histories of a 6-DOF flight (SI, rad).
 SIX_DOF_HISTORY = ("theta", "psi", "phi", "p", "q", "r", "q_c", "e_pitch", "delta_pitch", "delta_yaw",
                    "delta_roll", "alpha", "beta", "qbar", "u", "v", "w", "downrange", "crossrange", "altitude",
                    "mach", "load_factor", "side_load_factor", "quaternion_norm_error", "airspeed")
 _NH = len(SIX_DOF_HISTORY)
+#: The unit of each 6-DOF history (the CSV's header says it).
+SIX_DOF_UNITS = {"theta": "rad", "psi": "rad", "phi": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+                 "q_c": "rad/s", "e_pitch": "rad/s", "delta_pitch": "rad", "delta_yaw": "rad", "delta_roll": "rad",
+                 "alpha": "rad", "beta": "rad", "qbar": "Pa", "u": "m/s", "v": "m/s", "w": "m/s", "downrange": "m",
+                 "crossrange": "m", "altitude": "m", "mach": "1", "load_factor": "g", "side_load_factor": "g",
+                 "quaternion_norm_error": "1", "airspeed": "m/s", "theta_c": "rad"}
 #: State layout: rigid body 13, then per channel (pitch, yaw, roll) δ, rate_m, rate_m', ∫e_m; then controllers.
 _RB = 13
 _CH = 4

@@ -156,8 +156,13 @@ class CampaignSpec:
             raise InputError(f"campaign spec: not a valid spec ({type(exc).__name__}: {str(exc)[:120]})") from None
 
     def digest(self) -> str:
-        """What a resumed run must match (the dispersions' source file name does not count)."""
-        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+        """What a resumed run must match: the flights and what they are held
+        to. Neither the dispersions' source file name nor the chunk size
+        counts (flight k's inputs come from (seed, k) alone, so any chunking
+        gives the same flights; a resumed run keeps its folder's chunks)."""
+        d = self.as_dict()
+        del d["chunk"]
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
 #: The plants a campaign flies.
@@ -527,8 +532,10 @@ def _versions() -> dict:
             "python": platform.python_version()}
 
 
-def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
-    """Create or check the run folder; the chunks still to fly."""
+def _prepare_folder(folder: Path, spec: CampaignSpec) -> tuple[CampaignSpec, list[int]]:
+    """Create or check the run folder: the campaign as the folder holds it (a
+    resumed run keeps the chunk size it was started with) and the chunks
+    still to fly."""
     from lvhinf._files import atomic_write_text, check_writable
 
     if not isinstance(spec, CampaignSpec):
@@ -551,11 +558,14 @@ def _prepare_folder(folder: Path, spec: CampaignSpec) -> list[int]:
             raise InputError(f"{folder} holds a different campaign (spec {old.get('spec_hash')}, this one "
                              f"{spec.digest()}): give a new --out folder to start a new run, or the same options "
                              "as before to resume it")
+        stored = old.get("spec", {}).get("chunk") if isinstance(old.get("spec"), dict) else None
+        if isinstance(stored, int) and not isinstance(stored, bool) and stored >= 1 and stored != spec.chunk:
+            spec = replace(spec, chunk=stored)  # the same flights, in the folder's own chunks
     else:
         atomic_write_text(manifest, json.dumps({"spec_hash": spec.digest(), "spec": spec.as_dict(),
                                                 "versions": _versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                                                 "chunks": spec.n_chunks}, indent=1))
-    return [k for k in range(spec.n_chunks) if _chunk_state(folder, k, spec.digest()) != "stored"]
+    return spec, [k for k in range(spec.n_chunks) if _chunk_state(folder, k, spec.digest()) != "stored"]
 
 
 def _chunk_state(folder: Path, k: int, digest: str) -> str:
@@ -603,7 +613,7 @@ def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, sche
     if on_chunk is not None and not callable(on_chunk):
         raise InputError(f"on_chunk must be callable; got {type(on_chunk).__name__}")
     folder = Path(folder)
-    todo = _prepare_folder(folder, spec)
+    spec, todo = _prepare_folder(folder, spec)
     run = CampaignRun(folder, spec, chunks_skipped=spec.n_chunks - len(todo))
     digest = spec.digest()
     for k in todo:
