@@ -315,3 +315,16 @@ def test_a_shorter_table_is_flown_to_its_end(vehicle, design):
     flight = lvhinf.simulate(short, "ltv")
     assert flight.t[-1] == pytest.approx(100.0) and flight.summary.flight()["diverged_at_s"] is None
     assert lvhinf.simulate(short, design).t[-1] == pytest.approx(100.0)
+
+
+def test_a_one_flight_summary_formats_and_converts_as_its_numbers(vehicle):
+    # (A notebook's f"{s.peak_delta_deg:.2f}" failed on the length-1 array.)
+    s = lvhinf.simulate(vehicle, "ltv").summary
+    f = s.flight()
+    assert f"{s.peak_delta_deg:.2f}" == f"{f['peak_delta_deg']:.2f}"
+    assert float(s.rms_rate_error_deg_s) == f["rms_rate_error_deg_s"]
+    assert s.peak_delta_deg.shape == (1,) and s.peak_delta_deg[0] == f["peak_delta_deg"]  # still an array
+    two = lvhinf.simulate(vehicle, "ltv", n_flights=2).summary
+    with pytest.raises(TypeError, match="one-flight"):
+        float(two.peak_delta_deg)
+    assert math.isnan(float(s.peak_load_factor_g)) and f["peak_load_factor_g"] is None  # NaN here, None in JSON

@@ -352,7 +352,10 @@ def _interrupted(argv, after_s: float, tmp_path) -> tuple[int, list[str]]:
 
 @pytest.mark.parametrize("after_s", [0.3, 1.0])  # (the first 0.1 s are the interpreter's own start)
 def test_ctrl_c_during_the_imports_is_one_line_and_130(tmp_path, after_s):
-    code, err = _interrupted(["design", "--time", "60", "--gamma-opt"], after_s, tmp_path)
+    # A sweep of minutes: whenever the signal comes, the command is still running (a design of about
+    # a second could end before it on a fast host).
+    code, err = _interrupted(["margins", "--controller", "ltv", "--times", "0:150:0.05", "--out", str(tmp_path / "m"),
+                              "--json"], after_s, tmp_path)
     assert code == 130 and len(err) == 1 and "interrupted" in err[0], (code, err)
 
 
@@ -383,3 +386,31 @@ def test_a_failed_tune_leaves_no_empty_folder(tmp_path, capsys):
     bad.write_text('[[parameter]]\nname = "Mdelta"\ndistribution = "normal"\nsigma = 0.5\n', encoding="utf-8")
     _fails(["tune", "--quick", "--dispersions", str(bad), "--out", str(tmp_path / "t")], capsys, "must stay positive")
     assert not (tmp_path / "t").exists()
+
+
+def test_a_ctrl_c_swallowed_by_a_ctypes_callback_still_ends_the_command(tmp_path):
+    # In a clean install, numba compiles while the command starts, and a Ctrl-C landing in its ctypes
+    # callback was printed as "Exception ignored" and lost: the command ran to its end and exited 0.
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent("""
+        import ctypes, sys, time
+        import lvhinf.cli.design as design
+        from lvhinf.cli.main import main
+
+        def run(args):
+            def callback():
+                raise KeyboardInterrupt  # what a Ctrl-C inside numba's compiler callback looks like
+            ctypes.CFUNCTYPE(None)(callback)()
+            for _ in range(500):  # the command goes on: 5 s, unless the interrupt is raised again
+                time.sleep(0.01)
+            return {}, "finished"
+
+        design.run = run
+        sys.exit(main(["design", "--time", "60", "--gamma-opt"]))
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 130 and proc.stderr.splitlines() == ["lvhinf design: interrupted"], proc
+    assert "finished" not in proc.stdout

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
 import os
 import re
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Sequence
 
@@ -70,9 +73,40 @@ def _error(args, exc: BaseException, message: str, code: int) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     from lvhinf.cli._paths import settle_outputs
 
-    code = _main(argv)
+    with _swallowed_interrupts_raised_again():
+        code = _main(argv)
     settle_outputs(failed=code != 0)  # a failed or interrupted run leaves no empty output folder behind
     return code
+
+
+@contextlib.contextmanager
+def _swallowed_interrupts_raised_again():
+    """A Ctrl-C that lands inside a ctypes callback (numba's compiler calls
+    back into Python while it compiles) is printed as "Exception ignored" and
+    lost, and the command ran on. Such an interrupt is raised again, 10 ms
+    later, in the program's own code (SIGALRM), and not printed."""
+    if not (hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()):
+        yield
+        return
+    previous_hook = sys.unraisablehook
+
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            signal.setitimer(signal.ITIMER_REAL, 0.01)
+            return
+        previous_hook(unraisable)
+
+    def alarm(signum, frame):
+        raise KeyboardInterrupt
+
+    previous_alarm = signal.signal(signal.SIGALRM, alarm)
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        sys.unraisablehook = previous_hook
+        signal.signal(signal.SIGALRM, previous_alarm)
 
 
 def _main(argv: Sequence[str] | None = None) -> int:

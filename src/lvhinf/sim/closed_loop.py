@@ -29,7 +29,7 @@ import json
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Callable
 
@@ -138,6 +138,24 @@ _DEG = 180.0 / math.pi
 MAX_FLIGHTS = 10_000_000
 
 
+class Figures(np.ndarray):
+    """A summary column: an ordinary array over the flights, which a
+    one-flight summary also formats and converts as its number
+    (``f"{s.peak_delta_deg:.2f}"``, ``float(s.peak_delta_deg)``). A figure
+    that does not exist is NaN here; :meth:`FlightSummary.flight` and the
+    JSON say None."""
+
+    def __format__(self, spec: str) -> str:
+        if self.size == 1:
+            return format(self.reshape(()).item(), spec)
+        return super().__format__(spec)
+
+    def __float__(self) -> float:
+        if self.size == 1:
+            return float(self.reshape(()).item())
+        raise TypeError(f"only a one-flight summary converts to a number; this one has {self.size} flights")
+
+
 @dataclass(frozen=True)
 class FlightSummary:
     """Per-flight figures (arrays of length N; angles in degrees at this edge).
@@ -176,6 +194,8 @@ class FlightSummary:
                 values = np.array(getattr(self, name), float)
                 values[diverged] = np.nan
                 object.__setattr__(self, name, values)
+        for f in fields(self):
+            object.__setattr__(self, f.name, np.asarray(getattr(self, f.name), float).view(Figures))
 
     @classmethod
     def from_kernel(cls, summary: np.ndarray, span_s: float) -> FlightSummary:
