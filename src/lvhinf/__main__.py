@@ -1,7 +1,5 @@
 """``python -m lvhinf`` runs the command-line interface."""
 
-import sys
+from lvhinf.cli.main import console
 
-from lvhinf.cli.main import main
-
-sys.exit(main())
+console()

@@ -79,6 +79,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     return code
 
 
+def console() -> None:
+    """The ``lvhinf`` console script and ``python -m lvhinf``: :func:`main`,
+    then exit with its code. Once the command has ended, a late Ctrl-C (a
+    second press, or one whose handler runs only now) changes nothing: it
+    would replace the exit code 130 by death from the signal."""
+    try:
+        code = main()
+    except KeyboardInterrupt:  # between the command's end and here: it has said how it ended, or it is now
+        code = EXIT_INTERRUPTED
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 @contextlib.contextmanager
 def _swallowed_interrupts_raised_again():
     """A Ctrl-C that lands inside a ctypes callback (numba's compiler calls
@@ -165,4 +178,4 @@ def _main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()
