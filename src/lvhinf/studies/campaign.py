@@ -532,10 +532,10 @@ def _versions() -> dict:
             "python": platform.python_version()}
 
 
-def _prepare_folder(folder: Path, spec: CampaignSpec) -> tuple[CampaignSpec, list[int]]:
+def _prepare_folder(folder: Path, spec: CampaignSpec) -> tuple[CampaignSpec, dict[int, str]]:
     """Create or check the run folder: the campaign as the folder holds it (a
-    resumed run keeps the chunk size it was started with) and the chunks
-    still to fly."""
+    resumed run keeps the chunk size it was started with) and the state of
+    each chunk still to fly (:func:`_chunk_state`: missing, damaged, foreign)."""
     from lvhinf._files import atomic_write_text, check_writable
 
     if not isinstance(spec, CampaignSpec):
@@ -565,7 +565,9 @@ def _prepare_folder(folder: Path, spec: CampaignSpec) -> tuple[CampaignSpec, lis
         atomic_write_text(manifest, json.dumps({"spec_hash": spec.digest(), "spec": spec.as_dict(),
                                                 "versions": _versions(), "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
                                                 "chunks": spec.n_chunks}, indent=1))
-    return spec, [k for k in range(spec.n_chunks) if _chunk_state(folder, k, spec.digest()) != "stored"]
+    digest = spec.digest()
+    states = {k: _chunk_state(folder, k, digest) for k in range(spec.n_chunks)}
+    return spec, {k: state for k, state in states.items() if state != "stored"}
 
 
 def _chunk_state(folder: Path, k: int, digest: str) -> str:
@@ -613,13 +615,11 @@ def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, sche
     if on_chunk is not None and not callable(on_chunk):
         raise InputError(f"on_chunk must be callable; got {type(on_chunk).__name__}")
     folder = Path(folder)
-    spec, todo = _prepare_folder(folder, spec)
-    run = CampaignRun(folder, spec, chunks_skipped=spec.n_chunks - len(todo))
+    spec, states = _prepare_folder(folder, spec)
+    todo = list(states)
+    run = CampaignRun(folder, spec, chunks_skipped=spec.n_chunks - len(todo),
+                      chunks_replaced=[(k, state) for k, state in states.items() if state != "missing"])
     digest = spec.digest()
-    for k in todo:
-        state = _chunk_state(folder, k, digest)
-        if state != "missing":
-            run.chunks_replaced.append((k, state))
     started = time.perf_counter()
     bar = None
     if progress and todo:
