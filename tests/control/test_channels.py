@@ -134,3 +134,17 @@ def test_margins_cli_sweeps_a_channel(tmp_path, capsys):
                  "--json"]) == 0
     pitch = json.loads(capsys.readouterr().out)
     assert yaw["rigid_pm_deg"] == pitch["rigid_pm_deg"] and yaw["delay_margin_s"] == pitch["delay_margin_s"]
+
+
+def test_a_csv_without_roll_columns_is_named_by_its_path(tmp_path, capsys):
+    # (It was named by its "# source:" comment, which says nothing of where the file is.)
+    from lvhinf.vehicle.table import PITCH
+
+    path = tmp_path / "noroll.csv"
+    header = ",".join(["time [s]"] + [f"{name} [{unit}]" for name, unit in PITCH.items()])
+    rows = ["0," + ",".join(["1.0"] * len(PITCH)), "150," + ",".join(["1.0"] * len(PITCH))]
+    path.write_text("# source: my vehicle without roll data\n" + header + "\n" + "\n".join(rows) + "\n",
+                    encoding="utf-8")
+    assert main(["design", "--channel", "roll", "--time", "60", "--gamma-opt", "--vehicle", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: the roll channel needs the column(s) Mp, Mdelta_a" in err

@@ -91,7 +91,8 @@ def roll_coefficients(vehicle, time_s) -> tuple[float, float]:
     if isinstance(vehicle, CoefficientTable):
         missing = [c for c in ROLL if c not in vehicle.columns]
         if missing:
-            raise InputError(f"{vehicle.source}: the roll channel needs the column(s) {', '.join(missing)} "
+            where = vehicle.path or vehicle.source or "the vehicle table"
+            raise InputError(f"{where}: the roll channel needs the column(s) {', '.join(missing)} "
                              "(ṗ = Mp p + Mdelta_a δa; no axisymmetric default exists)")
         c = vehicle.at(float(time_s))
     elif isinstance(vehicle, dict) or hasattr(vehicle, "keys"):

@@ -182,7 +182,7 @@ def _read_csv(path: Path, kind, interpolation: str) -> TimeTable:
             "times must be strictly increasing"
         )
     columns = {name: data[:, j] for j, name in enumerate(names) if j > 0}
-    return _table_errors(path, lambda: kind(time, columns, units, interpolation, source or str(path)))
+    return _table_errors(path, lambda: kind(time, columns, units, interpolation, source or str(path), path=str(path)))
 
 
 def _read_json(path: Path, kind, interpolation: str) -> TimeTable:
@@ -216,7 +216,8 @@ def _read_json(path: Path, kind, interpolation: str) -> TimeTable:
             raise InputError(f"{path}: '{name}' must be a flat array of numbers; got {values.ndim} dimensions")
     units = dict(doc.get("units", {}))
     return _table_errors(
-        path, lambda: kind(time, columns, units, doc.get("interpolation", interpolation), doc.get("source", str(path)))
+        path, lambda: kind(time, columns, units, doc.get("interpolation", interpolation), doc.get("source", str(path)),
+                           path=str(path))
     )
 
 

@@ -107,6 +107,8 @@ class TimeTable:
     units: Mapping[str, str]
     interpolation: str = "linear"
     source: str = ""
+    #: The file the table was read from ("" if none): errors about the table name it.
+    path: str = field(default="", compare=False)
     _interpolants: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     REQUIRED: ClassVar[Mapping[str, str]] = {}
