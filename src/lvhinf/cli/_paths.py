@@ -35,7 +35,7 @@ def output_dir(path: str, option: str = "--out") -> Path:
     return out
 
 
-#: Output folders created by this process's command (see :func:`remove_empty_outputs`).
+#: Output folders created by this process's command (see :func:`settle_outputs`).
 _CREATED: list[Path] = []
 
 
