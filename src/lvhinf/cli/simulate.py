@@ -13,7 +13,7 @@ from lvhinf.errors import InputError
 
 from lvhinf.sim import SimulationConfig, simulate
 from lvhinf.studies.laws import CONTROLLER_HELP, LAWS, controller_from
-from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
+from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance, normal_wind
 from lvhinf.vehicle.io import read_table
 
 CONTROLLERS = {name: law.description for name, law in LAWS.items()}
@@ -268,7 +268,7 @@ def _linear_wind(vehicle, wind):
         h = np.interp(t, f.t, f.altitude)
         speed = np.zeros(t.shape) if wind.profile is None else wind.scale * wind.profile(h - wind.altitude_shift_m)
         speed = speed + (0.0 if wind.gust is None else wind.gust(t))
-        vw = speed * np.sin(program.attitude(t) - psi)
+        vw = normal_wind(speed, program.attitude(t), psi)
         return vw if wind.normal_turbulence is None else vw + wind.normal_turbulence(t)
 
     return WindDisturbance(vehicle.table, normal)

@@ -122,8 +122,8 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
     short = SimulationConfig(t_end_s=1.0, record_flights=0)
     for c in (controller, dynamic):  # compile (or load) before timing
         simulate(table, c, disturbance=disturbance, disturbance_scale=np.ones((40, 2)), config=short)
-    static_flops = _kernel.flops_per_step(0, 0)["total"]
-    dynamic_flops = _kernel.flops_per_step(0, dynamic.n_states)["total"]
+    static_flops = _kernel.flops_per_step("body", 0)["total"]
+    dynamic_flops = _kernel.flops_per_step("body", dynamic.n_states)["total"]
     cases = []
 
     def batch(c, n, flops, label, kind):

@@ -29,7 +29,7 @@ import json
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Callable
 
@@ -39,13 +39,12 @@ from lvhinf.control.controllers import as_controller
 from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.sim import kernel as _kernel
-from lvhinf.sim.columns import FORM_HISTORIES, HISTORY, HISTORY_UNITS, SUMMARY
+from lvhinf.sim.columns import FORM_HISTORIES, SUMMARY
+from lvhinf.sim.forms import KernelForm, kernel_form, registered_forms
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
-from lvhinf.vehicle.loop import PitchLoop
-from lvhinf.vehicle.nonlinear import (MACH_STEP, NONLINEAR, NonlinearVehicle, as_winds, check_nonlinear_dispersion,
-                                      nonlinear_basis)
+from lvhinf.vehicle.equations import BODY
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
-from lvhinf.vehicle.table import CoefficientTable, DriftTable
+from lvhinf.vehicle.table import DriftTable
 
 __all__ = ["SimulationConfig", "SimulationResult", "FlightSummary", "simulate", "HISTORY_NAMES",
            "DIVERGENCE_LIMIT", "LOSS_OF_CONTROL_DEG"]
@@ -197,8 +196,24 @@ class FlightSummary:
         for f in fields(self):
             object.__setattr__(self, f.name, np.asarray(getattr(self, f.name), float).view(Figures))
 
+    @property
+    def extra(self) -> dict:
+        """A plant form's own figures beyond the common fields (name ->
+        per-flight array, in the units its name says), e.g. per-axis peaks."""
+        return self.__dict__.get("_extra", {})
+
+    def _with_extra(self, extra: dict) -> FlightSummary:
+        diverged = np.isfinite(np.asarray(self.diverged_at_s, float))
+        out = {}
+        for name, value in extra.items():
+            values = np.array(value, float)
+            values[diverged] = np.nan
+            out[str(name)] = values.view(Figures)
+        object.__setattr__(self, "_extra", out)
+        return self
+
     @classmethod
-    def from_kernel(cls, summary: np.ndarray, span_s: float) -> FlightSummary:
+    def from_kernel(cls, summary: np.ndarray, span_s: float, extra: dict | None = None) -> FlightSummary:
         col = {name: summary[:, j] for j, name in enumerate(SUMMARY)}
         return cls(
             rms_rate_error_deg_s=np.sqrt(col["integral_e2"] / span_s) * _DEG,
@@ -213,7 +228,13 @@ class FlightSummary:
             peak_alpha_deg=col["peak_alpha"] * _DEG,
             peak_qbar_alpha_pa_deg=col["peak_qbar_alpha"] * _DEG,
             peak_load_factor_g=col["peak_load_factor"].copy(),
-        )
+        )._with_extra(dict(extra or {}))
+
+    def columns(self) -> dict:
+        """Every figure by name (the form's own after the common ones)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out.update(self.extra)
+        return out
 
     @property
     def n_flights(self) -> int:
@@ -224,7 +245,7 @@ class FlightSummary:
         ``peak_alpha_deg`` are None where they do not exist."""
         if not -self.n_flights <= i < self.n_flights:
             raise InputError(f"flight {i} does not exist: the batch has {self.n_flights} flights")
-        out = {k: float(v[i]) for k, v in asdict(self).items()}
+        out = {k: float(v[i]) for k, v in self.columns().items()}
         return {k: (None if math.isnan(v) else v) for k, v in out.items()}
 
     def __repr__(self) -> str:
@@ -281,7 +302,8 @@ class SimulationResult:
         if not 0 <= flight < n_rec:
             raise InputError(f"flight {flight} was not recorded ({n_rec} recorded)")
         names = list(self.histories)
-        lines = [",".join(["time [s]"] + [f"{n} [{HISTORY_UNITS[n]}]" for n in names])]
+        units = kernel_form(self.form).histories
+        lines = [",".join(["time [s]"] + [f"{n} [{units[n]}]" for n in names])]
         for k, t in enumerate(self.t):
             lines.append(",".join([f"{t:.6f}"] + [repr(float(self.histories[n][k, flight])) for n in names]))
         return atomic_write_text(Path(path), "\n".join(lines) + "\n")
@@ -289,7 +311,7 @@ class SimulationResult:
     def write_npz(self, path) -> Path:
         from lvhinf._files import atomic_write
 
-        arrays = {"t": self.t, **self.histories, **{f"summary_{k}": v for k, v in asdict(self.summary).items()}}
+        arrays = {"t": self.t, **self.histories, **{f"summary_{k}": v for k, v in self.summary.columns().items()}}
 
         def write(tmp):
             with open(tmp, "wb") as handle:  # a file object: numpy would add '.npz' to the temporary name
@@ -299,7 +321,7 @@ class SimulationResult:
 
     def summary_json(self, flight: int | None = 0) -> dict:
         if flight is None:
-            return {k: v.tolist() for k, v in asdict(self.summary).items()}
+            return {k: v.tolist() for k, v in self.summary.columns().items()}
         return self.summary.flight(flight)
 
     def write_json(self, path, flight: int | None = 0) -> Path:
@@ -360,31 +382,6 @@ def _actuators(actuators, N: int, use_gyro: bool, dt: float) -> dict:
     return out
 
 
-def _nonlinear_plant(vehicle, program, wind):
-    """The nonlinear plant if ``vehicle`` is one (the program must be its own)."""
-    if not isinstance(vehicle, NonlinearVehicle):
-        if wind is not None:
-            raise InputError("wind= is the nonlinear plant's; a linear plant takes wind through disturbance= "
-                             "(lvhinf.vehicle.disturbances.WindDisturbance)")
-        return None
-    if program is not DEFAULT_PROGRAM and program != vehicle.program:
-        raise InputError("simulate: the nonlinear vehicle flies its own pitch program (NonlinearVehicle(program=...))")
-    return vehicle
-
-
-def _nonlinear_inputs(nonlinear, winds, t0: float) -> dict:
-    """The kernel's nonlinear-plant inputs (one-element placeholders for a linear plant)."""
-    if nonlinear is None:
-        return dict(plant0=np.zeros(3), geometry=np.zeros(3), atm=np.zeros((3, 2)), atm_step=1.0,
-                    aero=np.zeros((4, 2)), mach_step=1.0, wind_profile=np.array([0.0, 1.0]))
-    step, atm = nonlinear.atmosphere
-    u0, _, _, _, h0 = nonlinear.nominal_state(t0)
-    x0 = float(np.interp(t0, nonlinear.flight.t, nonlinear.downrange))
-    return dict(plant0=np.array([u0, x0, h0]), geometry=_plain(nonlinear.geometry), atm=_plain(atm),
-                atm_step=float(step), aero=_plain(nonlinear.aero), mach_step=float(MACH_STEP),
-                wind_profile=winds.profile_array)
-
-
 def _plain(a) -> np.ndarray:
     # One compiled signature: every array writable, aligned, C-contiguous
     # float64 (read-only or strided views would each trigger a new
@@ -410,18 +407,36 @@ def _default_config(vehicle) -> SimulationConfig:
     return SimulationConfig(t_start_s=start, t_end_s=end)
 
 
-def _loop(vehicle, program, disturbance, config: SimulationConfig) -> PitchLoop:
-    if isinstance(vehicle, PitchLoop):
-        if disturbance is not None:
-            raise InputError("give the disturbance in the PitchLoop or as disturbance=, not both")
-        return vehicle
-    if not isinstance(program, PitchProgram):
-        raise InputError(f"simulate: program must be a PitchProgram; got {type(program).__name__}")
-    if not isinstance(vehicle, (CoefficientTable, DriftTable)):
-        raise InputError(f"simulate: the vehicle must be a CoefficientTable, a DriftTable or a PitchLoop; got "
-                         f"{type(vehicle).__name__} (the frozen coefficients of one time cannot be flown)")
-    return PitchLoop(vehicle, servo=config.servo, gyro=config.rate_gyro if config.gyro else None, program=program,
-                     disturbance=disturbance)
+def _form_of(vehicle) -> KernelForm:
+    """The registered plant form that flies ``vehicle``."""
+    for form in registered_forms().values():
+        if form.accepts(vehicle):
+            return form
+    raise InputError(f"simulate: the vehicle must be a CoefficientTable, a DriftTable, a PitchLoop, a "
+                     f"NonlinearVehicle or a vehicle of another registered plant form; got {type(vehicle).__name__} "
+                     "(the frozen coefficients of one time cannot be flown)")
+
+
+def _per_flight_inputs(form: KernelForm, inputs, N: int) -> None:
+    """Each per-flight field of the form's inputs has 1 or N entries on its axis."""
+    for name, axis in form.per_flight_inputs.items():
+        size = np.shape(getattr(inputs, name))[axis]
+        if size not in (1, N):
+            raise InputError(f"the {form.name} form's {name} has {size} flights on axis {axis}; the batch has {N}")
+
+
+def _chunk_of(form: KernelForm, inputs, N: int, a: int, b: int):
+    """The form's inputs of flights a..b (fields of one entry stay whole)."""
+    if not form.per_flight_inputs or N == 1:
+        return inputs
+    cut = {}
+    for name, axis in form.per_flight_inputs.items():
+        value = getattr(inputs, name)
+        if np.shape(value)[axis] == N:
+            index = [slice(None)] * np.ndim(value)
+            index[axis] = slice(a, b)
+            cut[name] = _plain(value[tuple(index)])
+    return inputs._replace(**cut)
 
 
 @named_errors
@@ -503,42 +518,38 @@ def simulate(
         raise InputError(f"config must be a SimulationConfig; got {type(config).__name__}")
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise InputError(f"chunk_size must be a positive integer; got {chunk_size!r}")
-    nonlinear = _nonlinear_plant(vehicle, program, wind)
-    if nonlinear is not None:
-        program, vehicle = nonlinear.program, nonlinear.table
-    loop = _loop(vehicle, program, disturbance, config)
-    form = loop.form if nonlinear is None else NONLINEAR
-    if isinstance(controller, str):  # a built-in law by name ("lti", "ltv", ...), designed for this vehicle
-        from lvhinf.control.laws import LAWS, built_in_law
-
-        if controller in LAWS and form.name == "drift":
-            raise InputError(f"controller {controller!r}: the built-in laws are Eq. 11 (body-form) laws; a drift-form "
-                             "table takes a controller on its own measurements (z, ż, θ, q_m)")
-        controller = built_in_law(controller, loop.vehicle)[0]
-    ctrl = as_controller(controller, measurements=form.measurements)
-    unknown = [m for m in ctrl.measurements if m not in form.measurements]
-    if unknown:
-        raise InputError(f"controller {ctrl.name!r} uses measurement(s) {', '.join(unknown)}; the {form.name} "
-                         f"loop measures {', '.join(form.measurements)}")
     cfg = config
     n_steps = int(round((cfg.t_end_s - cfg.t_start_s) / cfg.dt_s))
     dt = (cfg.t_end_s - cfg.t_start_s) / n_steps
     tg = cfg.t_start_s + 0.5 * dt * np.arange(2 * n_steps + 1)
     tg[-1] = cfg.t_end_s  # no round-off past the table's last time
     stride = cfg.disturbance_stride()
-    stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
-    if nonlinear is not None:
-        stage = replace(stage, coefficients=nonlinear.rows(tg))
-        if offset_basis is not None:
-            raise InputError("the nonlinear plant's offsets move x_cg and x_cp (m) and need no offset_basis")
-        if offsets is not None:
-            offset_basis = nonlinear_basis(tg)
+    form = _form_of(vehicle)
+    prepared = form.prepare(vehicle, program=program, disturbance=disturbance, config=cfg, tg=tg, stride=stride,
+                            wind=wind)
+    loop, stage = prepared.loop, prepared.stage
+    if isinstance(controller, str):  # a built-in law by name ("lti", "ltv", ...), designed for this vehicle
+        from lvhinf.control.laws import LAWS, built_in_law
+
+        if controller in LAWS and form.measurements != BODY.measurements:
+            raise InputError(f"controller {controller!r}: the built-in laws are Eq. 11 (body-form) laws; the "
+                             f"{form.name} form takes a controller on its own measurements "
+                             f"({', '.join(form.measurements)})")
+        controller = built_in_law(controller, loop.vehicle)[0]
+    ctrl = as_controller(controller, measurements=form.measurements)
+    unknown = [m for m in ctrl.measurements if m not in form.measurements]
+    if unknown:
+        raise InputError(f"controller {ctrl.name!r} uses measurement(s) {', '.join(unknown)}; the {form.name} "
+                         f"loop measures {', '.join(form.measurements)}")
+    if prepared.offset_basis is not None and offset_basis is not None:
+        raise InputError(f"the {form.name} form's offsets have their own profiles and take no offset_basis")
     nc = len(form.coefficients)
-    what = "" if nonlinear is None else " (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)"
-    dispersion = _per_flight(dispersion, "dispersion" + what, nc)
-    offsets = _per_flight(offsets, "offsets" + what, nc)
-    if nonlinear is not None:
-        check_nonlinear_dispersion(dispersion, offsets)
+    dispersion = _per_flight(dispersion, "dispersion" + prepared.dispersion_note, nc)
+    offsets = _per_flight(offsets, "offsets" + prepared.dispersion_note, nc)
+    if prepared.check_dispersion is not None:
+        prepared.check_dispersion(dispersion, offsets)
+    if offsets is not None and prepared.offset_basis is not None:
+        offset_basis = prepared.offset_basis
     if (offsets is None) != (offset_basis is None):
         raise InputError("offsets and offset_basis go together: give both or neither")
     if offset_basis is None:
@@ -554,16 +565,15 @@ def simulate(
         basis = np.asarray(offset_basis.values_many(form.coefficients, tg), float)
         if not np.all(np.isfinite(basis)):
             raise InputError("offset_basis is not finite on the simulated interval")
-    disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", 1 if form.name == "drift" else 2)
+    disturbance_scale = _per_flight(disturbance_scale, "disturbance_scale", form.disturbances)
     if disturbance_scale is not None and disturbance_scale.shape[1] == 1:
         disturbance_scale = np.hstack([disturbance_scale, np.ones_like(disturbance_scale)])
     if n_flights is not None and not (isinstance(n_flights, (int, np.integer)) and not isinstance(n_flights, bool)
                                       and 1 <= n_flights <= MAX_FLIGHTS):
         raise InputError(f"n_flights must be a whole number in [1, {MAX_FLIGHTS:,}]; got {n_flights!r:.40} "
                          "(larger runs: lvhinf campaign, which stores and resumes them)")
-    winds = None if nonlinear is None else as_winds(wind, tg[::stride] if stride > 1 else tg)
     N = _flight_count(
-        wind=None if winds is None else winds.n_flights,
+        **{f"the {form.name} form's inputs": prepared.n_flights},
         dispersion=None if dispersion is None else dispersion.shape[0],
         offsets=None if offsets is None else offsets.shape[0],
         controller=ctrl.n_flights,
@@ -571,26 +581,11 @@ def simulate(
         disturbance_scale=None if disturbance_scale is None else disturbance_scale.shape[0],
         n_flights=None if n_flights is None else int(n_flights),
     )
+    _per_flight_inputs(form, prepared.inputs, N)
     factors = np.ones((nc, N)) if dispersion is None else np.broadcast_to(dispersion, (N, nc)).T
     shifts = np.zeros((nc, N)) if offsets is None else np.broadcast_to(offsets, (N, nc)).T
     scale = np.ones((N, 2)) if disturbance_scale is None else np.broadcast_to(disturbance_scale, (N, 2))
-    # The controller's matrices on the loop's full measurement vector (zero
-    # columns for measurements it does not use), on the stage grid.
-    Ak, Bk, Ck, Dk = ctrl.matrices(tg)
-    cols = [form.measurements.index(m) for m in ctrl.measurements]
-    ny = len(form.measurements)
-    constant = ctrl.times is None and ctrl.dk_of_t is None
-    TA = 1 if constant else tg.size
-    cA = Ak[:TA]
-    cB = np.zeros((TA, ctrl.n_states, ny))
-    cB[:, :, cols] = Bk[:TA]
-    cC = Ck[:TA, 0, :]
-    if ctrl.per_flight:
-        cD = np.zeros((1, ny, N))
-        cD[0, cols, :] = np.broadcast_to(Dk[:, 0, :], (N, len(cols))).T
-    else:
-        cD = np.zeros((TA, ny, 1))
-        cD[:, cols, 0] = Dk[:TA, 0, :]
+    cA, cB, cC, cD = _controller_arrays(ctrl, form, tg, N)
     servo, gyro = loop.servo, loop.gyro
     use_gyro = gyro is not None
     if use_gyro and gyro.natural_frequency_rad_s * dt > 1.5:
@@ -600,15 +595,17 @@ def simulate(
     record = (N if N <= 16 else 0) if cfg.record_flights is None else min(cfg.record_flights, N)
     every = max(1, int(round(cfg.record_dt_s / dt)))
     n_rec = n_steps // every + 1
-    hist = np.zeros((max(record, 1), n_rec, len(HISTORY)))
-    summary = np.zeros((N, len(SUMMARY)))
+    n_hist = len(form.histories)
+    n_summary = len(SUMMARY) + len(form.summary)
+    hist = np.zeros((max(record, 1), n_rec, n_hist))
+    summary = np.zeros((N, n_summary))
     per_flight_dist = stage.disturbance.shape[1] > 1
     full = dict(
-        form=int(form.code), use_gyro=bool(use_gyro), n_steps=int(n_steps), dt=float(dt), t0=float(tg[0]),
+        use_gyro=bool(use_gyro), n_steps=int(n_steps), dt=float(dt), t0=float(tg[0]),
         coeff=_plain(stage.coefficients), ref=_plain(stage.reference), theta_c=_plain(stage.attitude_command),
-        speed=_plain(stage.speed), qbar=_plain(stage.dynamic_pressure), cA=_plain(cA), cB=_plain(cB), cC=_plain(cC), every=int(every),
-        divergence_limit=float(DIVERGENCE_LIMIT), loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
-        **_nonlinear_inputs(nonlinear, winds, tg[0]),
+        speed=_plain(stage.speed), qbar=_plain(stage.dynamic_pressure), cA=_plain(cA), cB=_plain(cB),
+        cC=_plain(cC), every=int(every), divergence_limit=float(DIVERGENCE_LIMIT),
+        loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
     )
     act = _actuators(actuators, N, use_gyro, dt)
     wn = act.get("gyro_frequency_rad_s", np.full(N, g.natural_frequency_rad_s))
@@ -622,7 +619,6 @@ def simulate(
         else np.full(N, g.two_zeta_wn),
         delta_bias=act.get("misalignment_rad", np.zeros(N)),
     )
-    wind_params = None if winds is None else winds.parameters(N)
     chunks = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
     timings = {"setup": time.perf_counter() - started}
     started = time.perf_counter()
@@ -643,15 +639,12 @@ def simulate(
                 dist_every=int(stride),
                 dist_scale=_plain(scale[a:b]),
                 **{k: _plain(v[a:b]) for k, v in per_flight.items()},
-                cD=_plain(cD[:, :, a:b] if ctrl.per_flight else cD),
+                cD=_plain(cD[..., a:b] if ctrl.per_flight else cD),
                 n_record=int(n_rec_here),
-                wind_params=_plain(np.zeros((4, 1)) if wind_params is None else wind_params[:, a:b]),
-                gust=_plain(np.zeros((1, 1, 2)) if winds is None
-                            else (winds.time_part[:, a:b] if winds.time_part.shape[1] > 1 else winds.time_part)),
             )
-            chunk_hist = hist[a:a + n_rec_here] if n_rec_here else np.zeros((1, n_rec, len(HISTORY)))
-            chunk_summary = np.zeros((b - a, len(SUMMARY)))
-            _kernel.run(inputs, chunk_summary, chunk_hist)
+            chunk_hist = hist[a:a + n_rec_here] if n_rec_here else np.zeros((1, n_rec, n_hist))
+            chunk_summary = np.zeros((b - a, n_summary))
+            _kernel.run(inputs, _chunk_of(form, prepared.inputs, N, a, b), chunk_summary, chunk_hist)
             summary[a:b] = chunk_summary
             if bar is not None:
                 bar.update(b - a)
@@ -665,8 +658,36 @@ def simulate(
         diverged = summary[n, SUMMARY.index("diverged_at")]
         if not math.isnan(diverged):
             hist[n, t_rec > diverged] = np.nan
-    names = FORM_HISTORIES[form.name]
-    histories = ({name: np.ascontiguousarray(hist[:record, :, HISTORY.index(name)].T) for name in names}
+    histories = ({name: np.ascontiguousarray(hist[:record, :, j].T) for j, name in enumerate(form.histories)}
                  if record else {})
-    return SimulationResult(t=t_rec, histories=histories, summary=FlightSummary.from_kernel(summary, span),
+    extra = {name: summary[:, len(SUMMARY) + j].copy() for j, name in enumerate(form.summary)}
+    return SimulationResult(t=t_rec, histories=histories,
+                            summary=FlightSummary.from_kernel(summary[:, :len(SUMMARY)], span, extra),
                             n_flights=N, config=cfg, form=form.name, controller_name=ctrl.name, timings_s=timings)
+
+
+def _controller_arrays(ctrl, form: KernelForm, tg: np.ndarray, N: int):
+    """The controller's matrices on the form's full measurement vector (zero
+    columns for measurements it does not use), on the stage grid: cA (TA, nk,
+    nk), cB (TA, nk, ny), cC (TA, nu, nk), cD (TA, nu, ny, 1) or, one static
+    gain per flight, (1, nu, ny, N)."""
+    nu = len(form.commands)
+    if nu != 1:
+        raise InputError(f"the {form.name} form takes {nu} commands ({', '.join(form.commands)}); a controller "
+                         "gives one")
+    Ak, Bk, Ck, Dk = ctrl.matrices(tg)
+    cols = [form.measurements.index(m) for m in ctrl.measurements]
+    ny = len(form.measurements)
+    constant = ctrl.times is None and ctrl.dk_of_t is None
+    TA = 1 if constant else tg.size
+    cA = Ak[:TA]
+    cB = np.zeros((TA, ctrl.n_states, ny))
+    cB[:, :, cols] = Bk[:TA]
+    cC = Ck[:TA]
+    if ctrl.per_flight:
+        cD = np.zeros((1, nu, ny, N))
+        cD[0][:, cols, :] = np.moveaxis(np.broadcast_to(Dk, (N, nu, len(cols))), 0, -1)
+    else:
+        cD = np.zeros((TA, nu, ny, 1))
+        cD[:, :, cols, 0] = Dk[:TA]
+    return cA, cB, cC, cD

@@ -54,11 +54,12 @@ from lvhinf._validate import named_errors
 from lvhinf.control.channels import ROLL_MEASUREMENTS
 from lvhinf.control.controllers import as_controller
 from lvhinf.errors import InputError
-from lvhinf.sim.kernel import ALPHA_MIN_AIRSPEED_M_S
+from lvhinf.sim.forms.nonlinear import ALPHA_MIN_AIRSPEED_M_S
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, gyro_rhs, servo_rate
 from lvhinf.vehicle.atmosphere import G0
 from lvhinf.vehicle.disturbances import Gust, WindProfile
 from lvhinf.vehicle.equations import BODY
+from lvhinf.vehicle.disturbances import jet_stream_speed
 from lvhinf.vehicle.nonlinear import MACH_STEP, NonlinearVehicle, aero_and_thrust, atmosphere_at
 
 __all__ = ["CrossWind", "SixDofResult", "simulate_6dof", "SIX_DOF_HISTORY", "SIX_DOF_UNITS", "initial_quaternion"]
@@ -213,8 +214,7 @@ def _loop_rhs(i, y, rows_all, geom, atm, atm_step, aero, mach_step, ref, wind_p,
     altitude. ``scratch`` (6,): the measurement vector and the wind (no
     allocation per evaluation)."""
     rows = rows_all[:, i]
-    hh = (y[12] if y[12] > 0.0 else 0.0) / wind_p[1]
-    speed = wind_p[0] * hh * math.exp(1.0 - hh) + gust[i]
+    speed = jet_stream_speed(y[12], wind_p[0], wind_p[1]) + gust[i]
     wind = scratch[3:6]
     wind[0], wind[1], wind[2] = speed * wind_p[2], speed * wind_p[3], 0.0
     qc = ref[0, i]

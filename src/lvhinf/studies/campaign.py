@@ -53,7 +53,7 @@ from lvhinf.studies.dispersions import (
 )
 from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
-__all__ = ["CampaignSpec", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
+__all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign_plant", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
            "summarize", "refly"]
 
 #: Flight-summary metrics stored per flight (FlightSummary names).
@@ -91,17 +91,19 @@ class CampaignSpec:
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
 
-        if self.plant not in PLANTS:
-            raise InputError(f"plant {self.plant!r:.40}; expected one of {', '.join(PLANTS)}")
+        plant = campaign_plant(self.plant)
         if self.controller_doc is not None:
             if not isinstance(self.controller_doc, str):
                 raise InputError("controller_doc must be a controller file's text")
-            _file_law(self.controller_doc)  # a malformed file is refused here, before any flight
+            _file_law(self.controller_doc, plant.measurements)  # a malformed file is refused here, before any flight
             if not isinstance(self.controller, str) or not self.controller:
                 raise InputError("a campaign of a controller file needs its label (controller=)")
         elif not isinstance(self.controller, str) or self.controller not in LAWS:
             raise InputError(f"controller {self.controller!r:.40}; the built-in laws are {', '.join(LAWS)}, or give "
                              "a controller file")
+        elif any(m not in plant.measurements for m in _built_in_measurements()):
+            raise InputError(f"controller {self.controller!r}: the built-in laws are Eq. 11 laws; the {self.plant} "
+                             f"plant measures {', '.join(plant.measurements)}: give a controller file on them")
         if not isinstance(self.dispersions, DispersionSet):
             raise InputError(f"dispersions must be a DispersionSet (read_dispersions, dispersions_from); got "
                              f"{type(self.dispersions).__name__}")
@@ -165,8 +167,64 @@ class CampaignSpec:
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
-#: The plants a campaign flies.
-PLANTS = ("linear", "nonlinear")
+@dataclass(frozen=True)
+class CampaignPlant:
+    """How a campaign flies its flights on one plant: ``flights(spec, index,
+    params, factors, offsets, turbulence)`` returns the vehicle simulate flies
+    and simulate's per-flight keywords (dispersion, offsets, disturbance or
+    wind) for the flights ``index`` with the sampled ``params`` (name -> (m,)),
+    the coefficient factors and offsets of :func:`_flight_inputs` (on the
+    body form's coefficients) and each flight's turbulence (or None). The
+    actuators and the time grid are the campaign's, for every plant.
+    ``measurements``: what the plant's controller may see; the history names
+    are the plant form's histories of the campaign's envelopes."""
+
+    name: str
+    flights: Callable
+    measurements: tuple[str, ...]
+    pitch_error_history: str = "int_e"
+    delta_history: str = "delta"
+    delta_rate_history: str = "delta_dot"
+
+
+_PLANTS: dict[str, CampaignPlant] = {}
+
+
+def register_campaign_plant(plant: CampaignPlant) -> CampaignPlant:
+    """Make ``plant`` a ``CampaignSpec.plant`` (register it in a module every
+    Dask worker imports too, e.g. the package of its plant form)."""
+    if not isinstance(plant, CampaignPlant):
+        raise InputError(f"register_campaign_plant takes a CampaignPlant; got {type(plant).__name__}")
+    if plant.name in _PLANTS and _PLANTS[plant.name] is not plant:
+        raise InputError(f"a campaign plant named {plant.name!r} is registered already")
+    _PLANTS[plant.name] = plant
+    return plant
+
+
+def campaign_plant(name: str) -> CampaignPlant:
+    try:
+        return _PLANTS[name]
+    except (KeyError, TypeError):
+        raise InputError(f"plant {name!r:.40}; expected one of {', '.join(_PLANTS)}") from None
+
+
+def _linear_flights(spec, index, params, factors, offsets, turbulence):
+    """Eq. 11 on the reference vehicle's table, the wind as its w."""
+    table, flight = _vehicle()
+    return table, {"disturbance": _wind(table, flight, params, factors, turbulence, offsets), "dispersion": factors,
+                   **({} if offsets is None else {"offsets": offsets, "offset_basis": _basis()})}
+
+
+def _nonlinear_plant_flights(spec, index, params, factors, offsets, turbulence):
+    """The nonlinear pitch plane (the factors and offsets are its own, from the params)."""
+    return _nonlinear_vehicle(), _nonlinear_flights(spec, index, params, turbulence)
+
+
+def _register_built_in_plants() -> None:
+    from lvhinf.vehicle.equations import BODY
+
+    register_campaign_plant(CampaignPlant("linear", _linear_flights, BODY.measurements))
+    register_campaign_plant(CampaignPlant("nonlinear", _nonlinear_plant_flights, BODY.measurements))
 
 
 @lru_cache(maxsize=1)
@@ -230,22 +288,29 @@ def _built_in(name: str):
     return built_in_law(name, table)
 
 
-@lru_cache(maxsize=8)
-def _file_law(doc: str):
-    from lvhinf.control.controller_file import parse_controller
+def _built_in_measurements() -> tuple[str, ...]:
     from lvhinf.vehicle.equations import BODY
 
+    return BODY.measurements
+
+
+@lru_cache(maxsize=8)
+def _file_law(doc: str, measurements: tuple[str, ...]):
+    from lvhinf.control.controller_file import parse_controller
+
     f = parse_controller(doc, "the campaign's controller file")
-    unknown = [m for m in f.controller.measurements if m not in BODY.measurements]
+    unknown = [m for m in f.controller.measurements if m not in measurements]
     if unknown:
-        raise InputError(f"the campaign's controller measures {', '.join(unknown)}; the reference vehicle's loop "
-                         f"measures {', '.join(BODY.measurements)}")
+        raise InputError(f"the campaign's controller measures {', '.join(unknown)}; the plant's loop "
+                         f"measures {', '.join(measurements)}")
     return f.controller, f.gamma, f.certificate or "as read from its file"
 
 
 def _law(spec: CampaignSpec):
     """(controller, γ, certificate) of the campaign's law."""
-    return _built_in(spec.controller) if spec.controller_doc is None else _file_law(spec.controller_doc)
+    if spec.controller_doc is None:
+        return _built_in(spec.controller)
+    return _file_law(spec.controller_doc, campaign_plant(spec.plant).measurements)
 
 
 #: How long a campaign waits for the Dask scheduler at --scheduler ADDRESS (s).
@@ -367,11 +432,6 @@ def _config(spec: CampaignSpec, record_dt_s: float, record_flights: int):
         return config
 
 
-def _offset_inputs(offsets, a: int, b: int) -> dict:
-    """simulate's offsets and offset_basis for flights a..b-1 of a chunk (none if not dispersed)."""
-    return {} if offsets is None else {"offsets": offsets[a:b], "offset_basis": _basis()}
-
-
 @named_errors
 def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     """Flight ``flight`` of the campaign in ``folder`` flown again alone, with
@@ -382,19 +442,14 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     spec = _spec_of(Path(folder))
     if isinstance(flight, bool) or not isinstance(flight, (int, np.integer)) or not 0 <= flight < spec.n:
         raise InputError(f"--flight {flight!r}: the campaign in {folder} has flights 0..{spec.n - 1}")
-    table, reference = _vehicle()
     controller, _, _ = _law(spec)
     values, params, factors, offsets, actuators = _flight_inputs(spec, int(flight), int(flight) + 1)
     config = _config(spec, record_dt_s, 1)
-    turbulence = (_turbulence(spec, np.array([int(flight)]), params["turbulence_sigma_m_s"])
+    index = np.array([int(flight)])
+    turbulence = (_turbulence(spec, index, params["turbulence_sigma_m_s"])
                   if "turbulence_sigma_m_s" in params else None)
-    if spec.plant == "nonlinear":
-        result = simulate(_nonlinear_vehicle(), controller, actuators=actuators, config=config, n_flights=1,
-                          **_nonlinear_flights(spec, np.array([int(flight)]), params, turbulence))
-    else:
-        result = simulate(table, controller, disturbance=_wind(table, reference, params, factors, turbulence, offsets),
-                          dispersion=factors, actuators=actuators, config=config, n_flights=1,
-                          **_offset_inputs(offsets, 0, 1))
+    vehicle, per_flight = campaign_plant(spec.plant).flights(spec, index, params, factors, offsets, turbulence)
+    result = simulate(vehicle, controller, actuators=actuators, config=config, n_flights=1, **per_flight)
     return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
 
 
@@ -407,7 +462,7 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
 
         numba.set_num_threads(1)
     spec = CampaignSpec.from_json(spec_json)
-    table, flight = _vehicle()
+    plant = campaign_plant(spec.plant)
     controller, _, _ = _law(spec)
     values, params, factors, offsets, actuators = _flight_inputs(spec, start, stop)
     names = spec.dispersions.names
@@ -419,22 +474,16 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
         sub = {k: v[a:b] for k, v in params.items()}
         turbulence = (_turbulence(spec, np.arange(start + a, start + b), sub["turbulence_sigma_m_s"])
                       if "turbulence_sigma_m_s" in sub else None)
-        chunk_offsets = None if offsets is None else offsets[a:b]
-        if spec.plant == "nonlinear":
-            result = simulate(_nonlinear_vehicle(), controller, actuators={k: v[a:b] for k, v in actuators.items()},
-                              config=config, n_flights=b - a,
-                              **_nonlinear_flights(spec, np.arange(start + a, start + b), sub, turbulence))
-        else:
-            result = simulate(table, controller,
-                              disturbance=_wind(table, flight, sub, factors[a:b], turbulence, chunk_offsets),
-                              dispersion=factors[a:b], actuators={k: v[a:b] for k, v in actuators.items()},
-                              config=config, n_flights=b - a, **_offset_inputs(offsets, a, b))
+        vehicle, per_flight = plant.flights(spec, np.arange(start + a, start + b), sub, factors[a:b],
+                                            None if offsets is None else offsets[a:b], turbulence)
+        result = simulate(vehicle, controller, actuators={k: v[a:b] for k, v in actuators.items()}, config=config,
+                          n_flights=b - a, **per_flight)
         for name in METRICS:
             out[name].append(getattr(result.summary, name))
         h = result.histories
-        out["pitch_error_deg"].append(np.degrees(h["int_e"]).T)
-        out["delta_deg"].append(np.degrees(h["delta"]).T)
-        out["delta_rate_deg_s"].append(np.degrees(h["delta_dot"]).T)
+        out["pitch_error_deg"].append(np.degrees(h[plant.pitch_error_history]).T)
+        out["delta_deg"].append(np.degrees(h[plant.delta_history]).T)
+        out["delta_rate_deg_s"].append(np.degrees(h[plant.delta_rate_history]).T)
     columns = {"flight": np.arange(start, stop)}
     columns.update({f"param_{name}": values[:, j] for j, name in enumerate(names)})
     columns.update({name: np.concatenate(out[name]) for name in METRICS + HISTORIES})
@@ -958,3 +1007,6 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
     pct = {f: [percentiles(values[f][values["stable"][:, j] > 0, j]) for j in range(len(times))]
            for f in MARGIN_FIELDS[1:]}
     return MarginDispersion(times, m, values, met, lower, pct, requirements)
+
+
+_register_built_in_plants()

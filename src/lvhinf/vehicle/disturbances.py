@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from numba import njit, prange
+from numba import njit, prange, vectorize
 
 from lvhinf.errors import InputError
 
@@ -39,17 +39,84 @@ __all__ = [
     "dispersed_wind",
     "dryden_discretisation",
     "dryden_realisation",
+    "jet_stream_speed",
+    "one_minus_cos",
+    "body_normal_wind",
+    "wind_w",
 ]
 
 
-def _bump(t, start, duration):
-    """1 - cos pulse of unit height on [start, start + duration] (zero
+# The wind laws, each one compiled function: the flight kernel's forms, the
+# campaign's per-flight winds and the NumPy-facing classes below all call
+# these (the classes through the ufuncs made of them).
+@njit(cache=True, inline="always", error_model="numpy")
+def jet_stream_speed(altitude_m, peak_speed_m_s, peak_altitude_m):
+    """The jet-stream profile ``v(h) = v_peak (h/h_peak) exp(1 - h/h_peak)``
+    (zero at and below the ground)."""
+    h = (altitude_m if altitude_m > 0.0 else 0.0) / peak_altitude_m
+    return peak_speed_m_s * h * math.exp(1.0 - h)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def one_minus_cos(t, start_s, duration_s):
+    """The 1 - cos pulse of unit height on [start, start + duration] (zero
     outside; the cosine is evaluated only inside, where it is not 1)."""
-    s = (np.asarray(t, float) - start) / duration
-    out = np.zeros(s.shape)
-    inside = (s > 0.0) & (s < 1.0)
-    out[inside] = 0.5 * (1.0 - np.cos(2.0 * math.pi * s[inside]))
-    return out
+    s = (t - start_s) / duration_s
+    if s > 0.0 and s < 1.0:
+        return 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+    return 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def body_normal_wind(speed_m_s, attitude_rad, direction_rad):
+    """The component vw⊥ = W sin(θ - ψ) of a horizontal wind of speed W
+    blowing towards ψ above the downrange horizontal, normal to a body axis
+    at θ above the horizontal, in the linear model's sense (ψ = 0: the wind
+    along downrange, vw⊥ = W sin θ)."""
+    return speed_m_s * math.sin(attitude_rad - direction_rad)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def wind_w(normal_wind_m_s, Zv, Mv):
+    """Eq. 11's (w1, w2) = (-Zv vw⊥, Mv vw⊥) of a normal wind vw⊥ (the
+    aerodynamic terms see vz - vw⊥)."""
+    return -Zv * normal_wind_m_s, Mv * normal_wind_m_s
+
+
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def _jet_stream_ufunc(altitude_m, peak_speed_m_s, peak_altitude_m):
+    return jet_stream_speed(altitude_m, peak_speed_m_s, peak_altitude_m)
+
+
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def _bump_ufunc(t, start_s, duration_s):
+    return one_minus_cos(t, start_s, duration_s)
+
+
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def _normal_wind_ufunc(speed_m_s, attitude_rad, direction_rad):
+    return body_normal_wind(speed_m_s, attitude_rad, direction_rad)
+
+
+@vectorize(["float64(float64, float64)"], cache=True)
+def _w1_ufunc(normal_wind_m_s, Zv):
+    return wind_w(normal_wind_m_s, Zv, 0.0)[0]
+
+
+@vectorize(["float64(float64, float64)"], cache=True)
+def _w2_ufunc(normal_wind_m_s, Mv):
+    return wind_w(normal_wind_m_s, 0.0, Mv)[1]
+
+
+def _bump(t, start, duration):
+    """:func:`one_minus_cos` on an array of times."""
+    return _bump_ufunc(np.asarray(t, float), float(start), float(duration))
+
+
+def normal_wind(speed_m_s, attitude_rad, direction_rad=0.0) -> np.ndarray:
+    """:func:`body_normal_wind` on arrays (broadcast)."""
+    return _normal_wind_ufunc(np.asarray(speed_m_s, float), np.asarray(attitude_rad, float),
+                              np.asarray(direction_rad, float))
 
 
 @dataclass(frozen=True)
@@ -83,8 +150,8 @@ class WindProfile:
     peak_altitude_m: float = 12_000.0
 
     def __call__(self, altitude_m) -> np.ndarray:
-        h = np.maximum(np.asarray(altitude_m, float), 0.0) / self.peak_altitude_m
-        return self.peak_speed_m_s * h * np.exp(1.0 - h)
+        return _jet_stream_ufunc(np.asarray(altitude_m, float), float(self.peak_speed_m_s),
+                                 float(self.peak_altitude_m))
 
 
 @dataclass(frozen=True)
@@ -166,7 +233,7 @@ def wind_angle(normal_wind_m_s, speed_m_s) -> np.ndarray:
 def wind_to_disturbance(normal_wind_m_s, Zv, Mv) -> np.ndarray:
     """Eq. 11's w = [-Zv vw⊥, Mv vw⊥] (shape (..., 2)) for a normal wind vw⊥."""
     vw = np.asarray(normal_wind_m_s, float)
-    return np.stack([-np.asarray(Zv) * vw, np.asarray(Mv) * vw], axis=-1)
+    return np.stack([_w1_ufunc(vw, np.asarray(Zv, float)), _w2_ufunc(vw, np.asarray(Mv, float))], axis=-1)
 
 
 def sampled(t_grid, values) -> Callable[[np.ndarray], np.ndarray]:
@@ -242,23 +309,22 @@ def dryden_realisation(discretisation, sigma_m_s: float, rng: np.random.Generato
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _dispersed_wind(t, altitude, sin_theta, Zv, Mv, scale, shift, amplitude, start, duration, f_zv, f_mv,
+def _dispersed_wind(t, altitude, attitude, Zv, Mv, scale, shift, amplitude, start, duration, f_zv, f_mv,
                     mv_basis, o_mv, peak_speed, peak_altitude, turb_t0, turb_dt, turbulence, out):
     for i in prange(t.size):  # times outer: out[i, :, :] is contiguous
+        to_body = body_normal_wind(1.0, attitude[i], 0.0)  # sin θ, once per time for every flight
         for k in range(scale.size):
-            h = max(altitude[i] - shift[k], 0.0) / peak_altitude
-            vw = scale[k] * (peak_speed * h * math.exp(1.0 - h))
-            s = (t[i] - start[k]) / duration
-            if s > 0.0 and s < 1.0:
-                vw += amplitude[k] * (0.5 * (1.0 - math.cos(2.0 * math.pi * s)))
-            vw = vw * sin_theta[i]
+            vw = scale[k] * jet_stream_speed(altitude[i] - shift[k], peak_speed, peak_altitude)
+            vw += amplitude[k] * one_minus_cos(t[i], start[k], duration)
+            vw = vw * to_body
             if turbulence.shape[0] > 1:  # each flight's turbulence, linear on its uniform grid
                 x = (t[i] - turb_t0) / turb_dt
                 j = min(max(int(x), 0), turbulence.shape[0] - 2)
                 f = min(max(x - j, 0.0), 1.0)
                 vw += (1.0 - f) * turbulence[j, k] + f * turbulence[j + 1, k]
-            out[i, k, 0] = -Zv[i] * f_zv[k] * vw
-            out[i, k, 1] = (Mv[i] * f_mv[k] + mv_basis[i] * o_mv[k]) * vw
+            w1, w2 = wind_w(vw, Zv[i] * f_zv[k], Mv[i] * f_mv[k] + mv_basis[i] * o_mv[k])
+            out[i, k, 0] = w1
+            out[i, k, 1] = w2
 
 
 def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift_m, gust_amplitude_m_s,
@@ -289,7 +355,7 @@ def dispersed_wind(t, altitude_m, attitude_rad, Zv, Mv, *, scale, altitude_shift
         grid, turb = np.zeros(2), np.zeros((1, m))
     else:
         grid, turb = np.asarray(turbulence[0], float), np.ascontiguousarray(turbulence[1], dtype=float)
-    _dispersed_wind(t, np.ascontiguousarray(altitude_m, dtype=float), np.ascontiguousarray(np.sin(attitude_rad)),
+    _dispersed_wind(t, np.ascontiguousarray(altitude_m, dtype=float), np.ascontiguousarray(attitude_rad, dtype=float),
                     np.ascontiguousarray(Zv, dtype=float), np.ascontiguousarray(Mv, dtype=float), *per,
                     float(gust_duration_s), fz, fm, mb, om, float(profile.peak_speed_m_s), float(profile.peak_altitude_m),
                     float(grid[0]), float(grid[1] - grid[0]), turb, out)

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from lvhinf.errors import InputError
+
 from lvhinf.vehicle.table import DRIFT as DRIFT_COLUMNS
 from lvhinf.vehicle.table import PITCH
 
@@ -62,22 +64,24 @@ class PlantForm:
     states: tuple[str, ...]
     measurements: tuple[str, ...]  # what a controller may see (gyro-measured rate where the rate enters)
     disturbances: tuple[str, ...]
-    code: int  # the kernel's switch
 
 
 #: Paper Eq. 11. The controller sees ∫e_m, e_m = qc - q_m (gyro) and vz.
 BODY = PlantForm("body", tuple(PITCH), ("int_e", "e", "vz"),
-                 ("int_e_m", "e_m", "vz"), ("w1", "w2"), 0)
+                 ("int_e_m", "e_m", "vz"), ("w1", "w2"))
 #: Greensite's drift form. The controller sees z, ż, θ and the gyro's q_m.
 DRIFT = PlantForm("drift", tuple(DRIFT_COLUMNS), ("z", "zdot", "theta", "q"),
-                  ("z", "zdot", "theta", "q_m"), ("alpha_w",), 1)
+                  ("z", "zdot", "theta", "q_m"), ("alpha_w",))
 FORMS = {"body": BODY, "drift": DRIFT}
 
 
 def _evaluate(form: PlantForm, c, x, delta, w):
-    if form is BODY:
+    if form.name == "body":
         return np.array(body_rhs(*c, *x, delta, w[0], w[1], 0.0, 0.0, 0.0))
-    return np.array(drift_rhs(*c, *x, delta, w[0]))
+    if form.name == "drift":
+        return np.array(drift_rhs(*c, *x, delta, w[0]))
+    raise InputError(f"the {form.name} form has no frozen-time linear equation here (the body and drift forms "
+                     "have); linearise it first (e.g. NonlinearVehicle.linearise)")
 
 
 def linear_matrices(form: PlantForm, coefficients) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -58,7 +58,7 @@ deflection) that the autopilot needs to turn the velocity with the attitude.
 The autopilot flies this plant through the same servo and rate gyro on the
 same measurements as Eq. 11 (∫e_m, e_m = qc - q_m, vz = w), so every
 controller works unchanged. Compiled: :func:`pitch_plane_rhs` is inlined in
-the flight kernel (:mod:`lvhinf.sim.kernel`) and called from Python by the
+the flight kernel (:mod:`lvhinf.sim.forms.nonlinear`) and called from Python by the
 tests and :meth:`NonlinearVehicle.derivative`.
 """
 
@@ -99,7 +99,7 @@ TERM_OF_COEFFICIENT = {"Zv": "normal_force", "Mv": "static_moment", "Mq": "dampi
 #: The nonlinear pitch-plane plant as the kernel's third form: Eq. 11's
 #: measurements and disturbances; states ∫e, e, vz = w (as Eq. 11) and u, x, h.
 NONLINEAR = PlantForm("nonlinear", ROWS, ("int_e", "e", "vz", "u", "x", "h"), BODY.measurements,
-                      BODY.disturbances, 2)
+                      BODY.disturbances)
 
 #: The aerodynamic tables are sampled on this uniform Mach grid (linear in
 #: between: within 1e-5 of the calibrated smooth curves) up to MACH_MAX

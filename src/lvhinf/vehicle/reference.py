@@ -406,7 +406,7 @@ def nominal_normal_wind(
     the horizontal; Dryden turbulence (seeded, at the flight's speed) adds to
     it when ``turbulence_sigma_m_s > 0``.
     """
-    from lvhinf.vehicle.disturbances import Gust, WindProfile, dryden_turbulence, sampled
+    from lvhinf.vehicle.disturbances import Gust, WindProfile, dryden_turbulence, normal_wind, sampled
 
     flight = reference_flight(program=program, t_end_s=t_end_s)
     wind = WindProfile() if wind is None else wind
@@ -421,7 +421,7 @@ def nominal_normal_wind(
     def normal(t):
         t = np.asarray(t, float)
         altitude = np.interp(t, flight.t, flight.altitude)
-        vw = (wind(altitude) + gust(t)) * np.sin(program.attitude(t))
+        vw = normal_wind(wind(altitude) + gust(t), program.attitude(t))
         return vw if turbulence is None else vw + turbulence(t)
 
     return normal

@@ -1,0 +1,150 @@
+"""The paper's Eq. 11 as a kernel form (the body form).
+
+Loop states ``[∫e, e, vz, δ, q_m, q̇_m, ∫e_m]``: the plant (Eq. 11,
+:func:`lvhinf.vehicle.equations.body_rhs`), the servo δ, the rate gyro on
+the true rate q = qc - e, and the integral of the measured rate error
+e_m = qc - q_m. The controller sees ``int_e_m, e_m, vz``. The nonlinear
+pitch-plane form has the same first seven states and measurements and uses
+:func:`body_measure` and :func:`body_actuate` from here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from lvhinf.errors import InputError
+from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS
+from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, Prepared, command, \
+    layout, register_form
+from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
+from lvhinf.vehicle.equations import BODY, body_rhs
+
+__all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_actuate", "body_start", "STATES"]
+
+#: The body form has no inputs of its own (Eq. 11 reads the common ones).
+BodyInputs = namedtuple("BodyInputs", ["placeholder"])  # numba's parallel loop takes no empty tuple
+
+STATES = ("int_e", "e", "vz", "delta", "q_m", "q_m_dot", "int_e_m")
+HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["body"]}
+(H_THETA, H_THETA_C, H_Q, H_QC, H_QM, H_E, H_INT_E, H_VZ, H_ALPHA, H_DELTA_C, H_DELTA, H_DELTA_DOT, H_W1,
+ H_W2) = range(len(HISTORIES))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def body_measure(G, L, b, rin, h, qc, g_on, g_off):
+    """The body form's loop states at the stage point (∫e, e, vz, δ, q_m, q̇_m),
+    its measurements into rows M and the command into U (the nonlinear
+    plant's first states are the same): returns the states, e_m and δc."""
+    X = L.X
+    int_e = G[X, b] + h * G[rin, b]
+    e = G[X + 1, b] + h * G[rin + 1, b]
+    vz = G[X + 2, b] + h * G[rin + 2, b]
+    delta = G[X + 3, b] + h * G[rin + 3, b]
+    q_m = G[X + 4, b] + h * G[rin + 4, b]
+    q_md = G[X + 5, b] + h * G[rin + 5, b]
+    y0 = G[X + 6, b] + h * G[rin + 6, b]
+    e_m = g_on * (qc - q_m) + g_off * e
+    G[L.M, b] = y0
+    G[L.M + 1, b] = e_m
+    G[L.M + 2, b] = vz
+    u = command(G, L, b, 0)
+    G[L.U, b] = u
+    return int_e, e, vz, delta, q_m, q_md, e_m, u
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def body_actuate(G, b, rk, delta, u, rate, q_m, q_md, e_m, g_on):
+    """The servo, the gyro (on the true rate) and ∫e_m rows of the derivative."""
+    G[rk + 3, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
+    g0, g1 = gyro_rhs(rate, q_m, q_md, G[R_WN2, b], G[R_TZW, b])
+    G[rk + 4, b] = g_on * g0
+    G[rk + 5, b] = g_on * g1
+    G[rk + 6, b] = e_m
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
+    L = layout(p)
+    C = L.C
+    qc, qcd, iqc = inp.ref[0, i], inp.ref[1, i], inp.ref[2, i]
+    for b in range(BLOCK):
+        int_e, e, vz, delta, q_m, q_md, e_m, u = body_measure(G, L, b, rin, h, qc, g_on, g_off)
+        d0, d1, d2 = body_rhs(G[C, b], G[C + 1, b], G[C + 2, b], G[C + 3, b], G[C + 4, b], G[C + 5, b],
+                              G[C + 6, b], int_e, e, vz, delta + G[R_DB, b], G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
+        G[rk, b] = d0
+        G[rk + 1, b] = d1
+        G[rk + 2, b] = d2
+        body_actuate(G, b, rk, delta, u, qc - e, q_m, q_md, e_m, g_on)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def body_start(p, inp, a, last, G):
+    """The gyro at rest on the initial command."""
+    L = layout(p)
+    if inp.use_gyro:
+        for b in range(BLOCK):
+            G[L.X + 4, b] = inp.ref[0, 0]
+
+
+@njit(cache=True, error_model="numpy")
+def _record(p, inp, hist, n, r, i, G, b):
+    L = layout(p)
+    X = L.X
+    V = inp.speed[i]
+    qc = inp.ref[0, i]
+    hist[n, r, H_DELTA_C] = G[L.U, b]
+    hist[n, r, H_DELTA] = G[X + 3, b]
+    hist[n, r, H_DELTA_DOT] = G[L.K1 + 3, b]
+    hist[n, r, H_THETA] = inp.theta_c[i] - G[X, b]
+    hist[n, r, H_THETA_C] = inp.theta_c[i]
+    hist[n, r, H_Q] = qc - G[X + 1, b]
+    hist[n, r, H_QC] = qc
+    hist[n, r, H_QM] = G[X + 4, b] if inp.use_gyro else qc - G[X + 1, b]
+    hist[n, r, H_E] = G[X + 1, b]
+    hist[n, r, H_INT_E] = G[X, b]
+    hist[n, r, H_VZ] = G[X + 2, b]
+    hist[n, r, H_W1] = G[R_W, b]
+    hist[n, r, H_W2] = G[R_W + 1, b]
+    hist[n, r, H_ALPHA] = G[X + 2, b] / V if V > 1.0 else (0.0 if not math.isnan(V) else np.nan)
+
+
+def pitch_loop(vehicle, program, disturbance, config, wind, tables=None):
+    """The PitchLoop of a table (or the loop given), refusing what a linear form does not take."""
+    from lvhinf.vehicle.loop import PitchLoop
+    from lvhinf.vehicle.pitch_program import PitchProgram
+
+    if wind is not None:
+        raise InputError("wind= is the nonlinear plant's; a linear plant takes wind through disturbance= "
+                         "(lvhinf.vehicle.disturbances.WindDisturbance)")
+    if isinstance(vehicle, PitchLoop):
+        if disturbance is not None:
+            raise InputError("give the disturbance in the PitchLoop or as disturbance=, not both")
+        return vehicle
+    if not isinstance(program, PitchProgram):
+        raise InputError(f"simulate: program must be a PitchProgram; got {type(program).__name__}")
+    return PitchLoop(vehicle, servo=config.servo, gyro=config.rate_gyro if config.gyro else None, program=program,
+                     disturbance=disturbance)
+
+
+def _accepts(vehicle) -> bool:
+    from lvhinf.vehicle.loop import PitchLoop
+    from lvhinf.vehicle.table import CoefficientTable
+
+    table = vehicle.vehicle if isinstance(vehicle, PitchLoop) else vehicle
+    return isinstance(table, CoefficientTable)
+
+
+def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
+    loop = pitch_loop(vehicle, program, disturbance, config, wind)
+    return Prepared(loop=loop, stage=loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None),
+                    inputs=BodyInputs(0.0))
+
+
+BODY_FORM = register_form(KernelForm(
+    name="body", inputs=BodyInputs, states=STATES, coefficients=BODY.coefficients, measurements=BODY.measurements,
+    histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, start=body_start, record=_record,
+))

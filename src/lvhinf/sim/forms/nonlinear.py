@@ -1,0 +1,202 @@
+"""The nonlinear pitch-plane vehicle as a kernel form.
+
+Loop states ``[∫e, e, vz = w, δ, q_m, q̇_m, ∫e_m, u, x, h]``: the body form's
+seven (same measurements, same servo and gyro, :func:`body_measure`) and the
+axial velocity, downrange and altitude. The plant is
+:func:`lvhinf.vehicle.nonlinear.pitch_plane_rhs`; the wind is the jet-stream
+profile along the flight's altitude (per-flight scale, altitude shift and
+direction) plus its time part (a gust along the wind's direction and a
+turbulence normal to the body). The form's own figures: the air-relative
+angle of attack (from :data:`ALPHA_MIN_AIRSPEED_M_S` on), q̄|α| and the normal
+load factor; a flight below the ground has ended (its divergence time).
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from lvhinf.errors import InputError
+from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS, S_PEAK_ALPHA, S_PEAK_LOAD, S_PEAK_QA
+from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, KernelForm, Prepared, layout, \
+    register_form, sampled_into, sel_max
+from lvhinf.sim.forms.body import STATES as BODY_STATES
+from lvhinf.sim.forms.body import body_actuate, body_measure, body_start, pitch_loop
+from lvhinf.vehicle.disturbances import jet_stream_speed
+from lvhinf.vehicle.equations import BODY
+from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS, pitch_plane_rhs
+
+__all__ = ["NONLINEAR_FORM", "NonlinearInputs", "ALPHA_MIN_AIRSPEED_M_S"]
+
+#: The nonlinear plant's peak angle of attack counts from this airspeed on: at
+#: lift-off, metres per second of turbulence over a few of airspeed make any
+#: angle (at no dynamic pressure: q̄α counts throughout).
+ALPHA_MIN_AIRSPEED_M_S = 50.0
+
+NonlinearInputs = namedtuple("NonlinearInputs", [
+    "plant0",  # (3,): u, x, h at t0
+    "geometry",  # (3,): reference area S, diameter d, gimbal station (m from the nose)
+    "atm", "atm_step",  # (3, NA) log ρ, log p, speed of sound on the uniform altitude grid
+    "aero", "mach_step",  # (4, NM) C_Nα, x_cp, C_mq, C_A on the uniform Mach grid
+    "wind_profile",  # (2,): jet-stream peak speed (m/s) and altitude (m) of the wind profile
+    "wind_params",  # (4, N): profile scale, altitude shift (m), cos and sin of the wind's direction
+    "gust",  # (TW, MG, 2), MG = 1 or N: the wind's time part along its direction and the body-normal turbulence
+])
+
+STATES = BODY_STATES + ("u", "x", "h")
+HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["nonlinear"]}
+(H_THETA, H_THETA_C, H_Q, H_QC, H_QM, H_E, H_INT_E, H_VZ, H_ALPHA, H_DELTA_C, H_DELTA, H_DELTA_DOT, H_W1, H_W2,
+ H_U, H_DOWNRANGE, H_ALTITUDE, H_QBAR, H_LOAD, H_MACH) = range(len(HISTORIES))
+# The form's own rows (from AUX): the 4 wind parameters, the wind's 2 time
+# channels at this stage, α, q̄, airspeed, load factor and Mach of the last
+# evaluation, the peak |load factor|.
+A_WP, A_GW, A_OUT, A_PNZ = 0, 4, 6, 11
+_U = 7  # u, x, h follow the body form's states
+
+
+@njit(cache=True, error_model="numpy")
+def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
+    """Not inlined: the four RK4 stages call one compiled copy (inlined, the
+    plant's transcendental functions would be compiled four times over). The
+    wind's time part is interpolated here as the disturbance is in the kernel."""
+    L = layout(p)
+    X, C, AUX = L.X, L.C, L.AUX
+    sampled_into(G, AUX + A_GW, p.gust, inp.dist_every, i, a, last)
+    qc, qcd, thc = inp.ref[0, i], inp.ref[1, i], inp.theta_c[i]
+    area, diameter, x_gimbal = p.geometry[0], p.geometry[1], p.geometry[2]
+    peak_speed, peak_altitude = p.wind_profile[0], p.wind_profile[1]
+    for b in range(BLOCK):
+        int_e, e, vz, delta, q_m, q_md, e_m, cmd = body_measure(G, L, b, rin, h, qc, g_on, g_off)
+        u = G[X + _U, b] + h * G[rin + _U, b]
+        alt = G[X + _U + 2, b] + h * G[rin + _U + 2, b]
+        wind = G[AUX + A_WP, b] * jet_stream_speed(alt - G[AUX + A_WP + 1, b], peak_speed, peak_altitude) \
+            + G[AUX + A_GW, b]
+        r = pitch_plane_rhs(G[C, b], G[C + 1, b], G[C + 2, b], G[C + 3, b], G[C + 4, b],
+                            G[C + 5, b], G[C + 6, b], G[C + 7, b], G[C + 8, b], G[C + 9, b],
+                            G[C + 10, b], G[C + 11, b], area, diameter, x_gimbal, p.atm, p.atm_step,
+                            p.aero, p.mach_step, qc - e, thc - int_e, vz, u, alt, delta + G[R_DB, b],
+                            G[R_W, b], G[R_W + 1, b], wind * G[AUX + A_WP + 2, b], wind * G[AUX + A_WP + 3, b],
+                            G[AUX + A_GW + 1, b])
+        G[rk, b] = e
+        G[rk + 1, b] = qcd - r[2]
+        G[rk + 2, b] = r[1]
+        body_actuate(G, b, rk, delta, cmd, qc - e, q_m, q_md, e_m, g_on)
+        G[rk + _U, b] = r[0]
+        G[rk + _U + 1, b] = r[3]
+        G[rk + _U + 2, b] = r[4]
+        for j in range(5):
+            G[AUX + A_OUT + j, b] = r[5 + j]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _start(p, inp, a, last, G):
+    L = layout(p)
+    body_start(p, inp, a, last, G)
+    one = p.wind_params.shape[1] == 1  # one wind for every flight
+    for b in range(BLOCK):
+        n = 0 if one else min(a + b, last)
+        for j in range(4):
+            G[L.AUX + A_WP + j, b] = p.wind_params[j, n]
+        for j in range(3):
+            G[L.X + _U + j, b] = p.plant0[j]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _observe(p, inp, i, k, G):
+    """The air-relative α, q̄ and load factor of the plant's last evaluation (K1, this step)."""
+    L = layout(p)
+    AUX = L.AUX
+    for b in range(BLOCK):
+        live = G[R_ALIVE, b]
+        alpha_abs = abs(G[AUX + A_OUT, b]) if G[AUX + A_OUT + 2, b] >= ALPHA_MIN_AIRSPEED_M_S else 0.0
+        G[R_PA, b] = sel_max(G[R_PA, b], live * alpha_abs)
+        G[R_PQA, b] = sel_max(G[R_PQA, b], live * alpha_abs * G[AUX + A_OUT + 1, b])
+        G[AUX + A_PNZ, b] = sel_max(G[AUX + A_PNZ, b], live * abs(G[AUX + A_OUT + 3, b]))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _bad(p, inp, a, last, G):
+    """The ground: a flight below it has ended (reported as its divergence time)."""
+    L = layout(p)
+    for b in range(BLOCK):
+        G[R_BAD, b] = G[R_BAD, b] if G[L.X + _U + 2, b] > -1.0 else 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _record(p, inp, hist, n, r, i, G, b):
+    L = layout(p)
+    X, AUX = L.X, L.AUX
+    qc = inp.ref[0, i]
+    hist[n, r, H_DELTA_C] = G[L.U, b]
+    hist[n, r, H_DELTA] = G[X + 3, b]
+    hist[n, r, H_DELTA_DOT] = G[L.K1 + 3, b]
+    hist[n, r, H_THETA] = inp.theta_c[i] - G[X, b]
+    hist[n, r, H_THETA_C] = inp.theta_c[i]
+    hist[n, r, H_Q] = qc - G[X + 1, b]
+    hist[n, r, H_QC] = qc
+    hist[n, r, H_QM] = G[X + 4, b] if inp.use_gyro else qc - G[X + 1, b]
+    hist[n, r, H_E] = G[X + 1, b]
+    hist[n, r, H_INT_E] = G[X, b]
+    hist[n, r, H_VZ] = G[X + 2, b]
+    hist[n, r, H_W1] = G[R_W, b]
+    hist[n, r, H_W2] = G[R_W + 1, b]
+    hist[n, r, H_ALPHA] = G[AUX + A_OUT, b]
+    hist[n, r, H_U] = G[X + _U, b]
+    hist[n, r, H_DOWNRANGE] = G[X + _U + 1, b]
+    hist[n, r, H_ALTITUDE] = G[X + _U + 2, b]
+    hist[n, r, H_QBAR] = G[AUX + A_OUT + 1, b]
+    hist[n, r, H_LOAD] = G[AUX + A_OUT + 3, b]
+    hist[n, r, H_MACH] = G[AUX + A_OUT + 4, b]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _finish(p, inp, G, b, summary, n):
+    L = layout(p)
+    summary[n, S_PEAK_ALPHA] = G[R_PA, b]
+    summary[n, S_PEAK_QA] = G[R_PQA, b]
+    summary[n, S_PEAK_LOAD] = G[L.AUX + A_PNZ, b]
+
+
+def _plain(a) -> np.ndarray:
+    return np.require(a, dtype=np.float64, requirements=("C", "A", "W"))
+
+
+def _accepts(vehicle) -> bool:
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    return isinstance(vehicle, NonlinearVehicle)
+
+
+def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
+    from lvhinf.vehicle.nonlinear import as_winds, check_nonlinear_dispersion, nonlinear_basis
+    from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+
+    if program is not DEFAULT_PROGRAM and program != vehicle.program:
+        raise InputError("simulate: the nonlinear vehicle flies its own pitch program (NonlinearVehicle(program=...))")
+    loop = pitch_loop(vehicle.table, vehicle.program, disturbance, config, None)
+    stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
+    from dataclasses import replace
+
+    stage = replace(stage, coefficients=vehicle.rows(tg))
+    winds = as_winds(wind, tg[::stride] if stride > 1 else tg)
+    step, atm = vehicle.atmosphere
+    u0, _, _, _, h0 = vehicle.nominal_state(tg[0])
+    x0 = float(np.interp(tg[0], vehicle.flight.t, vehicle.downrange))
+    n = winds.n_flights
+    inputs = NonlinearInputs(
+        plant0=np.array([u0, x0, h0]), geometry=_plain(vehicle.geometry), atm=_plain(atm), atm_step=float(step),
+        aero=_plain(vehicle.aero), mach_step=float(MACH_STEP), wind_profile=winds.profile_array,
+        wind_params=_plain(winds.parameters(1 if n is None else n)), gust=_plain(winds.time_part))
+    return Prepared(loop=loop, stage=stage, inputs=inputs, n_flights=n, offset_basis=nonlinear_basis(tg),
+                    check_dispersion=check_nonlinear_dispersion,
+                    dispersion_note=" (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)")
+
+
+NONLINEAR_FORM = register_form(KernelForm(
+    name="nonlinear", inputs=NonlinearInputs, states=STATES, coefficients=ROWS, measurements=BODY.measurements,
+    histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, alpha_from_speed=False,
+    aux_rows=12, per_flight_inputs={"wind_params": 1, "gust": 1}, start=_start, observe=_observe, bad=_bad,
+    record=_record, finish=_finish,
+))
