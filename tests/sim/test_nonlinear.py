@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -111,10 +112,11 @@ def test_ballistic_flight_and_torque_free_rotation_keep_their_invariants(vehicle
                                atol=2e-3 * g * 200.0)
 
 
-def _adaptive_closed_loop(vehicle, controller, t_end):
+def _adaptive_closed_loop(vehicle, controller, t_end, t_start=0.0):
     """The nonlinear plant, the limited servo and a static gain on the true
-    rate (ideal gyro), integrated by DOP853: an independent integration of
-    what the kernel flies."""
+    rate (ideal gyro), integrated by DOP853 from the nominal state at
+    ``t_start``, restarted at the staging (the rows jump there): an
+    independent integration of what the kernel flies."""
     step, atm = vehicle.atmosphere
     S, d, xg = vehicle.geometry
     program = vehicle.program
@@ -133,9 +135,28 @@ def _adaptive_closed_loop(vehicle, controller, t_end):
         return [r[0], r[1], r[2], q, r[3], r[4],
                 servo_rate(delta, cmd, servo.time_constant_s, servo.rate_limit, servo.position_limit), e]
 
-    y0 = [0.0, 0.0, 0.0, math.radians(90.0), 0.0, 0.0, 0.0, 0.0]
-    return si.solve_ivp(f, (0.0, t_end), y0, rtol=1e-10, atol=1e-10, dense_output=True, method="DOP853",
-                        max_step=0.25)
+    if t_start == 0.0:
+        y0 = [0.0, 0.0, 0.0, math.radians(90.0), 0.0, 0.0, 0.0, 0.0]
+    else:
+        u0, _, q0, theta0, h0 = vehicle.nominal_state(t_start)
+        y0 = [u0, 0.0, q0, theta0, float(np.interp(t_start, vehicle.flight.t, vehicle.downrange)), h0, 0.0, 0.0]
+    edges = [t_start] + [t for t in vehicle.jumps_s if t_start < t < t_end] + [t_end]
+    pieces = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sol = si.solve_ivp(f, (a, b), y0, rtol=1e-10, atol=1e-10, dense_output=True, method="DOP853", max_step=0.25)
+        assert sol.success
+        pieces.append((a, b, sol.sol))
+        y0 = sol.y[:, -1]
+
+    def at(t):  # the piece of each time (the later piece at a jump: the state is continuous there)
+        t = np.asarray(t, float)
+        out = np.empty((8, t.size))
+        for a, b, sol in pieces:
+            inside = (t >= a) & (t <= b)
+            out[:, inside] = sol(t[inside])
+        return out
+
+    return SimpleNamespace(sol=at)
 
 
 def test_the_kernel_flies_the_nonlinear_loop_as_an_adaptive_integrator_does(vehicle):
@@ -150,6 +171,25 @@ def test_the_kernel_flies_the_nonlinear_loop_as_an_adaptive_integrator_does(vehi
     np.testing.assert_allclose(h["u"][:, 0], y[0], rtol=1e-7, atol=1e-6)
     np.testing.assert_allclose(h["altitude"][:, 0], y[5], rtol=1e-7, atol=1e-5)
     np.testing.assert_allclose(h["vz"][:, 0], y[1], rtol=0, atol=1e-6 * np.max(np.abs(y[1])))
+
+
+def test_no_step_straddles_the_staging(vehicle):
+    # The rows jump at 112 s (thrust, mass, inertia, x_cg); the step ending
+    # there flies its last stage on the first stage's values, the next its
+    # first on the second's. Without that the last stage of the first stage
+    # flew the second stage: 0.017 m/s in u against this reference.
+    law = built_in_law("ltv", vehicle.table)[0]
+    config = SimulationConfig(t_start_s=104.0, t_end_s=120.0, gyro=False)
+    flown = lvhinf.simulate(vehicle, law, config=config)
+    y = _adaptive_closed_loop(vehicle, law, 120.0, t_start=104.0).sol(flown.t)
+    h = flown.histories
+    np.testing.assert_allclose(h["u"][:, 0], y[0], rtol=1e-9, atol=1e-6)  # measured 1.1e-6 m/s at 2,500 m/s
+    np.testing.assert_allclose(h["vz"][:, 0], y[1], rtol=0, atol=1e-6)
+    assert np.max(np.abs(h["theta"][:, 0] - y[3])) < 1e-8
+    assert np.max(np.abs(h["delta"][:, 0] - y[6])) < 1e-7 * np.max(np.abs(y[6])) + 1e-10
+    # A step that would straddle it is refused, with one that does not.
+    with pytest.raises(InputError, match=r"jump at 112 s \(staging\).*a step that ends there, e.g. dt_s = 0.0030007"):
+        lvhinf.simulate(vehicle, law, config=SimulationConfig(t_start_s=104.0, t_end_s=120.0, dt_s=0.003))
 
 
 def _relative(a, b, keep):

@@ -600,12 +600,14 @@ def simulate(
     hist = np.zeros((max(record, 1), n_rec, n_hist))
     summary = np.zeros((N, n_summary))
     per_flight_dist = stage.disturbance.shape[1] > 1
+    jumps, coeff_left, basis_left = _jumps(prepared, tg, n_steps, dt, basis, offset_basis, form)
     full = dict(
         use_gyro=bool(use_gyro), n_steps=int(n_steps), dt=float(dt), t0=float(tg[0]),
         coeff=_plain(stage.coefficients), ref=_plain(stage.reference), theta_c=_plain(stage.attitude_command),
         speed=_plain(stage.speed), qbar=_plain(stage.dynamic_pressure), cA=_plain(cA), cB=_plain(cB),
         cC=_plain(cC), every=int(every), divergence_limit=float(DIVERGENCE_LIMIT),
-        loss_limit=math.radians(LOSS_OF_CONTROL_DEG),
+        loss_limit=math.radians(LOSS_OF_CONTROL_DEG), jumps=jumps, coeff_left=_plain(coeff_left),
+        basis_left=_plain(basis_left),
     )
     act = _actuators(actuators, N, use_gyro, dt)
     wn = act.get("gyro_frequency_rad_s", np.full(N, g.natural_frequency_rad_s))
@@ -664,6 +666,38 @@ def simulate(
     return SimulationResult(t=t_rec, histories=histories,
                             summary=FlightSummary.from_kernel(summary[:, :len(SUMMARY)], span, extra),
                             n_flights=N, config=cfg, form=form.name, controller_name=ctrl.name, timings_s=timings)
+
+
+def _jumps(prepared, tg: np.ndarray, n_steps: int, dt: float, basis: np.ndarray, offset_basis, form: KernelForm):
+    """The stage indices of the coefficients' jumps inside the flight (each
+    must fall on a step boundary) and the left limits there: (jumps (J,),
+    coeff_left (NC, max(J, 1)), basis_left (NC, max(J, 1)))."""
+    nc = len(form.coefficients)
+    t0, t1 = float(tg[0]), float(tg[-1])
+    times = sorted(float(t) for t in prepared.jumps_s if t0 < float(t) < t1)
+    if not times:
+        return np.zeros(0, np.int64), np.zeros((nc, 1)), np.zeros((nc, 1))
+    steps = []
+    for t in times:
+        k = (t - t0) / dt
+        if abs(k - round(k)) > 1e-6:
+            span = t1 - t0
+            # The nearest step that puts both the jump and the end on step boundaries.
+            g = math.gcd(round((t - t0) * 1e6), round(span * 1e6)) / 1e6
+            suggest = g / max(1, round(g / dt))
+            raise InputError(f"the {form.name} vehicle's coefficients jump at {t:g} s (staging), inside a step of "
+                             f"dt_s = {dt:g} s from {t0:g} s: no step may straddle it; use a step that ends there, "
+                             f"e.g. dt_s = {suggest:.10g}")
+        steps.append(2 * int(round(k)))
+    before = np.nextafter(np.array(times), -np.inf)
+    coeff_left = np.asarray(prepared.coefficients_at(before), float).reshape(nc, len(times))
+    if basis.shape[1] == 1:
+        basis_left = np.zeros((nc, 1))
+    elif hasattr(offset_basis, "values_many"):
+        basis_left = np.asarray(offset_basis.values_many(form.coefficients, before), float)
+    else:  # profiles given on the stage grid: their value there
+        basis_left = basis[:, steps]
+    return np.array(steps, np.int64), coeff_left, basis_left
 
 
 def _controller_arrays(ctrl, form: KernelForm, tg: np.ndarray, N: int):

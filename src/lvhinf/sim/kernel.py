@@ -74,6 +74,12 @@ KernelInputs = namedtuple("KernelInputs", [
     "cD",  # (TD, nu, ny, ND); TD = 1 or T, ND = 1 or N (one static gain per flight)
     "every", "n_record",  # histories: every `every` steps for the first n_record flights
     "divergence_limit", "loss_limit",
+    # Discontinuities of the coefficients (staging): at stage index jumps[j]
+    # (a step boundary) the step that ends there evaluates its last stage
+    # with the left limits coeff_left[:, j] (and basis_left[:, j]), the step
+    # that starts there with the right ones (coeff): no step straddles one.
+    "jumps",  # (J,) int64, sorted even stage indices
+    "coeff_left", "basis_left",  # (n_coefficients, max(J, 1)); basis_left only where basis has T columns
 ])
 
 
@@ -85,11 +91,12 @@ def compiled_before() -> bool:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _derivatives(inp, p, i, a, last, rin, h, rk, G, XK, KIN, YK, KK):
+def _derivatives(inp, p, i, a, last, rin, h, rk, G, XK, KIN, YK, KK, left):
     """G[rk:rk+NS] = f(x + h G[rin:rin+NS]) at stage index i, x = G[X:X+NS]
     (the RK4 stage point formed on the fly, never stored), and KK = f of the
     controller states YK = XK + h KIN; the form fills the measurement rows M
-    and the command rows U."""
+    and the command rows U. ``left`` >= 0: the coefficients are the left
+    limits of discontinuity ``left`` (the last stage of the step ending there)."""
     L = layout(p)
     nk = inp.cA.shape[1]
     ia = i if inp.cA.shape[0] > 1 else 0
@@ -112,12 +119,13 @@ def _derivatives(inp, p, i, a, last, rin, h, rk, G, XK, KIN, YK, KK):
     # outside the flight loops: flights without offsets pay nothing).
     if inp.basis.shape[1] > 1:
         for j in range(L.NC):
-            cj, sj = inp.coeff[j, i], inp.basis[j, i]
+            cj = inp.coeff[j, i] if left < 0 else inp.coeff_left[j, left]
+            sj = inp.basis[j, i] if left < 0 else inp.basis_left[j, left]
             for b in range(BLOCK):
                 G[L.C + j, b] = cj * G[L.F + j, b] + sj * G[L.O + j, b]
     else:
         for j in range(L.NC):
-            cj = inp.coeff[j, i]
+            cj = inp.coeff[j, i] if left < 0 else inp.coeff_left[j, left]
             for b in range(BLOCK):
                 G[L.C + j, b] = cj * G[L.F + j, b]
     form_stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off)
@@ -197,13 +205,17 @@ def _fly_block(inp, p, a, nb, summary, hist):
 
     n_alive = nb
     limit = inp.divergence_limit
+    jp = 0
+    n_jumps = inp.jumps.shape[0]
+    while jp < n_jumps and inp.jumps[jp] <= 0:  # one at the start is no step's end
+        jp += 1
     for k in range(inp.n_steps + 1):
         i = 2 * k
         t = t0 + k * dt
         # Observe the state at the step boundary (K1 = f(x) serves the first stage too).
         _stage_inputs(inp, p, i, a, last, G, per_flight_gain)
         # h = 0 on the state itself: f(x) exactly (x + 0 x = x for finite x).
-        _derivatives(inp, p, i, a, last, X, 0.0, L.K1, G, XK, XK, YK, KK1)
+        _derivatives(inp, p, i, a, last, X, 0.0, L.K1, G, XK, XK, YK, KK1, -1)
         V = inp.speed[i]
         inv_v = 1.0 / V if (V > 1.0 and L.ALPHA_FROM_SPEED == 1) else 0.0  # a form without it adds its own α
         qbar = inp.qbar[i] if inp.qbar[i] > 0.0 else 0.0  # NaN (unknown) counts as 0; the summary says NaN
@@ -237,10 +249,14 @@ def _fly_block(inp, p, a, nb, summary, hist):
         if k == inp.n_steps or n_alive == 0:
             break
         _stage_inputs(inp, p, i + 1, a, last, G, per_flight_gain)
-        _derivatives(inp, p, i + 1, a, last, L.K1, 0.5 * dt, L.K2, G, XK, KK1, YK, KK2)
-        _derivatives(inp, p, i + 1, a, last, L.K2, 0.5 * dt, L.K3, G, XK, KK2, YK, KK3)
+        _derivatives(inp, p, i + 1, a, last, L.K1, 0.5 * dt, L.K2, G, XK, KK1, YK, KK2, -1)
+        _derivatives(inp, p, i + 1, a, last, L.K2, 0.5 * dt, L.K3, G, XK, KK2, YK, KK3, -1)
         _stage_inputs(inp, p, i + 2, a, last, G, per_flight_gain)
-        _derivatives(inp, p, i + 2, a, last, L.K3, dt, L.K4, G, XK, KK3, YK, KK4)
+        left = -1
+        if jp < n_jumps and inp.jumps[jp] == i + 2:  # this step ends at a discontinuity: its left limits
+            left = jp
+            jp += 1
+        _derivatives(inp, p, i + 2, a, last, L.K3, dt, L.K4, G, XK, KK3, YK, KK4, left)
         for s in range(nx):
             for b in range(BLOCK):
                 G[X + s, b] += dt / 6.0 * (G[L.K1 + s, b] + 2.0 * G[L.K2 + s, b] + 2.0 * G[L.K3 + s, b]

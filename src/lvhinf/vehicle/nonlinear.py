@@ -367,6 +367,12 @@ class NonlinearVehicle:
     def span(self) -> tuple[float, float]:
         return self.table.span
 
+    @property
+    def jumps_s(self) -> tuple[float, ...]:
+        """Times where the time rows jump: the staging (thrust, exit area,
+        mass, inertia and centre of gravity change at once)."""
+        return (float(self.data.stage1_burnout_s),)
+
     def rows(self, t) -> np.ndarray:
         """(len(ROWS), T): the time rows at ``t`` and the nominal term rows."""
         from lvhinf.vehicle.reference import time_profiles

@@ -183,6 +183,11 @@ class Prepared:
     offset_basis: object = None  # (NC, T) profiles of the offsets if the form has its own, else None
     check_dispersion: Callable | None = None  # (factors, offsets) -> None, refusing what makes no vehicle
     dispersion_note: str = ""  # appended to "dispersion"/"offsets" in errors
+    #: Times where the coefficients jump (staging); simulate puts each on a
+    #: step boundary and gives the step ending there the left limits,
+    #: ``coefficients_at`` (times -> (NC, len(times))) evaluated just before.
+    jumps_s: tuple = ()
+    coefficients_at: Callable | None = None
 
 
 _FORMS: dict[str, KernelForm] = {}

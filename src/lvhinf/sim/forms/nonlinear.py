@@ -190,7 +190,8 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
         aero=_plain(vehicle.aero), mach_step=float(MACH_STEP), wind_profile=winds.profile_array,
         wind_params=_plain(winds.parameters(1 if n is None else n)), gust=_plain(winds.time_part))
     return Prepared(loop=loop, stage=stage, inputs=inputs, n_flights=n, offset_basis=nonlinear_basis(tg),
-                    check_dispersion=check_nonlinear_dispersion,
+                    check_dispersion=check_nonlinear_dispersion, jumps_s=vehicle.jumps_s,
+                    coefficients_at=vehicle.rows,
                     dispersion_note=" (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)")
 
 
