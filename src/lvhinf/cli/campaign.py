@@ -46,6 +46,10 @@ def add_parser(sub) -> None:
                    "scrambled Sobol, or the vertices of the ±kσ box")
     p.add_argument("--confidence", type=_confidence, default=0.9, help="confidence of the bounds (default 0.9)")
     p.add_argument("--chunk", type=positive_int, default=256, help="flights per chunk (default 256)")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="the vehicle's coefficient table (CSV or JSON, as lvhinf vehicle reads; default: the reference "
+                   "vehicle); it needs an altitude column [m] for the jet stream (and V [m/s] for turbulence); the "
+                   "flights run over its span (up to 150 s)")
     p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
                    help="linear: Eq. 11 on the reference vehicle's table (default); nonlinear: its rigid-body "
                    "pitch-plane ascent, the dispersions acting on the physics and the wind on each flight's own "
@@ -62,17 +66,17 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-def _controller(arg: str) -> tuple[str, str | None]:
-    """(label, file text or None) of ``--controller``: a built-in law or a file."""
+def _controller(arg: str, table, span) -> tuple[str, str | None, str]:
+    """(label, file text or None, note) of ``--controller``: a built-in law or
+    a file (the note: its schedule or its design vehicle and span differ)."""
     from pathlib import Path
 
     from lvhinf.studies.laws import LAWS, controller_file_for
-    from lvhinf.vehicle.reference import reference_vehicle
 
     if arg in LAWS:
-        return arg, None
-    _, label, _ = controller_file_for(arg, reference_vehicle())  # named errors for a missing or malformed file
-    return label, Path(arg).read_text(encoding="utf-8")
+        return arg, None, ""
+    _, label, note = controller_file_for(arg, table, span=span)  # named errors for a missing or malformed file
+    return label, Path(arg).read_text(encoding="utf-8"), note
 
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
@@ -92,10 +96,25 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         if args.sampling != "vertices":
             raise InputError("--n is required (the number of flights), except for --sampling vertices")
         n = n_vertices(dispersions)
-    label, doc = _controller(args.controller)
-    spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling, plant=args.plant,
-                        dispersions=dispersions, requirements=requirements, confidence=args.confidence,
-                        chunk=args.chunk)
+    if args.vehicle is not None:
+        from pathlib import Path
+
+        from lvhinf.vehicle.io import read_table
+
+        table = read_table(args.vehicle)
+        vehicle = {**table.as_dict(), "name": Path(args.vehicle).name}
+        t_end = min(150.0, table.span[1])
+        span = (max(0.0, table.span[0]), t_end)
+    else:
+        from lvhinf.vehicle.reference import reference_vehicle
+
+        table, vehicle, t_end, span = reference_vehicle(), None, 150.0, (0.0, 150.0)
+    label, doc, note = _controller(args.controller, table, span)
+    spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,
+                        plant=args.plant, dispersions=dispersions, requirements=requirements,
+                        confidence=args.confidence, chunk=args.chunk, vehicle=vehicle, t_end_s=t_end)
+    if note and not args.json:
+        print(note, file=sys.stderr)
     out = output_dir(args.out)
     state = {"saved": 0}
 
@@ -121,5 +140,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                                     requirements=margin_requirements)
     files = write_campaign_report(result, out, result_run, margins)
     payload = to_json(result, result_run, files, margins)
+    if note:
+        payload["notes"] = [note]
     lines = summary_lines(result, result_run) + [f"report: {files['report']}", f"summary: {files['summary']}"]
     return payload, "\n".join(lines)

@@ -152,7 +152,7 @@ class _State:
 
 
 def _finish(args, table, result, out, flights, bar):
-    from lvhinf.control.controller_file import write_controller
+    from lvhinf.control.controller_file import made_for, write_controller
     from lvhinf.report.tuning_report import (
         knobs_figure, margins_figure, report_markdown, summary_lines, to_json, tracking_figure,
     )
@@ -170,8 +170,9 @@ def _finish(args, table, result, out, flights, bar):
     certificate = (f"margins {verdict} the requirements at {result.check_times.size} check times on {result.n_models} "
                    f"models; the worst of each re-computed by the independent margin code; design γ certified on "
                    f"each model's plant (largest {max(p.gamma_robust for p in result.points):.4g})")
+    span = (float(result.check_times[0]), float(result.check_times[-1]))
     controller_path = write_controller(out / "controller.json", result.controller, certificate=certificate,
-                                       metadata=metadata)
+                                       metadata=metadata, made_for=made_for(table, span))
     files = {"controller": str(controller_path)}
     comparison = None
     if not args.no_compare:

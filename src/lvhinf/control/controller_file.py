@@ -13,7 +13,14 @@ writes and reads back bit for bit)::
      "times": [0.0, 0.5, ...] | null,       # null: one constant controller
      "Ak": [[[...]]], "Bk": ..., "Ck": ..., "Dk": ...,   # (n, rows, cols)
      "gamma": 1.23 | null, "certificate": "..." | "",
+     "made_for": {"vehicle": "my_vehicle.csv", "vehicle_digest": "3f2a...",
+                  "span_s": [0.0, 100.0], "channel": "pitch"} | absent,
      "metadata": {...}}                      # free-form (the tuning's knobs)
+
+``made_for`` records the vehicle table (its name and a digest of its data,
+:attr:`lvhinf.vehicle.table.TimeTable.digest`) and the flight span the law
+was designed for; every command that flies the file on another vehicle or
+beyond that span says so.
 
 A law given by a formula (the paper's ``K(t) = B(t)ᵀ X``) has no finite
 schedule: it is written tabulated on a time grid (``tabulate_s``), linear in
@@ -33,7 +40,8 @@ from lvhinf._validate import named_errors
 from lvhinf.control.controllers import Controller
 from lvhinf.errors import InputError
 
-__all__ = ["ControllerFile", "write_controller", "read_controller", "parse_controller", "looks_like_file", "FORMAT_VERSION"]
+__all__ = ["ControllerFile", "write_controller", "read_controller", "parse_controller", "looks_like_file", "FORMAT_VERSION",
+           "made_for", "made_for_mismatch"]
 
 FORMAT_VERSION = 1
 #: Largest controller file read (bytes): a schedule of 10^5 times of a
@@ -53,6 +61,7 @@ class ControllerFile:
     gamma: float | None = None
     certificate: str = ""
     metadata: dict = field(default_factory=dict)
+    made_for: dict | None = None  # vehicle, vehicle_digest, span_s, channel (see the module docstring)
 
     def __repr__(self) -> str:  # one line: the controller's, the file, γ and the certificate's start
         cert = self.certificate if len(self.certificate) <= 60 else self.certificate[:57] + "..."
@@ -69,8 +78,32 @@ def looks_like_file(arg: str) -> bool:
 
 
 @named_errors
+def made_for(table, span=None, channel: str = "pitch") -> dict:
+    """What a controller designed on ``table`` over ``span`` (default the
+    table's) for ``channel`` records of it (``write_controller(made_for=...)``)."""
+    lo, hi = (float(v) for v in (table.span if span is None else span))
+    return {"vehicle": table.name, "vehicle_digest": table.digest, "span_s": [lo, hi], "channel": channel}
+
+
+def made_for_mismatch(record: dict | None, table, span, where: str) -> str:
+    """A note (empty if none) when a controller made for ``record`` flies on
+    ``table`` over ``span``: another vehicle, or beyond its design span."""
+    if not record:
+        return ""
+    notes = []
+    if record.get("vehicle_digest") and record["vehicle_digest"] != table.digest:
+        notes.append(f"it was designed for the vehicle {record.get('vehicle', '?')!r} (digest "
+                     f"{record['vehicle_digest']}) and flies on {table.name!r} (digest {table.digest})")
+    lo, hi = (float(v) for v in span)
+    made = record.get("span_s")
+    if made and (lo < made[0] - 1e-9 or hi > made[1] + 1e-9):
+        notes.append(f"it was designed for {made[0]:g}-{made[1]:g} s and flies {lo:g}-{hi:g} s")
+    return f"NOTE: {where}: " + "; ".join(notes) if notes else ""
+
+
 def write_controller(path, controller, *, gamma: float | None = None, certificate: str = "",
-                     metadata: dict | None = None, tabulate_s: float = 0.1, span=None) -> Path:
+                     metadata: dict | None = None, tabulate_s: float = 0.1, span=None,
+                     made_for: dict | None = None) -> Path:
     """Write ``controller`` (a :class:`Controller` or a design) to ``path``
     atomically. A formula law is tabulated every ``tabulate_s`` seconds over
     ``span`` (default: the law's table span, which its description names)."""
@@ -98,7 +131,7 @@ def write_controller(path, controller, *, gamma: float | None = None, certificat
            "measurements": list(c.measurements), "times": None if times is None else np.asarray(times).tolist(),
            "Ak": np.asarray(Ak).tolist(), "Bk": np.asarray(Bk).tolist(), "Ck": np.asarray(Ck).tolist(),
            "Dk": np.asarray(Dk).tolist(), "gamma": gamma, "certificate": str(certificate),
-           "metadata": metadata or {}}
+           **({} if made_for is None else {"made_for": dict(made_for)}), "metadata": metadata or {}}
     return atomic_write_text(Path(path), json.dumps(json_safe(doc), indent=1) + "\n")
 
 
@@ -140,7 +173,7 @@ def parse_controller(text: str, where: str = "controller file", *, stem: str = "
         raise InputError(f"{where}: format version {doc['lvhinf_controller']!r}; this lvhinf reads "
                          f"version {FORMAT_VERSION}")
     known = {"lvhinf_controller", "name", "description", "measurements", "times", "Ak", "Bk", "Ck", "Dk", "gamma",
-             "certificate", "metadata"}
+             "certificate", "metadata", "made_for"}
     unknown = sorted(set(doc) - known)
     if unknown:
         raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}")
@@ -197,10 +230,20 @@ def parse_controller(text: str, where: str = "controller file", *, stem: str = "
     metadata = doc.get("metadata") or {}
     if not isinstance(metadata, dict):
         raise InputError(f"{where}: metadata must be a table (object)")
+    record = doc.get("made_for")
+    if record is not None:
+        span = record.get("span_s") if isinstance(record, dict) else None
+        if not (isinstance(record, dict) and isinstance(record.get("vehicle", ""), str)
+                and isinstance(record.get("vehicle_digest", ""), str) and isinstance(record.get("channel", ""), str)
+                and (span is None or (isinstance(span, list) and len(span) == 2
+                                      and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                              and math.isfinite(v) for v in span) and span[0] < span[1]))):
+            raise InputError(f"{where}: made_for must be an object of vehicle (text), vehicle_digest (text), "
+                             "span_s ([start, end] in s) and channel (text)")
     try:
         controller = Controller(tuple(measurements), mats["Ak"], mats["Bk"], mats["Ck"], mats["Dk"], times=times,
                                 name=doc.get("name") or stem, description=doc.get("description", ""))
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
-    return ControllerFile(controller, where.removeprefix("controller file "), None if gamma is None else float(gamma), doc.get("certificate", ""),
-                          metadata)
+    return ControllerFile(controller, where.removeprefix("controller file "), None if gamma is None else float(gamma),
+                          doc.get("certificate", ""), metadata, record)

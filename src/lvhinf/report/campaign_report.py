@@ -35,6 +35,7 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     spec = result.spec
     out = {
         "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling, "plant": spec.plant,
+        "vehicle": _vehicle_name(spec), "span_s": [spec.t_start_s, spec.t_end_s],
         "flights_completed": result.flights_completed, "flights_failed": result.flights_failed,
         "success_lower_bound": result.success_lower_bound, "confidence": spec.confidence,
         "target_success": 0.9973, "target_met": result.target_met,
@@ -58,12 +59,19 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     return out
 
 
+def _vehicle_name(spec) -> str:
+    if spec.vehicle is None:
+        return "the reference vehicle"
+    return str(spec.vehicle.get("name") or spec.vehicle.get("source") or "a vehicle file")
+
+
 def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> list[str]:
     spec = result.spec
     conf = f"{100 * spec.confidence:g} %"
-    plant = "the linear Eq. 11 model" if spec.plant == "linear" else "the nonlinear pitch-plane vehicle"
-    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}) on {plant}, "
-             f"dispersions: {spec.dispersions.source}"]
+    plant = {"linear": "the linear Eq. 11 model", "nonlinear": "the nonlinear pitch-plane vehicle"}.get(
+        spec.plant, f"the {spec.plant} plant")
+    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}) on {plant} of "
+             f"{_vehicle_name(spec)} ({spec.t_start_s:g}-{spec.t_end_s:g} s), dispersions: {spec.dispersions.source}"]
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
                      f"{run.workers} worker(s), {run.wall_s:.1f} s)")

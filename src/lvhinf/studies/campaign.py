@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import math
 import os
 import platform
 import signal
@@ -38,6 +39,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -84,9 +86,13 @@ class CampaignSpec:
     #: folder's manifest holds the controller itself, so a resumed run and
     #: every worker fly exactly it.
     controller_doc: str | None = None
-    #: "linear" (Eq. 11 on the reference vehicle's table) or "nonlinear" (its
-    #: rigid-body pitch-plane ascent, :mod:`lvhinf.vehicle.nonlinear`).
+    #: "linear" (Eq. 11 on the vehicle's table) or "nonlinear" (the reference
+    #: vehicle's rigid-body pitch-plane ascent, :mod:`lvhinf.vehicle.nonlinear`).
     plant: str = "linear"
+    #: The vehicle's coefficient table as data (``CoefficientTable.as_dict()``;
+    #: None: the reference vehicle): every worker flies exactly it. Its
+    #: ``altitude`` column carries the jet stream, its ``V`` the turbulence.
+    vehicle: dict | None = None
 
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
@@ -123,8 +129,45 @@ class CampaignSpec:
         if isinstance(self.confidence, bool) or not isinstance(self.confidence, (int, float)) \
                 or not 0.0 < self.confidence < 1.0:
             raise InputError(f"confidence must lie in (0, 1); got {self.confidence!r}")
-        if isinstance(self.t_end_s, bool) or not (isinstance(self.t_end_s, (int, float)) and 1.0 <= self.t_end_s <= 150.0):
-            raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
+        if isinstance(self.t_end_s, bool) or not isinstance(self.t_end_s, (int, float)) or not math.isfinite(self.t_end_s):
+            raise InputError(f"t_end_s must be a flight time in s; got {self.t_end_s!r:.40}")
+        if self.vehicle is None:
+            if not 1.0 <= self.t_end_s <= 150.0:
+                raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
+        else:
+            self._check_vehicle()
+
+    def _check_vehicle(self) -> None:
+        """What a campaign on a vehicle file needs of it (named, before any flight)."""
+        from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
+
+        table = _table_of(_vehicle_key(self))
+        name = table.name
+        if self.plant != "linear":
+            raise InputError(f"plant {self.plant!r}: the nonlinear plant is the reference vehicle's physics; a vehicle "
+                             f"file ({name}) gives a coefficient table, flown as Eq. 11 (plant 'linear')")
+        if "altitude" not in table.columns:
+            raise InputError(f"vehicle {name}: the campaign's wind is the jet stream along the flight's altitude; the "
+                             "table has no altitude column [m] (add one: altitude against flight time)")
+        names = self.dispersions.names
+        if "turbulence_sigma_m_s" in names and "V" not in table.columns:
+            raise InputError(f"vehicle {name}: turbulence_sigma_m_s is dispersed, and the Dryden turbulence needs the "
+                             "flight's speed: the table has no V column [m/s]")
+        physical = [n for n in names if n in PHYSICAL_PARAMETERS]
+        if physical:
+            raise InputError(f"{self.dispersions.source}: {', '.join(physical)} re-derive the reference vehicle's "
+                             f"coefficients from its physics; a vehicle file ({name}) has only its coefficients: "
+                             "disperse them (Zv, Mv, ...) instead")
+        t0, t1 = table.span
+        start = max(0.0, t0)
+        if not start + 1.0 <= self.t_end_s <= t1 + 1e-9:
+            raise InputError(f"t_end_s = {self.t_end_s:g} s: the flights run from {start:g} s and the vehicle "
+                             f"{name} spans {t0:g}-{t1:g} s; give t_end_s in [{start + 1.0:g}, {t1:g}]")
+
+    @property
+    def t_start_s(self) -> float:
+        """The flights' start: lift-off, or the vehicle table's first time if later."""
+        return 0.0 if self.vehicle is None else max(0.0, _table_of(_vehicle_key(self)).span[0])
 
     @property
     def n_chunks(self) -> int:
@@ -138,7 +181,8 @@ class CampaignSpec:
                 "dispersions": self.dispersions.as_dict(), "requirements": self.requirements.as_dict(),
                 "confidence": self.confidence, "chunk": self.chunk, "t_end_s": self.t_end_s,
                 **({} if self.controller_doc is None else {"controller_doc": self.controller_doc}),
-                **({} if self.plant == "linear" else {"plant": self.plant})}
+                **({} if self.plant == "linear" else {"plant": self.plant}),
+                **({} if self.vehicle is None else {"vehicle": self.vehicle})}
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), sort_keys=True)
@@ -151,7 +195,8 @@ class CampaignSpec:
             return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
                        dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
                        requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
-                       t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"), plant=d.get("plant", "linear"))
+                       t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"), plant=d.get("plant", "linear"),
+                       vehicle=d.get("vehicle"))
         except KeyError as exc:
             raise InputError(f"campaign spec: the key {exc} is missing") from None
         except (TypeError, ValueError, AttributeError, RecursionError) as exc:
@@ -209,8 +254,8 @@ def campaign_plant(name: str) -> CampaignPlant:
 
 
 def _linear_flights(spec, index, params, factors, offsets, turbulence):
-    """Eq. 11 on the reference vehicle's table, the wind as its w."""
-    table, flight = _vehicle()
+    """Eq. 11 on the vehicle's table, the wind as its w."""
+    table, flight = _vehicle(_vehicle_key(spec))
     return table, {"disturbance": _wind(table, flight, params, factors, turbulence, offsets), "dispersion": factors,
                    **({} if offsets is None else {"offsets": offsets, "offset_basis": _basis()})}
 
@@ -273,18 +318,41 @@ def _nonlinear_flights(spec: CampaignSpec, flights: np.ndarray, params: dict[str
     return {"dispersion": factors, "offsets": offsets if np.any(offsets) else None, "wind": winds}
 
 
-@lru_cache(maxsize=2)
-def _vehicle():
-    from lvhinf.vehicle.reference import reference_flight, reference_vehicle
+def _vehicle_key(spec) -> str | None:
+    """The spec's vehicle as a hashable key (its JSON; None: the reference vehicle)."""
+    return None if spec.vehicle is None else json.dumps(spec.vehicle, sort_keys=True)
 
-    return reference_vehicle(), reference_flight()
+
+@lru_cache(maxsize=4)
+def _table_of(key: str | None):
+    from lvhinf.vehicle.table import CoefficientTable
+
+    if key is None:
+        return _vehicle(None)[0]
+    doc = json.loads(key)
+    table = CoefficientTable.from_dict(doc, "the campaign's vehicle")
+    return replace(table, path=str(doc.get("name", "")))
+
+
+@lru_cache(maxsize=4)
+def _vehicle(key: str | None = None):
+    """(table, trajectory): the vehicle's coefficient table and the flight
+    along which its winds blow (t, altitude, velocity: the reference flight,
+    or a vehicle file's own altitude and V columns)."""
+    if key is None:
+        from lvhinf.vehicle.reference import reference_flight, reference_vehicle
+
+        return reference_vehicle(), reference_flight()
+    table = _table_of(key)
+    speed = table.columns["V"] if "V" in table.columns else np.full(table.time.size, np.nan)
+    return table, SimpleNamespace(t=table.time, altitude=table.columns["altitude"], velocity=speed)
 
 
 @lru_cache(maxsize=8)
-def _built_in(name: str):
+def _built_in(name: str, key: str | None = None):
     from lvhinf.studies.laws import built_in_law
 
-    table, _ = _vehicle()
+    table, _ = _vehicle(key)
     return built_in_law(name, table)
 
 
@@ -309,7 +377,7 @@ def _file_law(doc: str, measurements: tuple[str, ...]):
 def _law(spec: CampaignSpec):
     """(controller, γ, certificate) of the campaign's law."""
     if spec.controller_doc is None:
-        return _built_in(spec.controller)
+        return _built_in(spec.controller, _vehicle_key(spec))
     return _file_law(spec.controller_doc, campaign_plant(spec.plant).measurements)
 
 
@@ -321,10 +389,10 @@ TURBULENCE_STEP_S = 0.01
 
 
 @lru_cache(maxsize=2)
-def _turbulence_filter(t_end_s: float):
+def _turbulence_filter(t_end_s: float, key: str | None = None):
     from lvhinf.vehicle.disturbances import dryden_discretisation
 
-    _, flight = _vehicle()
+    _, flight = _vehicle(key)
     grid = np.arange(0.0, t_end_s + 0.5 * TURBULENCE_STEP_S, TURBULENCE_STEP_S)
     grid[-1] = min(grid[-1], t_end_s)
     return grid, dryden_discretisation(grid, np.interp(grid, flight.t, flight.velocity))
@@ -335,7 +403,7 @@ def _turbulence(spec: CampaignSpec, flights: np.ndarray, sigma: np.ndarray):
     seeded by (seed, flight index) alone."""
     from lvhinf.vehicle.disturbances import dryden_realisation
 
-    grid, filt = _turbulence_filter(spec.t_end_s)
+    grid, filt = _turbulence_filter(spec.t_end_s, _vehicle_key(spec))
     out = np.zeros((grid.size, flights.size))
     for j, (k, s) in enumerate(zip(flights, sigma, strict=True)):
         if s > 0.0:
@@ -425,7 +493,8 @@ def _config(spec: CampaignSpec, record_dt_s: float, record_flights: int):
     does not divide the flight)."""
     from lvhinf.sim import SimulationConfig
 
-    config = SimulationConfig(t_end_s=spec.t_end_s, record_dt_s=record_dt_s, record_flights=record_flights)
+    config = SimulationConfig(t_start_s=spec.t_start_s, t_end_s=spec.t_end_s, record_dt_s=record_dt_s,
+                              record_flights=record_flights)
     try:
         return replace(config, disturbance_step_s=TURBULENCE_STEP_S)
     except InputError:
@@ -972,15 +1041,15 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
     if isinstance(times, (str, bytes)) or np.ndim(times) != 1:
         raise InputError(f"margin times must be a flat sequence of flight times; got {times!r:.40}")
     times = tuple(float(t) for t in times)
-    if not times or any(not (0.0 <= t <= spec.t_end_s) for t in times):
-        raise InputError(f"margin times must lie in [0, {spec.t_end_s:g}] s; got {times}")
+    if not times or any(not (spec.t_start_s <= t <= spec.t_end_s) for t in times):
+        raise InputError(f"margin times must lie in [{spec.t_start_s:g}, {spec.t_end_s:g}] s; got {times}")
     if requirements is None:
         requirements = DEFAULT_MARGIN_REQUIREMENTS
     if not isinstance(requirements, MarginSchedule):
         raise InputError("requirements must be a MarginSchedule (lvhinf.studies.requirements.margin_schedule or "
                          f"read_margin_requirements); got {type(requirements).__name__}")
     m = spec.n if flights is None else min(int(flights), spec.n)
-    table, _ = _vehicle()
+    table, _ = _vehicle(_vehicle_key(spec))
     controller, _, _ = _law(spec)
     _, _, factors, offsets, act = _flight_inputs(spec, 0, m)
     values = {f: np.full((m, len(times)), np.nan) for f in MARGIN_FIELDS}

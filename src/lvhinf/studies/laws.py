@@ -28,16 +28,17 @@ def controller_from(arg: str, table, *, measured: tuple[str, ...] | None = None,
 
 
 def controller_file_for(arg: str, table, *, measured: tuple[str, ...] | None = None,
-                        loop: str = "this vehicle's loop"):
+                        loop: str = "this vehicle's loop", span=None):
     """The controller file ``--controller ARG`` names, for flights on
     ``table``: (ControllerFile, label, note). Its controller must measure what
     the loop measures (``measured``, called ``loop`` in errors; default: the
     table's own pitch loop, body or drift form) and its schedule must overlap
     the flight; the note says when it covers only part of it (the end values
-    are held)."""
+    are held) and when the file was made for another vehicle or a shorter
+    span than the flight's (``span``, default the table's)."""
     from pathlib import Path
 
-    from lvhinf.control.controller_file import looks_like_file, read_controller
+    from lvhinf.control.controller_file import looks_like_file, made_for_mismatch, read_controller
     from lvhinf.vehicle.equations import FORMS
     from lvhinf.vehicle.table import DriftTable
 
@@ -62,6 +63,9 @@ def controller_file_for(arg: str, table, *, measured: tuple[str, ...] | None = N
                              f"the flight ({lo:g}-{hi:g} s); flight times count from lift-off")
         if times[0] > lo + 1e-9 or times[-1] < hi - 1e-9:
             note = f"NOTE: its schedule covers {times[0]:g}-{times[-1]:g} s only; outside, the end values are held"
+    mismatch = made_for_mismatch(f.made_for, table, table.span if span is None else span, f"controller file {arg}")
+    if mismatch:
+        note = f"{note}; {mismatch}" if note else mismatch
     return f, file_label(f.controller, arg), note
 
 

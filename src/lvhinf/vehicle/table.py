@@ -49,9 +49,10 @@ YAW_DEFAULTS = {"Zr": "Zq", "Zdelta_r": "Zdelta", "Mvy": "Mv", "Mr": "Mq", "Mdel
 #: Roll channel (Eq. 6 row 5): no axisymmetric default.
 ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
 #: Optional flight condition: the speed V, for the angle of attack α = vz / V
-#: (Zq equals V only for a vehicle whose Zq has no other term), and the
-#: dynamic pressure q̄, for the load indicator q̄α.
-CONDITION = {"V": "m/s", "qbar": "Pa"}
+#: (Zq equals V only for a vehicle whose Zq has no other term), the
+#: dynamic pressure q̄, for the load indicator q̄α, and the altitude, for
+#: winds that vary with it (the jet stream of a campaign).
+CONDITION = {"V": "m/s", "qbar": "Pa", "altitude": "m"}
 
 
 @njit(cache=True, error_model="numpy")
@@ -239,6 +240,44 @@ class TimeTable:
         columns = {name: np.full(2, values[name]) for name in self.columns}
         return type(self)(np.array([lo, hi], float), columns, dict(self.units), "linear",
                           f"{self.source} frozen at t = {t:g} s")
+
+    def as_dict(self) -> dict:
+        """The table as plain JSON-able data (``from_dict`` reads it back bit
+        for bit: floats are written as their shortest repr)."""
+        return {"kind": type(self).__name__, "source": self.source, "interpolation": self.interpolation,
+                "time": self.time.tolist(), "units": dict(self.units),
+                "columns": {n: v.tolist() for n, v in self.columns.items()}}
+
+    @classmethod
+    def from_dict(cls, doc: dict, where: str = "table"):
+        if not isinstance(doc, dict) or doc.get("kind") != cls.__name__:
+            raise InputError(f"{where}: not a {cls.__name__} (kind {doc.get('kind') if isinstance(doc, dict) else doc!r:.40})")
+        try:
+            return cls(np.asarray(doc["time"], float), {k: np.asarray(v, float) for k, v in doc["columns"].items()},
+                       dict(doc["units"]), doc["interpolation"], doc.get("source", ""))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{where}: a malformed {cls.__name__} ({type(exc).__name__}: {str(exc)[:80]})") from None
+
+    @property
+    def digest(self) -> str:
+        """A digest of the data (grid, columns, units, interpolation; not the
+        source text or the path): two tables fly alike iff they agree."""
+        import hashlib
+        import json
+
+        doc = self.as_dict()
+        del doc["source"]
+        # + 0.0: -0.0 and 0.0 fly alike (a CSV writes both as 0.0).
+        doc["time"] = (self.time + 0.0).tolist()
+        doc["columns"] = {n: (v + 0.0).tolist() for n, v in self.columns.items()}
+        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
+
+    @property
+    def name(self) -> str:
+        """What the table is called in notes: its file's name, else its source."""
+        from pathlib import Path
+
+        return Path(self.path).name if self.path else (self.source or self.KIND)
 
     def __len__(self) -> int:
         return int(self.time.size)
