@@ -21,10 +21,11 @@ ALLOWED_THIRD_PARTY = {"numpy", "scipy"}
 ALLOWED_LVHINF = ("lvhinf.core", "lvhinf.errors", "lvhinf._validate")
 #: Bottom to top; "base" is the dependency-free top-level modules below.
 LAYERS = ("base", "core", "vehicle", "control", "sim", "analysis", "studies", "report", "cli")
-#: errors.py and _validate.py (DESIGN.md), and _files.py (atomic file writes,
-#: added with the kernel rewrite): each may import only lvhinf.errors
+#: errors.py and _validate.py (DESIGN.md), _files.py (atomic file writes,
+#: added with the kernel rewrite) and _jit.py (the numba settings, said
+#: once): each may import only lvhinf.errors
 #: (test_base_modules_import_nothing_from_higher_layers holds them to it).
-BASE_MODULES = ("errors", "_validate", "_files")
+BASE_MODULES = ("errors", "_validate", "_files", "_jit")
 #: Top-level modules that may import anything.
 TOP_MODULES = ("__init__", "__main__")
 #: Names that may be imported from the top-level package by any layer: the

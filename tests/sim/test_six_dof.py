@@ -17,7 +17,7 @@ from lvhinf.cli.main import main
 from lvhinf.control.channels import design_roll_autopilot
 from lvhinf.control.controllers import static_gain
 from lvhinf.sim import SimulationConfig
-from lvhinf.sim.six_dof import CrossWind, initial_quaternion, rigid_body_rhs, simulate_6dof
+from lvhinf.sim.six_dof import CrossWind, SixDofVehicle, initial_quaternion, rigid_body_rhs, simulate_6dof
 from lvhinf.studies.laws import built_in_law
 from lvhinf.vehicle.atmosphere import EARTH_RADIUS_M, G0
 from lvhinf.vehicle.disturbances import PaperDisturbance
@@ -37,8 +37,9 @@ def laws(vehicle):
 
 def test_the_6dof_flight_is_the_3dof_one_with_nothing_out_of_plane(vehicle, laws):
     # No lateral wind, no misalignment: v, p, r and the crossrange stay exactly
-    # zero, and the pitch plane is the 3-DOF plant's flight to the round-off of
-    # the two state parameterisations (quaternion against θ).
+    # zero, and the pitch plane is the 3-DOF plant's flight on the same step
+    # to the round-off of the two state parameterisations (quaternion against
+    # θ): measured 2e-14 of each history's scale, the figures to 2e-13.
     config = SimulationConfig(t_end_s=60.0)
     three = lvhinf.simulate(vehicle, laws[0], disturbance=PaperDisturbance(), config=config)
     six = simulate_6dof(vehicle, *laws, disturbance=PaperDisturbance(), t_end_s=60.0)
@@ -48,7 +49,13 @@ def test_the_6dof_flight_is_the_3dof_one_with_nothing_out_of_plane(vehicle, laws
     for a, b in (("theta", "theta"), ("q", "q"), ("delta_pitch", "delta"), ("u", "u"), ("w", "vz"),
                  ("altitude", "altitude"), ("alpha", "alpha"), ("downrange", "downrange"), ("qbar", "qbar")):
         scale = max(1.0, float(np.max(np.abs(h3[b]))))
-        assert np.max(np.abs(h6[a] - h3[b][:, 0])) < 1e-10 * scale, a
+        assert np.max(np.abs(h6[a] - h3[b][:, 0])) < 1e-12 * scale, a
+    # Every plant's figures, on the integration step (δ̇, a derivative, to 1e-9).
+    f3, f6 = three.summary.flight(0), six.summary()
+    for name in ("rms_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg", "peak_alpha_deg",
+                 "peak_qbar_alpha_pa_deg", "peak_load_factor_g", "peak_normal_velocity_m_s"):
+        assert f6[name] == pytest.approx(f3[name], rel=1e-12), name
+    assert f6["peak_delta_rate_deg_s"] == pytest.approx(f3["peak_delta_rate_deg_s"], rel=1e-9)
 
 
 def _free(vehicle):
@@ -88,7 +95,7 @@ def test_torque_free_rotation_of_the_axisymmetric_body(vehicle):
     np.testing.assert_allclose(y[3], p0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(y[4], q0 * np.cos(lam * t) - r0 * np.sin(lam * t), rtol=0, atol=1e-9)
     np.testing.assert_allclose(y[5], r0 * np.cos(lam * t) + q0 * np.sin(lam * t), rtol=0, atol=1e-9)
-    from lvhinf.sim.six_dof import _rotation
+    from lvhinf.vehicle.rigid_body import rotation as _rotation
 
     H = np.array([_rotation(y[6:10, k]) @ (np.array([ix, inertia, inertia]) * y[3:6, k]) for k in range(t.size)])
     np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), rtol=0, atol=1e-8 * np.linalg.norm(H[0]))
@@ -117,6 +124,37 @@ def test_the_three_autopilots_hold_a_crosswind_and_a_roll_torque(vehicle, laws):
     assert spun.summary()["peak_roll_rate_deg_s"] > 30 * s["peak_roll_rate_deg_s"]
 
 
+def test_a_batch_of_6dof_flights_is_each_flight_flown_alone(vehicle, laws):
+    # Per-flight crosswinds, misalignments and row dispersions in one batch;
+    # every flight's figures are the ones it has flown alone, bit for bit.
+    from lvhinf.sim.six_dof import CrossWinds, SixDofVehicle
+    from lvhinf.vehicle.disturbances import Gust, WindProfile
+    from lvhinf.vehicle.nonlinear import nonlinear_dispersion
+
+    rng = np.random.default_rng(3)
+    n = 5
+    scale, azimuth = rng.uniform(0.5, 1.5, n), rng.uniform(0.0, 360.0, n)
+    yaw_bias, roll_bias = rng.normal(0.0, 0.002, n), rng.normal(0.0, 0.002, n)
+    factors, _ = nonlinear_dispersion(n, physical={"CNalpha": rng.uniform(0.9, 1.1, n)})
+    config = SimulationConfig(t_end_s=40.0, record_flights=0)
+    batch = lvhinf.simulate(SixDofVehicle(vehicle, yaw_bias, roll_bias), laws,
+                            wind=CrossWinds(WindProfile(), scale, azimuth, Gust()), dispersion=factors, config=config)
+    for k in (0, 3):
+        alone = lvhinf.simulate(SixDofVehicle(vehicle, yaw_bias[k], roll_bias[k]), laws,
+                                wind=CrossWind(WindProfile(), Gust(), float(azimuth[k]), float(scale[k])),
+                                dispersion=factors[k:k + 1], config=config)
+        for name, values in alone.summary.columns().items():
+            np.testing.assert_array_equal(batch.summary.columns()[name][k], values[0], err_msg=name)
+    assert len(set(np.round(batch.summary.extra["peak_yaw_deg"], 9))) == n  # each flight its own wind
+    # A dynamic controller on a channel flies too (the pitch output-feedback law).
+    from lvhinf.control.output_feedback_design import pitch_output_feedback
+
+    dynamic = pitch_output_feedback(vehicle.table, time_s=30.0).controller
+    flown = lvhinf.simulate(SixDofVehicle(vehicle), (dynamic, laws[1], laws[2]), wind=CrossWind(),
+                            config=SimulationConfig(t_end_s=20.0))
+    assert flown.summary.flight(0)["diverged_at_s"] is None
+
+
 def test_bad_6dof_inputs_are_named(vehicle, laws):
     with pytest.raises(InputError, match="NonlinearVehicle"):
         simulate_6dof(vehicle.table, *laws)
@@ -124,6 +162,8 @@ def test_bad_6dof_inputs_are_named(vehicle, laws):
         simulate_6dof(vehicle, *laws, misalignment_rad=(0.0, 1.0, 0.0))
     with pytest.raises(InputError, match="the 6-DOF loop measures"):
         simulate_6dof(vehicle, laws[0], laws[1], laws[0])
+    with pytest.raises(InputError, match=r"three controllers, \(pitch, yaw, roll\)"):
+        lvhinf.simulate(SixDofVehicle(vehicle), laws[0])
     with pytest.raises(InputError, match="azimuth_deg"):
         CrossWind(azimuth_deg=math.inf)
 
@@ -134,6 +174,7 @@ def test_simulate_cli_flies_6dof(tmp_path, capsys):
     s = out["summary"]
     assert out["plant"] == "6dof" and out["disturbance"] == "wind" and out["wind_azimuth_deg"] == 90.0
     assert 0.0 < s["peak_yaw_deg"] < 6.0 and s["peak_delta_roll_deg"] > 0.09
+    assert s["rms_rate_error_deg_s"] > 0.0 and s["peak_delta_deg"] > 0.0  # every plant's figures
     assert (tmp_path / "flight_ltv_6dof.png").stat().st_size > 10_000
     assert (tmp_path / "flight_ltv_6dof.csv").read_text().splitlines()[0].startswith("time [s],theta [rad],psi [rad],phi [rad],p [rad/s]")
     assert "[?]" not in (tmp_path / "flight_ltv_6dof.csv").read_text().splitlines()[0]

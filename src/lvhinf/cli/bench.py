@@ -35,7 +35,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                      f"{c['wall_s']:8.3f} {c['flights_per_s']:10.4g} {gf} {mem}")
     lines += [
         "",
-        f"kernel / kernel before the redesign (same flights, same process): {r['ratio_vs_old_kernel']:.3g}x",
+        ("kernel / kernel before the redesign (same flights, same process): "
+         + (f"{r['ratio_vs_old_kernel']:.3g}x" if r["ratio_vs_old_kernel"] is not None
+            else "not measured (the pinned baseline is the repository's benchmarks/baseline_kernel.py)")),
         f"dynamic ({r['dynamic_controller_states']}-state) / static flight rate: "
         f"{r['dynamic_vs_static_flight_rate']:.3g}",
         f"nonlinear pitch-plane plant / linear Eq. 11 flight rate (same batch, same law): "

@@ -35,8 +35,11 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.vehicle.reference import reference_vehicle
 
     extra = {}
+    notes = []
     for path in args.controller:
-        f, label, _ = controller_file_for(path, reference_vehicle())
+        f, label, note = controller_file_for(path, reference_vehicle())
+        if note:
+            notes.append(note)
         if label in extra:
             raise InputError(f"--controller {path}: another file is labelled {label!r} too (rename one)")
         extra[label] = (f.controller, f.gamma)
@@ -47,4 +50,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
              "gamma_figure": gamma_figure(c, out / "gamma_along_flight.png"),
              "gamma_csv": write_gamma_csv(c, out / "gamma_along_flight.csv"),
              "csv": write_rows_csv(rows, out / "compare.csv")}
-    return to_json(c, rows, files), text_summary(c, rows, files)
+    payload = to_json(c, rows, files)
+    if notes:
+        payload["notes"] = notes
+    return payload, "\n".join([text_summary(c, rows, files), *notes])

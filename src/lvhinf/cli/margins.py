@@ -128,6 +128,14 @@ def _table(args):
         raise InputError(message) from None
 
 
+def _say_notes(certificate: str) -> None:
+    """A controller file's notes (its schedule, the vehicle and span it was made for) on stderr."""
+    import sys
+
+    if "NOTE:" in certificate:
+        print(certificate[certificate.index("NOTE:"):], file=sys.stderr)
+
+
 def _roll_controller(args, table):
     from lvhinf.control.channels import ROLL_MEASUREMENTS, scheduled_roll_design
     from lvhinf.control.controllers import static_gain
@@ -140,8 +148,9 @@ def _roll_controller(args, table):
         if args.controller in LAWS:
             raise InputError(f"--controller {args.controller} is a pitch law; the roll channel takes --controller "
                              "roll (the scheduled roll H∞ design), a roll controller file or --gain int_e=..,e=..")
-        controller, _, _, label = controller_from(args.controller, table, measured=ROLL_MEASUREMENTS,
-                                                  loop="the roll loop")
+        controller, _, certificate, label = controller_from(args.controller, table, measured=ROLL_MEASUREMENTS,
+                                                            loop="the roll loop")
+        _say_notes(certificate)
         return controller, label
     gains: dict[str, float] = {}
     for name, value in args.gain:
@@ -171,7 +180,8 @@ def _controller(args, table):
             return paper_lti_controller(), "lti"
         if args.controller == "ltv":
             return paper_ltv_controller(table), "ltv"
-        controller, _, _, label = controller_from(args.controller, table)
+        controller, _, certificate, label = controller_from(args.controller, table)
+        _say_notes(certificate)
         return controller, label
     gains: dict[str, float] = {}
     for name, value in args.gain:

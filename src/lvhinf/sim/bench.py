@@ -3,8 +3,10 @@ the same process on the same closed loop (plant Eq. 11 with the reference
 vehicle's time-varying coefficients, servo with rate limit, rate gyro,
 paper-style disturbance scaled per flight):
 
-* the kernel before the redesign (:mod:`lvhinf.sim._baseline_kernel`, a
-  3-entry gain, one flight per thread) on the identical workload;
+* the kernel before the redesign (a pinned copy in the repository's
+  ``benchmarks/baseline_kernel.py``, not installed: a 3-entry gain, one
+  flight per thread) on the identical workload, when lvhinf runs from a
+  checkout of the repository;
 * python-control's ``input_output_response`` and a plain
   ``scipy.integrate.solve_ivp`` loop, one flight at a time (slow enough that
   they fly a shorter horizon; rates are in simulated flight-seconds per
@@ -24,6 +26,7 @@ from __future__ import annotations
 import time
 import tracemalloc
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -77,9 +80,28 @@ def _time(fn) -> float:
     return time.perf_counter() - t0
 
 
+#: The pinned pre-redesign kernel, relative to this file in a checkout.
+BASELINE_KERNEL = Path(__file__).resolve().parents[3] / "benchmarks" / "baseline_kernel.py"
+
+
+def _baseline_module():
+    """benchmarks/baseline_kernel.py of the repository, or None (an installed lvhinf has no copy)."""
+    import importlib.util
+
+    if not BASELINE_KERNEL.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("lvhinf_baseline_kernel", BASELINE_KERNEL)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _baseline_kernel(table, controller, disturbance, scale, config):
-    """The pre-redesign kernel on the same flights (its own packing, as its caller did)."""
-    from lvhinf.sim import _baseline_kernel as old
+    """The pre-redesign kernel on the same flights (its own packing, as its
+    caller did), or None where the pinned copy is not there."""
+    old = _baseline_module()
+    if old is None:
+        return None
 
     n_steps = int(round((config.t_end_s - config.t_start_s) / config.dt_s))
     dt = (config.t_end_s - config.t_start_s) / n_steps
@@ -148,18 +170,21 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
     n_cmp = 500 if quick else 2000
     scale = 1.0 + 0.2 * np.random.default_rng(n_cmp).standard_normal((n_cmp, 2))
     old_run = _baseline_kernel(table, controller, disturbance, scale, config)
-    old_run()  # compile or load
-    pairs = []
-    for _ in range(2 if quick else 3):  # interleaved, so a noisy machine hits both alike
-        new_wall = _time(lambda: simulate(table, controller, disturbance=disturbance, disturbance_scale=scale,
-                                          config=config))
-        old_wall = _time(old_run)
-        pairs.append((new_wall, old_wall))
-    new_wall, old_wall = min(pairs, key=lambda p: p[0] + p[1])
-    cases.append(Case("lvhinf kernel, same flights as the baseline", "static", n_cmp, flight_s, new_wall,
-                      n_cmp * flight_s / new_wall, n_cmp / new_wall, None, n_cmp * steps * static_flops / new_wall / 1e9))
-    cases.append(Case("kernel before the redesign (baseline)", "static", n_cmp, flight_s, old_wall,
-                      n_cmp * flight_s / old_wall, n_cmp / old_wall))
+    old_wall = new_wall = None
+    if old_run is not None:
+        old_run()  # compile or load
+        pairs = []
+        for _ in range(2 if quick else 3):  # interleaved, so a noisy machine hits both alike
+            new_wall = _time(lambda: simulate(table, controller, disturbance=disturbance, disturbance_scale=scale,
+                                              config=config))
+            old_wall = _time(old_run)
+            pairs.append((new_wall, old_wall))
+        new_wall, old_wall = min(pairs, key=lambda p: p[0] + p[1])
+        cases.append(Case("lvhinf kernel, same flights as the baseline", "static", n_cmp, flight_s, new_wall,
+                          n_cmp * flight_s / new_wall, n_cmp / new_wall, None,
+                          n_cmp * steps * static_flops / new_wall / 1e9))
+        cases.append(Case("kernel before the redesign (baseline)", "static", n_cmp, flight_s, old_wall,
+                          n_cmp * flight_s / old_wall, n_cmp / old_wall))
     n_dyn = 200 if quick else 2000
     dyn = batch(dynamic, n_dyn, dynamic_flops, f"lvhinf kernel, {dynamic.n_states}-state output feedback", "dynamic")
     static_same = batch(controller, n_dyn, static_flops, "lvhinf kernel, static gain (same batch)", "static")
@@ -212,7 +237,8 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
     large = static[-1]
     return {
         "cases": [asdict(c) for c in cases],
-        "ratio_vs_old_kernel": old_wall / new_wall,
+        # None: no pinned baseline here (an installed lvhinf; run from a checkout).
+        "ratio_vs_old_kernel": None if old_wall is None else old_wall / new_wall,
         "ratio_vs_python_control": best.flight_seconds_per_s / baseline.get("python-control input_output_response",
                                                                             float("nan")),
         "ratio_vs_solve_ivp": best.flight_seconds_per_s / baseline["scipy solve_ivp loop (RK45)"],

@@ -40,7 +40,7 @@ from lvhinf._validate import named_errors
 from lvhinf.errors import InputError
 from lvhinf.sim import kernel as _kernel
 from lvhinf.sim.columns import FORM_HISTORIES, SUMMARY
-from lvhinf.sim.forms import KernelForm, kernel_form, registered_forms
+from lvhinf.sim.forms import KernelForm, PackedController, kernel_form, registered_forms
 from lvhinf.vehicle.actuators import PAPER_GYRO, PAPER_SERVO, RateGyro, Servo
 from lvhinf.vehicle.equations import BODY
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
@@ -536,11 +536,8 @@ def simulate(
                              f"{form.name} form takes a controller on its own measurements "
                              f"({', '.join(form.measurements)})")
         controller = built_in_law(controller, loop.vehicle)[0]
-    ctrl = as_controller(controller, measurements=form.measurements)
-    unknown = [m for m in ctrl.measurements if m not in form.measurements]
-    if unknown:
-        raise InputError(f"controller {ctrl.name!r} uses measurement(s) {', '.join(unknown)}; the {form.name} "
-                         f"loop measures {', '.join(form.measurements)}")
+    ctrl = (_one_controller(controller, form, tg) if form.controllers is None
+            else form.controllers(controller, tg))
     if prepared.offset_basis is not None and offset_basis is not None:
         raise InputError(f"the {form.name} form's offsets have their own profiles and take no offset_basis")
     nc = len(form.coefficients)
@@ -585,7 +582,7 @@ def simulate(
     factors = np.ones((nc, N)) if dispersion is None else np.broadcast_to(dispersion, (N, nc)).T
     shifts = np.zeros((nc, N)) if offsets is None else np.broadcast_to(offsets, (N, nc)).T
     scale = np.ones((N, 2)) if disturbance_scale is None else np.broadcast_to(disturbance_scale, (N, 2))
-    cA, cB, cC, cD = _controller_arrays(ctrl, form, tg, N)
+    cA, cB, cC, cD = ctrl.arrays(N)
     servo, gyro = loop.servo, loop.gyro
     use_gyro = gyro is not None
     if use_gyro and gyro.natural_frequency_rad_s * dt > 1.5:
@@ -700,15 +697,27 @@ def _jumps(prepared, tg: np.ndarray, n_steps: int, dt: float, basis: np.ndarray,
     return np.array(steps, np.int64), coeff_left, basis_left
 
 
+def _one_controller(controller, form: KernelForm, tg: np.ndarray) -> PackedController:
+    """A form of one command: its controller on the form's measurements."""
+    nu = len(form.commands)
+    if nu != 1:
+        raise InputError(f"the {form.name} form takes {nu} commands ({', '.join(form.commands)}); a controller "
+                         "gives one")
+    ctrl = as_controller(controller, measurements=form.measurements)
+    unknown = [m for m in ctrl.measurements if m not in form.measurements]
+    if unknown:
+        raise InputError(f"controller {ctrl.name!r} uses measurement(s) {', '.join(unknown)}; the {form.name} "
+                         f"loop measures {', '.join(form.measurements)}")
+    return PackedController(ctrl.name, ctrl.n_states, ctrl.n_flights,
+                            lambda N: _controller_arrays(ctrl, form, tg, N))
+
+
 def _controller_arrays(ctrl, form: KernelForm, tg: np.ndarray, N: int):
     """The controller's matrices on the form's full measurement vector (zero
     columns for measurements it does not use), on the stage grid: cA (TA, nk,
     nk), cB (TA, nk, ny), cC (TA, nu, nk), cD (TA, nu, ny, 1) or, one static
     gain per flight, (1, nu, ny, N)."""
     nu = len(form.commands)
-    if nu != 1:
-        raise InputError(f"the {form.name} form takes {nu} commands ({', '.join(form.commands)}); a controller "
-                         "gives one")
     Ak, Bk, Ck, Dk = ctrl.matrices(tg)
     cols = [form.measurements.index(m) for m in ctrl.measurements]
     ny = len(form.measurements)

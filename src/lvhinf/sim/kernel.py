@@ -38,9 +38,10 @@ from pathlib import Path
 
 import numba.core.config as _numba_config
 import numpy as np
-from numba import njit, prange
+from numba import prange
 from numba.core.errors import NumbaIRAssumptionWarning
 
+from lvhinf._jit import compiled, inlined, parallel
 from lvhinf.sim.columns import (
     S_DIVERGED, S_FLOWN, S_INTEGRAL_E2, S_LOST, S_PEAK_ALPHA, S_PEAK_DELTA, S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_LOAD,
     S_PEAK_PITCH, S_PEAK_QA, S_PEAK_VN, S_T_LIMIT,
@@ -90,7 +91,7 @@ def compiled_before() -> bool:
     return any(cache.glob("kernel.fly-*.nbi"))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _derivatives(inp, p, i, a, last, rin, h, rk, G, XK, KIN, YK, KK, left):
     """G[rk:rk+NS] = f(x + h G[rin:rin+NS]) at stage index i, x = G[X:X+NS]
     (the RK4 stage point formed on the fly, never stored), and KK = f of the
@@ -143,7 +144,7 @@ def _derivatives(inp, p, i, a, last, rin, h, rk, G, XK, KIN, YK, KK, left):
                 KK[m, b] += bmj * G[L.M + j, b]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _stage_inputs(inp, p, i, a, last, G, per_flight_gain):
     """The disturbance (and a time-varying gain) at stage i into the work array.
     The disturbance is given every ``dist_every`` stages, linear in between
@@ -161,7 +162,7 @@ def _stage_inputs(inp, p, i, a, last, G, per_flight_gain):
                     G[L.D + j * L.NY + m, b] = dj
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _fly_block(inp, p, a, nb, summary, hist):
     L = layout(p)
     nx = L.NS
@@ -202,6 +203,7 @@ def _fly_block(inp, p, a, nb, summary, hist):
     ro = L.RATE_ERROR
     rp = L.PITCH_ERROR
     rv = L.NORMAL_VELOCITY
+    rl = L.LOSS
 
     n_alive = nb
     limit = inp.divergence_limit
@@ -223,9 +225,9 @@ def _fly_block(inp, p, a, nb, summary, hist):
         for b in range(BLOCK):
             live = G[R_ALIVE, b]
             counted = live * after_start
-            rate_err = G[X + ro, b]
-            pitch_err = G[X + rp, b]
-            vn = abs(G[X + rv, b])
+            rate_err = G[ro, b]
+            pitch_err = G[rp, b]
+            vn = abs(G[rv, b])
             ddot = G[L.K1 + i_delta, b]
             G[R_PE, b] = sel_max(G[R_PE, b], live * abs(rate_err))
             G[R_PP, b] = sel_max(G[R_PP, b], live * abs(pitch_err))
@@ -238,7 +240,7 @@ def _fly_block(inp, p, a, nb, summary, hist):
             G[R_SE2, b] += counted * (0.5 * (e2 + G[R_E2P, b]) * dt)
             G[R_TL, b] += counted * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
             G[R_E2P, b] = e2
-            first_loss = (live > 0.0) & (abs(pitch_err) > inp.loss_limit) & math.isnan(G[R_LOST, b])
+            first_loss = (live > 0.0) & (abs(G[rl, b]) > inp.loss_limit) & math.isnan(G[R_LOST, b])
             G[R_LOST, b] = t if first_loss else G[R_LOST, b]
         form_observe(p, inp, i, k, G)  # the form's own running figures (at the evaluation K1 just made)
         if k % inp.every == 0:
@@ -374,7 +376,7 @@ def run(inp: KernelInputs, plant: tuple, summary: np.ndarray, hist: np.ndarray) 
         fly(inp, plant, summary, hist)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@parallel
 def fly(inp, plant, summary, hist):
     """Fly every flight of ``inp`` on the form of ``plant`` (an instance of a
     registered form's inputs: a separate argument, as numba's parallel loop

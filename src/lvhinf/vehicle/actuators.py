@@ -18,14 +18,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
 
+from lvhinf._jit import inlined, ufunc
 from lvhinf.errors import InputError
 
 __all__ = ["Servo", "RateGyro", "PAPER_SERVO", "PAPER_GYRO", "servo_rate", "gyro_rhs"]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def servo_rate(delta, command, tau, rate_limit, position_limit):
     """δ̇ of the limited servo: the one law that every flight and analysis uses
     (the compiled kernel inlines it; :meth:`Servo.derivative` vectorises it).
@@ -40,12 +40,12 @@ def servo_rate(delta, command, tau, rate_limit, position_limit):
     return 0.0 if outward else rate
 
 
-@vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+@ufunc("float64(float64, float64, float64, float64, float64)")
 def _servo_rate_ufunc(delta, command, tau, rate_limit, position_limit):
     return servo_rate(delta, command, tau, rate_limit, position_limit)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def gyro_rhs(rate, measured, measured_dot, wn2, two_zeta_wn):
     """(d/dt q_m, d²/dt² q_m) of the rate gyro ωn²/(s² + 2ζωn s + ωn²) (Eq. 8)."""
     return measured_dot, wn2 * (rate - measured) - two_zeta_wn * measured_dot

@@ -23,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from numba import njit, prange, vectorize
+from numba import prange
 
+from lvhinf._jit import compiled, inlined, parallel, ufunc
 from lvhinf.errors import InputError
 
 __all__ = [
@@ -49,7 +50,7 @@ __all__ = [
 # The wind laws, each one compiled function: the flight kernel's forms, the
 # campaign's per-flight winds and the NumPy-facing classes below all call
 # these (the classes through the ufuncs made of them).
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def jet_stream_speed(altitude_m, peak_speed_m_s, peak_altitude_m):
     """The jet-stream profile ``v(h) = v_peak (h/h_peak) exp(1 - h/h_peak)``
     (zero at and below the ground)."""
@@ -57,7 +58,7 @@ def jet_stream_speed(altitude_m, peak_speed_m_s, peak_altitude_m):
     return peak_speed_m_s * h * math.exp(1.0 - h)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def one_minus_cos(t, start_s, duration_s):
     """The 1 - cos pulse of unit height on [start, start + duration] (zero
     outside; the cosine is evaluated only inside, where it is not 1)."""
@@ -67,7 +68,7 @@ def one_minus_cos(t, start_s, duration_s):
     return 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def body_normal_wind(speed_m_s, attitude_rad, direction_rad):
     """The component vw⊥ = W sin(θ - ψ) of a horizontal wind of speed W
     blowing towards ψ above the downrange horizontal, normal to a body axis
@@ -76,34 +77,34 @@ def body_normal_wind(speed_m_s, attitude_rad, direction_rad):
     return speed_m_s * math.sin(attitude_rad - direction_rad)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def wind_w(normal_wind_m_s, Zv, Mv):
     """Eq. 11's (w1, w2) = (-Zv vw⊥, Mv vw⊥) of a normal wind vw⊥ (the
     aerodynamic terms see vz - vw⊥)."""
     return -Zv * normal_wind_m_s, Mv * normal_wind_m_s
 
 
-@vectorize(["float64(float64, float64, float64)"], cache=True)
+@ufunc("float64(float64, float64, float64)")
 def _jet_stream_ufunc(altitude_m, peak_speed_m_s, peak_altitude_m):
     return jet_stream_speed(altitude_m, peak_speed_m_s, peak_altitude_m)
 
 
-@vectorize(["float64(float64, float64, float64)"], cache=True)
+@ufunc("float64(float64, float64, float64)")
 def _bump_ufunc(t, start_s, duration_s):
     return one_minus_cos(t, start_s, duration_s)
 
 
-@vectorize(["float64(float64, float64, float64)"], cache=True)
+@ufunc("float64(float64, float64, float64)")
 def _normal_wind_ufunc(speed_m_s, attitude_rad, direction_rad):
     return body_normal_wind(speed_m_s, attitude_rad, direction_rad)
 
 
-@vectorize(["float64(float64, float64)"], cache=True)
+@ufunc("float64(float64, float64)")
 def _w1_ufunc(normal_wind_m_s, Zv):
     return wind_w(normal_wind_m_s, Zv, 0.0)[0]
 
 
-@vectorize(["float64(float64, float64)"], cache=True)
+@ufunc("float64(float64, float64)")
 def _w2_ufunc(normal_wind_m_s, Mv):
     return wind_w(normal_wind_m_s, 0.0, Mv)[1]
 
@@ -285,7 +286,7 @@ def dryden_discretisation(t, speed_m_s, *, scale_length_m: float = 533.0, speed_
     return C, Phi, N
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _dryden_recursion(C, Phi, N, noise, out):
     """out[k] = C_k x_k, x_{k+1} = Φ_k x_k + N_k ξ_k (the filter of
     :func:`dryden_turbulence`, written once more as compiled code)."""
@@ -308,7 +309,7 @@ def dryden_realisation(discretisation, sigma_m_s: float, rng: np.random.Generato
     return sigma_m_s * out
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@parallel
 def _dispersed_wind(t, altitude, attitude, Zv, Mv, scale, shift, amplitude, start, duration, f_zv, f_mv,
                     mv_basis, o_mv, peak_speed, peak_altitude, turb_t0, turb_dt, turbulence, out):
     for i in prange(t.size):  # times outer: out[i, :, :] is contiguous

@@ -29,8 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from lvhinf._jit import inlined
 from lvhinf.errors import InputError
 
 from lvhinf.vehicle.table import DRIFT as DRIFT_COLUMNS
@@ -39,7 +39,7 @@ from lvhinf.vehicle.table import PITCH
 __all__ = ["PlantForm", "BODY", "DRIFT", "FORMS", "body_rhs", "drift_rhs", "linear_matrices", "body_matrices"]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def body_rhs(Zv, Zq, Zt, Zd, Mv, Mq, Md, int_e, e, vz, delta, w1, w2, qc, qc_dot, int_qc):
     """Eq. 11: (d∫e/dt, ė, v̇z)."""
     d_e = Mq * e - Mv * vz - Md * delta + (qc_dot - Mq * qc) + w2
@@ -47,7 +47,7 @@ def body_rhs(Zv, Zq, Zt, Zd, Mv, Mq, Md, int_e, e, vz, delta, w1, w2, qc, qc_dot
     return e, d_e, d_vz
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def drift_rhs(V, A6, K1, a1, a3, a4, z, zdot, theta, q, delta, alpha_w):
     """Drift form: (ż, z̈, θ̇, q̇)."""
     zddot = a1 * zdot + (a1 * V + a4) * theta + a3 * delta - a1 * V * alpha_w

@@ -69,8 +69,8 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 
+from lvhinf._jit import compiled, inlined
 from lvhinf.errors import InputError
 from lvhinf.vehicle.atmosphere import CEILING_M, EARTH_RADIUS_M, G0, SCALE_HEIGHT_M, atmosphere_table
 from lvhinf.vehicle.disturbances import Gust, WindProfile
@@ -108,7 +108,7 @@ MACH_STEP = 0.002
 MACH_MAX = 12.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _lerp(table, row, x, step):
     """Row ``row`` of a table on the uniform grid 0, step, ... at x (clamped)."""
     n = table.shape[1]
@@ -122,7 +122,7 @@ def _lerp(table, row, x, step):
     return a + f * (table[row, i + 1] - a)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def atmosphere_at(h, atm, atm_step):
     """(ρ, p, a, g) at altitude h from the atmosphere table (as
     :func:`lvhinf.vehicle.atmosphere.atmosphere`: clamped at 0 m, the fixed
@@ -135,7 +135,7 @@ def atmosphere_at(h, atm, atm_step):
             _lerp(atm, 2, hb, atm_step), G0 * ratio * ratio)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pressure):
     """(C_Nα, x_cp, C_mq, C_A) at ``mach`` (x_cp moved by ``xcp_shift``) and
     the thrust T_vac - p A_e."""
@@ -143,7 +143,7 @@ def aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pre
             _lerp(aero, 2, mach, mach_step), _lerp(aero, 3, mach, mach_step), thrust_vac - pressure * exit_area)
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal, f_static, xcp_shift, f_damping,
                     f_control_force, f_control_moment, area, diameter, x_gimbal, atm, atm_step, aero, mach_step,
                     q, theta, w, u, h, delta, w1, w2, wind_x, wind_h, wind_n):

@@ -22,9 +22,9 @@ from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 from scipy.interpolate import PchipInterpolator
 
+from lvhinf._jit import compiled
 from lvhinf._validate import readonly
 from lvhinf.errors import InputError
 
@@ -55,7 +55,7 @@ ROLL = {"Mp": "1/s", "Mdelta_a": "1/s^2"}
 CONDITION = {"V": "m/s", "qbar": "Pa", "altitude": "m"}
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _piecewise_cubic(x, c, y, t, out):
     """out[j, p] = the cubic piece of column j at t[p], c of shape
     (4, len(x) - 1, k) as :class:`scipy.interpolate.PPoly` holds it, summed

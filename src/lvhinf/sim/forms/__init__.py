@@ -13,7 +13,7 @@ nothing else in the toolkit is edited to add one:
   axis and are cut into chunks with the flights). An instance is the
   kernel's ``plant`` input, and its *type* selects the form's compiled code:
   the kernel is specialised (and cached on disk) per form.
-* compiled hooks (``numba.njit(inline="always")`` functions; the defaults
+* compiled hooks (``lvhinf._jit.inlined`` or ``compiled`` functions; the defaults
   below do nothing): ``stage`` (the derivative rows of one RK4 stage, the
   measurements and the commands), ``start`` (initial states and per-flight
   rows of a block), ``observe`` (form-specific running figures at each step),
@@ -39,12 +39,12 @@ from collections import namedtuple
 from dataclasses import dataclass, field
 from typing import Callable
 
-from numba import njit
 from numba.extending import overload
 
+from lvhinf._jit import inlined
 from lvhinf.errors import InputError
 
-__all__ = ["KernelForm", "register_form", "kernel_form", "registered_forms", "layout", "Layout", "command",
+__all__ = ["KernelForm", "register_form", "kernel_form", "registered_forms", "layout", "Layout", "command", "PackedController", "Prepared",
            "sampled_into", "sel_max", "BLOCK", "R_W", "R_TAU", "R_RL", "R_PL", "R_WN2", "R_TZW", "R_DS", "R_ALIVE", "R_BAD",
            "R_SE2", "R_E2P", "R_PE", "R_PP", "R_PD", "R_PDD", "R_TL", "R_PVN", "R_PA", "R_LOST", "R_DIV", "R_DB",
            "R_PQA", "N_COMMON", "no_stage_hook", "no_block_hook", "no_record", "no_finish"]
@@ -72,36 +72,39 @@ Layout = namedtuple("Layout", [
     "NS", "NC", "NY", "NU",  # states, coefficient rows, measurements, commands
     "X", "K1", "K2", "K3", "K4", "M", "U", "UK", "D", "F", "O", "C", "AUX", "N_ROWS",
     "DELTA",  # the first command's δ state (the NU deltas are consecutive)
-    "RATE_ERROR", "PITCH_ERROR", "NORMAL_VELOCITY",  # states of the common figures
+    # Rows of G (absolute) the common figures read at each step: a state or
+    # one of the form's figures; LOSS: the loss-of-control test's.
+    "RATE_ERROR", "PITCH_ERROR", "NORMAL_VELOCITY", "LOSS",
+    "FIG",  # the form's figures: rows its stage fills at each step's first evaluation (h = 0)
     "ALPHA_FROM_SPEED",  # 1: the kernel's α is |normal velocity| / V of the table (linear forms)
     "N_SUMMARY",  # summary columns the form adds to the common ones
 ])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def sel_max(a, b):
     """max(a, b) as a select (SIMD-friendly; a NaN b leaves a)."""
     return b if b > a else a
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def no_stage_hook(p, inp, i, k, G):
     """A hook that does nothing (``observe``)."""
     return
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def no_block_hook(p, inp, a, last, G):
     """A hook that does nothing (``start``, ``bad``)."""
     return
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def no_record(p, inp, hist, n, r, i, G, b):
     return
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def no_finish(p, inp, G, b, summary, n):
     return
 
@@ -121,9 +124,15 @@ class KernelForm:
     accepts: Callable  # vehicle -> bool: whether simulate flies this vehicle on this form
     commands: tuple[str, ...] = ("delta_c",)
     delta_state: str = "delta"  # the first command's δ (the commands' δ states are consecutive)
+    # What the common figures read: a state, or one of ``figures``.
     rate_error_state: str = "e"
     pitch_error_state: str = "int_e"
     normal_velocity_state: str = "vz"
+    loss_state: str | None = None  # the loss-of-control test's (default: the pitch error)
+    #: Values the form's stage writes at each step's first evaluation (rows
+    #: FIG, FIG + 1, ...) for the common figures to read when they are no
+    #: state (e.g. the 6-DOF pitch error θc - θ from the quaternion).
+    figures: tuple[str, ...] = ()
     alpha_from_speed: bool = True
     disturbances: int = 2  # channels of the stage disturbance the form reads (rows R_W, R_W + 1)
     aux_rows: int = 0
@@ -131,6 +140,10 @@ class KernelForm:
     #: Fields of ``inputs`` that hold one entry per flight, and on which axis
     #: (size N: cut into chunks with the flights; size 1: every flight's).
     per_flight_inputs: dict = field(default_factory=dict)
+    #: Python: (controller argument, stage times) -> PackedController, for a
+    #: form of several commands (one controller per channel); None: one
+    #: controller on the form's measurements.
+    controllers: Callable | None = None
     start: Callable = no_block_hook
     observe: Callable = no_stage_hook
     bad: Callable = no_block_hook
@@ -140,10 +153,14 @@ class KernelForm:
     def __post_init__(self) -> None:
         if not (isinstance(self.inputs, type) and issubclass(self.inputs, tuple) and hasattr(self.inputs, "_fields")):
             raise InputError(f"form {self.name!r}: inputs must be a namedtuple class")
-        for role in ("delta_state", "rate_error_state", "pitch_error_state", "normal_velocity_state"):
-            if getattr(self, role) not in self.states:
-                raise InputError(f"form {self.name!r}: {role} {getattr(self, role)!r} is not one of its states "
-                                 f"({', '.join(self.states)})")
+        if getattr(self, "delta_state") not in self.states:
+            raise InputError(f"form {self.name!r}: delta_state {self.delta_state!r} is not one of its states "
+                             f"({', '.join(self.states)})")
+        for role in ("rate_error_state", "pitch_error_state", "normal_velocity_state", "loss_state"):
+            value = getattr(self, role)
+            if value is not None and value not in self.states and value not in self.figures:
+                raise InputError(f"form {self.name!r}: {role} {value!r} is not one of its states "
+                                 f"({', '.join(self.states)}) or figures ({', '.join(self.figures) or 'none'})")
         d = self.states.index(self.delta_state)
         if d + len(self.commands) > len(self.states):
             raise InputError(f"form {self.name!r}: its {len(self.commands)} commands need as many consecutive "
@@ -165,11 +182,32 @@ class KernelForm:
         o = f + nc
         c = o + nc
         aux = c + nc
+        fig = aux + self.aux_rows
+
+        def row(name):
+            return x + self.states.index(name) if name in self.states else fig + self.figures.index(name)
+
         return Layout(ns, nc, ny, nu, x, x + ns, x + 2 * ns, x + 3 * ns, x + 4 * ns, m, u, uk, d, f, o, c, aux,
-                      aux + self.aux_rows, self.states.index(self.delta_state),
-                      self.states.index(self.rate_error_state), self.states.index(self.pitch_error_state),
-                      self.states.index(self.normal_velocity_state), 1 if self.alpha_from_speed else 0,
-                      len(self.summary))
+                      fig + len(self.figures), self.states.index(self.delta_state), row(self.rate_error_state),
+                      row(self.pitch_error_state), row(self.normal_velocity_state),
+                      row(self.pitch_error_state if self.loss_state is None else self.loss_state), fig,
+                      1 if self.alpha_from_speed else 0, len(self.summary))
+
+
+@dataclass(frozen=True)
+class PackedController:
+    """The law(s) of a flight as the kernel takes them: ``arrays(N)`` gives
+    (cA (TA, nk, nk), cB (TA, nk, NY), cC (TA, NU, nk), cD (TD, NU, NY, ND))
+    for a batch of N flights (ND = N: one static gain per flight)."""
+
+    name: str
+    n_states: int
+    n_flights: int | None  # a batch of per-flight static gains: its size (None: one law for every flight)
+    arrays: Callable
+
+    @property
+    def per_flight(self) -> bool:
+        return self.n_flights is not None
 
 
 @dataclass(frozen=True)
@@ -350,7 +388,7 @@ def _finish(p, inp, G, b, summary, n):
     return impl
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def command(G, L, b, j):
     """Flight b's command j: δc_j = Ck_j xk + Σ_l Dk_jl y_l (the measurements in rows M)."""
     u = G[L.UK + j, b]
@@ -359,7 +397,7 @@ def command(G, L, b, j):
     return u
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def sampled_into(G, row, samples, every, i, a, last):
     """Rows row, row + 1 of G: the two channels of ``samples`` (TW, 1 or N, 2),
     given every ``every`` stages, at stage i, linear in between (every stage:
@@ -382,7 +420,7 @@ def sampled_into(G, row, samples, every, i, a, last):
 
 
 def _register_built_in() -> None:
-    from lvhinf.sim.forms import body, drift, nonlinear  # noqa: F401  (each registers itself)
+    from lvhinf.sim.forms import body, drift, nonlinear, six_dof  # noqa: F401  (each registers itself)
 
 
 _register_built_in()

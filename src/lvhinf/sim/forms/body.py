@@ -14,8 +14,8 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
+from lvhinf._jit import compiled, inlined
 from lvhinf.errors import InputError
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS
 from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, Prepared, command, \
@@ -34,7 +34,7 @@ HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["body"]}
  H_W2) = range(len(HISTORIES))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def body_measure(G, L, b, rin, h, qc, g_on, g_off):
     """The body form's loop states at the stage point (∫e, e, vz, δ, q_m, q̇_m),
     its measurements into rows M and the command into U (the nonlinear
@@ -56,7 +56,7 @@ def body_measure(G, L, b, rin, h, qc, g_on, g_off):
     return int_e, e, vz, delta, q_m, q_md, e_m, u
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def body_actuate(G, b, rk, delta, u, rate, q_m, q_md, e_m, g_on):
     """The servo, the gyro (on the true rate) and ∫e_m rows of the derivative."""
     G[rk + 3, b] = servo_rate(delta, u, G[R_TAU, b], G[R_RL, b], G[R_PL, b])
@@ -66,7 +66,7 @@ def body_actuate(G, b, rk, delta, u, rate, q_m, q_md, e_m, g_on):
     G[rk + 6, b] = e_m
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     L = layout(p)
     C = L.C
@@ -81,7 +81,7 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
         body_actuate(G, b, rk, delta, u, qc - e, q_m, q_md, e_m, g_on)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def body_start(p, inp, a, last, G):
     """The gyro at rest on the initial command."""
     L = layout(p)
@@ -90,7 +90,7 @@ def body_start(p, inp, a, last, G):
             G[L.X + 4, b] = inp.ref[0, 0]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _record(p, inp, hist, n, r, i, G, b):
     L = layout(p)
     X = L.X

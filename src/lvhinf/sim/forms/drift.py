@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-from numba import njit
 
+from lvhinf._jit import compiled, inlined
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS
 from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, Prepared, command, \
     layout, register_form
@@ -30,7 +30,7 @@ HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["drift"]}
 H_THETA, H_Q, H_QM, H_Z, H_ZDOT, H_DELTA_C, H_DELTA, H_DELTA_DOT, H_ALPHA_W = range(len(HISTORIES))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     L = layout(p)
     X, C = L.X, L.C
@@ -61,7 +61,7 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
         G[rk + 6, b] = g_on * g1
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _record(p, inp, hist, n, r, i, G, b):
     L = layout(p)
     X = L.X

@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
+from lvhinf._jit import compiled, inlined
 from lvhinf.errors import InputError
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS, S_PEAK_ALPHA, S_PEAK_LOAD, S_PEAK_QA
 from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, KernelForm, Prepared, layout, \
@@ -56,7 +56,7 @@ A_WP, A_GW, A_OUT, A_PNZ = 0, 4, 6, 11
 _U = 7  # u, x, h follow the body form's states
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     """Not inlined: the four RK4 stages call one compiled copy (inlined, the
     plant's transcendental functions would be compiled four times over). The
@@ -90,7 +90,7 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
             G[AUX + A_OUT + j, b] = r[5 + j]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _start(p, inp, a, last, G):
     L = layout(p)
     body_start(p, inp, a, last, G)
@@ -103,7 +103,7 @@ def _start(p, inp, a, last, G):
             G[L.X + _U + j, b] = p.plant0[j]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _observe(p, inp, i, k, G):
     """The air-relative α, q̄ and load factor of the plant's last evaluation (K1, this step)."""
     L = layout(p)
@@ -116,7 +116,7 @@ def _observe(p, inp, i, k, G):
         G[AUX + A_PNZ, b] = sel_max(G[AUX + A_PNZ, b], live * abs(G[AUX + A_OUT + 3, b]))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _bad(p, inp, a, last, G):
     """The ground: a flight below it has ended (reported as its divergence time)."""
     L = layout(p)
@@ -124,7 +124,7 @@ def _bad(p, inp, a, last, G):
         G[R_BAD, b] = G[R_BAD, b] if G[L.X + _U + 2, b] > -1.0 else 1.0
 
 
-@njit(cache=True, error_model="numpy")
+@compiled
 def _record(p, inp, hist, n, r, i, G, b):
     L = layout(p)
     X, AUX = L.X, L.AUX
@@ -151,7 +151,7 @@ def _record(p, inp, hist, n, r, i, G, b):
     hist[n, r, H_MACH] = G[AUX + A_OUT + 4, b]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@inlined
 def _finish(p, inp, G, b, summary, n):
     L = layout(p)
     summary[n, S_PEAK_ALPHA] = G[R_PA, b]

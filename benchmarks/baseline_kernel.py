@@ -2,6 +2,8 @@
 as the same-process baseline of ``lvhinf bench``: a static or scheduled
 3-entry gain on the body-form loop, one flight per thread, 23 positional
 arguments. Nothing else flies with it; :mod:`lvhinf.sim.kernel` is the kernel.
+A pinned copy, outside the installed package: ``lvhinf bench`` loads it from
+here when it runs from a checkout of the repository.
 
 The compiled time loop (numba): RK4 over every flight, summaries on the fly.
 
