@@ -50,10 +50,12 @@ def add_parser(sub) -> None:
                    help="the vehicle's coefficient table (CSV or JSON, as lvhinf vehicle reads; default: the reference "
                    "vehicle); it needs an altitude column [m] for the jet stream (and V [m/s] for turbulence); the "
                    "flights run over its span (up to 150 s)")
-    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
+    p.add_argument("--plant", choices=("linear", "nonlinear", "6dof"), default="linear",
                    help="linear: Eq. 11 on the reference vehicle's table (default); nonlinear: its rigid-body "
                    "pitch-plane ascent, the dispersions acting on the physics and the wind on each flight's own "
-                   "trajectory (about 15x slower)")
+                   "trajectory (about 15x slower); 6dof: its six-degree-of-freedom flight with the law on pitch and "
+                   "yaw and the scheduled roll H∞ design on roll, the wind from any azimuth (default dispersions: "
+                   "the built-in '6dof' set; requirements add the yaw angle and the roll rate)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=positive_int, help="start a local Dask cluster of W processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
@@ -86,8 +88,16 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.studies.requirements import (DEFAULT_MARGIN_REQUIREMENTS, DEFAULT_REQUIREMENTS,
                                              read_margin_requirements, read_requirements)
 
-    dispersions = dispersions_from(args.dispersions)
+    six = args.plant == "6dof"
+    if six and args.margin_times:
+        raise InputError("--margin-times with --plant 6dof: the margins are the linear loops' (pitch, from the "
+                         "coefficient table); run them with --plant linear (per-channel 6-DOF margins are not here yet)")
+    dispersions = dispersions_from("6dof" if six and args.dispersions is None else args.dispersions)
     requirements = read_requirements(args.requirements) if args.requirements is not None else DEFAULT_REQUIREMENTS
+    if six:
+        from lvhinf.studies.requirements import six_dof_requirements
+
+        requirements = six_dof_requirements(requirements)
     # The file's [margins] table is the one the margin verdict checks (as lvhinf tune does).
     margin_requirements = (read_margin_requirements(args.requirements) if args.requirements is not None
                            else DEFAULT_MARGIN_REQUIREMENTS)

@@ -12,7 +12,7 @@ import numpy as np
 
 from lvhinf._files import atomic_write_text, json_safe
 from lvhinf.report._common import save
-from lvhinf.studies.campaign import HISTORIES, METRICS, CampaignResult, CampaignRun
+from lvhinf.studies.campaign import HISTORIES, CampaignResult, CampaignRun, campaign_metrics
 
 __all__ = ["write_campaign_report", "to_json", "summary_lines", "envelope_figure"]
 
@@ -68,10 +68,11 @@ def _vehicle_name(spec) -> str:
 def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> list[str]:
     spec = result.spec
     conf = f"{100 * spec.confidence:g} %"
-    plant = {"linear": "the linear Eq. 11 model", "nonlinear": "the nonlinear pitch-plane vehicle"}.get(
+    plant = {"linear": "the linear Eq. 11 model", "nonlinear": "the nonlinear pitch-plane vehicle",
+             "6dof": "the 6-DOF vehicle"}.get(
         spec.plant, f"the {spec.plant} plant")
-    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}) on {plant} of "
-             f"{_vehicle_name(spec)} ({spec.t_start_s:g}-{spec.t_end_s:g} s), dispersions: {spec.dispersions.source}"]
+    lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}) on {plant} "
+             f"({_vehicle_name(spec)}, {spec.t_start_s:g}-{spec.t_end_s:g} s), dispersions: {spec.dispersions.source}"]
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
                      f"{run.workers} worker(s), {run.wall_s:.1f} s)")
@@ -170,7 +171,7 @@ def _driver_figure(result: CampaignResult, path: Path) -> Path:
 def _flights_csv(result: CampaignResult, path: Path) -> Path:
     cols = result.columns
     params = [f"param_{p}" for p in result.spec.dispersions.names]
-    names = ["flight"] + list(METRICS) + params
+    names = ["flight"] + list(campaign_metrics(result.spec)) + params
     lines = [",".join(names)]
     for i in range(result.flights_completed):
         row = [str(int(cols["flight"][i]))]

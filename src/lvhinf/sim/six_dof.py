@@ -69,10 +69,14 @@ class CrossWinds:
     scale: np.ndarray
     azimuth_deg: np.ndarray
     gust: object = None
+    altitude_shift_m: object = 0.0  # the profile's shift in altitude, one or (N,)
 
     def __post_init__(self) -> None:
         n = np.shape(self.scale)
-        for name in ("scale", "azimuth_deg"):
+        shift = np.asarray(self.altitude_shift_m, float)
+        shift = np.full(n, float(shift)) if shift.ndim == 0 else shift
+        object.__setattr__(self, "altitude_shift_m", shift)
+        for name in ("scale", "azimuth_deg", "altitude_shift_m"):
             v = np.asarray(getattr(self, name), float)
             if v.ndim != 1 or v.shape != n or not np.all(np.isfinite(v)):
                 raise InputError(f"CrossWinds: {name} must be a finite (N,) array like scale; got shape {v.shape}")
@@ -98,7 +102,7 @@ def six_dof_winds(wind, t) -> _Winds:
     flight) or None (calm) on the disturbance grid ``t``."""
     t = np.asarray(t, float)
     if wind is None:
-        return _Winds(None, np.array([[0.0], [1.0], [1.0], [0.0]]), np.zeros((t.size, 1, 2)))
+        return _Winds(None, np.array([[0.0], [1.0], [1.0], [0.0], [0.0]]), np.zeros((t.size, 1, 2)))
     if isinstance(wind, CrossWind):
         wind = CrossWinds(wind.profile, np.array([wind.scale]), np.array([wind.azimuth_deg]), wind.gust)
     if not isinstance(wind, CrossWinds):
@@ -109,7 +113,7 @@ def six_dof_winds(wind, t) -> _Winds:
         peak = np.zeros_like(chi), np.ones_like(chi)
     else:
         peak = wind.scale * float(wind.profile.peak_speed_m_s), np.full_like(chi, float(wind.profile.peak_altitude_m))
-    params = np.ascontiguousarray(np.stack([peak[0], peak[1], np.cos(chi), np.sin(chi)]))
+    params = np.ascontiguousarray(np.stack([peak[0], peak[1], np.cos(chi), np.sin(chi), wind.altitude_shift_m]))
     gust = wind.gust
     if gust is None:
         part = np.zeros((t.size, 1))
@@ -139,10 +143,19 @@ class SixDofVehicle:
     vehicle: NonlinearVehicle = field(default_factory=NonlinearVehicle)
     yaw_misalignment_rad: object = 0.0
     roll_misalignment_rad: object = 0.0
+    #: Factors on the roll inertia (its radius of gyration squared) and the
+    #: roll damping C_lp: one, or one per flight.
+    roll_inertia_factor: object = 1.0
+    roll_damping_factor: object = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.vehicle, NonlinearVehicle):
             raise InputError(f"SixDofVehicle needs a NonlinearVehicle; got {type(self.vehicle).__name__}")
+        for name in ("roll_inertia_factor", "roll_damping_factor"):
+            v = np.atleast_1d(np.asarray(getattr(self, name), float))
+            if v.ndim != 1 or not np.all(np.isfinite(v)) or np.any(v <= 0.0):
+                raise InputError(f"SixDofVehicle: {name} must be positive factors (one, or one per flight); got "
+                                 f"{getattr(self, name)!r:.60}")
         for name in ("yaw_misalignment_rad", "roll_misalignment_rad"):
             v = np.atleast_1d(np.asarray(getattr(self, name), float))
             if v.ndim != 1 or not np.all(np.isfinite(v)) or np.any(np.abs(v) > 0.1):

@@ -55,7 +55,8 @@ from lvhinf.studies.dispersions import (
 )
 from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
-__all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign_plant", "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
+__all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign_plant", "campaign_metrics",
+           "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
            "summarize", "refly"]
 
 #: Flight-summary metrics stored per flight (FlightSummary names).
@@ -98,6 +99,7 @@ class CampaignSpec:
         from lvhinf.studies.laws import LAWS
 
         plant = campaign_plant(self.plant)
+        self._check_plant()
         if self.controller_doc is not None:
             if not isinstance(self.controller_doc, str):
                 raise InputError("controller_doc must be a controller file's text")
@@ -136,6 +138,26 @@ class CampaignSpec:
                 raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
         else:
             self._check_vehicle()
+
+    def _check_plant(self) -> None:
+        """Dispersions and requirements the plant does not fly are refused by name."""
+        from lvhinf.studies.dispersions import SIX_DOF_PARAMETERS
+        from lvhinf.studies.requirements import Requirements
+
+        if not isinstance(self.dispersions, DispersionSet) or not isinstance(self.requirements, Requirements):
+            return  # refused below, by type
+        if self.plant != "6dof":
+            six = [n for n in self.dispersions.names if n in SIX_DOF_PARAMETERS]
+            if six:
+                raise InputError(f"{self.dispersions.source}: {', '.join(six)} are flown on the 6-DOF plant only "
+                                 f"(plant '6dof'); the {self.plant} plant has no such freedom")
+            req = [n for n in Requirements.SIX_DOF if getattr(self.requirements, n) is not None]
+            if req:
+                raise InputError(f"requirement(s) {', '.join(req)} limit 6-DOF figures: give plant '6dof' (the "
+                                 f"{self.plant} plant has no yaw or roll)")
+        elif "turbulence_sigma_m_s" in self.dispersions.names:
+            raise InputError(f"{self.dispersions.source}: turbulence_sigma_m_s: the 6-DOF plant flies no "
+                             "turbulence (the built-in '6dof' set leaves it out)")
 
     def _check_vehicle(self) -> None:
         """What a campaign on a vehicle file needs of it (named, before any flight)."""
@@ -230,6 +252,11 @@ class CampaignPlant:
     pitch_error_history: str = "int_e"
     delta_history: str = "delta"
     delta_rate_history: str = "delta_dot"
+    #: The plant form's own summary columns stored per flight (requirements may limit them).
+    metrics: tuple[str, ...] = ()
+    #: (spec, the campaign's law) -> what simulate flies (e.g. one controller
+    #: per channel); None: the law itself.
+    controllers: Callable | None = None
 
 
 _PLANTS: dict[str, CampaignPlant] = {}
@@ -265,11 +292,59 @@ def _nonlinear_plant_flights(spec, index, params, factors, offsets, turbulence):
     return _nonlinear_vehicle(), _nonlinear_flights(spec, index, params, turbulence)
 
 
+def _six_dof_flights(spec, index, params, factors, offsets, turbulence):
+    """The 6-DOF vehicle: the nonlinear rows' dispersions as the nonlinear
+    plant's, the wind from its dispersed azimuth (about the nominal 90°
+    crosswind) with its scale, altitude shift and gust, the yaw and roll
+    misalignments and roll factors."""
+    from lvhinf.sim.six_dof import CrossWinds, SixDofVehicle
+    from lvhinf.vehicle.disturbances import WindProfile
+
+    m = index.size
+    rows = _nonlinear_flights(spec, index, params, None)
+    wind = rows.pop("wind")
+    winds = CrossWinds(WindProfile(), params.get("wind_scale", np.ones(m)),
+                       90.0 + params.get("wind_azimuth_deg", np.zeros(m)), lambda t: wind.time_part(t)[:, :, 0],
+                       params.get("wind_altitude_shift_m", np.zeros(m)))
+    vehicle = SixDofVehicle(_nonlinear_vehicle(), np.radians(params.get("yaw_misalignment_deg", np.zeros(m))),
+                            np.radians(params.get("roll_misalignment_deg", np.zeros(m))),
+                            params.get("roll_inertia", np.ones(m)), params.get("roll_damping", np.ones(m)))
+    return vehicle, {**rows, "wind": winds}
+
+
+@lru_cache(maxsize=4)
+def _channel_laws(controller_key: str, doc: str | None):
+    """The yaw law (the campaign's law designed on the yaw channel's table for
+    a built-in, the file's own law for a file) and the scheduled roll H∞
+    design, as lvhinf simulate --plant 6dof flies them."""
+    from lvhinf.control.channels import scheduled_roll_design, yaw_table
+    from lvhinf.studies.laws import built_in_law
+
+    table = _nonlinear_vehicle().table
+    yaw = built_in_law(controller_key, yaw_table(table))[0] if doc is None else None
+    return yaw, scheduled_roll_design(table).controller
+
+
+def _six_dof_controllers(spec, law):
+    yaw, roll = _channel_laws(spec.controller, spec.controller_doc)
+    return law, law if yaw is None else yaw, roll
+
+
 def _register_built_in_plants() -> None:
+    from lvhinf.sim.forms.six_dof import SUMMARY_EXTRA
     from lvhinf.vehicle.equations import BODY
 
     register_campaign_plant(CampaignPlant("linear", _linear_flights, BODY.measurements))
     register_campaign_plant(CampaignPlant("nonlinear", _nonlinear_plant_flights, BODY.measurements))
+    register_campaign_plant(CampaignPlant("6dof", _six_dof_flights, BODY.measurements,
+                                          pitch_error_history="pitch_error", delta_history="delta_pitch",
+                                          delta_rate_history="delta_dot_pitch", metrics=tuple(SUMMARY_EXTRA),
+                                          controllers=_six_dof_controllers))
+
+
+def campaign_metrics(spec) -> tuple[str, ...]:
+    """The per-flight metrics a campaign stores: every plant's and its plant's own."""
+    return METRICS + campaign_plant(spec.plant).metrics
 
 
 @lru_cache(maxsize=1)
@@ -517,8 +592,10 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     index = np.array([int(flight)])
     turbulence = (_turbulence(spec, index, params["turbulence_sigma_m_s"])
                   if "turbulence_sigma_m_s" in params else None)
-    vehicle, per_flight = campaign_plant(spec.plant).flights(spec, index, params, factors, offsets, turbulence)
-    result = simulate(vehicle, controller, actuators=actuators, config=config, n_flights=1, **per_flight)
+    plant = campaign_plant(spec.plant)
+    vehicle, per_flight = plant.flights(spec, index, params, factors, offsets, turbulence)
+    flown = controller if plant.controllers is None else plant.controllers(spec, controller)
+    result = simulate(vehicle, flown, actuators=actuators, config=config, n_flights=1, **per_flight)
     return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
 
 
@@ -537,7 +614,9 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
     names = spec.dispersions.names
     m = stop - start
     config = _config(spec, HISTORY_STEP_S, SUB_BATCH)
-    out: dict[str, list] = {name: [] for name in METRICS + HISTORIES}
+    metrics = campaign_metrics(spec)
+    flown = controller if plant.controllers is None else plant.controllers(spec, controller)
+    out: dict[str, list] = {name: [] for name in metrics + HISTORIES}
     for a in range(0, m, SUB_BATCH):
         b = min(a + SUB_BATCH, m)
         sub = {k: v[a:b] for k, v in params.items()}
@@ -545,17 +624,18 @@ def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = Fa
                       if "turbulence_sigma_m_s" in sub else None)
         vehicle, per_flight = plant.flights(spec, np.arange(start + a, start + b), sub, factors[a:b],
                                             None if offsets is None else offsets[a:b], turbulence)
-        result = simulate(vehicle, controller, actuators={k: v[a:b] for k, v in actuators.items()}, config=config,
+        result = simulate(vehicle, flown, actuators={k: v[a:b] for k, v in actuators.items()}, config=config,
                           n_flights=b - a, **per_flight)
-        for name in METRICS:
-            out[name].append(getattr(result.summary, name))
+        columns = result.summary.columns()
+        for name in metrics:
+            out[name].append(columns[name])
         h = result.histories
         out["pitch_error_deg"].append(np.degrees(h[plant.pitch_error_history]).T)
         out["delta_deg"].append(np.degrees(h[plant.delta_history]).T)
         out["delta_rate_deg_s"].append(np.degrees(h[plant.delta_rate_history]).T)
     columns = {"flight": np.arange(start, stop)}
     columns.update({f"param_{name}": values[:, j] for j, name in enumerate(names)})
-    columns.update({name: np.concatenate(out[name]) for name in METRICS + HISTORIES})
+    columns.update({name: np.concatenate(out[name]) for name in metrics + HISTORIES})
     columns["history_t_s"] = np.asarray(result.t)
     return columns
 
@@ -950,7 +1030,8 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     # control itself gets its own driver (rank correlation with the 0/1 outcome).
     lost = np.isfinite(cols["loss_of_control_s"]) | np.isfinite(cols["diverged_at_s"])
     kept = ~lost
-    pct = {m: percentiles(cols[m][kept]) for m in METRICS if m not in ("diverged_at_s", "loss_of_control_s")}
+    pct = {m: percentiles(cols[m][kept]) for m in campaign_metrics(spec)
+           if m not in ("diverged_at_s", "loss_of_control_s")}
     drivers = []
     for pname in spec.dispersions.names:
         x = cols[f"param_{pname}"]

@@ -64,6 +64,7 @@ from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
 from lvhinf.vehicle.table import PITCH
 
 __all__ = ["Parameter", "DispersionSet", "PARAMETERS", "DEFAULT_DISPERSIONS", "PHYSICAL_DISPERSIONS",
+           "SIX_DOF_DISPERSIONS", "SIX_DOF_PARAMETERS",
            "BUILT_IN_DISPERSIONS", "dispersions_from", "read_dispersions", "SAMPLINGS", "sample"]
 
 #: Parameter name -> (kind, what it is). "factor": multiplies the nominal
@@ -87,7 +88,17 @@ PARAMETERS = {
     "gust_time_s": ("offset", "1-cos gust start time shift from its nominal 60 s, s"),
     "turbulence_sigma_m_s": ("offset", "Dryden turbulence intensity σ, m/s (each flight its own seeded realisation)"),
     **PHYSICAL_PARAMETERS,
+    **{name: (kind, what) for name, (kind, what) in {
+        "wind_azimuth_deg": ("offset", "6-DOF: the wind's azimuth from its nominal 90° (a crosswind), deg"),
+        "yaw_misalignment_deg": ("offset", "6-DOF: yaw thrust misalignment, deg"),
+        "roll_misalignment_deg": ("offset", "6-DOF: differential nozzle misalignment (a roll torque), deg"),
+        "roll_inertia": ("factor", "6-DOF: roll inertia (radius of gyration squared)"),
+        "roll_damping": ("factor", "6-DOF: roll damping C_lp"),
+    }.items()},
 }
+#: The parameters only the 6-DOF plant flies (a campaign on another plant refuses them).
+SIX_DOF_PARAMETERS = ("wind_azimuth_deg", "yaw_misalignment_deg", "roll_misalignment_deg", "roll_inertia",
+                      "roll_damping")
 DISTRIBUTIONS = {"normal": ("sigma",), "uniform": ("low", "high"), "lognormal": ("sigma",)}
 #: The keys each distribution takes besides name and distribution (any other is refused).
 DISTRIBUTION_KEYS = {"normal": ("sigma", "truncate_sigma"), "uniform": ("low", "high"),
@@ -358,8 +369,26 @@ PHYSICAL_DISPERSIONS = dispersion_set(
     source="built-in physical",
 )
 
+#: The 6-DOF set: the default's coefficient, servo, gyro, pitch misalignment
+#: and wind dispersions (no turbulence: the 6-DOF plant flies none), the
+#: wind from any azimuth (uniform about the nominal crosswind), yaw and roll
+#: (differential) misalignments and the roll inertia and damping.
+SIX_DOF_DISPERSIONS = dispersion_set(
+    [
+        *({k: v for k, v in asdict(p).items() if v is not None} for p in DEFAULT_DISPERSIONS.parameters
+          if p.name != "turbulence_sigma_m_s"),
+        {"name": "wind_azimuth_deg", "distribution": "uniform", "low": -180.0, "high": 180.0},
+        {"name": "yaw_misalignment_deg", "distribution": "normal", "sigma": 0.15, "truncate_sigma": 3.0},
+        {"name": "roll_misalignment_deg", "distribution": "normal", "sigma": 0.05, "truncate_sigma": 3.0},
+        {"name": "roll_inertia", "distribution": "normal", "sigma": 0.05, "truncate_sigma": 3.0},
+        {"name": "roll_damping", "distribution": "normal", "sigma": 0.20, "truncate_sigma": 3.0},
+    ],
+    DEFAULT_DISPERSIONS.as_dict()["correlation"],
+    source="built-in 6dof",
+)
+
 #: The built-in sets by the name ``--dispersions`` takes.
-BUILT_IN_DISPERSIONS = {"default": DEFAULT_DISPERSIONS, "physical": PHYSICAL_DISPERSIONS}
+BUILT_IN_DISPERSIONS = {"default": DEFAULT_DISPERSIONS, "physical": PHYSICAL_DISPERSIONS, "6dof": SIX_DOF_DISPERSIONS}
 
 
 def dispersions_from(arg: str | None) -> DispersionSet:

@@ -12,6 +12,10 @@ File format (TOML; every key optional, a missing one keeps its default,
     loss_of_control = true         # no flight may lose control (pitch error > 10°)
     peak_alpha_deg = 6.0           # |α| where the vehicle table has V
     peak_qbar_alpha_pa_deg = 1.5e5 # q̄ |α| where the table has V and qbar (off by default)
+    peak_yaw_deg = 6.0             # 6-DOF campaigns: the yaw angle (6 by default there)
+    peak_roll_rate_deg_s = 5.0     # 6-DOF: |p| (5 by default there)
+    peak_total_alpha_deg = 8.0     # 6-DOF: total incidence √(α² + β²) (off by default)
+    peak_qbar_total_alpha_pa_deg = 2e5  # 6-DOF: q̄ times it (off by default)
 
     [margins]                      # frozen-loop margins (servo and gyro in the loop), for lvhinf tune
     aero_gm_db = 6.0               # |aero (gain-reduction) GM| at least this, at every crossing
@@ -45,7 +49,7 @@ from lvhinf._validate import named_errors
 from lvhinf.analysis.margins import MarginRequirements
 from lvhinf.errors import InputError
 
-__all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "MarginSchedule",
+__all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "six_dof_requirements", "MarginSchedule",
            "DEFAULT_MARGIN_REQUIREMENTS", "read_margin_requirements", "margin_schedule", "clopper_pearson_lower", "runs_needed",
            "percentiles", "PERCENTILES"]
 
@@ -64,11 +68,21 @@ class Requirements:
     loss_of_control: bool = True
     peak_alpha_deg: float | None = None
     peak_qbar_alpha_pa_deg: float | None = None
+    # The 6-DOF plant's (a campaign on another plant refuses them).
+    peak_yaw_deg: float | None = None
+    peak_roll_rate_deg_s: float | None = None
+    peak_total_alpha_deg: float | None = None
+    peak_qbar_total_alpha_pa_deg: float | None = None
 
     #: Requirement -> the flight-summary metric it limits.
     METRICS = {"peak_pitch_error_deg": "peak_pitch_error_deg", "peak_delta_deg": "peak_delta_deg",
                "peak_delta_rate_deg_s": "peak_delta_rate_deg_s", "time_at_rate_limit_s": "time_at_rate_limit_s",
-               "peak_alpha_deg": "peak_alpha_deg", "peak_qbar_alpha_pa_deg": "peak_qbar_alpha_pa_deg"}
+               "peak_alpha_deg": "peak_alpha_deg", "peak_qbar_alpha_pa_deg": "peak_qbar_alpha_pa_deg",
+               "peak_yaw_deg": "peak_yaw_deg", "peak_roll_rate_deg_s": "peak_roll_rate_deg_s",
+               "peak_total_alpha_deg": "peak_total_alpha_deg",
+               "peak_qbar_total_alpha_pa_deg": "peak_qbar_total_alpha_pa_deg"}
+    #: The requirements on the 6-DOF plant's own figures.
+    SIX_DOF = ("peak_yaw_deg", "peak_roll_rate_deg_s", "peak_total_alpha_deg", "peak_qbar_total_alpha_pa_deg")
 
     def __post_init__(self) -> None:
         for name in self.METRICS:
@@ -106,7 +120,21 @@ class Requirements:
         return out
 
     def as_dict(self) -> dict:
-        return {k: v for k, v in asdict(self).items()}
+        # The 6-DOF ones only when set: a campaign's identity (its digest) stays what it was without them.
+        return {k: v for k, v in asdict(self).items() if not (k in self.SIX_DOF and v is None)}
+
+
+def six_dof_requirements(base: Requirements | None = None) -> Requirements:
+    """The requirements of a 6-DOF campaign: ``base`` (default
+    :data:`DEFAULT_REQUIREMENTS`) with the yaw angle at most 6° (the pitch
+    error's) and the roll rate at most 5 deg/s where ``base`` sets neither;
+    total incidence and q̄ times it stay as ``base`` has them (off by default,
+    as α is: a load limit is the vehicle's own)."""
+    from dataclasses import replace
+
+    base = DEFAULT_REQUIREMENTS if base is None else base
+    return replace(base, peak_yaw_deg=6.0 if base.peak_yaw_deg is None else base.peak_yaw_deg,
+                   peak_roll_rate_deg_s=5.0 if base.peak_roll_rate_deg_s is None else base.peak_roll_rate_deg_s)
 
 
 @named_errors

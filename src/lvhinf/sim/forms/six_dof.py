@@ -53,9 +53,10 @@ SixDofInputs = namedtuple("SixDofInputs", [
     "plant0",  # (13,): the rigid-body state at t0 (u, v, w, p, q, r, quat, X, Y, h)
     "geometry",  # (6,): S, d, x_gimbal, nozzle offset r_n, roll radius of gyration squared, C_lp
     "atm", "atm_step", "aero", "mach_step",  # as the nonlinear form's
-    "wind_params",  # (4, N or 1): scale x peak speed (m/s), peak altitude (m), cos χ, sin χ
+    "wind_params",  # (5, N or 1): scale x peak speed (m/s), peak altitude (m), cos χ, sin χ, altitude shift (m)
     "gust",  # (TW, MG, 2), MG = 1 or N: the gust along the wind (channel 0; channel 1 unused)
     "bias",  # (2, N or 1): the yaw and the roll (differential) misalignment (rad)
+    "roll",  # (2, N or 1): factors on the roll radius of gyration squared and on C_lp
 ])
 
 RIGID = ("u", "v", "w", "p", "q", "r", "q0", "q1", "q2", "q3", "x", "y", "h")
@@ -71,27 +72,26 @@ MEASUREMENTS = CHANNEL_MEASUREMENTS[0] + CHANNEL_MEASUREMENTS[1] + CHANNEL_MEASU
 #: The figures the common summary reads (rows the stage fills at each step's first evaluation).
 FIGURES = ("rate_error", "pitch_error", "attitude_error")
 _UNITS = {"theta": "rad", "psi": "rad", "phi": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
-          "q_c": "rad/s", "e_pitch": "rad/s", "delta_pitch": "rad", "delta_yaw": "rad", "delta_roll": "rad",
+          "q_c": "rad/s", "e_pitch": "rad/s", "pitch_error": "rad", "delta_pitch": "rad", "delta_yaw": "rad", "delta_roll": "rad",
           "alpha": "rad", "beta": "rad", "qbar": "Pa", "u": "m/s", "v": "m/s", "w": "m/s", "downrange": "m",
           "crossrange": "m", "altitude": "m", "mach": "1", "load_factor": "g", "side_load_factor": "g",
           "quaternion_norm_error": "1", "airspeed": "m/s", "theta_c": "rad", "delta_c_pitch": "rad",
           "delta_c_yaw": "rad", "delta_c_roll": "rad", "delta_dot_pitch": "rad/s"}
 HISTORIES = dict(_UNITS)
 _H = {name: k for k, name in enumerate(HISTORIES)}
-(H_THETA, H_PSI, H_PHI, H_P, H_Q, H_R, H_QC, H_EP, H_DP, H_DY, H_DR, H_ALPHA, H_BETA, H_QBAR, H_U, H_V, H_W,
+(H_THETA, H_PSI, H_PHI, H_P, H_Q, H_R, H_QC, H_EP, H_PE, H_DP, H_DY, H_DR, H_ALPHA, H_BETA, H_QBAR, H_U, H_V, H_W,
  H_X, H_Y, H_H, H_MACH, H_NZ, H_NY, H_QN, H_VA, H_THC, H_DCP, H_DCY, H_DCR, H_DDP) = range(len(HISTORIES))
 #: The form's own summary columns (units in the names).
 SUMMARY_EXTRA = {"peak_yaw_deg": "deg", "peak_roll_deg": "deg", "peak_yaw_rate_deg_s": "deg/s",
                  "peak_roll_rate_deg_s": "deg/s", "peak_delta_yaw_deg": "deg", "peak_delta_roll_deg": "deg",
                  "peak_beta_deg": "deg", "peak_total_alpha_deg": "deg", "peak_qbar_total_alpha_pa_deg": "Pa deg",
                  "peak_crossrange_m": "m", "quaternion_norm_error": "1"}
-# The form's own rows (from AUX): wind parameters (4), the gust at the stage
+# The form's own rows (from AUX): wind parameters (5), the gust at the stage
 # (2), the yaw and roll biases (2), the last evaluation's α, β, q̄, Mach,
 # n_z, n_y, V_a (7), the running peaks of the extra columns (11) and of the
-# load factor (1), then scratch for one flight's rigid-body state, its
-# derivative, the wind and the rows (13 + 13 + 3 + 12 + 7).
-A_WP, A_GW, A_BIAS, A_OUT, A_PEAK, A_PNZ = 0, 4, 6, 8, 15, 26
-N_AUX = 27
+# load factor (1), the roll factors (2).
+A_WP, A_GW, A_BIAS, A_OUT, A_PEAK, A_PNZ, A_ROLL = 0, 5, 7, 9, 16, 27, 28
+N_AUX = 30
 _DEG = 180.0 / math.pi
 
 
@@ -114,6 +114,7 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     aux = np.empty(7)
     wind = np.empty(3)
     rows = np.empty(12)
+    geometry = p.geometry.copy()
     first = h == 0.0  # the step's first evaluation: the common figures read its values
     for b in range(BLOCK):
         for s in range(13):
@@ -137,7 +138,8 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
             G[rk + _GM + c, b] = g_on * g0
             G[rk + _GD + c, b] = g_on * g1
             G[rk + _IE + c, b] = G[M + _E_ROWS[c], b]
-        speed = jet_stream_speed(y[12], G[AUX + A_WP, b], G[AUX + A_WP + 1, b]) + G[AUX + A_GW, b]
+        speed = jet_stream_speed(y[12] - G[AUX + A_WP + 4, b], G[AUX + A_WP, b], G[AUX + A_WP + 1, b]) \
+            + G[AUX + A_GW, b]
         wind[0] = speed * G[AUX + A_WP + 2, b]
         wind[1] = speed * G[AUX + A_WP + 3, b]
         wind[2] = 0.0
@@ -146,7 +148,9 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
         d_pitch = G[X + _D, b] + h * G[rin + _D, b] + G[R_DB, b]
         d_yaw = G[X + _D + 1, b] + h * G[rin + _D + 1, b] + G[AUX + A_BIAS, b]
         d_roll = G[X + _D + 2, b] + h * G[rin + _D + 2, b] + G[AUX + A_BIAS + 1, b]
-        rigid_body_rhs(rows, p.geometry, p.atm, p.atm_step, p.aero, p.mach_step, y, d_pitch, d_yaw, d_roll,
+        geometry[4] = p.geometry[4] * G[AUX + A_ROLL, b]
+        geometry[5] = p.geometry[5] * G[AUX + A_ROLL + 1, b]
+        rigid_body_rhs(rows, geometry, p.atm, p.atm_step, p.aero, p.mach_step, y, d_pitch, d_yaw, d_roll,
                        wind, G[R_W, b], G[R_W + 1, b], out, aux)
         for s in range(13):
             G[rk + s, b] = out[s]
@@ -164,12 +168,14 @@ def _start(p, inp, a, last, G):
     L = layout(p)
     one_w = p.wind_params.shape[1] == 1
     one_b = p.bias.shape[1] == 1
+    one_r = p.roll.shape[1] == 1
     for b in range(BLOCK):
         n = min(a + b, last)
-        for j in range(4):
+        for j in range(5):
             G[L.AUX + A_WP + j, b] = p.wind_params[j, 0 if one_w else n]
         for j in range(2):
             G[L.AUX + A_BIAS + j, b] = p.bias[j, 0 if one_b else n]
+            G[L.AUX + A_ROLL + j, b] = p.roll[j, 0 if one_r else n]
         for s in range(13):
             G[L.X + s, b] = p.plant0[s]
         G[L.X + _GM, b] = inp.ref[0, 0]  # the pitch gyro at rest on the initial command
@@ -219,6 +225,7 @@ def _record(p, inp, hist, n, r, i, G, b):
     hist[n, r, H_R] = G[X + 5, b]
     hist[n, r, H_QC] = qc
     hist[n, r, H_EP] = qc - G[X + 4, b]
+    hist[n, r, H_PE] = inp.theta_c[i] - theta
     hist[n, r, H_DP] = G[X + _D, b]
     hist[n, r, H_DY] = G[X + _D + 1, b]
     hist[n, r, H_DR] = G[X + _D + 2, b]
@@ -298,14 +305,22 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
         raise InputError(f"the yaw ({yaw.size}) and roll ({roll.size}) misalignments are for different numbers "
                          "of flights")
     bias = np.stack([np.broadcast_to(yaw, (n,)), np.broadcast_to(roll, (n,))])
-    sizes = {winds.n_flights, None if n == 1 else n} - {None}
+    kx, clp = (np.atleast_1d(np.asarray(v, float)) for v in (vehicle.roll_inertia_factor,
+                                                              vehicle.roll_damping_factor))
+    nr = max(kx.size, clp.size)
+    roll_factors = np.stack([np.broadcast_to(kx, (nr,)), np.broadcast_to(clp, (nr,))])
+    sizes = {winds.n_flights, None if n == 1 else n, None if nr == 1 else nr} - {None}
     if len(sizes) > 1:
-        raise InputError(f"the 6-DOF winds ({winds.n_flights}) and misalignments ({n}) are for different numbers "
-                         "of flights")
+        raise InputError(f"the 6-DOF winds ({winds.n_flights}), misalignments ({n}) and roll factors ({nr}) are for "
+                         "different numbers of flights")
     inputs = SixDofInputs(plant0=plant0, geometry=geom, atm=_plain(atm), atm_step=float(step), aero=_plain(nl.aero),
                           mach_step=float(MACH_STEP), wind_params=_plain(winds.parameters()),
-                          gust=_plain(winds.time_part), bias=_plain(bias))
+                          gust=_plain(winds.time_part), bias=_plain(bias), roll=_plain(roll_factors))
+    from lvhinf.vehicle.nonlinear import check_nonlinear_dispersion, nonlinear_basis
+
     return Prepared(loop=loop, stage=stage, inputs=inputs, n_flights=next(iter(sizes), None),
+                    offset_basis=nonlinear_basis(tg), check_dispersion=check_nonlinear_dispersion,
+                    dispersion_note=" (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)",
                     jumps_s=nl.jumps_s, coefficients_at=nl.rows)
 
 
@@ -372,6 +387,6 @@ SIX_DOF_FORM = register_form(KernelForm(
     prepare=_prepare, accepts=_accepts, delta_state="delta_pitch", rate_error_state="rate_error",
     pitch_error_state="pitch_error", normal_velocity_state="w", loss_state="attitude_error", figures=FIGURES,
     alpha_from_speed=False, aux_rows=N_AUX, summary=SUMMARY_EXTRA, controllers=channel_controllers,
-    per_flight_inputs={"wind_params": 1, "gust": 1, "bias": 1}, start=_start, observe=_observe, bad=_bad,
+    per_flight_inputs={"wind_params": 1, "gust": 1, "bias": 1, "roll": 1}, start=_start, observe=_observe, bad=_bad,
     record=_record, finish=_finish,
 ))

@@ -1,0 +1,76 @@
+"""``lvhinf campaign --plant 6dof``: dispersed 6-DOF flights by the batch,
+each flight the one built by hand from its sampled parameters (azimuth about
+the nominal 90° crosswind, misalignments in degrees, roll factors), and what
+another plant cannot fly refused by name."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lvhinf.cli.main import main
+from lvhinf.control.channels import scheduled_roll_design, yaw_table
+from lvhinf.errors import InputError
+from lvhinf.sim import SimulationConfig, simulate
+from lvhinf.sim.six_dof import CrossWinds, SixDofVehicle
+from lvhinf.studies.campaign import CampaignSpec, read_chunks, run_campaign
+from lvhinf.studies.dispersions import SIX_DOF_DISPERSIONS, dispersion_set, sample
+from lvhinf.studies.laws import built_in_law
+from lvhinf.studies.requirements import Requirements, six_dof_requirements
+from lvhinf.vehicle.disturbances import WindProfile
+from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+T_END = 40.0
+DISPERSIONS = dispersion_set([
+    {"name": "wind_scale", "distribution": "normal", "sigma": 0.2, "truncate_sigma": 3.0},
+    {"name": "wind_azimuth_deg", "distribution": "uniform", "low": -180.0, "high": 180.0},
+    {"name": "yaw_misalignment_deg", "distribution": "normal", "sigma": 0.15, "truncate_sigma": 3.0},
+    {"name": "roll_misalignment_deg", "distribution": "normal", "sigma": 0.05, "truncate_sigma": 3.0},
+    {"name": "roll_damping", "distribution": "normal", "sigma": 0.2, "truncate_sigma": 3.0},
+    {"name": "misalignment_deg", "distribution": "normal", "sigma": 0.15, "truncate_sigma": 3.0},
+], source="6-DOF test set")
+
+
+def test_a_6dof_campaign_flies_each_flight_as_built_by_hand(tmp_path):
+    spec = CampaignSpec(controller="ltv", n=6, seed=2, chunk=3, t_end_s=T_END, plant="6dof",
+                        dispersions=DISPERSIONS, requirements=six_dof_requirements())
+    run_campaign(spec, tmp_path / "run")
+    columns, _ = read_chunks(tmp_path / "run")
+    values = sample(DISPERSIONS, n=6, seed=2)
+    p = {name: values[:, j] for j, name in enumerate(DISPERSIONS.names)}
+    vehicle = NonlinearVehicle()
+    law = built_in_law("ltv", vehicle.table)[0]
+    laws = (law, built_in_law("ltv", yaw_table(vehicle.table))[0], scheduled_roll_design(vehicle.table).controller)
+    by_hand = simulate(SixDofVehicle(vehicle, np.radians(p["yaw_misalignment_deg"]),
+                                     np.radians(p["roll_misalignment_deg"]), 1.0, p["roll_damping"]),
+                       laws, wind=CrossWinds(WindProfile(), p["wind_scale"], 90.0 + p["wind_azimuth_deg"],
+                                             lambda t: 10.0 * _bump(t)[:, None]),
+                       actuators={"misalignment_rad": np.radians(p["misalignment_deg"])},
+                       config=SimulationConfig(t_end_s=T_END, record_flights=0, disturbance_step_s=0.01))
+    for name in ("rms_rate_error_deg_s", "peak_delta_deg", "peak_yaw_deg", "peak_roll_rate_deg_s", "peak_beta_deg",
+                 "peak_total_alpha_deg"):
+        np.testing.assert_allclose(columns[name], by_hand.summary.columns()[name], rtol=1e-9, err_msg=name)
+    assert np.ptp(columns["peak_yaw_deg"]) > 0.1  # the azimuths differ, and so the yaw
+
+
+def _bump(t):
+    """The nominal 1 - cos gust (10 m/s from 60 s over 2 s), written again here."""
+    s = (np.asarray(t) - 60.0) / 2.0
+    return np.where((s > 0) & (s < 1), 0.5 * (1 - np.cos(2 * np.pi * s)), 0.0)
+
+
+def test_what_a_plant_does_not_fly_is_refused_by_name(tmp_path, capsys):
+    with pytest.raises(InputError, match="wind_azimuth_deg.*6-DOF plant only"):
+        CampaignSpec(controller="ltv", n=4, seed=0, dispersions=SIX_DOF_DISPERSIONS)
+    with pytest.raises(InputError, match="peak_yaw_deg limit 6-DOF figures"):
+        CampaignSpec(controller="ltv", n=4, seed=0, requirements=Requirements(peak_yaw_deg=6.0))
+    with pytest.raises(InputError, match="the 6-DOF plant flies no turbulence"):
+        CampaignSpec(controller="ltv", n=4, seed=0, plant="6dof")  # the default set has turbulence
+    assert main(["campaign", "--controller", "ltv", "--plant", "6dof", "--n", "4", "--margin-times", "60",
+                 "--out", str(tmp_path / "m")]) == 2
+    assert "--margin-times with --plant 6dof" in capsys.readouterr().err
+    spec = CampaignSpec(controller="ltv", n=4, seed=0, plant="6dof", dispersions=SIX_DOF_DISPERSIONS,
+                        requirements=six_dof_requirements())
+    assert json.loads(spec.to_json())["requirements"]["peak_yaw_deg"] == 6.0
