@@ -203,7 +203,7 @@ def test_small_disturbances_fly_as_the_linear_eq11_flight(vertical):
     # 1 % give the same e and δ histories to 1 % (measured 0.44 % and 0.11 %)
     # away from staging, where the table interpolates the jump of thrust and
     # mass over its 0.5 s grid (5 % there, measured 4.3 %).
-    from lvhinf.cli.simulate import _linear_wind
+    from lvhinf.studies.flights import linear_wind as _linear_wind
 
     law = built_in_law("ltv", vertical.table)[0]
     paper = PaperDisturbance()

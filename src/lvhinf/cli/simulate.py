@@ -13,7 +13,7 @@ from lvhinf.errors import InputError
 
 from lvhinf.sim import SimulationConfig, simulate
 from lvhinf.studies.laws import CONTROLLER_HELP, LAWS, controller_from
-from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance, normal_wind
+from lvhinf.studies.flights import linear_disturbance
 from lvhinf.vehicle.io import read_table
 
 CONTROLLERS = {name: law.description for name, law in LAWS.items()}
@@ -58,14 +58,6 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
-def _wind_disturbance(table, *, turbulence_sigma_m_s: float = 0.0, seed: int = 0):
-    """Jet-stream wind + 1-cos gust (+ Dryden turbulence) along the reference trajectory."""
-    from lvhinf.vehicle.reference import nominal_normal_wind
-
-    normal = nominal_normal_wind(turbulence_sigma_m_s=turbulence_sigma_m_s, seed=seed, t_end_s=table.span[1])
-    return WindDisturbance(table, normal)
-
-
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     if (args.campaign is None) != (args.flight is None):
         raise InputError("--campaign and --flight go together (re-fly flight K of a campaign folder)")
@@ -108,12 +100,7 @@ def _flight(args, out):
                          "wind is the normal component along the nominal trajectory")
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
     controller, gamma, certificate, label = controller_from(args.controller, table)
-    disturbance = {
-        "paper": lambda: PaperDisturbance(),
-        "wind": lambda: _wind_disturbance(table),
-        "turbulence": lambda: _wind_disturbance(table, turbulence_sigma_m_s=2.0, seed=args.seed),
-        "none": lambda: None,
-    }[args.disturbance]()
+    disturbance = linear_disturbance(table, args.disturbance, seed=args.seed)
     from lvhinf.sim import kernel as _kernel
 
     if not _kernel.compiled_before() and not args.json:
@@ -186,41 +173,26 @@ def _campaign_flight(args, out):
 def _nonlinear_flight(args, out):
     """The flight on the nonlinear pitch-plane plant, and the same controller,
     disturbance and wind on the linear Eq. 11 model beside it."""
-    import numpy as np
-
     from lvhinf.report.nonlinear_figures import nonlinear_flight_figure
-    from lvhinf.vehicle.disturbances import dryden_turbulence, sampled
-    from lvhinf.vehicle.nonlinear import NonlinearVehicle, PlaneWind
+    from lvhinf.studies.flights import nonlinear_comparison
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
 
     if args.vehicle:
         raise InputError("--plant nonlinear flies the reference vehicle's physics (thrust, mass, aerodynamics, "
                          "atmosphere); a coefficient table has no physics to fly: drop --vehicle")
-    if args.disturbance not in ("wind", "turbulence") and args.wind_direction_deg != 0.0:
-        raise InputError("--wind-direction-deg needs a wind: --disturbance wind or turbulence")
     vehicle = NonlinearVehicle()
     table = vehicle.table
     controller, gamma, certificate, label = controller_from(args.controller, table)
-    paper = PaperDisturbance() if args.disturbance == "paper" else None
-    wind = None
-    linear_disturbance = paper
-    if args.disturbance in ("wind", "turbulence"):
-        turbulence = None
-        if args.disturbance == "turbulence":
-            grid = np.arange(0.0, 150.0 + 1e-9, 0.01)
-            speed = np.interp(grid, vehicle.flight.t, vehicle.flight.velocity)
-            turbulence = sampled(grid, dryden_turbulence(grid, speed, sigma_m_s=2.0,
-                                                         rng=np.random.default_rng(args.seed)))
-        wind = PlaneWind(direction_deg=args.wind_direction_deg, normal_turbulence=turbulence)
-        linear_disturbance = _linear_wind(vehicle, wind)
-    config = SimulationConfig(gyro=not args.ideal_gyro)
-    result = simulate(vehicle, controller, disturbance=paper, wind=wind, config=config)
-    linear = simulate(table, controller, disturbance=linear_disturbance, config=config)
+    flown = nonlinear_comparison(vehicle, controller, args.disturbance, direction_deg=args.wind_direction_deg,
+                                 seed=args.seed, ideal_gyro=args.ideal_gyro)
+    result, linear, wind = flown.result, flown.linear, flown.wind
+    config = result.config
     csv_path = result.write_csv(out / f"flight_{label}_nonlinear.csv")
     json_path = result.write_json(out / f"summary_{label}_nonlinear.json")
     fig = nonlinear_flight_figure(result, linear, out / f"flight_{label}_nonlinear.png",
                                   title=f"{label} autopilot on the nonlinear vehicle, {args.disturbance} disturbance")
     summary = result.summary.flight()
-    difference = flight_difference(result, linear)
+    difference = flown.difference
     payload = {"controller": label, "plant": "nonlinear", "controller_file": None if args.controller in LAWS
                else args.controller, "gamma": gamma, "certificate": certificate, "disturbance": args.disturbance,
                "wind_direction_deg": args.wind_direction_deg if wind is not None else None,
@@ -236,11 +208,10 @@ def _nonlinear_flight(args, out):
     for k, v in summary.items():
         w = lin.get(k)
         lines.append(f"  {k:26s} {'-' if v is None else f'{v:.6g}':>12s} {'-' if w is None else f'{w:.6g}':>14s}")
-    if lin["diverged_at_s"] is not None or summary["diverged_at_s"] is not None:
+    if difference is None:
         which = "the linear flight" if lin["diverged_at_s"] is not None else "the nonlinear flight"
         at = lin["diverged_at_s"] if lin["diverged_at_s"] is not None else summary["diverged_at_s"]
-        difference = {k: None for k in difference}
-        payload["against_linear"] = difference
+        payload["against_linear"] = {k: None for k in ("e", "int_e", "delta")}
         lines.append(f"  against the linear flight: no comparison, {which} diverged at {at:.1f} s")
     else:
         lines.append("  against the linear flight (max |difference| / max |linear|): "
@@ -253,59 +224,18 @@ def _nonlinear_flight(args, out):
     return payload, "\n".join(lines)
 
 
-def _linear_wind(vehicle, wind):
-    """The linear model's w(t) of a PlaneWind along the nominal trajectory:
-    the component of the wind normal to the body axis, vw⊥ = W sin(θ - ψ)
-    (+ the normal turbulence), w1 = -Zv vw⊥, w2 = Mv vw⊥."""
-    import numpy as np
-
-    f = vehicle.flight
-    psi = np.radians(wind.direction_deg)
-    program = vehicle.program
-
-    def normal(t):
-        t = np.asarray(t, float)
-        h = np.interp(t, f.t, f.altitude)
-        speed = np.zeros(t.shape) if wind.profile is None else wind.scale * wind.profile(h - wind.altitude_shift_m)
-        speed = speed + (0.0 if wind.gust is None else wind.gust(t))
-        vw = normal_wind(speed, program.attitude(t), psi)
-        return vw if wind.normal_turbulence is None else vw + wind.normal_turbulence(t)
-
-    return WindDisturbance(vehicle.table, normal)
-
-
-def flight_difference(result, linear) -> dict:
-    """max |nonlinear - linear| / max |linear| of the pitch-rate error, the
-    pitch error and the deflection histories."""
-    import numpy as np
-
-    out = {}
-    for name in ("e", "int_e", "delta"):
-        a, b = result.histories[name][:, 0], linear.histories[name][:, 0]
-        out[name] = float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
-    return out
-
-
 def _six_dof_flight(args, out):
     """The 6-DOF flight: the law on pitch and (the vehicle being axisymmetric)
     on yaw, the scheduled roll H∞ design on roll, a crosswind."""
-    import math
-
     from lvhinf._files import atomic_write_text, json_safe
-    from lvhinf.control.channels import scheduled_roll_design, yaw_table
+    from lvhinf.control.channels import yaw_table
     from lvhinf.report.six_dof_figures import six_dof_figure
-    from lvhinf.sim.six_dof import CrossWind, simulate_6dof
+    from lvhinf.studies.flights import six_dof_flight, six_dof_laws
     from lvhinf.vehicle.nonlinear import NonlinearVehicle
 
     if args.vehicle:
         raise InputError("--plant 6dof flies the reference vehicle's physics; a coefficient table has no physics to "
                          "fly: drop --vehicle")
-    if args.disturbance == "none" and args.wind_azimuth_deg != 90.0:
-        raise InputError("--wind-azimuth-deg needs a wind: drop --disturbance none")
-    if args.disturbance == "turbulence":
-        raise InputError("--plant 6dof takes --disturbance wind (the crosswind, the default), paper (the paper's w "
-                         "on the pitch rows and the crosswind) or none; turbulence is flown on the linear and "
-                         "nonlinear plants")
     if args.wind_direction_deg != 0.0:
         raise InputError("--wind-direction-deg is the pitch-plane wind of --plant nonlinear; the 6-DOF wind's "
                          "direction is --wind-azimuth-deg")
@@ -313,12 +243,9 @@ def _six_dof_flight(args, out):
     table = vehicle.table
     pitch, gamma, certificate, label = controller_from(args.controller, table)
     yaw, _, _, _ = controller_from(args.controller, yaw_table(table))
-    roll = scheduled_roll_design(table)
-    wind = None if args.disturbance == "none" else CrossWind(azimuth_deg=args.wind_azimuth_deg)
-    result = simulate_6dof(vehicle, pitch, yaw, roll.controller, wind=wind,
-                           disturbance=PaperDisturbance() if args.disturbance == "paper" else None,
-                           ideal_gyro=args.ideal_gyro,
-                           misalignment_rad=(0.0, 0.0, math.radians(args.roll_misalignment_deg)))
+    laws = six_dof_laws(pitch, table, yaw=yaw)
+    result, wind = six_dof_flight(vehicle, laws, args.disturbance, azimuth_deg=args.wind_azimuth_deg,
+                                  roll_misalignment_deg=args.roll_misalignment_deg, ideal_gyro=args.ideal_gyro)
     names = list(result.histories)
     from lvhinf.sim.six_dof import SIX_DOF_UNITS
 
@@ -332,11 +259,11 @@ def _six_dof_flight(args, out):
     fig = six_dof_figure(result, out / f"flight_{label}_6dof.png",
                          title=f"{label} autopilot (pitch and yaw) and the roll H∞ schedule on the 6-DOF vehicle")
     payload = {"controller": label, "plant": "6dof", "gamma": gamma, "certificate": certificate,
-               "roll_controller": roll.controller.description, "disturbance": args.disturbance,
+               "roll_controller": laws[2].description, "disturbance": args.disturbance,
                "wind_azimuth_deg": None if wind is None else args.wind_azimuth_deg,
                "roll_misalignment_deg": args.roll_misalignment_deg, "summary": summary, "histories": str(csv_path),
                "summary_file": str(json_path), "figure": str(fig)}
-    text = [f"{label} autopilot on pitch and yaw, {roll.controller.description} on roll: 6-DOF reference vehicle, "
+    text = [f"{label} autopilot on pitch and yaw, {laws[2].description} on roll: 6-DOF reference vehicle, "
             f"{args.disturbance} disturbance"
             + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
             + f", roll misalignment {args.roll_misalignment_deg:g} deg"]

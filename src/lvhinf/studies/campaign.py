@@ -317,12 +317,13 @@ def _channel_laws(controller_key: str, doc: str | None):
     """The yaw law (the campaign's law designed on the yaw channel's table for
     a built-in, the file's own law for a file) and the scheduled roll H∞
     design, as lvhinf simulate --plant 6dof flies them."""
-    from lvhinf.control.channels import scheduled_roll_design, yaw_table
+    from lvhinf.control.channels import yaw_table
+    from lvhinf.studies.flights import six_dof_laws
     from lvhinf.studies.laws import built_in_law
 
     table = _nonlinear_vehicle().table
     yaw = built_in_law(controller_key, yaw_table(table))[0] if doc is None else None
-    return yaw, scheduled_roll_design(table).controller
+    return six_dof_laws(None, table, yaw=yaw)[1:]
 
 
 def _six_dof_controllers(spec, law):
