@@ -8,8 +8,8 @@ import numpy as np
 
 from lvhinf.analysis.margins import margins_at
 from lvhinf.analysis.channel_margins import channel_margins_at
-from lvhinf.control.channels import CHANNELS, design_roll_autopilot, roll_coefficients, yaw_table
-from lvhinf.control.design import DEFAULT_WEIGHTS, PitchDesign, design_pitch_autopilot
+from lvhinf.control.channels import CHANNELS, design_channel, roll_coefficients, yaw_table
+from lvhinf.control.design import DEFAULT_WEIGHTS, PitchDesign
 from lvhinf.errors import InputError
 from lvhinf.control.paper import PAPER_WEIGHTS
 from lvhinf.vehicle.body import STATE_NAMES
@@ -63,8 +63,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     gamma = None if args.gamma_opt else args.gamma
     if args.channel == "pitch":
         coefficients, source = coefficients_at(args.time, args.vehicle)
-        design = design_pitch_autopilot(coefficients, time_s=args.time, gamma=gamma,
-                                        weights=PAPER_WEIGHTS[args.weights])
+        design = design_channel(coefficients, "pitch", time_s=args.time, gamma=gamma,
+                                weights=PAPER_WEIGHTS[args.weights])
         margins = margins_at(coefficients, design, time_s=args.time)
     else:
         table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
@@ -73,12 +73,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
             yaw = yaw_table(table)
             coefficients = yaw.at(args.time) if yaw.span[0] <= args.time <= yaw.span[1] else {}
             source = yaw.source
-            design = design_pitch_autopilot(yaw, time_s=args.time, gamma=gamma, weights=PAPER_WEIGHTS[args.weights])
+            design = design_channel(table, "yaw", time_s=args.time, gamma=gamma, weights=PAPER_WEIGHTS[args.weights])
         else:
             if args.weights != "lti":
                 raise InputError("--weights chooses the pitch and yaw weights (the paper's); the roll channel has "
                                  "its own (lvhinf.control.channels.RollWeights)")
-            design = design_roll_autopilot(table, time_s=args.time, gamma=gamma)
+            design = design_channel(table, "roll", time_s=args.time, gamma=gamma)
             mp, md = roll_coefficients(table, args.time)
             coefficients = {"Mp": mp, "Mdelta_a": md}
         margins = channel_margins_at(table, design.controller, args.channel, time_s=args.time)
