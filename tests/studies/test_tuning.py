@@ -243,6 +243,16 @@ def test_cli_tune_ignores_a_damaged_state_file(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     saved = json.loads((out / ".tune_points.json").read_text())
     assert [p["time_s"] for p in saved["points"]] == [p["time_s"] for p in data["design_points"]]
+    # The state reads back under its digest only.
+    from lvhinf.studies.tuning import STATE_FILE, TuneState
+
+    assert sorted(TuneState(out / STATE_FILE, saved["digest"]).points) == [p["time_s"] for p in saved["points"]]
+    assert TuneState(out / STATE_FILE, "another run").points == {}
+    # The controller file records the vehicle and the span it was tuned for.
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    made = json.loads((out / "controller.json").read_text())["made_for"]
+    assert made["vehicle_digest"] == reference_vehicle().digest and made["span_s"] == [40.0, 44.0]
 
 
 def test_a_requirement_window_between_check_times_is_checked():

@@ -65,7 +65,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.studies.dispersions import dispersions_from
     from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, read_margin_requirements
-    from lvhinf.studies.tuning import tune
+    from lvhinf.studies.tuning import STATE_FILE, TuneState, tune, tune_digest
     from lvhinf.vehicle.io import read_table
     from lvhinf.vehicle.reference import reference_vehicle
 
@@ -82,7 +82,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     check_step = args.check_step if args.check_step is not None else (2.0 if args.quick else 0.5)
     flights = args.flights if args.flights is not None else (200 if args.quick else 1000)
     evals = 60 if args.quick else 120
-    state = _State(out / STATE_FILE, _digest(table, requirements, dispersions, args, evals))
+    state = TuneState(out / STATE_FILE, tune_digest(table, requirements, dispersions, k_sigma=args.vertices,
+                                                    samples=args.samples, seed=args.seed, synthesis=args.synthesis,
+                                                    span=args.span, evals=evals))
     bar = _progress(not args.json and sys.stderr.isatty())
     try:
         result = tune(table, requirements=requirements, dispersions=dispersions, k_sigma=args.vertices,
@@ -96,59 +98,6 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         raise SystemExit(130) from None
     finally:
         bar.close()
-
-
-#: The design points made so far (hidden; the same command resumes from them).
-STATE_FILE = ".tune_points.json"
-
-
-def _digest(table, requirements, dispersions, args, evals) -> str:
-    """What the saved design points depend on: a resumed run must match it."""
-    import hashlib
-    import json
-
-    import numpy as np
-
-    from lvhinf import __version__
-
-    h = hashlib.sha256()
-    for name in sorted(table.columns):
-        h.update(name.encode())
-        h.update(np.ascontiguousarray(table.columns[name], float).tobytes())
-    h.update(np.ascontiguousarray(table.time, float).tobytes())
-    h.update(json.dumps({"requirements": requirements.as_dict(), "dispersions": dispersions.digest(),
-                         "vertices": args.vertices, "samples": args.samples, "seed": args.seed,
-                         "synthesis": args.synthesis, "span": args.span, "evals": evals,
-                         "interpolation": table.interpolation, "version": __version__},
-                        sort_keys=True, default=str).encode())
-    return h.hexdigest()[:16]
-
-
-class _State:
-    """The design points of this run, saved one by one (atomically)."""
-
-    def __init__(self, path, digest: str):
-        import json
-
-        from lvhinf.studies.tuning import DesignPoint
-
-        self.path, self.digest, self.points = path, digest, {}
-        if path.exists():
-            try:
-                doc = json.loads(path.read_text(encoding="utf-8"))
-                if doc.get("digest") == digest:
-                    self.points = {float(d["time_s"]): DesignPoint.from_dict(d) for d in doc["points"]}
-            except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError, OSError):
-                self.points = {}  # a damaged state file: start again (it is only a cache of this run)
-
-    def save(self, point) -> None:
-        import json
-
-        from lvhinf._files import atomic_write_text, json_safe
-
-        self.points[point.time_s] = point
-        atomic_write_text(self.path, json.dumps(json_safe({"digest": self.digest, "points": [
-            p.as_dict() for p in self.points.values()]})))
 
 
 def _finish(args, table, result, out, flights, bar):

@@ -845,3 +845,56 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
         if progress is not None:
             progress("compare", k + 1, len(controllers))
     return out
+
+
+# -- resumable runs -------------------------------------------------------------
+
+#: The design points a tuning run has made so far (a hidden file of its
+#: output folder; the same run resumes from them).
+STATE_FILE = ".tune_points.json"
+
+
+def tune_digest(table, requirements, dispersions, *, k_sigma, samples, seed, synthesis, span, evals) -> str:
+    """What a tuning run's design points depend on: a resumed run must match it."""
+    import hashlib
+    import json
+
+    from lvhinf import __version__
+
+    h = hashlib.sha256()
+    for name in sorted(table.columns):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(table.columns[name], float).tobytes())
+    h.update(np.ascontiguousarray(table.time, float).tobytes())
+    h.update(json.dumps({"requirements": requirements.as_dict(), "dispersions": dispersions.digest(),
+                         "vertices": k_sigma, "samples": samples, "seed": seed, "synthesis": synthesis,
+                         "span": span, "evals": evals, "interpolation": table.interpolation, "version": __version__},
+                        sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
+class TuneState:
+    """The design points of a tuning run, saved one by one (atomically) to
+    ``path``; the points of a file with the same digest are read back (a
+    damaged or foreign file is ignored: it is only a cache of the run)."""
+
+    def __init__(self, path, digest: str):
+        import json
+
+        self.path, self.digest, self.points = path, digest, {}
+        if path.exists():
+            try:
+                doc = json.loads(path.read_text(encoding="utf-8"))
+                if doc.get("digest") == digest:
+                    self.points = {float(d["time_s"]): DesignPoint.from_dict(d) for d in doc["points"]}
+            except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError, OSError):
+                self.points = {}
+
+    def save(self, point) -> None:
+        import json
+
+        from lvhinf._files import atomic_write_text, json_safe
+
+        self.points[point.time_s] = point
+        atomic_write_text(self.path, json.dumps(json_safe({"digest": self.digest, "points": [
+            p.as_dict() for p in self.points.values()]})))
