@@ -127,12 +127,18 @@ def _finish(args, table, result, out, flights, bar):
     if not args.no_compare:
         from lvhinf.studies.tuning import _is_reference
 
+        from pathlib import Path
+
         reference = _is_reference(table)
-        if not reference and flights:
-            notes.append("The campaigns fly the reference vehicle only: with --vehicle FILE none was run.")
+        flyable = reference or "altitude" in table.columns  # the campaigns' jet stream blows along the altitude
+        if not flyable and flights:
+            notes.append(f"No campaign was run: the campaigns' wind is the jet stream along the flight's altitude, "
+                         f"and {Path(args.vehicle).name} has no altitude column [m].")
         comparison = tuning_comparison(result, table, controller_doc=controller_path.read_text(encoding="utf-8"),
-                                       flights=flights if reference else 0, seed=args.seed,
-                                       campaign_folder=out if reference else None, progress=bar)
+                                       flights=flights if flyable else 0, seed=args.seed,
+                                       campaign_folder=out if flyable else None, progress=bar,
+                                       vehicle=None if reference else {**table.as_dict(), "name": Path(args.vehicle).name},
+                                       t_end_s=min(150.0, table.span[1]))
         files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
     files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
     files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))

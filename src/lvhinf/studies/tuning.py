@@ -811,12 +811,14 @@ class LawOutcome:
 
 @named_errors
 def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
-                      campaign_folder=None, laws=COMPARED, progress=None) -> dict:
+                      campaign_folder=None, laws=COMPARED, progress=None, vehicle: dict | None = None,
+                      t_end_s: float = 150.0) -> dict:
     """The tuned law beside the paper's LTV law, the RDE law and the optimal-γ
     schedule: margins on the tuning's models, the nominal flights (paper-style
     disturbances; jet-stream wind and gust), and a default-dispersion campaign
-    of ``flights`` flights each (reference vehicle only; ``campaign_folder``
-    holds one run folder per law, which resumes)."""
+    of ``flights`` flights each (on the reference vehicle, or ``vehicle``, a
+    table's ``as_dict()`` with an altitude column, to ``t_end_s``;
+    ``campaign_folder`` holds one run folder per law, which resumes)."""
     from pathlib import Path
 
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
@@ -836,8 +838,9 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
         fl = {s: fly(table, c, w, table.span) for s, w in disturbances.items()}
         campaign = None
         if flights and campaign_folder is not None:
-            spec = (CampaignSpec(controller="tuned", controller_doc=controller_doc, n=flights, seed=seed)
-                    if name == "tuned" else CampaignSpec(controller=name, n=flights, seed=seed))
+            where = dict(n=flights, seed=seed, vehicle=vehicle, t_end_s=t_end_s)
+            spec = (CampaignSpec(controller="tuned", controller_doc=controller_doc, **where)
+                    if name == "tuned" else CampaignSpec(controller=name, **where))
             folder = Path(campaign_folder) / f"campaign_{name}"
             run_campaign(spec, folder)
             campaign = summarize(folder, spec)

@@ -23,7 +23,8 @@ from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, 
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import BODY, body_rhs
 
-__all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_actuate", "body_start", "STATES"]
+__all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_actuate", "body_start", "body_record", "STATES",
+           "pitch_loop", "pitch_stage"]
 
 #: The body form has no inputs of its own (Eq. 11 reads the common ones).
 BodyInputs = namedtuple("BodyInputs", ["placeholder"])  # numba's parallel loop takes no empty tuple
@@ -91,7 +92,8 @@ def body_start(p, inp, a, last, G):
 
 
 @compiled
-def _record(p, inp, hist, n, r, i, G, b):
+def body_record(p, inp, hist, n, r, i, G, b):
+    """The body form's history row (the nonlinear form's first columns too)."""
     L = layout(p)
     X = L.X
     V = inp.speed[i]
@@ -130,6 +132,21 @@ def pitch_loop(vehicle, program, disturbance, config, wind, tables=None):
                      disturbance=disturbance)
 
 
+def pitch_stage(nonlinear, program, disturbance, config, tg, stride):
+    """The loop and stage inputs of a form flying the nonlinear vehicle's
+    physics: its table's loop (servo, gyro, program, disturbance) with the
+    vehicle's own rows as the coefficients."""
+    from dataclasses import replace
+
+    from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+
+    if program is not DEFAULT_PROGRAM and program != nonlinear.program:
+        raise InputError("simulate: the nonlinear vehicle flies its own pitch program (NonlinearVehicle(program=...))")
+    loop = pitch_loop(nonlinear.table, nonlinear.program, disturbance, config, None)
+    stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
+    return loop, replace(stage, coefficients=nonlinear.rows(tg))
+
+
 def _accepts(vehicle) -> bool:
     from lvhinf.vehicle.loop import PitchLoop
     from lvhinf.vehicle.table import CoefficientTable
@@ -146,5 +163,5 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
 
 BODY_FORM = register_form(KernelForm(
     name="body", inputs=BodyInputs, states=STATES, coefficients=BODY.coefficients, measurements=BODY.measurements,
-    histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, start=body_start, record=_record,
+    histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, start=body_start, record=body_record,
 ))

@@ -18,12 +18,11 @@ from collections import namedtuple
 import numpy as np
 
 from lvhinf._jit import compiled, inlined
-from lvhinf.errors import InputError
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS, S_PEAK_ALPHA, S_PEAK_LOAD, S_PEAK_QA
 from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, KernelForm, Prepared, layout, \
     register_form, sampled_into, sel_max
 from lvhinf.sim.forms.body import STATES as BODY_STATES
-from lvhinf.sim.forms.body import body_actuate, body_measure, body_start, pitch_loop
+from lvhinf.sim.forms.body import body_actuate, body_measure, body_record, body_start, pitch_stage
 from lvhinf.vehicle.disturbances import jet_stream_speed
 from lvhinf.vehicle.equations import BODY
 from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS, pitch_plane_rhs
@@ -46,6 +45,8 @@ NonlinearInputs = namedtuple("NonlinearInputs", [
 ])
 
 STATES = BODY_STATES + ("u", "x", "h")
+if FORM_HISTORIES["nonlinear"][:14] != FORM_HISTORIES["body"]:  # the body form's record writes them
+    raise ImportError("the nonlinear form's first history columns must be the body form's")
 HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["nonlinear"]}
 (H_THETA, H_THETA_C, H_Q, H_QC, H_QM, H_E, H_INT_E, H_VZ, H_ALPHA, H_DELTA_C, H_DELTA, H_DELTA_DOT, H_W1, H_W2,
  H_U, H_DOWNRANGE, H_ALTITUDE, H_QBAR, H_LOAD, H_MACH) = range(len(HISTORIES))
@@ -126,22 +127,10 @@ def _bad(p, inp, a, last, G):
 
 @compiled
 def _record(p, inp, hist, n, r, i, G, b):
+    """The body form's columns (its first fourteen, α the air-relative one here) and the plant's own."""
     L = layout(p)
     X, AUX = L.X, L.AUX
-    qc = inp.ref[0, i]
-    hist[n, r, H_DELTA_C] = G[L.U, b]
-    hist[n, r, H_DELTA] = G[X + 3, b]
-    hist[n, r, H_DELTA_DOT] = G[L.K1 + 3, b]
-    hist[n, r, H_THETA] = inp.theta_c[i] - G[X, b]
-    hist[n, r, H_THETA_C] = inp.theta_c[i]
-    hist[n, r, H_Q] = qc - G[X + 1, b]
-    hist[n, r, H_QC] = qc
-    hist[n, r, H_QM] = G[X + 4, b] if inp.use_gyro else qc - G[X + 1, b]
-    hist[n, r, H_E] = G[X + 1, b]
-    hist[n, r, H_INT_E] = G[X, b]
-    hist[n, r, H_VZ] = G[X + 2, b]
-    hist[n, r, H_W1] = G[R_W, b]
-    hist[n, r, H_W2] = G[R_W + 1, b]
+    body_record(p, inp, hist, n, r, i, G, b)
     hist[n, r, H_ALPHA] = G[AUX + A_OUT, b]
     hist[n, r, H_U] = G[X + _U, b]
     hist[n, r, H_DOWNRANGE] = G[X + _U + 1, b]
@@ -171,15 +160,8 @@ def _accepts(vehicle) -> bool:
 
 def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
     from lvhinf.vehicle.nonlinear import as_winds, check_nonlinear_dispersion, nonlinear_basis
-    from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
-    if program is not DEFAULT_PROGRAM and program != vehicle.program:
-        raise InputError("simulate: the nonlinear vehicle flies its own pitch program (NonlinearVehicle(program=...))")
-    loop = pitch_loop(vehicle.table, vehicle.program, disturbance, config, None)
-    stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
-    from dataclasses import replace
-
-    stage = replace(stage, coefficients=vehicle.rows(tg))
+    loop, stage = pitch_stage(vehicle, program, disturbance, config, tg, stride)
     winds = as_winds(wind, tg[::stride] if stride > 1 else tg)
     step, atm = vehicle.atmosphere
     u0, _, _, _, h0 = vehicle.nominal_state(tg[0])

@@ -276,18 +276,11 @@ def _accepts(vehicle) -> bool:
 def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
     """The 6-DOF vehicle's loop (its nonlinear vehicle's table, program and
     rows), its winds (:class:`~lvhinf.sim.six_dof.CrossWinds`) and biases."""
-    from dataclasses import replace
-
-    from lvhinf.sim.forms.body import pitch_loop
+    from lvhinf.sim.forms.body import pitch_stage
     from lvhinf.sim.six_dof import six_dof_winds
-    from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
     nl = vehicle.vehicle
-    if program is not DEFAULT_PROGRAM and program != nl.program:
-        raise InputError("simulate: the 6-DOF vehicle flies its own pitch program (NonlinearVehicle(program=...))")
-    loop = pitch_loop(nl.table, nl.program, disturbance, config, None)
-    stage = loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None)
-    stage = replace(stage, coefficients=nl.rows(tg))
+    loop, stage = pitch_stage(nl, program, disturbance, config, tg, stride)
     winds = six_dof_winds(wind, tg[::stride] if stride > 1 else tg)
     data = nl.data
     geom = np.array([data.area_m2, data.diameter_m, data.x_gimbal_m, data.nozzle_offset_m,
