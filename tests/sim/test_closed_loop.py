@@ -262,3 +262,19 @@ def test_a_disturbance_on_a_coarser_grid_is_linear_in_between(table):
     for step in (0.0015, 0.003, -1.0, True):
         with pytest.raises(InputError, match="disturbance_step_s"):
             SimulationConfig(t_start_s=40.0, t_end_s=60.0, disturbance_step_s=step)
+
+
+def test_the_record_grid_ends_at_the_flights_end_for_any_step():
+    # 0.05 s of record over a 0.0030003 s step: 17 steps, which do not divide
+    # the 3,333 of the flight; the last row is the end, as the every-step record has it.
+    import lvhinf
+    from lvhinf.control.paper import paper_ltv_controller
+
+    table = lvhinf.reference_vehicle()
+    law = paper_ltv_controller(table)
+    coarse = lvhinf.simulate(table, law, config=SimulationConfig(t_end_s=10.0, dt_s=0.003, record_dt_s=0.05))
+    fine = lvhinf.simulate(table, law, config=SimulationConfig(t_end_s=10.0, dt_s=0.003, record_dt_s=0.003))
+    assert coarse.t[-1] == 10.0 == fine.t[-1]
+    for name in coarse.histories:
+        assert coarse.histories[name][-1, 0] == fine.histories[name][-1, 0], name
+        np.testing.assert_array_equal(coarse.histories[name][:-1, 0], fine.histories[name][:-1:17, 0][:coarse.t.size - 1])

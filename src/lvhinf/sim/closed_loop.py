@@ -591,7 +591,7 @@ def simulate(
     g = gyro if use_gyro else PAPER_GYRO
     record = (N if N <= 16 else 0) if cfg.record_flights is None else min(cfg.record_flights, N)
     every = max(1, int(round(cfg.record_dt_s / dt)))
-    n_rec = n_steps // every + 1
+    n_rec = -(-n_steps // every) + 1  # the record grid and, where it does not divide the flight, its end
     n_hist = len(form.histories)
     n_summary = len(SUMMARY) + len(form.summary)
     hist = np.zeros((max(record, 1), n_rec, n_hist))
@@ -653,6 +653,8 @@ def simulate(
     timings["kernel"] = time.perf_counter() - started
     span = n_steps * dt
     t_rec = tg[0] + dt * every * np.arange(n_rec)
+    if n_steps % every:
+        t_rec[-1] = cfg.t_end_s  # the last row is the flight's end
     for n in range(record):  # nothing was integrated after a divergence
         diverged = summary[n, SUMMARY.index("diverged_at")]
         if not math.isnan(diverged):

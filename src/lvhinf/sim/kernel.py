@@ -243,8 +243,8 @@ def _fly_block(inp, p, a, nb, summary, hist):
             first_loss = (live > 0.0) & (abs(G[rl, b]) > inp.loss_limit) & math.isnan(G[R_LOST, b])
             G[R_LOST, b] = t if first_loss else G[R_LOST, b]
         form_observe(p, inp, i, k, G)  # the form's own running figures (at the evaluation K1 just made)
-        if k % inp.every == 0:
-            r = k // inp.every
+        if k % inp.every == 0 or k == inp.n_steps:  # the record grid, and the flight's end
+            r = (k + inp.every - 1) // inp.every
             for b in range(min(nb, inp.n_record - a)):
                 if G[R_ALIVE, b] != 0.0:
                     form_record(p, inp, hist, a + b, r, i, G, b)
