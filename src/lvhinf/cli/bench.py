@@ -41,7 +41,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"dynamic ({r['dynamic_controller_states']}-state) / static flight rate: "
         f"{r['dynamic_vs_static_flight_rate']:.3g}",
         f"nonlinear pitch-plane plant / linear Eq. 11 flight rate (same batch, same law): "
-        f"{1.0 / r['nonlinear_vs_linear_flight_rate']:.3g}",
+        f"{r['nonlinear_vs_linear_flight_rate']:.3g}",
+        f"6-DOF vehicle / linear Eq. 11 flight rate (same batch, same pitch law): "
+        f"{r['six_dof_vs_linear_flight_rate']:.3g}",
         f"batched throughput / python-control: {r['ratio_vs_python_control']:.4g}x   "
         f"(single flight: {r['ratio_single_vs_python_control']:.4g}x)",
         f"batched throughput / solve_ivp loop: {r['ratio_vs_solve_ivp']:.4g}x",
@@ -66,5 +68,6 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         f"a 2-worker Dask LocalCluster (overhead {100 * camp['dask_overhead']:+.0f} %, cluster start "
         f"{camp['dask_cluster_startup_s']:.1f} s); 10^6 flights in about {camp['projected_million_flights_h']:.1f} h "
         "here",
+        f"campaign in-process / the kernel alone on as many flights: {camp['campaign_vs_kernel']:.3g}",
     ]
     return r, "\n".join(lines)

@@ -205,6 +205,18 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
                       n_nl * flight_s / nl_wall, n_nl / nl_wall))
     cases.append(Case("lvhinf kernel, linear Eq. 11 (same batch as the nonlinear)", "static", n_nl, flight_s,
                       lin_wall, n_nl * flight_s / lin_wall, n_nl / lin_wall))
+    # The 6-DOF vehicle (lvhinf.sim.forms.six_dof): the law on pitch and yaw,
+    # the scheduled roll design on roll, a crosswind, the same batch size.
+    from lvhinf.sim.six_dof import CrossWind, SixDofVehicle
+    from lvhinf.studies.flights import six_dof_laws
+
+    laws = six_dof_laws(controller, nonlinear.table)
+    six = SixDofVehicle(nonlinear)
+    simulate(six, laws, wind=CrossWind(), n_flights=40, config=short)  # compile (or load)
+    six_wall = _time(lambda: simulate(six, laws, wind=CrossWind(), disturbance=disturbance, n_flights=n_nl,
+                                      config=config))
+    cases.append(Case("lvhinf kernel, 6-DOF vehicle (three channels)", "static", n_nl, flight_s, six_wall,
+                      n_nl * flight_s / six_wall, n_nl / six_wall))
 
     # One flight's set-up: everything simulate does before the kernel (the
     # loop's inputs and the controller's matrices on the stage grid, packing).
@@ -247,6 +259,7 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
         "dynamic_vs_static_flight_rate": dyn.flights_per_s / static_same.flights_per_s,
         "dynamic_controller_states": dynamic.n_states,
         "nonlinear_vs_linear_flight_rate": lin_wall / nl_wall,
+        "six_dof_vs_linear_flight_rate": lin_wall / six_wall,
         "flops_per_step_per_flight": static_flops,
         "flops_per_step_per_flight_dynamic": dynamic_flops,
         "flop_count": "operations counted from the kernel's code (add, subtract, multiply, divide, negation, "

@@ -11,6 +11,24 @@ from pathlib import Path
 __all__ = ["run_campaign_benchmark"]
 
 
+def _kernel_alone(n: int) -> float:
+    """Wall seconds of n flights of the campaign's law on its step and span through simulate alone."""
+    import numpy as np
+
+    from lvhinf.sim import SimulationConfig, simulate
+    from lvhinf.studies.laws import built_in_law
+    from lvhinf.vehicle.disturbances import PaperDisturbance
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    table = reference_vehicle()
+    law = built_in_law("ltv", table)[0]
+    config = SimulationConfig(record_flights=0)
+    scale = np.ones((n, 2))
+    start = time.perf_counter()
+    simulate(table, law, disturbance=PaperDisturbance(), disturbance_scale=scale, config=config)
+    return time.perf_counter() - start
+
+
 def run_campaign_benchmark(*, quick: bool = False) -> dict:
     from lvhinf.studies.campaign import CampaignSpec, fly_chunk, run_campaign
 
@@ -21,6 +39,7 @@ def run_campaign_benchmark(*, quick: bool = False) -> dict:
         start = time.perf_counter()
         run_campaign(spec, Path(tmp) / "local")
         local_s = time.perf_counter() - start
+        kernel_s = _kernel_alone(n)
         start = time.perf_counter()
         from distributed import Client, LocalCluster
 
@@ -38,6 +57,11 @@ def run_campaign_benchmark(*, quick: bool = False) -> dict:
         "campaign_flights": n,
         "campaign_chunk": chunk,
         "in_process_flights_per_s": n / local_s,
+        # The campaign's in-process rate over the kernel's on as many flights
+        # of the same law, step and span with one common disturbance (no
+        # per-flight sampling, winds, turbulence or storage).
+        "kernel_alone_flights_per_s": n / kernel_s,
+        "campaign_vs_kernel": kernel_s / local_s,
         "dask_2_workers_flights_per_s": n / dask_s,
         "dask_overhead": dask_s / local_s - 1.0,
         "dask_cluster_startup_s": startup_s,
