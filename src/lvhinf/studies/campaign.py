@@ -32,6 +32,7 @@ import math
 import os
 import platform
 import signal
+import sys
 import threading
 import time
 import warnings
@@ -852,7 +853,10 @@ def run_campaign(spec: CampaignSpec, folder, *, workers: int | None = None, sche
 
 def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
     try:
-        from distributed import Client, LocalCluster, as_completed
+        # Imported with SIGINT blocked: threads distributed starts at import
+        # (and the worker processes they spawn) must not answer a Ctrl-C.
+        with _sigint_blocked():
+            from distributed import Client, LocalCluster, as_completed
     except ImportError:  # pragma: no cover - dask is a dependency
         raise InputError("--workers/--scheduler need Dask distributed (pip install distributed)") from None
     if scheduler is not None:
@@ -869,7 +873,7 @@ def _run_dask(spec, spec_json, todo, done, workers, scheduler, run) -> None:
         # the worker processes, and the cluster's threads that start them,
         # inherit SIGINT blocked; one pressed while the cluster starts is
         # delivered here when the block is lifted.
-        with _sigint_blocked():
+        with _sigint_blocked(), _children_stderr_silenced():
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
         run.executor = "dask LocalCluster"
@@ -920,6 +924,31 @@ def _sigint_blocked():
         yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextlib.contextmanager
+def _children_stderr_silenced():
+    """The processes started inside the block (a local cluster's workers)
+    inherit /dev/null as their stderr. A worker process that a Ctrl-C reaches
+    while it still imports (a spawned interpreter answers SIGINT before any
+    code of ours runs) would otherwise print a traceback of its own beside
+    this process's one line; a chunk's failure still reaches this process
+    through its future, and is reported here."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        sys.stderr.flush()
+        os.dup2(null, 2)
+        yield
+    finally:
+        sys.stderr.flush()
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 def _quiet_dask() -> None:
