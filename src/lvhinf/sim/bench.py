@@ -207,10 +207,10 @@ def run_benchmark(*, quick: bool = False, progress: bool = False) -> dict:
                       lin_wall, n_nl * flight_s / lin_wall, n_nl / lin_wall))
     # The 6-DOF vehicle (lvhinf.sim.forms.six_dof): the law on pitch and yaw,
     # the scheduled roll design on roll, a crosswind, the same batch size.
+    from lvhinf.control.channels import scheduled_roll_design
     from lvhinf.sim.six_dof import CrossWind, SixDofVehicle
-    from lvhinf.studies.flights import six_dof_laws
 
-    laws = six_dof_laws(controller, nonlinear.table)
+    laws = (controller, controller, scheduled_roll_design(nonlinear.table).controller)
     six = SixDofVehicle(nonlinear)
     simulate(six, laws, wind=CrossWind(), n_flights=40, config=short)  # compile (or load)
     six_wall = _time(lambda: simulate(six, laws, wind=CrossWind(), disturbance=disturbance, n_flights=n_nl,
