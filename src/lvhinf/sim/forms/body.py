@@ -24,7 +24,7 @@ from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import BODY, body_rhs
 
 __all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_actuate", "body_start", "body_record", "STATES",
-           "pitch_loop", "pitch_stage"]
+           "pitch_loop", "pitch_stage", "table_hooks"]
 
 #: The body form has no inputs of its own (Eq. 11 reads the common ones).
 BodyInputs = namedtuple("BodyInputs", ["placeholder"])  # numba's parallel loop takes no empty tuple
@@ -147,19 +147,27 @@ def pitch_stage(nonlinear, program, disturbance, config, tg, stride):
     return loop, replace(stage, coefficients=nonlinear.rows(tg))
 
 
-def _accepts(vehicle) -> bool:
-    from lvhinf.vehicle.loop import PitchLoop
-    from lvhinf.vehicle.table import CoefficientTable
+def table_hooks(kind: str, inputs):
+    """``accepts`` and ``prepare`` of a linear form flown on a table of the
+    class ``kind`` (of :mod:`lvhinf.vehicle.table`), or a PitchLoop around
+    one; ``inputs``: the form's kernel inputs."""
 
-    table = vehicle.vehicle if isinstance(vehicle, PitchLoop) else vehicle
-    return isinstance(table, CoefficientTable)
+    def accepts(vehicle) -> bool:
+        from lvhinf.vehicle import table as tables
+        from lvhinf.vehicle.loop import PitchLoop
+
+        table = vehicle.vehicle if isinstance(vehicle, PitchLoop) else vehicle
+        return isinstance(table, getattr(tables, kind))
+
+    def prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
+        loop = pitch_loop(vehicle, program, disturbance, config, wind)
+        return Prepared(loop=loop, stage=loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None),
+                        inputs=inputs)
+
+    return accepts, prepare
 
 
-def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
-    loop = pitch_loop(vehicle, program, disturbance, config, wind)
-    return Prepared(loop=loop, stage=loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None),
-                    inputs=BodyInputs(0.0))
-
+_accepts, _prepare = table_hooks("CoefficientTable", BodyInputs(0.0))
 
 BODY_FORM = register_form(KernelForm(
     name="body", inputs=BodyInputs, states=STATES, coefficients=BODY.coefficients, measurements=BODY.measurements,

@@ -15,9 +15,9 @@ from collections import namedtuple
 
 from lvhinf._jit import compiled, inlined
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS
-from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, Prepared, command, \
+from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, command, \
     layout, register_form
-from lvhinf.sim.forms.body import pitch_loop
+from lvhinf.sim.forms.body import table_hooks
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import DRIFT, drift_rhs
 
@@ -76,18 +76,7 @@ def _record(p, inp, hist, n, r, i, G, b):
     hist[n, r, H_ALPHA_W] = G[R_W, b]
 
 
-def _accepts(vehicle) -> bool:
-    from lvhinf.vehicle.loop import PitchLoop
-    from lvhinf.vehicle.table import DriftTable
-
-    table = vehicle.vehicle if isinstance(vehicle, PitchLoop) else vehicle
-    return isinstance(table, DriftTable)
-
-
-def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
-    loop = pitch_loop(vehicle, program, disturbance, config, wind)
-    return Prepared(loop=loop, stage=loop.stage_inputs(tg, disturbance_t=tg[::stride] if stride > 1 else None),
-                    inputs=DriftInputs(0.0))
+_accepts, _prepare = table_hooks("DriftTable", DriftInputs(0.0))
 
 
 DRIFT_FORM = register_form(KernelForm(
