@@ -20,6 +20,10 @@ _LABELS = {"pitch_error_deg": "|pitch error| [deg]", "delta_deg": "δ [deg]", "d
 _HIST = (("peak_pitch_error_deg", "peak_pitch_error_deg", "peak |pitch error| [deg]"),
          ("peak_delta_deg", "peak_delta_deg", "peak |δ| [deg]"),
          ("peak_delta_rate_deg_s", "peak_delta_rate_deg_s", "peak |δ̇| [deg/s]"))
+#: The 6-DOF plant's own, drawn where its campaign stored them.
+_HIST_6DOF = (("peak_yaw_deg", "peak_yaw_deg", "peak |ψ| [deg]"),
+              ("peak_roll_rate_deg_s", "peak_roll_rate_deg_s", "peak |p| [deg/s]"),
+              ("peak_total_alpha_deg", "peak_total_alpha_deg", "peak total incidence [deg]"))
 
 
 def _margins_json(margins) -> dict:
@@ -125,18 +129,27 @@ def _histogram_figure(result: CampaignResult, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     req = result.spec.requirements
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
-    for ax, (metric, rname, label) in zip(axes, _HIST, strict=True):
+    panels = _HIST + tuple(h for h in _HIST_6DOF if h[0] in result.columns)
+    rows = 1 if len(panels) <= 3 else 2
+    fig, grid = plt.subplots(rows, 3, figsize=(12, 3.8 * rows), constrained_layout=True, squeeze=False)
+    axes = grid.ravel()
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    for ax, (metric, rname, label) in zip(axes, panels):
         v = result.columns[metric]
         v = v[np.isfinite(v)]
-        ax.hist(np.minimum(v, np.percentile(v, 99.9) * 1.5) if v.size else v, bins=40, color="C0", alpha=0.8)
+        v = np.minimum(v, np.percentile(v, 99.9) * 1.5) if v.size else v
         limit = getattr(req, rname, None)
+        # One set of bins from 0 to past the data and the requirement: the bars keep their width beside a far limit.
+        top = max(float(v.max()) if v.size else 0.0, limit or 0.0) * 1.02 or 1.0
+        ax.hist(v, bins=np.linspace(0.0, top, 41), color="C0", alpha=0.8)
         if limit is not None:
             ax.axvline(limit, color="C3", lw=1.5, label=f"requirement {limit:g}")
             ax.legend(fontsize=8)
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("flights")
+    for row in grid:
+        row[0].set_ylabel("flights")
     fig.suptitle(f"{result.spec.controller}: distributions over {result.flights_completed} flights", fontsize=10)
     return save(fig, path)
 
