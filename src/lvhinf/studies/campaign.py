@@ -314,22 +314,22 @@ def _six_dof_flights(spec, index, params, factors, offsets, turbulence):
 
 
 @lru_cache(maxsize=4)
-def _channel_laws(controller_key: str, doc: str | None):
-    """The yaw law (the campaign's law designed on the yaw channel's table for
-    a built-in, the file's own law for a file) and the scheduled roll H∞
-    design, as lvhinf simulate --plant 6dof flies them."""
+def _six_dof_laws(controller_key: str, doc: str | None, law):
+    """The campaign's law on pitch, on yaw (designed on the yaw channel's
+    table for a built-in; a file's own law for a file) and the scheduled roll
+    H∞ design on roll, as lvhinf simulate --plant 6dof flies them (cached:
+    the roll design is made once per process)."""
     from lvhinf.control.channels import yaw_table
     from lvhinf.studies.flights import six_dof_laws
     from lvhinf.studies.laws import built_in_law
 
     table = _nonlinear_vehicle().table
     yaw = built_in_law(controller_key, yaw_table(table))[0] if doc is None else None
-    return six_dof_laws(None, table, yaw=yaw)[1:]
+    return six_dof_laws(law, table, yaw=yaw)
 
 
 def _six_dof_controllers(spec, law):
-    yaw, roll = _channel_laws(spec.controller, spec.controller_doc)
-    return law, law if yaw is None else yaw, roll
+    return _six_dof_laws(spec.controller, spec.controller_doc, law)
 
 
 def _register_built_in_plants() -> None:

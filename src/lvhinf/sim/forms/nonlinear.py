@@ -45,6 +45,8 @@ NonlinearInputs = namedtuple("NonlinearInputs", [
 ])
 
 STATES = BODY_STATES + ("u", "x", "h")
+#: What errors about per-flight dispersions of the nonlinear rows add.
+ROWS_NOTE = " (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)"
 if FORM_HISTORIES["nonlinear"][:14] != FORM_HISTORIES["body"]:  # the body form's record writes them
     raise ImportError("the nonlinear form's first history columns must be the body form's")
 HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["nonlinear"]}
@@ -174,7 +176,7 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
     return Prepared(loop=loop, stage=stage, inputs=inputs, n_flights=n, offset_basis=nonlinear_basis(tg),
                     check_dispersion=check_nonlinear_dispersion, jumps_s=vehicle.jumps_s,
                     coefficients_at=vehicle.rows,
-                    dispersion_note=" (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)")
+                    dispersion_note=ROWS_NOTE)
 
 
 NONLINEAR_FORM = register_form(KernelForm(

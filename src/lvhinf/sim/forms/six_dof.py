@@ -40,7 +40,7 @@ from lvhinf.errors import InputError
 from lvhinf.sim.columns import S_PEAK_ALPHA, S_PEAK_LOAD, S_PEAK_QA, SUMMARY
 from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PL, R_PQA, R_RL, R_TAU, R_TZW, R_W, R_WN2, \
     KernelForm, PackedController, Prepared, command, layout, register_form, sampled_into, sel_max
-from lvhinf.sim.forms.nonlinear import ALPHA_MIN_AIRSPEED_M_S
+from lvhinf.sim.forms.nonlinear import ALPHA_MIN_AIRSPEED_M_S, ROWS_NOTE
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.disturbances import jet_stream_speed
 from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS
@@ -313,7 +313,7 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
 
     return Prepared(loop=loop, stage=stage, inputs=inputs, n_flights=next(iter(sizes), None),
                     offset_basis=nonlinear_basis(tg), check_dispersion=check_nonlinear_dispersion,
-                    dispersion_note=" (the nonlinear plant's rows: lvhinf.vehicle.nonlinear.nonlinear_dispersion)",
+                    dispersion_note=ROWS_NOTE,
                     jumps_s=nl.jumps_s, coefficients_at=nl.rows)
 
 
