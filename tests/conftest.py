@@ -23,3 +23,34 @@ def reproduction():
     from lvhinf.studies.reproduction import reproduce
 
     return reproduce()
+
+
+_WARMING = []
+
+
+def pytest_sessionstart(session):
+    """Compile the later forms' kernels in a background process while the
+    first tests run (tests/warm_kernels.py; the body form's kernel, which the
+    first tests need at once, compiles in the session itself). On a 2-core
+    machine this takes the kernels' compile time (about 40 s each) off the
+    run; with the kernels in the cache already it costs a second.
+    LVHINF_TEST_NO_WARM=1 turns it off."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if os.environ.get("LVHINF_TEST_NO_WARM") or getattr(session.config, "workerinput", None) is not None:
+        return
+    here = Path(__file__).resolve().parent
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(here), os.environ.get("PYTHONPATH", "")]))
+    _WARMING.append(subprocess.Popen([sys.executable, str(here / "warm_kernels.py")], cwd=here, env=env,
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    for process in _WARMING:
+        if process.poll() is None:
+            process.kill()
+        process.wait()

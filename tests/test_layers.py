@@ -209,3 +209,29 @@ def test_planted_layer_violations_are_detected(tmp_path):
     assert len(found) == 5, found  # studies -> analysis, errors, __version__ and __init__ -> cli pass
     known = {("lvhinf.core.norms", "lvhinf.report"): "planted"}
     assert len(layer_violations(root, known=known)) == 4
+
+
+def test_an_edited_law_removes_the_numba_caches_compiled_from_it(tmp_path):
+    # numba stamps a cache with its function's own file only; the kernel
+    # caches the machine code of the laws it calls. An edit of any compiled
+    # module must therefore remove the caches (a stale law would fly).
+    from lvhinf import _jit
+
+    root = tmp_path / "lvhinf"
+    (root / "sim" / "__pycache__").mkdir(parents=True)
+    (root / "_jit.py").write_text("# decorators\n")
+    law = root / "sim" / "law.py"
+    law.write_text("from lvhinf._jit import compiled\n")
+    (root / "sim" / "cli.py").write_text("print('no compiled code')\n")
+    cache = root / "sim" / "__pycache__" / "kernel.run-1.py311.nbi"
+    cache.write_bytes(b"index")
+    _jit._refresh_stale_caches(root)  # no stamp yet: made from unknown sources
+    assert not cache.exists() and (root / "__pycache__" / _jit._STAMP).is_file()
+    cache.write_bytes(b"index")
+    _jit._refresh_stale_caches(root)
+    (root / "sim" / "cli.py").write_text("print('still no compiled code')\n")
+    _jit._refresh_stale_caches(root)
+    assert cache.exists()  # same sources of compiled code: kept
+    law.write_text("from lvhinf._jit import compiled\n# edited\n")
+    _jit._refresh_stale_caches(root)
+    assert not cache.exists()

@@ -78,8 +78,8 @@ def _free_rhs(vehicle, omega_drift=0.0):
 
     def f(t, y):
         u, w, q, theta, x, h = y
-        r = pitch_plane_rhs(*rows, S, d, xg, atm, step, no_aero, MACH_STEP, q, theta, w, u, h, 0.0, 0.0, 0.0,
-                            0.0, 0.0, 0.0)
+        r = pitch_plane_rhs(*rows, S, d, xg, 0.0, 0.0, atm, step, no_aero, MACH_STEP, t, q, theta, w, u, x, h, 0.0,
+                            0.0, 0.0, 0.0, 0.0, 0.0)
         return [r[0], r[1], r[2], q, r[3], r[4]]
 
     return f
@@ -130,8 +130,8 @@ def _adaptive_closed_loop(vehicle, controller, t_end, t_start=0.0):
         _, _, _, Dk = controller.matrices(np.array([t]))
         e = qc - q
         cmd = float(Dk[0, 0] @ np.array([int_e, e, w]))
-        r = pitch_plane_rhs(*rows, S, d, xg, atm, step, vehicle.aero, MACH_STEP, q, theta, w, u, h, delta, 0.0, 0.0,
-                            0.0, 0.0, 0.0)
+        r = pitch_plane_rhs(*rows, S, d, xg, 0.0, 0.0, atm, step, vehicle.aero, MACH_STEP, t, q, theta, w, u, x, h,
+                            delta, 0.0, 0.0, 0.0, 0.0, 0.0)
         return [r[0], r[1], r[2], q, r[3], r[4],
                 servo_rate(delta, cmd, servo.time_constant_s, servo.rate_limit, servo.position_limit), e]
 
@@ -283,3 +283,133 @@ def test_a_dynamic_controller_flies_the_nonlinear_plant_unchanged(vehicle):
     assert nl.summary.flight()["diverged_at_s"] is None
     assert 0.0 < nl.summary.peak_delta_deg[0] < 2.0 * lin.summary.peak_delta_deg[0]
     assert np.all(np.isfinite(nl.histories["alpha"]))
+
+
+# --- The fidelity options: variable mass, round and rotating Earth -----------------------------------------------
+
+
+def test_the_mass_and_inertia_rates_are_the_derivatives_of_their_histories(vehicle):
+    # The rates are written out (ṁ from the nominal thrust, İ = ṁ k² + m dk²/dt);
+    # central differences of the histories themselves are the reference.
+    from lvhinf.vehicle.reference import time_profiles, time_rates
+
+    t = np.array([5.0, 20.0, 59.0, 75.0, 99.0, 111.0, 120.0, 150.0])
+    rates = time_rates(vehicle.data, vehicle.calibration, t)
+    h = 1e-4
+    up, down = (time_profiles(vehicle.data, vehicle.calibration, t + s) for s in (h, -h))
+    for row, name in (("mass", "mass_rate"), ("inertia", "inertia_rate")):
+        np.testing.assert_allclose(rates[name], (up[row] - down[row]) / (2 * h), rtol=1e-7)
+    assert np.all(rates["mass_rate"] < 0.0)
+
+
+def test_jet_damping_is_the_published_variable_mass_term(vehicle):
+    # The issue's independent derivation gives (ṁ l² - İ)/I of -0.033, -0.055
+    # and -0.058 1/s at 20, 60 and 100 s: the linearised Mq of the
+    # variable-mass plant less the rigid one's. ẇ gains ṁ l q / m (Zq moves by
+    # it, checked against the histories' own differences), nothing else moves.
+    from lvhinf.vehicle.reference import time_profiles
+
+    heavy = NonlinearVehicle(variable_mass=True)
+    for t, published in ((20.0, -0.033), (60.0, -0.055), (100.0, -0.058)):
+        rigid, variable = vehicle.linearise(t), heavy.linearise(t)
+        assert variable["Mq"] - rigid["Mq"] == pytest.approx(published, abs=6e-4), t
+        p = time_profiles(vehicle.data, vehicle.calibration, np.array([t - 1e-4, t, t + 1e-4]))
+        mdot = (p["mass"][2] - p["mass"][0]) / 2e-4
+        lever = vehicle.data.x_gimbal_m - p["x_cg"][1]
+        assert variable["Zq"] - rigid["Zq"] == pytest.approx(mdot * lever / p["mass"][1], rel=1e-5), t
+        for name in ("Zv", "Ztheta", "Zdelta", "Mv", "Mdelta"):
+            assert variable[name] == pytest.approx(rigid[name], rel=1e-9, abs=1e-12), (t, name)
+
+
+def test_the_options_off_fly_the_flat_rigid_plant_bit_for_bit(vehicle):
+    # A round Earth of infinite radius is no option: the defaults are the flat
+    # Earth and the rigid body, and naming them changes no bit of a flight.
+    config = SimulationConfig(t_end_s=40.0)
+    law = built_in_law("ltv", vehicle.table)[0]
+    a = lvhinf.simulate(vehicle, law, wind=PlaneWind(), config=config)
+    b = lvhinf.simulate(NonlinearVehicle(variable_mass=False, earth="flat"), law, wind=PlaneWind(), config=config)
+    for name in a.histories:
+        assert np.array_equal(a.histories[name], b.histories[name]), name
+
+
+def _earth_rhs(vehicle):
+    """The round (rotating) Earth plant with thrust and aerodynamics off."""
+    step, atm = vehicle.atmosphere
+    rows = vehicle.rows(np.array([50.0]))[:, 0]
+    rows[ROWS.index("thrust_vac")] = 0.0
+    rows[ROWS.index("exit_area")] = 0.0
+    S, d, xg = vehicle.geometry
+    curvature, _, rate, _ = vehicle.earth_parameters
+
+    def f(t, y):
+        u, w, q, theta, x, h = y
+        r = pitch_plane_rhs(*rows, S, d, xg, curvature, rate, atm, step, np.zeros_like(vehicle.aero), MACH_STEP, t,
+                            q, theta, w, u, x, h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return [r[0], r[1], r[2], q, r[3], r[4]]
+
+    return f
+
+
+@pytest.mark.parametrize("earth", ["round", "rotating"])
+def test_a_ballistic_flight_over_the_round_earth_keeps_its_integrals(earth):
+    # Thrust and aerodynamics off: in the Earth's frame the Jacobi integral
+    # ½|v|² - μ/r - ½Ω²r² (Ω the rotation in the equatorial plane: the launch
+    # due east on the equator; 0 on the round Earth) is invariant, and on the
+    # non-rotating Earth the angular momentum r v_h too. The state is the
+    # plant's own (surface arc, altitude, body velocities, inertial attitude);
+    # the integrals are computed from the local-frame velocity it implies.
+    v = NonlinearVehicle(earth=earth)
+    omega = v.earth_parameters[2]
+    assert omega == pytest.approx(7.2921159e-5 if earth == "rotating" else 0.0, abs=1e-15)
+    f = _earth_rhs(v)
+    y0 = [2500.0, -300.0, 0.01, 0.4, 0.0, 60_000.0]
+    sol = si.solve_ivp(f, (0.0, 250.0), y0, rtol=1e-12, atol=1e-9, dense_output=True, method="DOP853")
+    t = np.linspace(0.0, 250.0, 51)
+    u, w, q, th, x, h = sol.sol(t)
+    theta_l = th + omega * t + x / EARTH_RADIUS_M
+    vh = u * np.cos(theta_l) + w * np.sin(theta_l)
+    vu = u * np.sin(theta_l) - w * np.cos(theta_l)
+    r = EARTH_RADIUS_M + h
+    mu = G0 * EARTH_RADIUS_M**2
+    jacobi = 0.5 * (vh**2 + vu**2) - mu / r - 0.5 * omega**2 * r**2
+    assert np.max(np.abs(jacobi - jacobi[0])) < 1e-9 * abs(jacobi[0])
+    assert x[-1] > 400e3 and h.min() > 50e3  # far round the Earth, and in flight throughout
+    if earth == "round":
+        momentum = r * vh
+        np.testing.assert_allclose(momentum, momentum[0], rtol=1e-10)
+    # The flat Earth's parabola is not this flight: 250 s downrange the
+    # altitudes part by kilometres (the curvature, x²/2R, and the centrifugal term).
+    flat = si.solve_ivp(_earth_rhs(NonlinearVehicle()), (0.0, 250.0), y0, rtol=1e-12, atol=1e-9, method="DOP853")
+    assert abs(flat.y[5, -1] - h[-1]) > 10e3
+
+
+def test_the_round_earth_options_are_refused_when_wrong():
+    for kwargs, word in (({"earth": "spherical"}, "earth"), ({"variable_mass": 1}, "variable_mass"),
+                         ({"latitude_deg": 95.0}, "latitude_deg"), ({"azimuth_deg": float("nan")}, "azimuth_deg")):
+        with pytest.raises(InputError, match=word):
+            NonlinearVehicle(**kwargs)
+
+
+def test_simulate_cli_flies_the_physics_options_and_says_which(tmp_path, capsys):
+    # The rotating Earth's flight is its own: launched due east on the
+    # equator it climbs higher than the flat Earth's by 150 s (the centrifugal
+    # term of the curved flight and the Earth's speed), and the payload says
+    # which physics flew.
+    argv = ["simulate", "--controller", "ltv", "--plant", "nonlinear", "--disturbance", "none", "--json"]
+    assert main(argv + ["--out", str(tmp_path / "flat")]) == 0
+    flat = json.loads(capsys.readouterr().out)
+    assert main(argv + ["--out", str(tmp_path / "turning"), "--variable-mass", "--earth", "rotating"]) == 0
+    turning = json.loads(capsys.readouterr().out)
+    assert flat["physics"] == {"variable_mass": False, "earth": "flat", "latitude_deg": None, "azimuth_deg": None}
+    assert turning["physics"] == {"variable_mass": True, "earth": "rotating", "latitude_deg": 0.0, "azimuth_deg": 90.0}
+    assert turning["summary"]["peak_delta_deg"] != flat["summary"]["peak_delta_deg"]
+    for bad, word in ((["--plant", "linear", "--earth", "round"], "--earth"),
+                      (["--plant", "nonlinear", "--latitude-deg", "28"], "--earth rotating"),
+                      (["--plant", "nonlinear", "--earth", "rotating", "--latitude-deg", "95"], "latitude")):
+        try:
+            code = main(["simulate", "--controller", "ltv", "--out", str(tmp_path / "bad")] + bad)
+        except SystemExit as exc:  # argparse's own usage error
+            code = exc.code
+        assert code == 2
+        assert word in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())

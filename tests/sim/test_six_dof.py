@@ -35,11 +35,18 @@ def laws(vehicle):
     return law, law, design_roll_autopilot(vehicle.table, time_s=60.0).controller
 
 
-def test_the_6dof_flight_is_the_3dof_one_with_nothing_out_of_plane(vehicle, laws):
+@pytest.mark.parametrize("options", [{}, {"variable_mass": True, "earth": "rotating"}],
+                         ids=["flat-rigid", "variable-mass-rotating-earth"])
+def test_the_6dof_flight_is_the_3dof_one_with_nothing_out_of_plane(laws, options):
     # No lateral wind, no misalignment: v, p, r and the crossrange stay exactly
     # zero, and the pitch plane is the 3-DOF plant's flight on the same step
     # to the round-off of the two state parameterisations (quaternion against
-    # θ): measured 2e-14 of each history's scale, the figures to 2e-13.
+    # θ): measured 2e-14 of each history's scale, the figures to 2e-13. With
+    # the variable-mass terms and the rotating Earth (launched due east on the
+    # equator: the rotation is normal to the plane) too: the 6-DOF body's
+    # Cartesian position, gravity to the centre and Earth-frame rotation
+    # against the 3-DOF plant's arc, altitude and local attitude.
+    vehicle = NonlinearVehicle(**options)
     config = SimulationConfig(t_end_s=60.0)
     three = lvhinf.simulate(vehicle, laws[0], disturbance=PaperDisturbance(), config=config)
     six = simulate_6dof(vehicle, *laws, disturbance=PaperDisturbance(), t_end_s=60.0)
@@ -67,11 +74,12 @@ def _free(vehicle):
     d = vehicle.data
     geom = np.array([d.area_m2, d.diameter_m, d.x_gimbal_m, d.nozzle_offset_m, d.roll_gyration_m ** 2, 0.0])
     aero = np.zeros_like(vehicle.aero)
-    out, aux = np.zeros(13), np.zeros(7)
+    out, aux = np.zeros(13), np.zeros(8)
 
     def f(t, y):
         y = np.array(y, float)
-        rigid_body_rhs(rows, geom, atm, step, aero, MACH_STEP, y, 0.0, 0.0, 0.0, np.zeros(3), 0.0, 0.0, out, aux)
+        rigid_body_rhs(rows, geom, np.zeros(4), atm, step, aero, MACH_STEP, t, y, 0.0, 0.0, 0.0, np.zeros(3), 0.0, 0.0,
+                       out, aux)
         return out.copy()
 
     return f, rows, geom
@@ -183,3 +191,37 @@ def test_simulate_cli_flies_6dof(tmp_path, capsys):
     assert "turbulence is flown on the linear and nonlinear plants" in capsys.readouterr().err
     assert main(["simulate", "--controller", "ltv", "--roll-misalignment-deg", "0.2", "--out", str(tmp_path)]) == 2
     assert "only with --plant 6dof" in capsys.readouterr().err
+
+
+def test_a_ballistic_body_over_the_rotating_earth_keeps_the_jacobi_integral(vehicle):
+    # Off the equator, launched north-east: thrust and aerodynamics off, the
+    # Earth-relative motion keeps ½|v|² - μ/|r| - ½|Ω × r|² (r from the
+    # Earth's centre) while the body tumbles; the quaternion keeps its norm.
+    rotating = NonlinearVehicle(earth="rotating", latitude_deg=45.0, azimuth_deg=30.0)
+    earth = rotating.earth_parameters
+    assert np.linalg.norm(earth[1:]) == pytest.approx(7.2921159e-5, rel=1e-12)
+    assert earth[3] == pytest.approx(7.2921159e-5 * math.sin(math.radians(45.0)), rel=1e-12)
+    f0, rows, geom = _free(vehicle)
+    step, atm = vehicle.atmosphere
+    aero = np.zeros_like(vehicle.aero)
+    out, aux = np.zeros(13), np.zeros(8)
+
+    def f(t, y):
+        rigid_body_rhs(rows, geom, earth, atm, step, aero, MACH_STEP, t, np.asarray(y, float), 0.0, 0.0, 0.0,
+                       np.zeros(3), 0.0, 0.0, out, aux)
+        return out.copy()
+
+    y0 = np.zeros(13)
+    y0[0], y0[1], y0[2], y0[12] = 2000.0, 150.0, -200.0, 50_000.0
+    y0[3:6] = 0.2, 0.03, -0.01
+    y0[6:10] = initial_quaternion(0.7)
+    sol = si.solve_ivp(f, (0.0, 300.0), y0, rtol=1e-12, atol=1e-10, dense_output=True, method="DOP853")
+    y = sol.sol(np.linspace(0.0, 300.0, 61))
+    rc = np.stack([y[10], y[11], y[12] + EARTH_RADIUS_M])
+    omega = earth[1:, None]
+    cross = np.cross(omega.T, rc.T).T
+    jacobi = 0.5 * np.sum(y[0:3] ** 2, axis=0) - G0 * EARTH_RADIUS_M**2 / np.linalg.norm(rc, axis=0) \
+        - 0.5 * np.sum(cross**2, axis=0)
+    assert np.max(np.abs(jacobi - jacobi[0])) < 1e-9 * abs(jacobi[0])
+    assert np.max(np.abs(np.linalg.norm(y[6:10], axis=0) - 1.0)) < 1e-9
+    assert np.hypot(y[10, -1], y[11, -1]) > 300e3

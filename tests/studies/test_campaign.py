@@ -301,6 +301,7 @@ def test_margin_dispersion_is_each_flights_own_loop():
     assert d.met.shape == (3, 1)
 
 
+@pytest.mark.slow  # a long robustness run (a second Dask cluster; a second CLI tuning)
 def test_a_worker_killed_during_a_run_costs_only_its_chunk(tmp_path):
     """A Dask worker process is killed (SIGKILL) while the campaign runs: its
     chunk is flown again elsewhere and the results are those of an

@@ -232,6 +232,7 @@ def test_a_resumed_tuning_is_the_uninterrupted_one():
     np.testing.assert_array_equal(again.screen_slack, full.screen_slack)
 
 
+@pytest.mark.slow  # a long robustness run (a second Dask cluster; a second CLI tuning)
 def test_cli_tune_ignores_a_damaged_state_file(tmp_path, capsys):
     out = tmp_path / "t"
     out.mkdir()

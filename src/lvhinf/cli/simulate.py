@@ -54,6 +54,17 @@ def add_parser(sub) -> None:
                    default=0.0, metavar="PSI",
                    help="nonlinear plant: the direction the wind blows towards, above the downrange horizontal "
                    "(0: along downrange, the linear model's wind; 180: head wind)")
+    p.add_argument("--variable-mass", action="store_true",
+                   help="--plant nonlinear or 6dof: add jet damping, the inertia rate and the exhaust's normal "
+                   "force (lvhinf.vehicle.nonlinear; off by default, as in the design model)")
+    p.add_argument("--earth", choices=("flat", "round", "rotating"), default=None,
+                   help="--plant nonlinear or 6dof: a flat Earth (the default, the paper's), a round one, or a "
+                   "round rotating one (with --latitude-deg and --azimuth-deg)")
+    p.add_argument("--latitude-deg", type=number_in(-90.0, 90.0, "the latitude lies in [-90, 90] deg"), default=None,
+                   help="--earth rotating: the launch site's latitude (default 0)")
+    p.add_argument("--azimuth-deg", type=number_in(-360.0, 360.0, "the azimuth lies in [-360, 360] deg"),
+                   default=None, help="--earth rotating: the launch azimuth from north towards east (default 90: due "
+                   "east)")
     p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -68,6 +79,14 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                             ("--roll-misalignment-deg", args.roll_misalignment_deg)) if v is not None]
     if not six and given:
         raise InputError(f"{', '.join(given)}: only with --plant 6dof")
+    physics = [k for k, v in (("--variable-mass", args.variable_mass), ("--earth", args.earth),
+                              ("--latitude-deg", args.latitude_deg), ("--azimuth-deg", args.azimuth_deg))
+               if v not in (None, False)]
+    if physics and args.plant == "linear":
+        raise InputError(f"{', '.join(physics)}: options of the vehicle's physics, only with --plant nonlinear or "
+                         "6dof (the linear model is the coefficient table)")
+    if (args.latitude_deg is not None or args.azimuth_deg is not None) and args.earth != "rotating":
+        raise InputError("--latitude-deg and --azimuth-deg set the Earth's rotation: only with --earth rotating")
     args.wind_azimuth_deg = 90.0 if args.wind_azimuth_deg is None else args.wind_azimuth_deg
     args.roll_misalignment_deg = 0.1 if args.roll_misalignment_deg is None else args.roll_misalignment_deg
     if args.disturbance is None:
@@ -133,6 +152,33 @@ def _flight(args, out):
     return payload, "\n".join(lines)
 
 
+def physics_vehicle(args):
+    """The reference vehicle's physics with the command line's options."""
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    return NonlinearVehicle(variable_mass=bool(args.variable_mass), earth=args.earth or "flat",
+                            latitude_deg=0.0 if args.latitude_deg is None else args.latitude_deg,
+                            azimuth_deg=90.0 if args.azimuth_deg is None else args.azimuth_deg)
+
+
+def _physics_payload(vehicle) -> dict:
+    return {"variable_mass": vehicle.variable_mass, "earth": vehicle.earth,
+            "latitude_deg": vehicle.latitude_deg if vehicle.earth == "rotating" else None,
+            "azimuth_deg": vehicle.azimuth_deg if vehicle.earth == "rotating" else None}
+
+
+def physics_words(vehicle) -> str:
+    """How the vehicle's physics differs from the default, for a title ('' when it does not)."""
+    words = []
+    if vehicle.variable_mass:
+        words.append("variable mass")
+    if vehicle.earth == "round":
+        words.append("round Earth")
+    elif vehicle.earth == "rotating":
+        words.append(f"rotating Earth (latitude {vehicle.latitude_deg:g} deg, azimuth {vehicle.azimuth_deg:g} deg)")
+    return ", ".join(words)
+
+
 def _outcome_lines(summary: dict, lost: str, diverged: str) -> list[str]:
     """The LOST and DIVERGED lines of a flight's summary (none if neither happened)."""
     out = []
@@ -175,12 +221,11 @@ def _nonlinear_flight(args, out):
     disturbance and wind on the linear Eq. 11 model beside it."""
     from lvhinf.report.nonlinear_figures import nonlinear_flight_figure
     from lvhinf.studies.flights import nonlinear_comparison
-    from lvhinf.vehicle.nonlinear import NonlinearVehicle
 
     if args.vehicle:
         raise InputError("--plant nonlinear flies the reference vehicle's physics (thrust, mass, aerodynamics, "
                          "atmosphere); a coefficient table has no physics to fly: drop --vehicle")
-    vehicle = NonlinearVehicle()
+    vehicle = physics_vehicle(args)
     table = vehicle.table
     controller, gamma, certificate, label = controller_from(args.controller, table)
     flown = nonlinear_comparison(vehicle, controller, args.disturbance, direction_deg=args.wind_direction_deg,
@@ -190,18 +235,21 @@ def _nonlinear_flight(args, out):
     csv_path = result.write_csv(out / f"flight_{label}_nonlinear.csv")
     json_path = result.write_json(out / f"summary_{label}_nonlinear.json")
     fig = nonlinear_flight_figure(result, linear, out / f"flight_{label}_nonlinear.png",
-                                  title=f"{label} autopilot on the nonlinear vehicle, {args.disturbance} disturbance")
+                                  title=f"{label} autopilot on the nonlinear vehicle, {args.disturbance} disturbance"
+                                  + (f"; {physics_words(vehicle)}" if physics_words(vehicle) else ""))
     summary = result.summary.flight()
     difference = flown.difference
     payload = {"controller": label, "plant": "nonlinear", "controller_file": None if args.controller in LAWS
                else args.controller, "gamma": gamma, "certificate": certificate, "disturbance": args.disturbance,
                "wind_direction_deg": args.wind_direction_deg if wind is not None else None,
+               "physics": _physics_payload(vehicle),
                "summary": summary, "linear_summary": linear.summary.flight(), "against_linear": difference,
                "t_start_s": config.t_start_s, "t_end_s": config.t_end_s,
                "histories": str(csv_path), "summary_file": str(json_path), "figure": str(fig)}
     lines = [f"{label} autopilot on the NONLINEAR pitch-plane vehicle, {args.disturbance} disturbance"
              + (f" (wind towards {args.wind_direction_deg:g} deg)" if wind is not None else "")
              + f", {'ideal' if args.ideal_gyro else 'rate-gyro'} measurement, servo rate limit 25 deg/s",
+             f"  physics: {physics_words(vehicle) or 'rigid body, flat non-rotating Earth (the default)'}",
              f"  controller: {controller!r}; {certificate}",
              f"  {'figure':26s} {'nonlinear':>12s} {'linear Eq. 11':>14s}"]
     lin = linear.summary.flight()
@@ -231,7 +279,6 @@ def _six_dof_flight(args, out):
     from lvhinf.control.channels import yaw_table
     from lvhinf.report.six_dof_figures import six_dof_figure
     from lvhinf.studies.flights import six_dof_flight, six_dof_laws
-    from lvhinf.vehicle.nonlinear import NonlinearVehicle
 
     if args.vehicle:
         raise InputError("--plant 6dof flies the reference vehicle's physics; a coefficient table has no physics to "
@@ -239,7 +286,7 @@ def _six_dof_flight(args, out):
     if args.wind_direction_deg != 0.0:
         raise InputError("--wind-direction-deg is the pitch-plane wind of --plant nonlinear; the 6-DOF wind's "
                          "direction is --wind-azimuth-deg")
-    vehicle = NonlinearVehicle()
+    vehicle = physics_vehicle(args)
     table = vehicle.table
     pitch, gamma, certificate, label = controller_from(args.controller, table)
     yaw, _, _, _ = controller_from(args.controller, yaw_table(table))
@@ -257,16 +304,19 @@ def _six_dof_flight(args, out):
     json_path = atomic_write_text(out / f"summary_{label}_6dof.json",
                                   json.dumps(json_safe(summary), indent=1, allow_nan=False))
     fig = six_dof_figure(result, out / f"flight_{label}_6dof.png",
-                         title=f"{label} autopilot (pitch and yaw) and the roll H∞ schedule on the 6-DOF vehicle")
+                         title=f"{label} autopilot (pitch and yaw) and the roll H∞ schedule on the 6-DOF vehicle"
+                         + (f"; {physics_words(vehicle)}" if physics_words(vehicle) else ""))
     payload = {"controller": label, "plant": "6dof", "gamma": gamma, "certificate": certificate,
                "roll_controller": laws[2].description, "disturbance": args.disturbance,
                "wind_azimuth_deg": None if wind is None else args.wind_azimuth_deg,
-               "roll_misalignment_deg": args.roll_misalignment_deg, "summary": summary, "histories": str(csv_path),
+               "roll_misalignment_deg": args.roll_misalignment_deg, "physics": _physics_payload(vehicle),
+               "summary": summary, "histories": str(csv_path),
                "summary_file": str(json_path), "figure": str(fig)}
     text = [f"{label} autopilot on pitch and yaw, {laws[2].description} on roll: 6-DOF reference vehicle, "
             f"{args.disturbance} disturbance"
             + ("" if wind is None else f" (wind towards azimuth {args.wind_azimuth_deg:g} deg)")
-            + f", roll misalignment {args.roll_misalignment_deg:g} deg"]
+            + f", roll misalignment {args.roll_misalignment_deg:g} deg",
+            f"  physics: {physics_words(vehicle) or 'rigid body, flat non-rotating Earth (the default)'}"]
     text += [f"  {k:30s} {'-' if v is None else f'{v:.6g}'}" for k, v in summary.items()]
     text += _outcome_lines(summary, "the pitch error or the yaw angle passes",
                            "the flight DIVERGED (or reached the ground) at t = {:.1f} s")

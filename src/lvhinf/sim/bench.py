@@ -90,8 +90,16 @@ def _baseline_module():
 
     if not BASELINE_KERNEL.is_file():
         return None
-    spec = importlib.util.spec_from_file_location("lvhinf_baseline_kernel", BASELINE_KERNEL)
+    import sys
+
+    name = "lvhinf_baseline_kernel"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, BASELINE_KERNEL)
     module = importlib.util.module_from_spec(spec)
+    # Importable by its name: numba's cache of the parallel kernel re-imports
+    # its module when it loads it (unregistered, a second run failed there).
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 

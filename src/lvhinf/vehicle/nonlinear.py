@@ -35,8 +35,45 @@ of the nominal thrust). Wind: a horizontal-plane wind of speed
 wind that the linear model's vw⊥ = W sin θ describes), and a turbulence w_n
 normal to the body. w1 and w2 are the paper's disturbance accelerations on
 the same rows as in Eq. 11 (w2 on the error row ė = q̇c - q̇, hence -w2 here).
-Neglected, as in the linear model: jet damping and İ, the rotation and
-curvature of the Earth, the inertia of the nozzle, bending and slosh.
+Neglected, as in the linear model: the inertia of the nozzle, bending and
+slosh; and, unless asked for, the variable-mass terms and the round,
+rotating Earth:
+
+``variable_mass=True`` (:class:`NonlinearVehicle`) adds what the propellant
+leaving through the nozzle exit (at l = x_gimbal - x_cg aft of the centre of
+gravity) does to a turning vehicle. Its momentum flux carries away the
+angular momentum ṁ l² q, and the inertia about the centre of gravity changes
+at İ (ṁ = dm/dt < 0: I q̇ = M + ṁ l² q - İ q; a mass shed at radius r with
+İ = ṁ r² leaves q unchanged, as it must), and the flux's transverse
+momentum gives the normal force ṁ l q:
+
+    q̇ += (ṁ l² - İ) q / I    (jet damping and the inertia rate)
+    ẇ += ṁ l q / m
+
+On the reference vehicle (ṁ l² - İ)/I is -0.033, -0.055, -0.058 1/s at 20,
+60 and 100 s, against an aerodynamic Mq of -0.185, -0.184, -0.014 1/s. Left
+out: the motion of the centre of gravity in the body (-0.011 m/s) and the
+internal flow of the propellant.
+
+``earth="round"`` flies over a spherical Earth of radius R (the gravity
+law's): x is the arc travelled along the surface, h the altitude, the local
+horizontal turns by x/R, so the attitude above it is θ_l = θ + x/R; gravity
+acts along the local vertical (the centrifugal term of the curved flight
+comes out of the equations) and ẋ = (R/(R + h)) (u cos θ_l + w sin θ_l).
+``earth="rotating"`` also turns the Earth at Ω = 7.292e-5 rad/s: the
+plant's u, w are then relative to the rotating Earth (and its air), the
+attitude θ and the rate q (what the gyro measures) are inertial, and with
+Ω_n = Ω cos(latitude) sin(azimuth), the rotation's component normal to the
+flight plane,
+
+    θ_l = θ + Ω_n t + x/R,   u̇ = F_x/m - (q - Ω_n) w - (g - Ω_n² (R + h)) sin θ_l
+    ẇ = F_z/m + (q - Ω_n) u + (g - Ω_n² (R + h)) cos θ_l + w1
+
+(Coriolis and centrifugal terms of the rotating frame; the aerodynamic
+damping sees the rate relative to the air, q + Ω_n). The rotation's in-plane
+components act out of the plane (the 6-DOF vehicle carries them). The
+flight starts from the flat reference trajectory's state at t0 (exact at
+lift-off, t0 = 0, where the launch frame is the inertial one).
 
 Relation to Eq. 6 (pitch rows). Along the reference trajectory (w = 0,
 θ = θc(t), u = V(t), no wind, δ = 0) the axial and altitude equations hold
@@ -79,7 +116,7 @@ from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import PITCH
 
 __all__ = ["NonlinearVehicle", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs",
-           "TIME_ROWS", "TERM_ROWS", "ROWS", "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT",
+           "TIME_ROWS", "TERM_ROWS", "RATE_ROWS", "ROWS", "EARTH_RATE_RAD_S", "EARTHS", "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT",
            "check_nonlinear_dispersion"]
 
 #: Properties of the vehicle that depend on time alone (rows of the kernel's
@@ -89,7 +126,13 @@ TIME_ROWS = ("thrust_vac", "exit_area", "mass", "inertia", "x_cg", "kappa")
 #: the normal force (in ẇ), its static moment (in q̇), the centre-of-pressure
 #: shift (m, aft), the aerodynamic damping, the control force and moment.
 TERM_ROWS = ("normal_force", "static_moment", "xcp_shift", "damping", "control_force", "control_moment")
-ROWS = TIME_ROWS + TERM_ROWS
+#: The mass and inertia rates (kg/s, kg m²/s) of the variable-mass terms:
+#: zero rows unless the vehicle flies them (``variable_mass=True``).
+RATE_ROWS = ("mass_rate", "inertia_rate")
+ROWS = TIME_ROWS + TERM_ROWS + RATE_ROWS
+#: The Earth's rotation rate (rad/s, sidereal).
+EARTH_RATE_RAD_S = 7.2921159e-5
+EARTHS = ("flat", "round", "rotating")
 #: A coefficient factor of the linear model acts on the nonlinear term whose
 #: linearisation that coefficient is (Zq and Zθ are kinematics and gravity:
 #: they have no factor on the nonlinear plant).
@@ -145,32 +188,40 @@ def aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pre
 
 @compiled
 def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal, f_static, xcp_shift, f_damping,
-                    f_control_force, f_control_moment, area, diameter, x_gimbal, atm, atm_step, aero, mach_step,
-                    q, theta, w, u, h, delta, w1, w2, wind_x, wind_h, wind_n):
+                    f_control_force, f_control_moment, mass_rate, inertia_rate, area, diameter, x_gimbal, curvature,
+                    earth_rate, atm, atm_step, aero, mach_step, t, q, theta, w, u, x, h, delta, w1, w2, wind_x, wind_h,
+                    wind_n):
     """The pitch-plane equations of the module docstring: returns
     (u̇, ẇ, q̇, ẋ, ḣ, α, q̄, V_a, n_z, Mach), n_z the normal load factor
-    -F_z/(m g0) in g."""
-    c = math.cos(theta)
-    s = math.sin(theta)
+    -F_z/(m g0) in g. ``curvature`` is 1/R on a round Earth (0: flat),
+    ``earth_rate`` its rotation Ω_n normal to the plane (0: none); with both
+    0 the arithmetic is the flat Earth's, operation for operation."""
+    theta_l = theta + earth_rate * t + x * curvature
+    c = math.cos(theta_l)
+    s = math.sin(theta_l)
     ua = u - (wind_x * c + wind_h * s)
     wa = w - (wind_x * s - wind_h * c) - wind_n
     va = math.sqrt(ua * ua + wa * wa)
     alpha = math.atan2(wa, ua)
     rho, pressure, sound, g = atmosphere_at(h, atm, atm_step)
+    g = g - earth_rate * earth_rate * (h + (1.0 / curvature if curvature > 0.0 else 0.0))
     mach = va / sound
     qbar = 0.5 * rho * va * va
     cna, xcp, cmq, ca, thrust = aero_and_thrust(aero, mach, mach_step, xcp_shift, thrust_vac, exit_area, pressure)
     tc = kappa * thrust
     sd = math.sin(delta)
     normal = qbar * area * cna * alpha
+    lever = x_gimbal - x_cg
     fx = thrust - tc * (1.0 - math.cos(delta)) - qbar * area * ca
     fz = -f_normal * normal - f_control_force * tc * sd
-    my = (f_static * normal * (x_cg - xcp) - f_control_moment * tc * sd * (x_gimbal - x_cg)
-          + f_damping * 0.25 * rho * va * area * diameter * diameter * cmq * q)
-    u_dot = fx / mass - q * w - g * s
-    w_dot = fz / mass + q * u + g * c + w1
-    q_dot = my / inertia - w2
-    return (u_dot, w_dot, q_dot, u * c + w * s, u * s - w * c, alpha, qbar, va, -fz / (mass * G0), mach)
+    my = (f_static * normal * (x_cg - xcp) - f_control_moment * tc * sd * lever
+          + f_damping * 0.25 * rho * va * area * diameter * diameter * cmq * (q + earth_rate))
+    turn = q - earth_rate
+    u_dot = fx / mass - turn * w - g * s
+    w_dot = fz / mass + turn * u + g * c + w1 + mass_rate * lever * q / mass
+    q_dot = my / inertia - w2 + (mass_rate * lever * lever - inertia_rate) * q / inertia
+    return (u_dot, w_dot, q_dot, (u * c + w * s) / (1.0 + h * curvature), u * s - w * c, alpha, qbar, va,
+            -fz / (mass * G0), mach)
 
 
 @dataclass(frozen=True)
@@ -290,6 +341,16 @@ def nonlinear_basis(t) -> np.ndarray:
     return out
 
 
+def _cos_sin_deg(angle_deg: float) -> tuple[float, float]:
+    """cos and sin of an angle in degrees, exact at multiples of 90° (due
+    east on the equator has no rotation in the plane, not 4e-21 rad/s)."""
+    quarter, rest = divmod(float(angle_deg), 90.0)
+    if rest == 0.0:
+        return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[int(quarter) % 4]
+    a = math.radians(angle_deg)
+    return math.cos(a), math.sin(a)
+
+
 @dataclass(frozen=True)
 class NonlinearVehicle:
     """The calibrated reference vehicle as a nonlinear pitch-plane plant.
@@ -301,12 +362,31 @@ class NonlinearVehicle:
     program: PitchProgram = DEFAULT_PROGRAM
     gravity: str = "paper"
     data: object = None  # VehicleData; None: the documented reference data
+    #: The variable-mass terms (jet damping, the inertia rate and the flux's
+    #: normal force; module docstring). Off by default: the design model
+    #: (paper Eq. 6) has none, and the verification plant flies the design
+    #: model's physics unless asked for more.
+    variable_mass: bool = False
+    #: "flat" (the default: the paper's frame), "round" or "rotating"
+    #: (module docstring); latitude and azimuth (from north, towards east) of
+    #: the launch set the rotation's components in the launch frame.
+    earth: str = "flat"
+    latitude_deg: float = 0.0
+    azimuth_deg: float = 90.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.program, PitchProgram):
             raise InputError(f"NonlinearVehicle: program must be a PitchProgram; got {type(self.program).__name__}")
         if self.gravity not in ("paper", "trajectory"):
             raise InputError(f"NonlinearVehicle: gravity must be 'paper' or 'trajectory'; got {self.gravity!r:.40}")
+        if not isinstance(self.variable_mass, bool):
+            raise InputError(f"NonlinearVehicle: variable_mass must be True or False; got {self.variable_mass!r:.40}")
+        if self.earth not in EARTHS:
+            raise InputError(f"NonlinearVehicle: earth must be one of {', '.join(EARTHS)}; got {self.earth!r:.40}")
+        for name, bound in (("latitude_deg", 90.0), ("azimuth_deg", 360.0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= bound:
+                raise InputError(f"NonlinearVehicle: {name} must be a number within ±{bound:g}; got {value!r:.40}")
         from lvhinf.vehicle.reference import VehicleData
 
         if self.data is None:
@@ -364,6 +444,19 @@ class NonlinearVehicle:
         return np.array([self.data.area_m2, self.data.diameter_m, self.data.x_gimbal_m])
 
     @property
+    def earth_parameters(self) -> np.ndarray:
+        """(1/R or 0, Ω_X, Ω_Y, Ω_Z): the Earth's curvature and its rotation
+        (rad/s) in the launch frame (X along the azimuth, Z up, Y = Z × X);
+        Ω_Y is the component normal to the pitch plane."""
+        if self.earth == "flat":
+            return np.zeros(4)
+        if self.earth == "round":
+            return np.array([1.0 / EARTH_RADIUS_M, 0.0, 0.0, 0.0])
+        (cos_lat, sin_lat), (cos_az, sin_az) = _cos_sin_deg(self.latitude_deg), _cos_sin_deg(self.azimuth_deg)
+        return np.array([1.0 / EARTH_RADIUS_M, EARTH_RATE_RAD_S * cos_lat * cos_az,
+                         EARTH_RATE_RAD_S * cos_lat * sin_az, EARTH_RATE_RAD_S * sin_lat])
+
+    @property
     def span(self) -> tuple[float, float]:
         return self.table.span
 
@@ -375,7 +468,7 @@ class NonlinearVehicle:
 
     def rows(self, t) -> np.ndarray:
         """(len(ROWS), T): the time rows at ``t`` and the nominal term rows."""
-        from lvhinf.vehicle.reference import time_profiles
+        from lvhinf.vehicle.reference import time_profiles, time_rates
 
         t = np.asarray(t, float)
         prof = time_profiles(self.data, self.calibration, t)
@@ -383,18 +476,24 @@ class NonlinearVehicle:
         for k, name in enumerate(TIME_ROWS):
             out[k] = prof[name]
         out[ROWS.index("xcp_shift")] = 0.0
+        rates = time_rates(self.data, self.calibration, t) if self.variable_mass else None
+        for name in RATE_ROWS:
+            out[ROWS.index(name)] = 0.0 if rates is None else rates[name]
         return out
 
     def derivative(self, t: float, state, delta: float = 0.0, *, w=(0.0, 0.0), wind=(0.0, 0.0, 0.0),
-                   rows=None) -> dict[str, float]:
-        """The right-hand side at one time for ``state`` = (u, w, q, θ, h):
-        a dict of u̇, ẇ, q̇, ẋ, ḣ and α, q̄, airspeed, n_z, Mach. ``rows``:
-        the row values (default the nominal at ``t``); ``wind`` = (W_x, W_h, w_n)."""
+                   rows=None, downrange_m: float = 0.0) -> dict[str, float]:
+        """The right-hand side at one time for ``state`` = (u, w, q, θ, h)
+        (and the downrange distance, which only a round Earth reads): a dict
+        of u̇, ẇ, q̇, ẋ, ḣ and α, q̄, airspeed, n_z, Mach. ``rows``: the row
+        values (default the nominal at ``t``); ``wind`` = (W_x, W_h, w_n)."""
         r = self.rows(np.array([float(t)]))[:, 0] if rows is None else np.asarray(rows, float)
         u, wv, q, theta, h = (float(v) for v in state)
         step, atm = self.atmosphere
-        out = pitch_plane_rhs(*(float(v) for v in r), *(float(v) for v in self.geometry), atm, step, self.aero,
-                              MACH_STEP, q, theta, wv, u, h, float(delta), float(w[0]), float(w[1]),
+        curvature, _, earth_rate, _ = self.earth_parameters
+        out = pitch_plane_rhs(*(float(v) for v in r), *(float(v) for v in self.geometry), float(curvature),
+                              float(earth_rate), atm, step, self.aero, MACH_STEP, float(t), q, theta, wv, u,
+                              float(downrange_m), h, float(delta), float(w[0]), float(w[1]),
                               *(float(v) for v in wind))
         return dict(zip(("u_dot", "w_dot", "q_dot", "x_dot", "h_dot", "alpha", "qbar", "airspeed", "load_factor",
                          "mach"), (float(v) for v in out), strict=True))
@@ -482,6 +581,8 @@ def nonlinear_dispersion(m: int, *, coefficient_factors=None, physical=None) -> 
         factors[:, r("exit_area")] *= p["thrust"]
         factors[:, r("mass")] *= p["mass"]
         factors[:, r("inertia")] *= p["mass"]
+        factors[:, r("mass_rate")] *= p["mass"]  # the rates of the scaled mass and inertia histories
+        factors[:, r("inertia_rate")] *= p["mass"]
         factors[:, r("kappa")] *= p["gimballed_fraction"]
         factors[:, r("normal_force")] *= p["CNalpha"]
         factors[:, r("static_moment")] *= p["CNalpha"]

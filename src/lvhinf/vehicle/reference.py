@@ -64,6 +64,7 @@ __all__ = [
     "calibrate",
     "reference_flight",
     "reference_vehicle",
+    "time_rates",
     "nominal_normal_wind",
     "time_profiles",
     "aerodynamics",
@@ -226,6 +227,29 @@ def time_profiles(data: VehicleData, cal: Calibration, t) -> dict[str, np.ndarra
     return {"thrust_vac": thrust_vac, "exit_area": exit_area, "mass": mass,
             "inertia": mass * _knotted(cal.knots_s, cal.gyration_m2, t), "x_cg": x_cg,
             "kappa": _knotted(cal.knots_s, cal.kappa, t)}
+
+
+def _knotted_rate(knots, values, x):
+    """d/dx of :func:`_knotted` (zero outside the knots)."""
+    (x0, x1), (v0, v1) = knots, values
+    s = (np.asarray(x, float) - x0) / (x1 - x0)
+    inside = (s > 0.0) & (s < 1.0)
+    return np.where(inside, (v1 - v0) * 6.0 * s * (1.0 - s) / (x1 - x0), 0.0)
+
+
+def time_rates(data: VehicleData, cal: Calibration, t) -> dict[str, np.ndarray]:
+    """The rates of :func:`time_profiles`' mass and pitch inertia (kg/s,
+    kg m²/s; negative while a stage burns), written out: the first stage's
+    propellant flows at its nominal vacuum thrust over g0 Isp, the second's
+    at a constant rate, and I = m k²(t) gives İ = ṁ k² + m dk²/dt. At the
+    staging time they are the second stage's (right limits)."""
+    t = np.asarray(t, dtype=float)
+    _, _, mass, first = _stage(data, cal, t)
+    flow1 = cal.thrust0_n * (1.0 + cal.thrust_slope * np.minimum(t, data.stage1_burnout_s) / 100.0) \
+        / (G0 * data.isp1_vac_s)
+    mass_rate = -np.where(first, flow1, data.thrust2_vac_n / (G0 * data.isp2_vac_s))
+    k2 = _knotted(cal.knots_s, cal.gyration_m2, t)
+    return {"mass_rate": mass_rate, "inertia_rate": mass_rate * k2 + mass * _knotted_rate(cal.knots_s, cal.gyration_m2, t)}
 
 
 def aerodynamics(data: VehicleData, cal: Calibration, mach) -> dict[str, np.ndarray]:

@@ -34,6 +34,32 @@ acts on the yaw rows with the same coefficients in the mirrored rate r' = -r
 (:mod:`lvhinf.control.channels`), and δ_roll makes the roll moment
 M_x = (κT/2) r_n (sin δz_2 - sin δz_1) ≈ -κT r_n δ_roll (Mδa = -κT r_n / I_x).
 The rest of the thrust, (1 - κ)T, acts on the axis.
+
+Options of the nonlinear vehicle (:class:`lvhinf.vehicle.nonlinear.NonlinearVehicle`),
+in three dimensions:
+
+* ``variable_mass``: the exhaust leaves through the two nozzle exits
+  r_e = (-l, ±r_n, 0); its flux carries away ṁ Σ r_e × (ω × r_e)/2 =
+  ṁ (r_n² p, l² q, (l² + r_n²) r) of angular momentum and gives the force
+  ṁ ω × (-l, 0, 0) = ṁ (0, -l r, l q); the inertias change at İ (pitch and
+  yaw) and İ_x = ṁ k_x² (roll): M += ṁ (...) - İ ω. With v = p = r = 0 these
+  are the pitch plane's terms.
+* ``earth="round"``: gravity points to the Earth's centre, (0, 0, -R) in the
+  launch frame, and the altitude is the distance from it less R; the wind
+  blows in the local horizontal (the launch frame's X, Y turned with the
+  vertical).
+* ``earth="rotating"``: also the Earth turns at Ω (launch-frame components
+  from the latitude and azimuth). The states u, v, w are then the velocity
+  relative to the Earth (body axes), the position is in the Earth-fixed
+  launch frame, and the quaternion and p, q, r stay inertial (what the gyros
+  integrate; the inertial frame is the launch frame at t = 0). With the
+  body-to-Earth rotation R_e = R(Ω̂, -|Ω| t) R(quat) and Ω_b = R_eᵀ Ω:
+
+      v̇ = F/m + R_eᵀ (g - Ω × (Ω × r)) - (ω + Ω_b) × v,   Ẋ = R_e v
+
+  (Coriolis and centrifugal; the aerodynamic damping sees ω - Ω_b). On the
+  equator, flying east, nothing leaves the plane and this is the pitch
+  plane's rotating Earth.
 """
 
 from __future__ import annotations
@@ -46,7 +72,7 @@ from lvhinf._jit import compiled
 from lvhinf.vehicle.atmosphere import G0
 from lvhinf.vehicle.nonlinear import aero_and_thrust, atmosphere_at
 
-__all__ = ["rigid_body_rhs", "rotation", "initial_quaternion", "euler_angles"]
+__all__ = ["rigid_body_rhs", "rotation", "initial_quaternion", "euler_angles", "altitude", "ground_track"]
 
 
 @compiled
@@ -66,25 +92,112 @@ def rotation(qu):
 
 
 @compiled
-def rigid_body_rhs(rows, geom, atm, atm_step, aero, mach_step, y, d_pitch, d_yaw, d_roll, wind, w1, w2, out, aux):
+def altitude(y, curvature):
+    """The altitude of the rigid-body state y (its Z on a flat Earth, the
+    distance from the centre less R on a round one: curvature 1/R)."""
+    if curvature == 0.0:
+        return y[12]
+    radius = 1.0 / curvature
+    zc = y[12] + radius
+    return math.sqrt(y[10] * y[10] + y[11] * y[11] + zc * zc) - radius
+
+
+@compiled
+def ground_track(y, curvature):
+    """(downrange, crossrange) of the rigid-body state y: its X and Y on a
+    flat Earth; on a round one the arcs along the surface, in the launch
+    plane and across it (as the pitch plane's x)."""
+    if curvature == 0.0:
+        return y[10], y[11]
+    radius = 1.0 / curvature
+    zc = y[12] + radius
+    return radius * math.atan2(y[10], zc), radius * math.atan2(y[11], math.sqrt(y[10] * y[10] + zc * zc))
+
+
+@compiled
+def _earth_frame(R, earth, t, Re):
+    """Re = R(Ω̂, -|Ω| t) R: the body-to-Earth rotation from the
+    body-to-inertial one R (Rodrigues' formula about the Earth's axis)."""
+    wx, wy, wz = earth[1], earth[2], earth[3]
+    rate = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if rate == 0.0:
+        for i in range(3):
+            for j in range(3):
+                Re[i, j] = R[i, j]
+        return
+    kx, ky, kz = wx / rate, wy / rate, wz / rate
+    angle = -rate * t
+    c, s = math.cos(angle), math.sin(angle)
+    v = 1.0 - c
+    E = ((c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s),
+         (ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s),
+         (kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v))
+    for i in range(3):
+        for j in range(3):
+            Re[i, j] = E[i][0] * R[0, j] + E[i][1] * R[1, j] + E[i][2] * R[2, j]
+
+
+@compiled
+def rigid_body_rhs(rows, geom, earth, atm, atm_step, aero, mach_step, t, y, d_pitch, d_yaw, d_roll, wind, w1, w2,
+                   out, aux):
     """Derivatives of the 13 rigid-body states y = (u, v, w, p, q, r, quat,
-    X, Y, Z) into out[0:13]; aux = (α, β, q̄, Mach, n_z, n_y, V_a).
+    X, Y, Z) into out[0:13]; aux = (α, β, q̄, Mach, n_z, n_y, V_a, altitude).
     rows: the nonlinear plant's rows (:data:`lvhinf.vehicle.nonlinear.ROWS`);
-    geom = (S, d, x_gimbal, r_n, k_x², C_lp); wind: inertial (3,)."""
+    geom = (S, d, x_gimbal, r_n, k_x², C_lp); earth = (1/R or 0, Ω in the
+    launch frame); wind: in the local horizontal, launch-frame axes (3,).
+    With earth = 0 (and zero rate rows) the arithmetic is the flat Earth's."""
     thrust_vac, exit_area, mass, inertia, x_cg, kappa = rows[0], rows[1], rows[2], rows[3], rows[4], rows[5]
     f_normal, f_static, xcp_shift, f_damping, f_cforce, f_cmoment = rows[6], rows[7], rows[8], rows[9], rows[10], \
         rows[11]
+    mass_rate, inertia_rate = rows[12], rows[13]
     area, diameter, x_gimbal, r_n, kx2, clp = geom[0], geom[1], geom[2], geom[3], geom[4], geom[5]
+    curvature = earth[0]
+    rotating = earth[1] != 0.0 or earth[2] != 0.0 or earth[3] != 0.0
     u, v, w, p, q, r = y[0], y[1], y[2], y[3], y[4], y[5]
     qu = y[6:10]
     R = rotation(qu)
-    h = y[12]
+    if rotating:
+        Re = np.empty((3, 3))
+        _earth_frame(R, earth, t, Re)
+        R = Re
+    h = altitude(y, curvature)
+    wl0, wl1, wl2 = wind[0], wind[1], wind[2]
+    if curvature == 0.0:
+        gl0, gl1, gl2 = 0.0, 0.0, -1.0
+    else:
+        radius = 1.0 / curvature
+        zc = y[12] + radius
+        rc = h + radius
+        gl0, gl1, gl2 = -y[10] / rc, -y[11] / rc, -zc / rc  # down, towards the centre
+        # The wind's launch-frame horizontal turned to the local one: the
+        # rotation taking -Z to the local down (Rodrigues, about Z × up).
+        ux, uy, uz = -gl0, -gl1, -gl2
+        kx, ky = -uy, ux
+        kw = kx * wl1 - ky * wl0
+        f = (kx * wl0 + ky * wl1) / (1.0 + uz)
+        wl0, wl1, wl2 = wl0 * uz + ky * wl2 + kx * f, wl1 * uz - kx * wl2 + ky * f, wl2 * uz + kw
     # Air-relative velocity and gravity in body axes (Rᵀ x).
-    ua = u - (R[0, 0] * wind[0] + R[1, 0] * wind[1] + R[2, 0] * wind[2])
-    va = v - (R[0, 1] * wind[0] + R[1, 1] * wind[1] + R[2, 1] * wind[2])
-    wa = w - (R[0, 2] * wind[0] + R[1, 2] * wind[1] + R[2, 2] * wind[2])
+    ua = u - (R[0, 0] * wl0 + R[1, 0] * wl1 + R[2, 0] * wl2)
+    va = v - (R[0, 1] * wl0 + R[1, 1] * wl1 + R[2, 1] * wl2)
+    wa = w - (R[0, 2] * wl0 + R[1, 2] * wl1 + R[2, 2] * wl2)
     rho, pressure, sound, g = atmosphere_at(h, atm, atm_step)
-    gx, gy, gz = -g * R[2, 0], -g * R[2, 1], -g * R[2, 2]
+    ax, ay, az = g * gl0, g * gl1, g * gl2
+    ob0, ob1, ob2 = 0.0, 0.0, 0.0  # the Earth's rate in body axes
+    if rotating:
+        o0, o1, o2 = earth[1], earth[2], earth[3]
+        r0, r1, r2 = y[10], y[11], y[12] + 1.0 / curvature
+        # -Ω × (Ω × r) = Ω² r - Ω (Ω·r)
+        od = o0 * r0 + o1 * r1 + o2 * r2
+        o2n = o0 * o0 + o1 * o1 + o2 * o2
+        ax += o2n * r0 - o0 * od
+        ay += o2n * r1 - o1 * od
+        az += o2n * r2 - o2 * od
+        ob0 = R[0, 0] * o0 + R[1, 0] * o1 + R[2, 0] * o2
+        ob1 = R[0, 1] * o0 + R[1, 1] * o1 + R[2, 1] * o2
+        ob2 = R[0, 2] * o0 + R[1, 2] * o1 + R[2, 2] * o2
+    gx = R[0, 0] * ax + R[1, 0] * ay + R[2, 0] * az
+    gy = R[0, 1] * ax + R[1, 1] * ay + R[2, 1] * az
+    gz = R[0, 2] * ax + R[1, 2] * ay + R[2, 2] * az
     va_total = math.sqrt(ua * ua + va * va + wa * wa)
     alpha = math.atan2(wa, ua)
     beta = math.atan2(va, ua)
@@ -101,9 +214,9 @@ def rigid_body_rhs(rows, geom, atm, atm_step, aero, mach_step, y, d_pitch, d_yaw
     fx = thrust - tc - qbar * area * ca
     fy = -f_normal * ny
     fz = -f_normal * nz
-    mx = damp * clp * p
-    my = f_static * nz * arm + f_damping * damp * cmq * q
-    mz = -f_static * ny * arm + f_damping * damp * cmq * r
+    mx = damp * clp * (p - ob0)
+    my = f_static * nz * arm + f_damping * damp * cmq * (q - ob1)
+    mz = -f_static * ny * arm + f_damping * damp * cmq * (r - ob2)
     for side in range(2):
         dz = d_pitch + d_roll if side == 0 else d_pitch - d_roll
         yn = r_n if side == 0 else -r_n
@@ -121,12 +234,16 @@ def rigid_body_rhs(rows, geom, atm, atm_step, aero, mach_step, y, d_pitch, d_yaw
         my += f_cmoment * (lever * fzi)
         mz += f_cmoment * (-lever * fyi - yn * fxi)
     ix = mass * kx2
-    out[0] = fx / mass - q * w + r * v + gx
-    out[1] = fy / mass - r * u + p * w + gy
-    out[2] = fz / mass - p * v + q * u + gz + w1
-    out[3] = mx / ix
-    out[4] = (my - (ix - inertia) * p * r) / inertia - w2
-    out[5] = (mz - (inertia - ix) * p * q) / inertia
+    # The variable-mass terms (zero rate rows: none).
+    jet_x = mass_rate * r_n * r_n - mass_rate * kx2
+    jet_y = mass_rate * lever * lever - inertia_rate
+    jet_z = mass_rate * (lever * lever + r_n * r_n) - inertia_rate
+    out[0] = fx / mass - (q + ob1) * w + (r + ob2) * v + gx
+    out[1] = fy / mass - (r + ob2) * u + (p + ob0) * w + gy - mass_rate * lever * r / mass
+    out[2] = fz / mass - (p + ob0) * v + (q + ob1) * u + gz + w1 + mass_rate * lever * q / mass
+    out[3] = mx / ix + jet_x * p / ix
+    out[4] = (my - (ix - inertia) * p * r) / inertia - w2 + jet_y * q / inertia
+    out[5] = (mz - (inertia - ix) * p * q) / inertia + jet_z * r / inertia
     q0, q1, q2, q3 = qu[0], qu[1], qu[2], qu[3]
     out[6] = 0.5 * (-q1 * p - q2 * q - q3 * r)
     out[7] = 0.5 * (q0 * p + q2 * r - q3 * q)
@@ -142,6 +259,7 @@ def rigid_body_rhs(rows, geom, atm, atm_step, aero, mach_step, y, d_pitch, d_yaw
     aux[4] = -fz / (mass * G0)
     aux[5] = -fy / (mass * G0)
     aux[6] = va_total
+    aux[7] = h
 
 
 @compiled

@@ -37,6 +37,7 @@ ALPHA_MIN_AIRSPEED_M_S = 50.0
 NonlinearInputs = namedtuple("NonlinearInputs", [
     "plant0",  # (3,): u, x, h at t0
     "geometry",  # (3,): reference area S, diameter d, gimbal station (m from the nose)
+    "earth",  # (4,): 1/R (0: flat), the Earth's rotation in the launch frame (rad/s; Ω_Y normal to the plane)
     "atm", "atm_step",  # (3, NA) log ρ, log p, speed of sound on the uniform altitude grid
     "aero", "mach_step",  # (4, NM) C_Nα, x_cp, C_mq, C_A on the uniform Mach grid
     "wind_profile",  # (2,): jet-stream peak speed (m/s) and altitude (m) of the wind profile
@@ -69,17 +70,21 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     sampled_into(G, AUX + A_GW, p.gust, inp.dist_every, i, a, last)
     qc, qcd, thc = inp.ref[0, i], inp.ref[1, i], inp.theta_c[i]
     area, diameter, x_gimbal = p.geometry[0], p.geometry[1], p.geometry[2]
+    curvature, earth_rate = p.earth[0], p.earth[2]
+    t = inp.t0 + 0.5 * inp.dt * i
     peak_speed, peak_altitude = p.wind_profile[0], p.wind_profile[1]
     for b in range(BLOCK):
         int_e, e, vz, delta, q_m, q_md, e_m, cmd = body_measure(G, L, b, rin, h, qc, g_on, g_off)
         u = G[X + _U, b] + h * G[rin + _U, b]
+        down = G[X + _U + 1, b] + h * G[rin + _U + 1, b]
         alt = G[X + _U + 2, b] + h * G[rin + _U + 2, b]
         wind = G[AUX + A_WP, b] * jet_stream_speed(alt - G[AUX + A_WP + 1, b], peak_speed, peak_altitude) \
             + G[AUX + A_GW, b]
         r = pitch_plane_rhs(G[C, b], G[C + 1, b], G[C + 2, b], G[C + 3, b], G[C + 4, b],
                             G[C + 5, b], G[C + 6, b], G[C + 7, b], G[C + 8, b], G[C + 9, b],
-                            G[C + 10, b], G[C + 11, b], area, diameter, x_gimbal, p.atm, p.atm_step,
-                            p.aero, p.mach_step, qc - e, thc - int_e, vz, u, alt, delta + G[R_DB, b],
+                            G[C + 10, b], G[C + 11, b], G[C + 12, b], G[C + 13, b], area, diameter, x_gimbal,
+                            curvature, earth_rate, p.atm, p.atm_step, p.aero, p.mach_step, t, qc - e,
+                            thc - int_e, vz, u, down, alt, delta + G[R_DB, b],
                             G[R_W, b], G[R_W + 1, b], wind * G[AUX + A_WP + 2, b], wind * G[AUX + A_WP + 3, b],
                             G[AUX + A_GW + 1, b])
         G[rk, b] = e
@@ -170,7 +175,8 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
     x0 = float(np.interp(tg[0], vehicle.flight.t, vehicle.downrange))
     n = winds.n_flights
     inputs = NonlinearInputs(
-        plant0=np.array([u0, x0, h0]), geometry=_plain(vehicle.geometry), atm=_plain(atm), atm_step=float(step),
+        plant0=np.array([u0, x0, h0]), geometry=_plain(vehicle.geometry), earth=_plain(vehicle.earth_parameters),
+        atm=_plain(atm), atm_step=float(step),
         aero=_plain(vehicle.aero), mach_step=float(MACH_STEP), wind_profile=winds.profile_array,
         wind_params=_plain(winds.parameters(1 if n is None else n)), gust=_plain(winds.time_part))
     return Prepared(loop=loop, stage=stage, inputs=inputs, n_flights=n, offset_basis=nonlinear_basis(tg),

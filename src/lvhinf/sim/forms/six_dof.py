@@ -44,7 +44,7 @@ from lvhinf.sim.forms.nonlinear import ALPHA_MIN_AIRSPEED_M_S, ROWS_NOTE
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.disturbances import jet_stream_speed
 from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS
-from lvhinf.vehicle.rigid_body import euler_angles, initial_quaternion, rigid_body_rhs
+from lvhinf.vehicle.rigid_body import altitude, euler_angles, ground_track, initial_quaternion, rigid_body_rhs
 
 __all__ = ["SIX_DOF_FORM", "SixDofInputs", "MEASUREMENTS", "CHANNEL_MEASUREMENTS", "STATES", "HISTORIES",
            "channel_controllers"]
@@ -52,6 +52,7 @@ __all__ = ["SIX_DOF_FORM", "SixDofInputs", "MEASUREMENTS", "CHANNEL_MEASUREMENTS
 SixDofInputs = namedtuple("SixDofInputs", [
     "plant0",  # (13,): the rigid-body state at t0 (u, v, w, p, q, r, quat, X, Y, h)
     "geometry",  # (6,): S, d, x_gimbal, nozzle offset r_n, roll radius of gyration squared, C_lp
+    "earth",  # (4,): 1/R (0: flat) and the Earth's rotation in the launch frame (rad/s)
     "atm", "atm_step", "aero", "mach_step",  # as the nonlinear form's
     "wind_params",  # (5, N or 1): scale x peak speed (m/s), peak altitude (m), cos χ, sin χ, altitude shift (m)
     "gust",  # (TW, MG, 2), MG = 1 or N: the gust along the wind (channel 0; channel 1 unused)
@@ -88,10 +89,10 @@ SUMMARY_EXTRA = {"peak_yaw_deg": "deg", "peak_roll_deg": "deg", "peak_yaw_rate_d
                  "peak_crossrange_m": "m", "quaternion_norm_error": "1"}
 # The form's own rows (from AUX): wind parameters (5), the gust at the stage
 # (2), the yaw and roll biases (2), the last evaluation's α, β, q̄, Mach,
-# n_z, n_y, V_a (7), the running peaks of the extra columns (11) and of the
-# load factor (1), the roll factors (2).
-A_WP, A_GW, A_BIAS, A_OUT, A_PEAK, A_PNZ, A_ROLL = 0, 5, 7, 9, 16, 27, 28
-N_AUX = 30
+# n_z, n_y, V_a, altitude (8), the running peaks of the extra columns (11)
+# and of the load factor (1), the roll factors (2).
+A_WP, A_GW, A_BIAS, A_OUT, A_PEAK, A_PNZ, A_ROLL = 0, 5, 7, 9, 17, 28, 29
+N_AUX = 31
 _DEG = 180.0 / math.pi
 
 
@@ -111,10 +112,12 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     qc = inp.ref[0, i]
     y = np.empty(13)
     out = np.empty(13)
-    aux = np.empty(7)
+    aux = np.empty(8)
     wind = np.empty(3)
-    rows = np.empty(12)
+    rows = np.empty(len(ROWS))
     geometry = p.geometry.copy()
+    curvature = p.earth[0]
+    t = inp.t0 + 0.5 * inp.dt * i
     first = h == 0.0  # the step's first evaluation: the common figures read its values
     for b in range(BLOCK):
         for s in range(13):
@@ -138,24 +141,25 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
             G[rk + _GM + c, b] = g_on * g0
             G[rk + _GD + c, b] = g_on * g1
             G[rk + _IE + c, b] = G[M + _E_ROWS[c], b]
-        speed = jet_stream_speed(y[12] - G[AUX + A_WP + 4, b], G[AUX + A_WP, b], G[AUX + A_WP + 1, b]) \
+        speed = jet_stream_speed(altitude(y, curvature) - G[AUX + A_WP + 4, b], G[AUX + A_WP, b],
+                                 G[AUX + A_WP + 1, b]) \
             + G[AUX + A_GW, b]
         wind[0] = speed * G[AUX + A_WP + 2, b]
         wind[1] = speed * G[AUX + A_WP + 3, b]
         wind[2] = 0.0
-        for j in range(12):
+        for j in range(len(ROWS)):
             rows[j] = G[C + j, b]
         d_pitch = G[X + _D, b] + h * G[rin + _D, b] + G[R_DB, b]
         d_yaw = G[X + _D + 1, b] + h * G[rin + _D + 1, b] + G[AUX + A_BIAS, b]
         d_roll = G[X + _D + 2, b] + h * G[rin + _D + 2, b] + G[AUX + A_BIAS + 1, b]
         geometry[4] = p.geometry[4] * G[AUX + A_ROLL, b]
         geometry[5] = p.geometry[5] * G[AUX + A_ROLL + 1, b]
-        rigid_body_rhs(rows, geometry, p.atm, p.atm_step, p.aero, p.mach_step, y, d_pitch, d_yaw, d_roll,
-                       wind, G[R_W, b], G[R_W + 1, b], out, aux)
+        rigid_body_rhs(rows, geometry, p.earth, p.atm, p.atm_step, p.aero, p.mach_step, t, y, d_pitch, d_yaw,
+                       d_roll, wind, G[R_W, b], G[R_W + 1, b], out, aux)
         for s in range(13):
             G[rk + s, b] = out[s]
         if first:
-            for j in range(7):
+            for j in range(8):
                 G[AUX + A_OUT + j, b] = aux[j]
             theta, psi, _ = euler_angles(y[6], y[7], y[8], y[9])
             G[FIG, b] = qc - y[4]
@@ -195,7 +199,7 @@ def _observe(p, inp, i, k, G):
         qn = math.sqrt(G[X + 6, b] ** 2 + G[X + 7, b] ** 2 + G[X + 8, b] ** 2 + G[X + 9, b] ** 2) - 1.0
         values = (abs(psi), abs(phi), abs(G[X + 5, b]), abs(G[X + 3, b]), abs(G[X + _D + 1, b]),
                   abs(G[X + _D + 2, b]), abs(beta) if calm else 0.0, total if calm else 0.0, qbar * total,
-                  abs(G[X + 11, b]), abs(qn))
+                  abs(ground_track(G[X:X + 13, b], p.earth[0])[1]), abs(qn))
         for j in range(11):
             G[PK + j, b] = sel_max(G[PK + j, b], live * values[j])
         alpha_abs = abs(alpha) if calm else 0.0
@@ -208,7 +212,8 @@ def _observe(p, inp, i, k, G):
 def _bad(p, inp, a, last, G):
     L = layout(p)
     for b in range(BLOCK):
-        G[R_BAD, b] = G[R_BAD, b] if G[L.X + 12, b] > -1.0 else 1.0  # below the ground: the flight has ended
+        # Below the ground (or NaN): the flight has ended.
+        G[R_BAD, b] = G[R_BAD, b] if altitude(G[L.X:L.X + 13, b], p.earth[0]) > -1.0 else 1.0
 
 
 @compiled
@@ -235,9 +240,8 @@ def _record(p, inp, hist, n, r, i, G, b):
     hist[n, r, H_U] = G[X, b]
     hist[n, r, H_V] = G[X + 1, b]
     hist[n, r, H_W] = G[X + 2, b]
-    hist[n, r, H_X] = G[X + 10, b]
-    hist[n, r, H_Y] = G[X + 11, b]
-    hist[n, r, H_H] = G[X + 12, b]
+    hist[n, r, H_X], hist[n, r, H_Y] = ground_track(G[X:X + 13, b], p.earth[0])
+    hist[n, r, H_H] = altitude(G[X:X + 13, b], p.earth[0])
     hist[n, r, H_MACH] = G[AUX + A_OUT + 3, b]
     hist[n, r, H_NZ] = G[AUX + A_OUT + 4, b]
     hist[n, r, H_NY] = G[AUX + A_OUT + 5, b]
@@ -287,10 +291,17 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
                      data.roll_gyration_m ** 2, data.clp])
     step, atm = nl.atmosphere
     u0, _, q0, th0, h0 = nl.nominal_state(tg[0])
+    x0 = float(np.interp(tg[0], nl.flight.t, nl.downrange))
+    earth = nl.earth_parameters
     plant0 = np.zeros(13)
-    plant0[0], plant0[4], plant0[12] = u0, q0, h0
+    plant0[0], plant0[4] = u0, q0
     plant0[6:10] = initial_quaternion(th0)
-    plant0[10] = float(np.interp(tg[0], nl.flight.t, nl.downrange))
+    if earth[0] == 0.0:
+        plant0[10], plant0[12] = x0, h0
+    else:  # the pitch plane's arc x0 at altitude h0 (as the 3-DOF plant's x, h)
+        radius = 1.0 / earth[0]
+        plant0[10] = (radius + h0) * math.sin(x0 / radius)
+        plant0[12] = (radius + h0) * math.cos(x0 / radius) - radius
     yaw, roll = (np.atleast_1d(np.asarray(v, float)) for v in (vehicle.yaw_misalignment_rad,
                                                                  vehicle.roll_misalignment_rad))
     n = max(yaw.size, roll.size)
@@ -306,7 +317,7 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
     if len(sizes) > 1:
         raise InputError(f"the 6-DOF winds ({winds.n_flights}), misalignments ({n}) and roll factors ({nr}) are for "
                          "different numbers of flights")
-    inputs = SixDofInputs(plant0=plant0, geometry=geom, atm=_plain(atm), atm_step=float(step), aero=_plain(nl.aero),
+    inputs = SixDofInputs(plant0=plant0, geometry=geom, earth=_plain(earth), atm=_plain(atm), atm_step=float(step), aero=_plain(nl.aero),
                           mach_step=float(MACH_STEP), wind_params=_plain(winds.parameters()),
                           gust=_plain(winds.time_part), bias=_plain(bias), roll=_plain(roll_factors))
     from lvhinf.vehicle.nonlinear import check_nonlinear_dispersion, nonlinear_basis
