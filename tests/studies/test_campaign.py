@@ -380,3 +380,30 @@ def test_a_resume_with_another_chunk_size_keeps_the_folders_chunks(tmp_path):
     a, b = _columns(tmp_path / "r"), _columns(tmp_path / "whole")
     assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
     assert summarize(tmp_path / "r").flights_completed == 48
+
+
+def test_a_campaign_flies_the_physics_options_it_names(tmp_path):
+    # The options are part of the campaign (its digest: a resume with others
+    # is another campaign), each flight is simulate's with that vehicle, and a
+    # plant or an option that cannot take them is refused by name.
+    from lvhinf.studies.campaign import refly
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    physics = {"variable_mass": True, "earth": "rotating", "latitude_deg": 28.5, "azimuth_deg": 90.0}
+    spec = _spec(n=4, chunk=4, plant="nonlinear", physics=physics)
+    assert spec.digest() != _spec(n=4, chunk=4, plant="nonlinear").digest()
+    assert CampaignSpec.from_json(spec.to_json()).physics == physics
+    run_campaign(spec, tmp_path / "a")
+    vehicle, _, result = refly(tmp_path / "a", 2)
+    stored = _columns(tmp_path / "a")
+    assert float(stored["peak_delta_deg"][2]) == result.summary.flight()["peak_delta_deg"]
+    plain = run_campaign(_spec(n=4, chunk=4, plant="nonlinear"), tmp_path / "b")
+    assert plain is not None
+    assert not np.array_equal(_columns(tmp_path / "b")["peak_delta_deg"], stored["peak_delta_deg"])
+    assert NonlinearVehicle(**physics).earth == "rotating"
+    for kwargs, word in (({"plant": "linear", "physics": physics}, "plant 'nonlinear'"),
+                         ({"plant": "nonlinear", "physics": {"earth": "moon"}}, "earth"),
+                         ({"plant": "nonlinear", "physics": {"spin": 1}}, "spin"),
+                         ({"plant": "nonlinear", "physics": {"latitude_deg": [1]}}, "latitude_deg")):
+        with pytest.raises(InputError, match=word):
+            _spec(**kwargs)

@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from lvhinf.cli._paths import non_negative_int, number_in, output_dir, positive_int
+from lvhinf.cli._physics import add_physics_arguments, physics_options
 from lvhinf.errors import InputError
 
 
@@ -56,6 +57,7 @@ def add_parser(sub) -> None:
                    "trajectory (about 15x slower); 6dof: its six-degree-of-freedom flight with the law on pitch and "
                    "yaw and the scheduled roll H∞ design on roll, the wind from any azimuth (default dispersions: "
                    "the built-in '6dof' set; requirements add the yaw angle and the roll rate)")
+    add_physics_arguments(p)
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=positive_int, help="start a local Dask cluster of W processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
@@ -122,7 +124,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     label, doc, note = _controller(args.controller, table, span)
     spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,
                         plant=args.plant, dispersions=dispersions, requirements=requirements,
-                        confidence=args.confidence, chunk=args.chunk, vehicle=vehicle, t_end_s=t_end)
+                        confidence=args.confidence, chunk=args.chunk, vehicle=vehicle, t_end_s=t_end,
+                        physics=physics_options(args))
     if note and not args.json:
         print(note, file=sys.stderr)
     out = output_dir(args.out)

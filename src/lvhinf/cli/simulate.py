@@ -9,6 +9,7 @@ from pathlib import Path
 
 
 from lvhinf.cli._paths import non_negative_int, number_in, output_dir
+from lvhinf.cli._physics import add_physics_arguments, physics_options, physics_words
 from lvhinf.errors import InputError
 
 from lvhinf.sim import SimulationConfig, simulate
@@ -54,17 +55,7 @@ def add_parser(sub) -> None:
                    default=0.0, metavar="PSI",
                    help="nonlinear plant: the direction the wind blows towards, above the downrange horizontal "
                    "(0: along downrange, the linear model's wind; 180: head wind)")
-    p.add_argument("--variable-mass", action="store_true",
-                   help="--plant nonlinear or 6dof: add jet damping, the inertia rate and the exhaust's normal "
-                   "force (lvhinf.vehicle.nonlinear; off by default, as in the design model)")
-    p.add_argument("--earth", choices=("flat", "round", "rotating"), default=None,
-                   help="--plant nonlinear or 6dof: a flat Earth (the default, the paper's), a round one, or a "
-                   "round rotating one (with --latitude-deg and --azimuth-deg)")
-    p.add_argument("--latitude-deg", type=number_in(-90.0, 90.0, "the latitude lies in [-90, 90] deg"), default=None,
-                   help="--earth rotating: the launch site's latitude (default 0)")
-    p.add_argument("--azimuth-deg", type=number_in(-360.0, 360.0, "the azimuth lies in [-360, 360] deg"),
-                   default=None, help="--earth rotating: the launch azimuth from north towards east (default 90: due "
-                   "east)")
+    add_physics_arguments(p)
     p.add_argument("--out", default="simulation", help="output folder (default: simulation/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -79,14 +70,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                             ("--roll-misalignment-deg", args.roll_misalignment_deg)) if v is not None]
     if not six and given:
         raise InputError(f"{', '.join(given)}: only with --plant 6dof")
-    physics = [k for k, v in (("--variable-mass", args.variable_mass), ("--earth", args.earth),
-                              ("--latitude-deg", args.latitude_deg), ("--azimuth-deg", args.azimuth_deg))
-               if v not in (None, False)]
-    if physics and args.plant == "linear":
-        raise InputError(f"{', '.join(physics)}: options of the vehicle's physics, only with --plant nonlinear or "
-                         "6dof (the linear model is the coefficient table)")
-    if (args.latitude_deg is not None or args.azimuth_deg is not None) and args.earth != "rotating":
-        raise InputError("--latitude-deg and --azimuth-deg set the Earth's rotation: only with --earth rotating")
+    args.physics = physics_options(args)  # refused by name before any work
     args.wind_azimuth_deg = 90.0 if args.wind_azimuth_deg is None else args.wind_azimuth_deg
     args.roll_misalignment_deg = 0.1 if args.roll_misalignment_deg is None else args.roll_misalignment_deg
     if args.disturbance is None:
@@ -156,27 +140,13 @@ def physics_vehicle(args):
     """The reference vehicle's physics with the command line's options."""
     from lvhinf.vehicle.nonlinear import NonlinearVehicle
 
-    return NonlinearVehicle(variable_mass=bool(args.variable_mass), earth=args.earth or "flat",
-                            latitude_deg=0.0 if args.latitude_deg is None else args.latitude_deg,
-                            azimuth_deg=90.0 if args.azimuth_deg is None else args.azimuth_deg)
+    return NonlinearVehicle(**(args.physics or {}))
 
 
 def _physics_payload(vehicle) -> dict:
     return {"variable_mass": vehicle.variable_mass, "earth": vehicle.earth,
             "latitude_deg": vehicle.latitude_deg if vehicle.earth == "rotating" else None,
             "azimuth_deg": vehicle.azimuth_deg if vehicle.earth == "rotating" else None}
-
-
-def physics_words(vehicle) -> str:
-    """How the vehicle's physics differs from the default, for a title ('' when it does not)."""
-    words = []
-    if vehicle.variable_mass:
-        words.append("variable mass")
-    if vehicle.earth == "round":
-        words.append("round Earth")
-    elif vehicle.earth == "rotating":
-        words.append(f"rotating Earth (latitude {vehicle.latitude_deg:g} deg, azimuth {vehicle.azimuth_deg:g} deg)")
-    return ", ".join(words)
 
 
 def _outcome_lines(summary: dict, lost: str, diverged: str) -> list[str]:

@@ -39,7 +39,7 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     spec = result.spec
     out = {
         "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling, "plant": spec.plant,
-        "vehicle": _vehicle_name(spec), "span_s": [spec.t_start_s, spec.t_end_s],
+        "physics": spec.physics, "vehicle": _vehicle_name(spec), "span_s": [spec.t_start_s, spec.t_end_s],
         "flights_completed": result.flights_completed, "flights_failed": result.flights_failed,
         "success_lower_bound": result.success_lower_bound, "confidence": spec.confidence,
         "target_success": 0.9973, "target_met": result.target_met,
@@ -77,6 +77,8 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
         spec.plant, f"the {spec.plant} plant")
     lines = [f"campaign: {spec.controller}, {spec.n} flights ({spec.sampling}, seed {spec.seed}) on {plant} "
              f"({_vehicle_name(spec)}, {spec.t_start_s:g}-{spec.t_end_s:g} s), dispersions: {spec.dispersions.source}"]
+    if spec.physics is not None:
+        lines.append("  physics: " + ", ".join(f"{k} {v}" for k, v in sorted(spec.physics.items())))
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
                      f"{run.workers} worker(s), {run.wall_s:.1f} s)")

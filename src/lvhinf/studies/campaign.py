@@ -95,6 +95,9 @@ class CampaignSpec:
     #: None: the reference vehicle): every worker flies exactly it. Its
     #: ``altitude`` column carries the jet stream, its ``V`` the turbulence.
     vehicle: dict | None = None
+    #: Options of the nonlinear and 6-DOF plants' physics (``NonlinearVehicle``'s
+    #: variable_mass, earth, latitude_deg, azimuth_deg; None: the default).
+    physics: dict | None = None
 
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
@@ -134,6 +137,11 @@ class CampaignSpec:
             raise InputError(f"confidence must lie in (0, 1); got {self.confidence!r}")
         if isinstance(self.t_end_s, bool) or not isinstance(self.t_end_s, (int, float)) or not math.isfinite(self.t_end_s):
             raise InputError(f"t_end_s must be a flight time in s; got {self.t_end_s!r:.40}")
+        if self.physics is not None:
+            if self.plant == "linear":
+                raise InputError("physics: options of the nonlinear vehicle's physics, for plant 'nonlinear' or "
+                                 "'6dof' (the linear plant is the coefficient table)")
+            _nonlinear_vehicle(_physics_key(self.physics))  # a bad option is refused here, by name
         if self.vehicle is None:
             if not 1.0 <= self.t_end_s <= 150.0:
                 raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
@@ -205,7 +213,8 @@ class CampaignSpec:
                 "confidence": self.confidence, "chunk": self.chunk, "t_end_s": self.t_end_s,
                 **({} if self.controller_doc is None else {"controller_doc": self.controller_doc}),
                 **({} if self.plant == "linear" else {"plant": self.plant}),
-                **({} if self.vehicle is None else {"vehicle": self.vehicle})}
+                **({} if self.vehicle is None else {"vehicle": self.vehicle}),
+                **({} if self.physics is None else {"physics": self.physics})}
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), sort_keys=True)
@@ -219,7 +228,7 @@ class CampaignSpec:
                        dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
                        requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
                        t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"), plant=d.get("plant", "linear"),
-                       vehicle=d.get("vehicle"))
+                       vehicle=d.get("vehicle"), physics=d.get("physics"))
         except KeyError as exc:
             raise InputError(f"campaign spec: the key {exc} is missing") from None
         except (TypeError, ValueError, AttributeError, RecursionError) as exc:
@@ -290,7 +299,7 @@ def _linear_flights(spec, index, params, factors, offsets, turbulence):
 
 def _nonlinear_plant_flights(spec, index, params, factors, offsets, turbulence):
     """The nonlinear pitch plane (the factors and offsets are its own, from the params)."""
-    return _nonlinear_vehicle(), _nonlinear_flights(spec, index, params, turbulence)
+    return _spec_vehicle(spec), _nonlinear_flights(spec, index, params, turbulence)
 
 
 def _six_dof_flights(spec, index, params, factors, offsets, turbulence):
@@ -307,7 +316,7 @@ def _six_dof_flights(spec, index, params, factors, offsets, turbulence):
     winds = CrossWinds(WindProfile(), params.get("wind_scale", np.ones(m)),
                        90.0 + params.get("wind_azimuth_deg", np.zeros(m)), lambda t: wind.time_part(t)[:, :, 0],
                        params.get("wind_altitude_shift_m", np.zeros(m)))
-    vehicle = SixDofVehicle(_nonlinear_vehicle(), np.radians(params.get("yaw_misalignment_deg", np.zeros(m))),
+    vehicle = SixDofVehicle(_spec_vehicle(spec), np.radians(params.get("yaw_misalignment_deg", np.zeros(m))),
                             np.radians(params.get("roll_misalignment_deg", np.zeros(m))),
                             params.get("roll_inertia", np.ones(m)), params.get("roll_damping", np.ones(m)))
     return vehicle, {**rows, "wind": winds}
@@ -349,11 +358,30 @@ def campaign_metrics(spec) -> tuple[str, ...]:
     return METRICS + campaign_plant(spec.plant).metrics
 
 
-@lru_cache(maxsize=1)
-def _nonlinear_vehicle():
+def _physics_key(physics) -> tuple:
+    if not isinstance(physics, dict):
+        raise InputError(f"physics must be a dict of NonlinearVehicle options; got {type(physics).__name__}")
+    allowed = ("variable_mass", "earth", "latitude_deg", "azimuth_deg")
+    unknown = [k for k in physics if k not in allowed]
+    if unknown:
+        raise InputError(f"physics: unknown option(s) {', '.join(map(str, unknown))}; the options are "
+                         f"{', '.join(allowed)}")
+    odd = [k for k, v in physics.items() if not isinstance(v, (bool, int, float, str))]
+    if odd:
+        raise InputError(f"physics: {', '.join(odd)} must be a number, a name or true/false")
+    return tuple(sorted(physics.items()))
+
+
+@lru_cache(maxsize=4)
+def _nonlinear_vehicle(physics: tuple = ()):
+    """The reference vehicle's physics (with the options ``physics``, sorted (name, value) pairs)."""
     from lvhinf.vehicle.nonlinear import NonlinearVehicle
 
-    return NonlinearVehicle()
+    return NonlinearVehicle(**dict(physics))
+
+
+def _spec_vehicle(spec):
+    return _nonlinear_vehicle(() if spec.physics is None else _physics_key(spec.physics))
 
 
 def _nonlinear_flights(spec: CampaignSpec, flights: np.ndarray, params: dict[str, np.ndarray], turbulence):
