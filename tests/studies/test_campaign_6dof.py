@@ -68,9 +68,57 @@ def test_what_a_plant_does_not_fly_is_refused_by_name(tmp_path, capsys):
         CampaignSpec(controller="ltv", n=4, seed=0, requirements=Requirements(peak_yaw_deg=6.0))
     with pytest.raises(InputError, match="the 6-DOF plant flies no turbulence"):
         CampaignSpec(controller="ltv", n=4, seed=0, plant="6dof")  # the default set has turbulence
-    assert main(["campaign", "--controller", "ltv", "--plant", "6dof", "--n", "4", "--margin-times", "60",
-                 "--out", str(tmp_path / "m")]) == 2
-    assert "--margin-times with --plant 6dof" in capsys.readouterr().err
+    from lvhinf.studies.campaign import channel_margin_dispersions
+
+    heavier = CampaignSpec(controller="ltv", n=4, seed=0, plant="6dof", requirements=six_dof_requirements(),
+                           dispersions=dispersion_set([{"name": "mass", "distribution": "normal", "sigma": 0.02,
+                                                                   "truncate_sigma": 3.0}]))
+    with pytest.raises(InputError, match="mass: the 6-DOF campaign's channel margins"):
+        channel_margin_dispersions(heavier, (60.0,))
     spec = CampaignSpec(controller="ltv", n=4, seed=0, plant="6dof", dispersions=SIX_DOF_DISPERSIONS,
                         requirements=six_dof_requirements())
     assert json.loads(spec.to_json())["requirements"]["peak_yaw_deg"] == 6.0
+
+
+def test_a_6dof_campaign_reports_every_channels_margins(tmp_path, capsys):
+    # With only the roll inertia dispersed, every flight's pitch and yaw loops
+    # are the nominal ones (lvhinf.analysis.channel_margins on the reference
+    # table, as lvhinf margins --channel computes them) and flight k's roll
+    # loop is the one of a table whose Mp and Mδa are divided by its inertia
+    # factor; a heavier roll axis has less authority, so more gain margin.
+    from lvhinf.analysis.channel_margins import channel_margins_at
+    from lvhinf.studies.campaign import channel_margin_dispersions
+    from lvhinf.vehicle.table import CoefficientTable
+
+    roll_only = dispersion_set([{"name": "roll_inertia", "distribution": "uniform", "low": 0.7, "high": 1.3}],
+                               source="roll-inertia set")
+    spec = CampaignSpec(controller="ltv", n=4, seed=1, chunk=4, t_end_s=T_END, plant="6dof", dispersions=roll_only,
+                        requirements=six_dof_requirements())
+    pitch, yaw, roll = channel_margin_dispersions(spec, (30.0,))
+    assert (pitch.channel, yaw.channel, roll.channel) == ("pitch", "yaw", "roll")
+    table = NonlinearVehicle().table
+    law = built_in_law("ltv", table)[0]
+    laws = {"pitch": law, "yaw": built_in_law("ltv", yaw_table(table))[0],
+            "roll": scheduled_roll_design(table).controller}
+    for d in (pitch, yaw):
+        expected = channel_margins_at(table, laws[d.channel].at(30.0), d.channel, time_s=30.0).margins
+        np.testing.assert_allclose(d.values["gm_increase_db"][:, 0], expected.gm_increase_db, rtol=1e-9)
+        np.testing.assert_allclose(d.values["rigid_pm_deg"][:, 0], expected.rigid_pm_deg, rtol=1e-9)
+    factors = sample(roll_only, n=4, seed=1)[:, 0]
+    for k, f in enumerate(factors):
+        columns = dict(table.columns)
+        columns["Mp"] = columns["Mp"] / f
+        columns["Mdelta_a"] = columns["Mdelta_a"] / f
+        heavier = CoefficientTable(table.time, columns, table.units, table.interpolation, source="scaled")
+        expected = channel_margins_at(heavier, laws["roll"], "roll", time_s=30.0).margins
+        assert roll.values["gm_increase_db"][k, 0] == pytest.approx(expected.gm_increase_db, rel=1e-9)
+    order = np.argsort(factors)
+    assert np.all(np.diff(roll.values["gm_increase_db"][order, 0]) > 0.0)
+    # On the command line: the report has a section and a figure per channel.
+    assert main(["campaign", "--controller", "ltv", "--n", "2", "--plant", "6dof", "--margin-times", "30",
+                 "--margin-samples", "2", "--out", str(tmp_path / "run"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"margins", "margins_yaw", "margins_roll"} <= set(out)
+    report = (tmp_path / "run" / "report.md").read_text()
+    assert "(yaw channel)" in report and "(roll channel)" in report
+    assert (tmp_path / "run" / "margins_roll.png").stat().st_size > 10_000

@@ -91,9 +91,6 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                                              read_margin_requirements, read_requirements)
 
     six = args.plant == "6dof"
-    if six and args.margin_times:
-        raise InputError("--margin-times with --plant 6dof: the margins are the linear loops' (pitch, from the "
-                         "coefficient table); run them with --plant linear (per-channel 6-DOF margins are not here yet)")
     dispersions = dispersions_from("6dof" if six and args.dispersions is None else args.dispersions)
     requirements = read_requirements(args.requirements) if args.requirements is not None else DEFAULT_REQUIREMENTS
     if six:
@@ -147,10 +144,10 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     result = summarize(out, spec)
     margins = None
     if args.margin_times:
-        from lvhinf.studies.campaign import margin_dispersion
+        from lvhinf.studies.campaign import channel_margin_dispersions
 
-        margins = margin_dispersion(spec, args.margin_times, flights=args.margin_samples,
-                                    requirements=margin_requirements)
+        margins = channel_margin_dispersions(spec, args.margin_times, flights=args.margin_samples,
+                                             requirements=margin_requirements)
     files = write_campaign_report(result, out, result_run, margins)
     payload = to_json(result, result_run, files, margins)
     if note:

@@ -56,8 +56,8 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
         out.update(chunks_run=run.chunks_run, chunks_skipped=run.chunks_skipped, chunks=spec.n_chunks,
                    chunks_replaced=[{"chunk": k, "found": why} for k, why in run.chunks_replaced],
                    wall_s=run.wall_s, executor=run.executor, workers=run.workers)
-    if margins is not None:
-        out["margins"] = _margins_json(margins)
+    for m in _channels(margins):  # the pitch loop's as "margins", the others' as "margins_<channel>"
+        out["margins" if m.channel == "pitch" else f"margins_{m.channel}"] = _margins_json(m)
     if files:
         out.update({k: str(v) for k, v in files.items()})
     return out
@@ -197,9 +197,18 @@ def _flights_csv(result: CampaignResult, path: Path) -> Path:
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
+def _channels(margins) -> tuple:
+    """Margins of one channel (a MarginDispersion) or of several, as a tuple (None: none)."""
+    if margins is None:
+        return ()
+    return (margins,) if hasattr(margins, "channel") else tuple(margins)
+
+
 def _margin_markdown(margins, confidence: float) -> list[str]:
-    md = ["## Margins of the dispersed loops", "",
-          f"The frozen loop (servo and gyro in it, each flight's own) of the first {margins.flights} flights at "
+    loop = "" if margins.channel == "pitch" else f" ({margins.channel} channel)"
+    md = [f"## Margins of the dispersed loops{loop}", "",
+          f"The frozen {margins.channel} loop (servo and gyro in it, each flight's own) of the first "
+          f"{margins.flights} flights at "
           f"each time, against {margins.requirements.describe()} (and stability); each margin checked by the "
           "closed-loop poles.", "",
           "| time [s] | requirements met | success lower bound | rigid PM P50 / min [deg] | gain-increase margin "
@@ -248,7 +257,8 @@ def _margin_figure(margins, path: Path) -> Path:
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     unstable = [int((margins.values["stable"][:, j] == 0).sum()) for j in range(len(margins.times_s))]
-    fig.suptitle(f"Margins of the {margins.flights} first flights' frozen loops (servo + gyro; whiskers: min-max of "
+    fig.suptitle(f"Margins of the {margins.flights} first flights' frozen {margins.channel} loops (servo + gyro; "
+                 "whiskers: min-max of "
                  f"the stable ones; unstable: {', '.join(f'{u} at {t:g} s' for u, t in zip(unstable, margins.times_s))})",
                  fontsize=10)
     return save(fig, path)
@@ -283,9 +293,10 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
     for w in result.worst:
         md.append(f"| {w['flight']} | {w['peak_pitch_error_deg']:.4g} | {', '.join(w['failed']) or '—'} | "
                   + " | ".join(f"{w[p]:.4g}" for p in spec.dispersions.names) + " |")
-    if margins is not None:
-        files["margins_figure"] = _margin_figure(margins, folder / "margins.png")
-        md += [""] + _margin_markdown(margins, spec.confidence) + ["![margins](margins.png)", ""]
+    for m in _channels(margins):
+        name = "margins" if m.channel == "pitch" else f"margins_{m.channel}"
+        files[f"{name}_figure"] = _margin_figure(m, folder / f"{name}.png")
+        md += [""] + _margin_markdown(m, spec.confidence) + [f"![{name}]({name}.png)", ""]
     md += ["", "## Dispersions", "", "| parameter | distribution |", "|---|---|"]
     for p in spec.dispersions.parameters:
         what = (f"normal σ {p.sigma:g}" + (f", truncated at {p.truncate_sigma:g}σ" if p.truncate_sigma else "")

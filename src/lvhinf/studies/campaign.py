@@ -57,8 +57,8 @@ from lvhinf.studies.dispersions import (
 from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
 __all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign_plant", "campaign_metrics",
-           "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks",
-           "summarize", "refly"]
+           "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks", "summarize", "refly",
+           "margin_dispersion", "channel_margin_dispersions", "MarginDispersion"]
 
 #: Flight-summary metrics stored per flight (FlightSummary names).
 METRICS = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
@@ -1151,7 +1151,8 @@ MARGIN_FIELDS = ("stable", "rigid_pm_deg", "gm_increase_db", "gm_reduction_db", 
 @dataclass(frozen=True, eq=False)
 class MarginDispersion:
     """Margins of the frozen loop (servo and gyro in it) of every sampled
-    flight at each of ``times``, against the margin requirements."""
+    flight at each of ``times``, against the margin requirements, on one
+    channel (the pitch loop; on the 6-DOF plant also yaw and roll)."""
 
     times_s: tuple[float, ...]
     flights: int  # samples analysed (the campaign's first ones)
@@ -1160,22 +1161,11 @@ class MarginDispersion:
     success_lower_bound: tuple[float, ...]  # per time, Clopper–Pearson at the campaign's confidence
     percentiles: dict  # field -> per time {"p50", ...}; of the stable samples
     requirements: object = None  # the MarginSchedule checked (its value at each time)
+    channel: str = "pitch"
 
 
-@named_errors
-def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
-                      requirements=None) -> MarginDispersion:
-    """Margins at ``times`` for the first ``flights`` samples of the campaign
-    (each with its own coefficients, servo and gyro; the controller frozen at
-    the time), checked as every margin of the toolkit is, against
-    ``requirements`` (a :class:`~lvhinf.studies.requirements.MarginSchedule`,
-    e.g. a requirements file's ``[margins]`` table; default: the built-in
-    margin requirements that lvhinf tune designs to)."""
-    from lvhinf.analysis.margins import margins_at
-    from lvhinf.studies.requirements import (DEFAULT_MARGIN_REQUIREMENTS, MarginSchedule, clopper_pearson_lower,
-                                             percentiles)
-    from lvhinf.vehicle.actuators import RateGyro, Servo
-    from lvhinf.vehicle.equations import BODY
+def _margin_arguments(spec: CampaignSpec, times, flights, requirements):
+    from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, MarginSchedule
 
     if isinstance(times, (str, bytes)) or np.ndim(times) != 1:
         raise InputError(f"margin times must be a flat sequence of flight times; got {times!r:.40}")
@@ -1187,24 +1177,78 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
     if not isinstance(requirements, MarginSchedule):
         raise InputError("requirements must be a MarginSchedule (lvhinf.studies.requirements.margin_schedule or "
                          f"read_margin_requirements); got {type(requirements).__name__}")
-    m = spec.n if flights is None else min(int(flights), spec.n)
+    return times, spec.n if flights is None else min(int(flights), spec.n), requirements
+
+
+@named_errors
+def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
+                      requirements=None) -> MarginDispersion:
+    """Margins at ``times`` for the first ``flights`` samples of the campaign
+    (each with its own coefficients, servo and gyro; the controller frozen at
+    the time), checked as every margin of the toolkit is, against
+    ``requirements`` (a :class:`~lvhinf.studies.requirements.MarginSchedule`,
+    e.g. a requirements file's ``[margins]`` table; default: the built-in
+    margin requirements that lvhinf tune designs to). The pitch loop's; every
+    channel's: :func:`channel_margin_dispersions`."""
+    return channel_margin_dispersions(spec, times, flights=flights, requirements=requirements)[0]
+
+
+@named_errors
+def channel_margin_dispersions(spec: CampaignSpec, times, *, flights: int | None = None,
+                               requirements=None) -> tuple[MarginDispersion, ...]:
+    """:func:`margin_dispersion` of every channel the campaign's plant flies:
+    the pitch loop, and on the 6-DOF plant the yaw loop (the yaw law on the
+    yaw channel's table, the flight's coefficient factors on it: the vehicle
+    is axisymmetric, the 6-DOF plant's factors act on both axes) and the roll
+    loop (its Mp and Mδa with the flight's roll inertia and damping factors),
+    each against the same requirements."""
+    from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS
+
+    times, m, requirements = _margin_arguments(spec, times, flights, requirements)
     table, _ = _vehicle(_vehicle_key(spec))
-    controller, _, _ = _law(spec)
-    _, _, factors, offsets, act = _flight_inputs(spec, 0, m)
+    law, _, _ = _law(spec)
+    _, params, factors, offsets, act = _flight_inputs(spec, 0, m)
+    if spec.plant != "6dof":
+        return (_margins_of(spec, times, requirements, "pitch", table, law, params, factors, offsets, act),)
+    physical = [n for n in spec.dispersions.names if n in PHYSICAL_PARAMETERS]
+    if physical:
+        raise InputError(f"{spec.dispersions.source}: {', '.join(physical)}: the 6-DOF campaign's channel margins "
+                         "take the coefficient factors and the roll factors; physical parameters re-derive only "
+                         "the pitch coefficients (drop them, or take the margins on plant 'linear')")
+    laws = campaign_plant(spec.plant).controllers(spec, law)
+    return tuple(_margins_of(spec, times, requirements, channel, table, laws[c], params, factors, offsets, act)
+                 for c, channel in enumerate(("pitch", "yaw", "roll")))
+
+
+def _margins_of(spec, times, requirements, channel, table, law, params, factors, offsets, act) -> MarginDispersion:
+    from lvhinf.analysis.channel_margins import roll_margins_at
+    from lvhinf.analysis.margins import margins_at
+    from lvhinf.control.channels import yaw_table
+    from lvhinf.studies.requirements import clopper_pearson_lower, percentiles
+    from lvhinf.vehicle.actuators import RateGyro, Servo
+    from lvhinf.vehicle.equations import BODY
+
+    m = factors.shape[0]
+    model = yaw_table(table) if channel == "yaw" else table
     values = {f: np.full((m, len(times)), np.nan) for f in MARGIN_FIELDS}
     met = np.zeros((m, len(times)), bool)
+    inertia, damping = params.get("roll_inertia", np.ones(m)), params.get("roll_damping", np.ones(m))
     for j, t in enumerate(times):
         req = requirements.at(t)
-        nominal = table.at(t)
+        nominal = model.at(t)
         basis = _basis().at(t) if offsets is not None else None
+        frozen = law.at(t) if channel != "roll" else law
         for k in range(m):
-            c = {name: nominal[name] * factors[k, i] + (0.0 if basis is None else basis[name] * offsets[k, i])
-                 for i, name in enumerate(BODY.coefficients)}
             servo = Servo(time_constant_s=float(act["servo_time_constant_s"][k]),
                           rate_limit_deg_s=float(np.degrees(act["rate_limit_rad_s"][k])))
             gyro = RateGyro(float(act["gyro_frequency_rad_s"][k]), float(act["gyro_damping"][k]))
-            r = margins_at(c, controller.at(t), servo=servo, gyro=gyro)
-            lm = r.margins
+            if channel == "roll":  # ṗ = Mp p + Mδa δa with I_x and C_lp scaled
+                roll = {"Mp": nominal["Mp"] * damping[k] / inertia[k], "Mdelta_a": nominal["Mdelta_a"] / inertia[k]}
+                lm = roll_margins_at(roll, frozen, time_s=t, servo=servo, gyro=gyro).margins
+            else:
+                c = {name: nominal[name] * factors[k, i] + (0.0 if basis is None else basis[name] * offsets[k, i])
+                     for i, name in enumerate(BODY.coefficients)}
+                lm = margins_at(c, frozen, servo=servo, gyro=gyro).margins
             values["stable"][k, j] = float(lm.stable)
             for f in MARGIN_FIELDS[1:]:
                 v = (lm.disk.alpha if lm.disk is not None else None) if f == "disk_alpha" else getattr(lm, f)
@@ -1214,7 +1258,7 @@ def margin_dispersion(spec: CampaignSpec, times, *, flights: int | None = None,
     lower = tuple(clopper_pearson_lower(int(met[:, j].sum()), m, spec.confidence) for j in range(len(times)))
     pct = {f: [percentiles(values[f][values["stable"][:, j] > 0, j]) for j in range(len(times))]
            for f in MARGIN_FIELDS[1:]}
-    return MarginDispersion(times, m, values, met, lower, pct, requirements)
+    return MarginDispersion(times, m, values, met, lower, pct, requirements, channel)
 
 
 _register_built_in_plants()
