@@ -27,7 +27,7 @@ _HIST_6DOF = (("peak_yaw_deg", "peak_yaw_deg", "peak |ψ| [deg]"),
 
 
 def _margins_json(margins) -> dict:
-    return {"times_s": list(margins.times_s), "flights": margins.flights,
+    return {"channel": margins.channel, "times_s": list(margins.times_s), "flights": margins.flights,
             "requirements": [asdict(margins.requirements.at(t)) for t in margins.times_s],
             "success_lower_bound": list(margins.success_lower_bound),
             "met": [int(v) for v in margins.met.sum(axis=0)], "percentiles": margins.percentiles}
