@@ -46,7 +46,9 @@ def pytest_sessionstart(session):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(here), os.environ.get("PYTHONPATH", "")]))
     _WARMING.append(subprocess.Popen([sys.executable, str(here / "warm_kernels.py")], cwd=here, env=env,
                                      stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL))
+                                     stderr=subprocess.DEVNULL,
+                                     # the session's own work (and its timed subprocesses) first
+                                     preexec_fn=(lambda: os.nice(10)) if hasattr(os, "nice") else None))
 
 
 def pytest_sessionfinish(session, exitstatus):

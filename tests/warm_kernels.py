@@ -25,9 +25,6 @@ from reference_data import GREENSITE
 
 
 def main() -> None:
-    import os
-
-    os.nice(10)  # the session's own work (and its timed subprocesses) first
     from lvhinf.vehicle.reference import reference_vehicle
 
     paper = reference_vehicle()
