@@ -25,20 +25,20 @@ from reference_data import GREENSITE
 
 
 def main() -> None:
+    """The forms in the order the session first flies them (body, then drift
+    in tests/sim/test_drift.py, then the nonlinear and 6-DOF plants)."""
+    from lvhinf.control.channels import design_roll_autopilot
     from lvhinf.vehicle.reference import reference_vehicle
 
     paper = reference_vehicle()
     simulate(paper, built_in_law("ltv", paper)[0], config=SimulationConfig(t_end_s=1.0))
+    table = read_greensite(GREENSITE)
+    simulate(table, static_gain(np.array([-1.0e-3, -1.54e-2, 10.709, 2.519]), measurements=DRIFT.measurements),
+             config=SimulationConfig(t_start_s=60.0, t_end_s=61.0))  # (the drift model divides by V: not at 0 s)
     vehicle = NonlinearVehicle()
     law = built_in_law("ltv", vehicle.table)[0]
     simulate(vehicle, law, config=SimulationConfig(t_end_s=1.0))
-    from lvhinf.control.channels import design_roll_autopilot
-
     simulate_6dof(vehicle, law, law, design_roll_autopilot(vehicle.table, time_s=60.0).controller, t_end_s=1.0)
-    table = read_greensite(GREENSITE)
-    t0 = table.span[0]
-    simulate(table, static_gain(np.array([-1.0e-3, -1.54e-2, 10.709, 2.519]), measurements=DRIFT.measurements),
-             config=SimulationConfig(t_start_s=t0, t_end_s=t0 + 1.0))
 
 
 if __name__ == "__main__":

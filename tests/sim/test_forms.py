@@ -211,3 +211,11 @@ def test_a_campaign_flies_the_toy_plant_registered_beside_it(tmp_path):
         assert columns["rms_rate_error_deg_s"][n] == pytest.approx(math.degrees(math.sqrt(x2[-1] / 20.0)), rel=1e-5)
     with pytest.raises(InputError, match="the built-in laws are Eq. 11 laws; the toy plant measures x"):
         CampaignSpec(controller="lti", n=4, seed=1, plant="toy")
+
+
+def test_the_session_warm_up_flies_every_built_in_form():
+    # conftest.py runs tests/warm_kernels.py in the background, silently; a
+    # warm-up that fails would only cost time, so its flights are checked here.
+    import warm_kernels
+
+    warm_kernels.main()
