@@ -115,26 +115,26 @@ def ground_track(y, curvature):
 
 
 @compiled
-def _earth_frame(R, earth, t, Re):
-    """Re = R(Ω̂, -|Ω| t) R: the body-to-Earth rotation from the
-    body-to-inertial one R (Rodrigues' formula about the Earth's axis)."""
+def _earth_frame(R, earth, t):
+    """R ← R(Ω̂, -|Ω| t) R in place: the body-to-Earth rotation from the
+    body-to-inertial one (Rodrigues' formula about the Earth's axis; no
+    scratch array on the hot path)."""
     wx, wy, wz = earth[1], earth[2], earth[3]
     rate = math.sqrt(wx * wx + wy * wy + wz * wz)
     if rate == 0.0:
-        for i in range(3):
-            for j in range(3):
-                Re[i, j] = R[i, j]
         return
     kx, ky, kz = wx / rate, wy / rate, wz / rate
     angle = -rate * t
     c, s = math.cos(angle), math.sin(angle)
     v = 1.0 - c
-    E = ((c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s),
-         (ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s),
-         (kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v))
-    for i in range(3):
-        for j in range(3):
-            Re[i, j] = E[i][0] * R[0, j] + E[i][1] * R[1, j] + E[i][2] * R[2, j]
+    e00, e01, e02 = c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s
+    e10, e11, e12 = ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s
+    e20, e21, e22 = kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v
+    for j in range(3):
+        r0, r1, r2 = R[0, j], R[1, j], R[2, j]
+        R[0, j] = e00 * r0 + e01 * r1 + e02 * r2
+        R[1, j] = e10 * r0 + e11 * r1 + e12 * r2
+        R[2, j] = e20 * r0 + e21 * r1 + e22 * r2
 
 
 @compiled
@@ -157,9 +157,7 @@ def rigid_body_rhs(rows, geom, earth, atm, atm_step, aero, mach_step, t, y, d_pi
     qu = y[6:10]
     R = rotation(qu)
     if rotating:
-        Re = np.empty((3, 3))
-        _earth_frame(R, earth, t, Re)
-        R = Re
+        _earth_frame(R, earth, t)
     h = altitude(y, curvature)
     wl0, wl1, wl2 = wind[0], wind[1], wind[2]
     if curvature == 0.0:
