@@ -16,11 +16,13 @@ def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, 
     wn, zeta = 80 * math.pi, 0.25
     nk = 0 if dynamic is None else np.asarray(dynamic[0]).shape[0]
 
+    names = ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")
+
     def servo(delta, command):
         return min(max((command - delta) / tau, -rate_limit), rate_limit)
 
     def rhs(t, x):
-        c = {k: float(table.values(k, t)) for k in ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")}
+        c = dict(zip(names, table.values_many(names, np.array([t]))[:, 0].tolist()))
         qc, qcd, iqc = float(program.rate(t)), float(program.rate_derivative(t)), float(program.angle_change(t))
         w1, w2 = w_of_t(t)
         int_e, e, vz, delta, qm, qmd, int_em = x[:7]

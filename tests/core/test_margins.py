@@ -153,3 +153,19 @@ def test_an_unstable_loop_has_no_classified_margins():
 def test_zero_loop_gain_is_not_an_error():
     m = loop_margins(-np.eye(2), np.ones((2, 1)), np.zeros((1, 2)))
     assert m.stable and m.crossings == () and m.disk is not None
+
+
+def test_the_stacked_loop_response_is_the_one_by_one_solve():
+    import scipy.linalg as sla
+
+    from lvhinf.core.margins import loop_evaluator
+
+    rng = np.random.default_rng(5)
+    for n in (1, 3, 8):
+        A, B, C = rng.normal(size=(n, n)), rng.normal(size=(n, 1)), rng.normal(size=(1, n))
+        H, Q = sla.hessenberg(A, calc_q=True)
+        w = np.geomspace(1e-3, 1e3, 700)
+        expected = np.array([(C @ Q @ np.linalg.solve(1j * x * np.eye(n) - H, Q.T @ B))[0, 0] for x in w])
+        got = loop_evaluator(A, B, C, np.zeros((1, 1)))(w)
+        assert np.array_equal(got, expected)
+        assert loop_evaluator(A, B, C, np.zeros((1, 1)))(w.reshape(7, 100)).shape == (7, 100)

@@ -224,3 +224,15 @@ def test_statespace_special_cases():
         hinf_norm(stable, [[1.0]])
     with pytest.raises(InputError, match=r"needs the matrices \(A, B, C\[, D\]\)"):
         hinf_norm([[-1.0]])
+
+
+def test_the_stacked_sigma_max_is_the_one_by_one_value():
+    from lvhinf.core.norms import sigma_max, sigma_max_many
+
+    rng = np.random.default_rng(11)
+    for n, m, p in ((1, 1, 1), (4, 2, 3), (9, 1, 2)):
+        A = rng.normal(size=(n, n)) - 3.0 * np.eye(n)
+        B, C, D = rng.normal(size=(n, m)), rng.normal(size=(p, n)), rng.normal(size=(p, m))
+        w = np.concatenate([[0.0], np.geomspace(1e-3, 1e3, 50)])
+        one_by_one = np.array([sigma_max(A, B, C, D, x) for x in w])
+        assert np.array_equal(sigma_max_many(A, B, C, D, w), one_by_one)

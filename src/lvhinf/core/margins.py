@@ -125,6 +125,10 @@ def _checked_loop(A, B, C, D):
     return A, B, C, D
 
 
+#: Matrix entries per stacked solve of :func:`loop_evaluator` (bounds its memory).
+_SOLVE_SLICE = 1 << 18
+
+
 def loop_evaluator(A, B, C, D):
     """A function ω -> L(jω) (arrays of frequencies, rad/s). The Hessenberg
     reduction of A is done once here, not at every evaluation: root finding
@@ -140,11 +144,18 @@ def loop_evaluator(A, B, C, D):
     eye = np.eye(n)
 
     def evaluate(omega) -> np.ndarray:
+        # One stacked solve per slice of frequencies (LAPACK's gesv on each
+        # matrix, as one call per frequency would: the same numbers, without
+        # the per-call overhead that dominated the margin sweeps).
         omega = np.atleast_1d(np.asarray(omega, float))
-        out = np.empty(omega.shape, dtype=complex)
-        for k, w in enumerate(omega):
-            out[k] = (c @ np.linalg.solve(1j * w * eye - H, b))[0, 0] + d
-        return out
+        flat = omega.reshape(-1)
+        out = np.empty(flat.shape, dtype=complex)
+        step = max(1, _SOLVE_SLICE // (n * n))
+        for s in range(0, flat.size, step):
+            w = flat[s:s + step]
+            x = np.linalg.solve(1j * w[:, None, None] * eye - H, np.broadcast_to(b, (w.size, n, 1)))
+            out[s:s + step] = (c @ x)[:, 0, 0] + d
+        return out.reshape(omega.shape)
 
     return evaluate
 

@@ -153,6 +153,28 @@ def sigma_max(A, B, C, D, omega: float) -> float:
     return float(np.linalg.svd(G, compute_uv=False)[0])
 
 
+def sigma_max_many(A, B, C, D, omegas) -> np.ndarray:
+    """:func:`sigma_max` at each of the frequencies ``omegas`` (1-D): one
+    stacked solve and SVD (LAPACK on each matrix, the numbers of the one-by-one
+    calls without their overhead)."""
+    omegas = np.asarray(omegas, float).reshape(-1)
+    n = A.shape[0]
+    if n == 0 or B.shape[1] == 0 or C.shape[0] == 0:
+        return np.full(omegas.shape, float(np.linalg.norm(D, 2)) if D.size else 0.0)
+    G = C @ np.linalg.solve(1j * omegas[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (omegas.size,) + B.shape)) + D
+    return np.linalg.svd(G, compute_uv=False)[:, 0]
+
+
+def _first_above(values: np.ndarray, omegas, best: float, peak: float) -> tuple[float, float, bool]:
+    """The first largest of ``values`` if it beats ``best`` (what a loop
+    keeping a strictly larger value would end with), else ``best``."""
+    if values.size:
+        k = int(np.argmax(values))
+        if values[k] > best:
+            return float(values[k]), float(omegas[k]), True
+    return best, peak, False
+
+
 def _hamiltonian(A, B, C, D, gamma):
     """Hamiltonian whose imaginary eigenvalues jω are where σ(G(jω)) = γ."""
     m, p = B.shape[1], C.shape[0]
@@ -333,16 +355,13 @@ def _norm_scaled(A, B, C, D, rtol: float) -> NormResult:
     mags = mags[mags > 0.0]
     lo_w, hi_w = (0.1 * mags.min(), 10.0 * mags.max()) if mags.size else (1e-3, 1e3)
     probes = np.concatenate([[0.0, _initial_frequency(A)], np.geomspace(lo_w, hi_w, 40)])
-    for omega in probes:
-        value = sigma_max(A, B, C, D, omega)
-        if value > best:
-            best, peak = value, float(omega)
+    best, peak, _ = _first_above(sigma_max_many(A, B, C, D, probes), probes, best, peak)
     if best == 0.0:
         # G may still be nonzero between the probes; start from a tiny level.
         probe = np.logspace(-6, 6, 61) * max(1.0, _initial_frequency(A))
-        values = [sigma_max(A, B, C, D, w) for w in probe]
+        values = sigma_max_many(A, B, C, D, probe)
         k = int(np.argmax(values))
-        best, peak = values[k], float(probe[k])
+        best, peak = float(values[k]), float(probe[k])
         if best == 0.0:
             return NormResult(0.0, 0.0, 0.0, 0)
 
@@ -360,11 +379,7 @@ def _norm_scaled(A, B, C, D, rtol: float) -> NormResult:
             math.sqrt(lo * hi) if lo > 0.0 else 0.5 * hi
             for lo, hi in zip(candidates[:-1], candidates[1:])
         ]
-        improved = False
-        for omega in mids:
-            value = sigma_max(A, B, C, D, omega)
-            if value > best:
-                best, peak, improved = value, omega, True
+        best, peak, improved = _first_above(sigma_max_many(A, B, C, D, mids), mids, best, peak)
         if not improved or best < gamma:
             # No interval with σ̄ > γ exists (see Notes): γ bounds the norm.
             return NormResult(best, gamma, peak, iteration)

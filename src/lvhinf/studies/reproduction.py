@@ -42,7 +42,7 @@ from lvhinf.control.paper import (
 from lvhinf.control.weight_recovery import WeightRecovery, assess_weight, recover_weight, weight_factor
 from lvhinf.control.weights import PitchWeights
 from lvhinf.core.hinf import closed_loop_state_feedback
-from lvhinf.core.norms import NormResult, hinf_norm_peak, sigma_max
+from lvhinf.core.norms import NormResult, hinf_norm_peak, sigma_max, sigma_max_many
 from lvhinf.core.riccati import lqr_care
 from lvhinf.errors import NumericalError
 from lvhinf.studies.common import Flight, WorstMargin, fly
@@ -101,7 +101,7 @@ def swept_peak(A, B, C, D, norm: NormResult, *, n: int = 600) -> float:
     lo = 1e-3 * (poles.min() if poles.size else 1.0)
     hi = 1e3 * (poles.max() if poles.size else 1.0)
     grid = np.concatenate([[0.0], np.geomspace(lo, hi, n)])
-    swept = max(sigma_max(A, B, C, D, w) for w in grid)
+    swept = float(np.max(sigma_max_many(A, B, C, D, grid)))
     at_peak = sigma_max(A, B, C, D, norm.peak_frequency) if np.isfinite(norm.peak_frequency) else norm.value
     if swept > norm.upper * (1 + 1e-9) or at_peak < norm.value * (1 - 1e-9):
         raise NumericalError(

@@ -198,7 +198,7 @@ class TimeTable:
         t = np.asarray(t, dtype=float).ravel()
         self._check_times(t)
         tc = np.clip(t, *self.span)
-        stored = np.stack([self.columns[name] for name in names])  # (k, n)
+        stored = self._stacked(names)  # (k, n)
         if self.interpolation == "pchip":
             out = np.empty((len(names), tc.size))
             _piecewise_cubic(self.time, self._pchip_coefficients(names), stored, tc, out)
@@ -209,16 +209,29 @@ class TimeTable:
         out[:, on_grid] = stored[:, k[on_grid]]  # grid times return the stored value bit for bit
         return out
 
+    def _stacked(self, names: tuple[str, ...]) -> np.ndarray:
+        """The stored columns ``names`` as one (k, n) array, made once per set
+        of columns (the columns never change; the kernel's interpolant takes it
+        as the writable array it was always given, so no new compile)."""
+        key = ("stacked",) + names
+        if key not in self._interpolants:
+            self._interpolants[key] = np.stack([self.columns[name] for name in names])  # private: never handed out
+        return self._interpolants[key]
+
     def _pchip_coefficients(self, names: tuple[str, ...]) -> np.ndarray:
         """The shape-preserving cubic pieces of the columns (SciPy's PCHIP),
         (4, n - 1, len(names)), computed once per set of columns."""
+        key = ("pchip",) + names
+        if key in self._interpolants:
+            return self._interpolants[key]
         missing = [name for name in names if name not in self._interpolants]
         if missing:
             stacked = np.stack([self.columns[name] for name in missing], axis=1)
             c = PchipInterpolator(self.time, stacked, axis=0, extrapolate=False).c
             for j, name in enumerate(missing):
                 self._interpolants[name] = np.ascontiguousarray(c[:, :, j])
-        return np.ascontiguousarray(np.stack([self._interpolants[name] for name in names], axis=2))
+        self._interpolants[key] = np.ascontiguousarray(np.stack([self._interpolants[name] for name in names], axis=2))
+        return self._interpolants[key]
 
     def at(self, t: float) -> Mapping[str, float]:
         """Every column at time ``t`` (s), as a read-only mapping."""
@@ -226,7 +239,9 @@ class TimeTable:
             t = float(t)
         except (TypeError, ValueError):
             raise InputError(f"{self.KIND}: time must be a number; got {t!r}") from None
-        return MappingProxyType({name: float(self.values(name, t)) for name in self.columns})
+        names = tuple(self.columns)
+        values = self.values_many(names, np.array([t]))[:, 0]  # one search and interpolant for all columns
+        return MappingProxyType({name: float(v) for name, v in zip(names, values)})
 
     def with_interpolation(self, interpolation: str):
         """The same data with another interpolation."""
