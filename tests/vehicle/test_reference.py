@@ -85,3 +85,19 @@ def test_nominal_normal_wind_along_the_flight():
     a = nominal_normal_wind(turbulence_sigma_m_s=2.0, seed=5)(np.array([30.0, 70.0]))
     b = nominal_normal_wind(turbulence_sigma_m_s=2.0, seed=5)(np.array([30.0, 70.0]))
     assert np.array_equal(a, b) and not np.allclose(a, nominal_normal_wind()(np.array([30.0, 70.0])))
+
+
+
+@pytest.mark.slow
+def test_the_calibration_start_is_where_a_cold_start_converges(monkeypatch):
+    """The fit starts at its stored solution (a second instead of ten per
+    process); from the old generic start it converges to the same vehicle."""
+    import lvhinf.vehicle.reference as reference
+
+    from_stored = reference.calibrate()
+    assert (from_stored.thrust0_n / 1e6, from_stored.thrust_slope) == pytest.approx(reference._CALIBRATION_START,
+                                                                                  rel=1e-15)
+    monkeypatch.setattr(reference, "_CALIBRATION_START", (1.6, 0.3))
+    cold = reference.calibrate()
+    for name in ("thrust0_n", "thrust_slope", "kappa", "gyration_m2", "cna_factor", "xcp_offset_m", "cmq_factor"):
+        assert np.asarray(getattr(cold, name)) == pytest.approx(np.asarray(getattr(from_stored, name)), rel=1e-9), name

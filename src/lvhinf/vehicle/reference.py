@@ -305,6 +305,14 @@ def _flight(data: VehicleData, cal: Calibration, program: PitchProgram, t: np.nd
     )
 
 
+#: Where the calibration's fit starts: its solution for the default vehicle
+#: and program (from a start of (1.6, 0.3), after 11 trajectories). From here
+#: the default fit ends at its first trajectory on the same bits, a second
+#: instead of ten in every process that builds the reference vehicle; other
+#: data converge from it as from any start, and every fit is checked below.
+_CALIBRATION_START = (1.6310048307246217, 0.1715581109456248)  # (thrust at lift-off [MN], thrust slope)
+
+
 def calibrate(data: VehicleData = VehicleData(), program: PitchProgram = DEFAULT_PROGRAM) -> Calibration:
     """Fit the calibration to the paper's Tables 1-2 (see the module docstring)."""
     knots = (60.0, 100.0)
@@ -316,7 +324,7 @@ def calibrate(data: VehicleData = VehicleData(), program: PitchProgram = DEFAULT
         V, _ = _fly(data, cal, program, np.concatenate([[0.0], grid]))
         return [V[1] / targets[0]["Zq"] - 1.0, V[2] / targets[1]["Zq"] - 1.0]
 
-    fit = so.least_squares(speed_misfit, [1.6, 0.3], x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    fit = so.least_squares(speed_misfit, list(_CALIBRATION_START), x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
     if not np.all(np.abs(fit.fun) < 1e-9):
         raise NumericalError(f"calibration: the trajectory does not reach the paper's speeds ({fit.fun})")
     cal = Calibration(thrust0_n=float(fit.x[0] * 1e6), thrust_slope=float(fit.x[1]))
