@@ -14,6 +14,7 @@ settings.load_profile("default")
 
 
 import pytest  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -26,6 +27,33 @@ def reproduction():
 
 
 _WARMING = []
+
+#: The order the session runs the test folders in: those that fly no kernel
+#: first, so that on a fresh clone the background warm-up (below) has the
+#: kernels compiled by the time the flying tests ask for them (a test that
+#: asks earlier compiles its kernel a second time, beside the warm-up).
+_FOLDER_ORDER = ("core", "control", "analysis", "vehicle", "", "report", "sim", "cli", "studies")
+#: Files of the early folders that fly: they run with the first flying folder.
+_FLYING = ("control/test_rde_design.py", "vehicle/test_physical.py", "test_notebook_api.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    here = Path(__file__).resolve().parent
+
+    def rank(item):
+        try:
+            parts = item.path.resolve().relative_to(here).parts
+        except ValueError:
+            return len(_FOLDER_ORDER)
+        if "/".join(parts) in _FLYING:
+            return _FOLDER_ORDER.index("report")
+        folder = parts[0] if len(parts) > 1 else ""
+        return _FOLDER_ORDER.index(folder) if folder in _FOLDER_ORDER else len(_FOLDER_ORDER)
+
+    # The test that flies the warm-up's own flights goes last: earlier, it
+    # would compile in the session what the warm-up is still compiling.
+    last = [item for item in items if item.name == "test_the_session_warm_up_flies_every_built_in_form"]
+    items[:] = sorted((item for item in items if item not in last), key=rank) + last  # stable: folders keep their order
 
 
 def pytest_sessionstart(session):

@@ -128,6 +128,12 @@ def _reference(vehicle, x0, tau, bias, rate_limit, t_eval, gust=True):
     return sol.y
 
 
+#: A form defined outside the package compiles its own kernel in each process
+#: (about 40 s, never disk-cached): its flights run with the slow sweeps.
+TOY_COMPILES = pytest.mark.slow
+
+
+@TOY_COMPILES
 def test_a_registered_toy_form_flies_through_simulate_as_an_independent_integration():
     vehicle = FirstOrderVehicle(x0=(0.01, 0.02, 0.03))
     bias = np.array([0.0, 0.002, -0.001])
@@ -151,6 +157,7 @@ def test_a_registered_toy_form_flies_through_simulate_as_an_independent_integrat
     assert math.isnan(one["peak_alpha_deg"] or math.nan)  # no V: no α
 
 
+@TOY_COMPILES
 def test_the_toy_form_is_not_written_into_the_kernels_disk_cache():
     simulate(FirstOrderVehicle(), LAW, config=CONFIG)
     cache = Path(kernel_module.__file__).parent / "__pycache__"
@@ -183,6 +190,7 @@ def test_the_built_in_laws_are_refused_on_a_form_with_other_measurements():
         simulate(FirstOrderVehicle(), "lti", config=CONFIG)
 
 
+@TOY_COMPILES
 def test_a_campaign_flies_the_toy_plant_registered_beside_it(tmp_path):
     from lvhinf.studies.campaign import (CampaignPlant, CampaignSpec, read_chunks, register_campaign_plant,
                                          run_campaign)
