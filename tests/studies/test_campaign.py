@@ -185,10 +185,18 @@ def test_statistics_of_a_campaign(tmp_path):
     assert kept.all()  # a 20-s flight of the LTV law stays in control
     assert r.percentiles["peak_pitch_error_deg"]["max"] == pytest.approx(np.max(cols["peak_pitch_error_deg"]))
     assert r.percentiles["peak_delta_deg"]["p95"] == pytest.approx(np.percentile(cols["peak_delta_deg"], 95))
-    top = r.drivers[0]
-    rho = stats.spearmanr(cols[f"param_{top.parameter}"], cols[top.metric])[0]
-    assert top.spearman == pytest.approx(rho) and all(abs(d.spearman) <= abs(top.spearman) for d in r.drivers)
+    # Drivers: every pair's ρ as SciPy gives it; the failing requirement's (the pitch error's) first, by |ρ|.
+    for d in r.drivers:
+        assert d.spearman == pytest.approx(stats.spearmanr(cols[f"param_{d.parameter}"], cols[d.metric])[0])
+        assert d.fails == (d.metric == "peak_pitch_error_deg" and not ok.all())
+    assert not ok.all()  # the 1° requirement fails some flights
+    first = [d for d in r.drivers if d.fails]
+    assert list(r.drivers[:len(first)]) == first  # they come first
+    assert [abs(d.spearman) for d in first] == sorted((abs(d.spearman) for d in first), reverse=True)
+    assert {d.metric for d in first} == {"peak_pitch_error_deg"}
     assert r.worst[0]["peak_pitch_error_deg"] == pytest.approx(np.max(cols["peak_pitch_error_deg"]))
+    # 32 flights cannot show 99.73 % at 90 % whatever the limit (852 needed).
+    assert all(o.passing_limit is None for o in r.requirements)
 
 
 @pytest.mark.parametrize(("text", "message"), [

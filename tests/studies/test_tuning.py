@@ -160,7 +160,19 @@ def test_comparison_with_a_campaign(tuned, tmp_path):
     text = report_markdown(tuned, out, files, tmp_path / "tune.md").read_text()
     assert "| paper LTV (Eqs. 12-13) | no |" in text and "| tuned (lvhinf tune) | yes |" in text
     payload = json.loads(json.dumps(to_json(tuned, out, files), default=float))
-    assert payload["requirements_met"] is True and payload["comparison"]["ltv"]["campaign"]["flights"] == 8
+    assert payload["comparison"]["ltv"]["campaign"]["flights"] == 8
+    # The margins pass; 8 flights cannot show the flight requirements (99.73 % needs 852 with no failure), so
+    # the law is not said to meet the requirements, and the report says which flight requirement fails.
+    c = out["tuned"].campaign
+    assert payload["margin_requirements_met"] is True and payload["requirements_met"] is False
+    assert payload["flight_requirements_met"] is False and payload["campaign_flights"] == 8
+    assert payload["campaign_failures"] == c.flights_failed
+    assert payload["campaign_success_lower_bound"] == pytest.approx(c.success_lower_bound)
+    failing = {f["requirement"] for f in payload["flight_requirements_failing"]}
+    assert failing == {o.name for o in c.requirements if o.failures}
+    assert "Every requirement is met" not in text and "The margin requirements are met" in text
+    if failing:
+        assert "## Flight requirements (the tuned law's campaign)" in text
 
 
 def test_cli_tune_writes_a_controller_that_simulate_flies(tmp_path, capsys):

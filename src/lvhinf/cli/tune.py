@@ -34,8 +34,9 @@ def add_parser(sub) -> None:
         "every 0.5 s on every model (worst cases by the independent margin code); write it as a controller file "
         "(--controller FILE of simulate, margins, campaign, compare) and compare it with the paper's LTV law, the "
         "RDE law and the optimal-γ schedule, campaigns included. Where the requirements cannot all be met it says "
-        "where, by how much and which binds, and keeps the best compromise (the exit status is 0 either way: read "
-        "requirements_met in the JSON). About 5 minutes on 2 cores (--quick: about 2).")
+        "where, by how much and which binds, and keeps the best compromise. The tuned law's own campaign decides the "
+        "flight requirements: requirements_met in the JSON is true only when the margins and the campaign both pass "
+        "(the exit status is 0 either way). About 5 minutes on 2 cores (--quick: about 2).")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
     p.add_argument("--requirements", metavar="FILE",
                    help="requirements file (TOML): its [margins] table (flight-time windows allowed); default "
@@ -112,7 +113,7 @@ def _finish(args, table, result, out, flights, bar):
     from lvhinf._files import json_safe
 
     notes = []
-    metadata = {"synthesis": result.synthesis, "requirements_met": result.requirements_met,
+    metadata = {"synthesis": result.synthesis, "margin_requirements_met": result.requirements_met,
                 "requirements": result.requirements.as_dict(), "models": result.n_models,
                 "vertex_sigma": result.k_sigma, "design_points": [p.as_dict() for p in result.points]}
     verdict = "meets" if result.requirements_met else "does NOT meet (best compromise)"

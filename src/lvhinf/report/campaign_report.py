@@ -16,6 +16,9 @@ from lvhinf.studies.campaign import HISTORIES, CampaignResult, CampaignRun, camp
 
 __all__ = ["write_campaign_report", "to_json", "summary_lines", "envelope_figure"]
 
+#: Each history's peak metric (the summary's, on the integration step).
+_PEAKS = {"pitch_error_deg": "peak_pitch_error_deg", "delta_deg": "peak_delta_deg",
+          "delta_rate_deg_s": "peak_delta_rate_deg_s"}
 _LABELS = {"pitch_error_deg": "|pitch error| [deg]", "delta_deg": "δ [deg]", "delta_rate_deg_s": "|δ̇| [deg/s]"}
 _HIST = (("peak_pitch_error_deg", "peak_pitch_error_deg", "peak |pitch error| [deg]"),
          ("peak_delta_deg", "peak_delta_deg", "peak |δ| [deg]"),
@@ -45,10 +48,11 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
         "target_success": 0.9973, "target_met": result.target_met,
         "runs_needed_for_target_with_no_failure": result.runs_needed_no_failure,
         "requirements": {r.name: {"description": r.description, "failures": r.failures, "successes": r.successes,
-                                  "success_lower_bound": r.success_lower_bound} for r in result.requirements},
+                                  "success_lower_bound": r.success_lower_bound,
+                                  "passing_limit": r.passing_limit} for r in result.requirements},
         "percentiles": result.percentiles,
-        "drivers": [{"parameter": d.parameter, "metric": d.metric, "spearman": d.spearman, "p_value": d.p_value}
-                    for d in result.drivers[:20]],
+        "drivers": [{"parameter": d.parameter, "metric": d.metric, "spearman": d.spearman, "p_value": d.p_value,
+                     "requirement": d.requirement, "requirement_fails": d.fails} for d in result.drivers[:20]],
         "worst_flights": list(result.worst),
         "spec_hash": spec.digest(),
     }
@@ -97,33 +101,71 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
         lines.append(f"  the 99.73 % target is NOT shown at {conf} confidence (it needs at least "
                      f"{result.runs_needed_no_failure} flights with no failure)")
     for r in result.requirements:
-        lines.append(f"    {r.description:58s} {r.failures:6d} fail   success >= {100 * r.success_lower_bound:.2f} %")
-    if result.drivers:
-        d = result.drivers[0]
-        lines.append(f"  strongest driver: {d.parameter} on {d.metric} (Spearman ρ {d.spearman:+.2f})")
+        lines.append(f"    {r.description:58s} {r.failures:6d} fail   success >= {100 * r.success_lower_bound:.2f} %"
+                     + _passing_words(r, result.runs_needed_no_failure))
+    lines.append("  " + _driver_words(result))
     return lines
+
+
+def _passing_words(r, needed: int) -> str:
+    """What limit this campaign would pass at, for a requirement that fails
+    (``needed``: the flights that show the target with no failure)."""
+    if not r.failures or r.name == "loss_of_control" or r.successes + r.failures < needed:
+        return ""  # too few flights for any limit: the target line says how many it needs
+    if r.passing_limit is None:
+        return "   (no limit passes: too many flights lost)"
+    unit = r.description.rsplit(" ", 1)[-1]
+    return f"   (passes at <= {r.passing_limit:.4g} {unit})"
+
+
+def _driver_words(result: CampaignResult) -> str:
+    """The strongest driver of a requirement that fails (none when none fails)."""
+    failing = [d for d in result.drivers if d.fails]
+    if failing:
+        d = failing[0]
+        return f"strongest driver of a failing requirement: {d.parameter} on {d.metric} (Spearman ρ {d.spearman:+.2f})"
+    if result.flights_failed:
+        return "no dispersed parameter ranks with the failing requirements (Spearman ρ undefined: constant figures)"
+    return "no requirement fails: no failure driver"
 
 
 def envelope_figure(result: CampaignResult, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     t = result.history_t_s
+    req = result.spec.requirements
+    kept = ~result.lost
     fig, axes = plt.subplots(3, 1, figsize=(9, 8.5), sharex=True, constrained_layout=True)
     for ax, h in zip(axes, HISTORIES, strict=True):
         env = result.envelopes[h]
         if h == "delta_deg":
-            ax.fill_between(t, env["min"], env["max"], color="C0", alpha=0.15, label="min-max")
+            ax.fill_between(t, env["min"], env["max"], color="C0", alpha=0.15, label="min to max (record grid)")
         else:
-            ax.fill_between(t, 0, env["max"], color="C0", alpha=0.15, label="max")
+            ax.fill_between(t, 0, env["max"], color="C0", alpha=0.15, label="0 to max (record grid)")
         for q, style in (("p50", "-"), ("p95", "--"), ("p99.73", ":")):
-            ax.plot(t, env[q], style, color="C0", lw=1.2, label=q.upper().replace("P", "P"))
+            ax.plot(t, env[q], style, color="C0", lw=1.2, label=q.upper())
+        # The true peak of any flight in control, on the integration step (the
+        # record grid can step over it), and the requirement.
+        metric = _PEAKS[h]
+        peaks = result.columns[metric][kept]
+        peaks = peaks[np.isfinite(peaks)]
+        if peaks.size:
+            top = float(peaks.max())
+            ax.axhline(top, color="0.3", lw=0.9, ls="-.", label=f"largest peak {top:.3g} (integration step)")
+            if h == "delta_deg":
+                ax.axhline(-top, color="0.3", lw=0.9, ls="-.")
+        limit = getattr(req, metric, None)
+        if limit is not None:
+            ax.axhline(limit, color="C3", lw=1.3, label=f"requirement {limit:g}")
+            if h == "delta_deg":
+                ax.axhline(-limit, color="C3", lw=1.3)
         ax.set_ylabel(_LABELS[h])
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper left", fontsize=8, ncols=4)
+        ax.legend(loc="upper right", fontsize=7, ncols=3)
     axes[-1].set_xlabel("flight time [s]")
-    lost = int(np.sum(np.isfinite(result.columns["loss_of_control_s"])))
+    lost = int(np.sum(result.lost))
     fig.suptitle(f"{result.spec.controller}: percentile envelopes over {result.flights_completed} dispersed flights, "
-                 f"each until it loses control ({lost} did: pitch error > 10°)", fontsize=10)
+                 f"each until it loses control ({lost} did: pitch error > 10° or divergence)", fontsize=10)
     return save(fig, path)
 
 
@@ -137,8 +179,9 @@ def _histogram_figure(result: CampaignResult, path: Path) -> Path:
     axes = grid.ravel()
     for ax in axes[len(panels):]:
         ax.set_visible(False)
+    kept = ~result.lost  # the population of the percentiles: a lost flight's figures are a blow-up's
     for ax, (metric, rname, label) in zip(axes, panels):
-        v = result.columns[metric]
+        v = result.columns[metric][kept]
         v = v[np.isfinite(v)]
         v = np.minimum(v, np.percentile(v, 99.9) * 1.5) if v.size else v
         limit = getattr(req, rname, None)
@@ -152,7 +195,10 @@ def _histogram_figure(result: CampaignResult, path: Path) -> Path:
         ax.grid(alpha=0.3)
     for row in grid:
         row[0].set_ylabel("flights")
-    fig.suptitle(f"{result.spec.controller}: distributions over {result.flights_completed} flights", fontsize=10)
+    lost = int(np.sum(result.lost))
+    fig.suptitle(f"{result.spec.controller}: distributions over the {result.flights_completed - lost} of "
+                 f"{result.flights_completed} flights that stayed in control (as the percentiles; {lost} lost, not "
+                 "drawn: they fail every requirement)", fontsize=10)
     return save(fig, path)
 
 
@@ -168,18 +214,23 @@ def _driver_figure(result: CampaignResult, path: Path) -> Path:
     axes[0].tick_params(axis="y", labelsize=7)
     axes[0].grid(alpha=0.3)
     if top:
-        d = top[0]
+        d = top[0]  # the strongest driver of a failing requirement when one fails (they sort first)
         x = result.columns[f"param_{d.parameter}"]
+        shown = np.ones(x.size, bool) if d.metric == "loss_of_control" else ~result.lost
         y = result.lost.astype(float) if d.metric == "loss_of_control" else result.columns[d.metric]
         failed = result.failed
-        axes[1].scatter(x[~failed], y[~failed], s=8, color="C0", label="meets every requirement")
-        axes[1].scatter(x[failed], y[failed], s=8, color="C3", label="fails a requirement")
+        axes[1].scatter(x[shown & ~failed], y[shown & ~failed], s=8, color="C0", label="meets every requirement")
+        axes[1].scatter(x[shown & failed], y[shown & failed], s=8, color="C3", label="fails a requirement")
+        limit = getattr(result.spec.requirements, d.requirement, None) if d.requirement else None
+        if isinstance(limit, (int, float)) and not isinstance(limit, bool):
+            axes[1].axhline(limit, color="C3", lw=1.2, ls="--", label=f"requirement {limit:g}")
         axes[1].set_xlabel(d.parameter)
         axes[1].set_ylabel(d.metric)
         axes[1].legend(fontsize=8)
         axes[1].grid(alpha=0.3)
-    fig.suptitle("Failure drivers: rank correlation of each dispersed parameter with each metric; the strongest "
-                 "pair", fontsize=10)
+    which = "of a failing requirement" if top and top[0].fails else "(no requirement fails)"
+    fig.suptitle("Failure drivers: rank correlation of each dispersed parameter with each metric, those of failing "
+                 f"requirements first; right: the strongest driver {which}", fontsize=10)
     return save(fig, path)
 
 
@@ -276,17 +327,22 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
     spec = result.spec
     md = [f"# Dispersion campaign: {spec.controller}", "",
           *(f"{line.strip()}  " for line in summary_lines(result, run)), "",
-          "## Requirements", "", "| requirement | failures | success lower bound |", "|---|---:|---:|"]
-    md += [f"| {r.description} | {r.failures} | {100 * r.success_lower_bound:.3f} % |" for r in result.requirements]
+          "## Requirements", "", "| requirement | failures | success lower bound | would pass at |", "|---|---:|---:|---:|"]
+    md += [f"| {r.description} | {r.failures} | {100 * r.success_lower_bound:.3f} % | "
+           f"{'—' if r.name == 'loss_of_control' or r.passing_limit is None else format(r.passing_limit, '.4g')} |"
+           for r in result.requirements]
     md += ["", f"Lower bounds are one-sided Clopper–Pearson at {100 * spec.confidence:g} % confidence. A flight "
-           "that loses control fails every requirement.", "", "## Percentiles", "",
+           "that loses control fails every requirement. 'Would pass at': the smallest limit at which these flights "
+           "would show 99.73 % (— : none can, with this many flights or this many lost).", "", "## Percentiles", "",
            "| metric | P50 | P95 | P99.73 | max |", "|---|---:|---:|---:|---:|"]
     for m, p in result.percentiles.items():
         cells = ["—" if v is None else f"{v:.4g}" for v in (p["p50"], p["p95"], p["p99_73"], p["max"])]
         md.append(f"| {m} | " + " | ".join(cells) + " |")
     md += ["", "![envelopes](envelopes.png)", "", "![histograms](histograms.png)", "", "## Failure drivers", "",
-           "| parameter | metric | Spearman ρ | p-value |", "|---|---|---:|---:|"]
-    md += [f"| {d.parameter} | {d.metric} | {d.spearman:+.3f} | {d.p_value:.2g} |" for d in result.drivers[:12]]
+           _driver_words(result) + ". Drivers of requirements that fail come first.", "",
+           "| parameter | metric | Spearman ρ | p-value | its requirement fails |", "|---|---|---:|---:|---|"]
+    md += [f"| {d.parameter} | {d.metric} | {d.spearman:+.3f} | {d.p_value:.2g} | "
+           f"{'yes' if d.fails else ('no' if d.requirement else 'no requirement')} |" for d in result.drivers[:12]]
     md += ["", "![drivers](drivers.png)", "", "## Worst flights (largest peak pitch error)", "",
            "| flight | peak pitch error [deg] | fails | " + " | ".join(spec.dispersions.names) + " |",
            "|" + "---|" * (3 + len(spec.dispersions.names))]

@@ -169,11 +169,11 @@ def _campaign_markdown(campaigns: dict, out: Path, figures: dict) -> str:
          f"flights each, seed {first.spec.seed}; {len(first.spec.dispersions.parameters)} dispersed parameters: "
          f"{', '.join(first.spec.dispersions.names)}), against the default requirements.", "",
          "| law | flights failing a requirement | success lower bound | lost control | P99.73 peak pitch error "
-         "[deg] | P99.73 peak δ [deg] | strongest driver |", "|---|---:|---:|---:|---:|---:|---|"]
+         "[deg] | P99.73 peak δ [deg] | strongest driver of the most failed requirement |", "|---|---:|---:|---:|---:|---:|---|"]
     # Percentiles and drivers are over the flights that stayed in control (a lost flight's figures are a blow-up's).
     for key, r in campaigns.items():
         lost = next((x.failures for x in r.requirements if x.name == "loss_of_control"), None)
-        d = r.drivers[0] if r.drivers else None
+        d = r.drivers[0] if r.drivers and r.drivers[0].fails else None  # failing requirements' drivers sort first
         pp, pd = r.percentiles["peak_pitch_error_deg"]["p99_73"], r.percentiles["peak_delta_deg"]["p99_73"]
         L.append(f"| {_LABEL[key]} | {r.flights_failed} of {r.flights_completed} | "
                  f"{100 * r.success_lower_bound:.2f} % | {'—' if lost is None else lost} | {_g(pp, 4)} | {_g(pd, 4)} | "

@@ -59,7 +59,8 @@ def margins_figure(result: TuningResult, path):
     for ax in axes[1]:
         ax.set_xlabel("flight time [s]")
     axes[0, 0].legend(fontsize=8, loc="upper right")
-    verdict = "all requirements met" if result.requirements_met else "requirements NOT all met: best compromise"
+    verdict = ("margin requirements met" if result.requirements_met else
+               "margin requirements NOT all met: best compromise")
     fig.suptitle(f"Tuned autopilot ({result.synthesis}): frozen-loop margins, servo and gyro in the loop, on the "
                  f"nominal vehicle and {result.n_models - 1} dispersed models (±{result.k_sigma:g}σ) — {verdict}\n"
                  "red band: some model fails the requirement; grey: some model's frozen loop unstable", fontsize=10)
@@ -131,8 +132,10 @@ def tracking_figure(comparison: dict, path):
 
 
 def to_json(result: TuningResult, comparison: dict | None, files: dict) -> dict:
+    from lvhinf.studies.tuning import flight_verdict
+
     return {
-        "requirements_met": result.requirements_met,
+        **flight_verdict(result, comparison).as_dict(),
         "controller_file": files.get("controller"),
         "synthesis": result.synthesis,
         "requirements": result.requirements.as_dict(),
@@ -161,12 +164,15 @@ def _requirement_rows(result: TuningResult) -> list[str]:
 
 
 def report_markdown(result: TuningResult, comparison: dict | None, files: dict, path, *, notes=()) -> Path:
+    from lvhinf.studies.tuning import flight_verdict
+
     L = ["# lvhinf tune: a scheduled H∞ autopilot designed to margin requirements", ""]
-    verdict = ("**Every requirement is met** at every check time on every model." if result.requirements_met else
-               "**The requirements are not all met**: the controller is the best compromise the search found "
-               "(below: where, by how much, and which requirement binds).")
+    fv = flight_verdict(result, comparison)
+    margins = ("**The margin requirements are met** at every check time on every model" if result.requirements_met else
+               "**The margin requirements are not all met**: the controller is the best compromise the search found "
+               "(below: where, by how much, and which requirement binds)")
     dt = result.check_step_s
-    L += [verdict, "",
+    L += [margins + "; " + _flight_words(fv) + ".", "",
           f"- Requirements: {result.requirements.describe()}.",
           f"- Models: the nominal vehicle and {result.n_models - 1} dispersed ones (±{result.k_sigma:g}σ corners of the "
           "loop parameters' box, and samples if asked); servo and gyro in every loop.",
@@ -178,6 +184,7 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
           f"- Synthesis: {result.synthesis}; {len(result.points)} design times ({result.refinements} added where the "
           "interpolation failed between passing points).", ""]
     L += ["## Requirements over the flight and the models", ""] + _requirement_rows(result) + [""]
+    L += _flight_section(fv)
     L += ["## Design points", "", "| t [s] | w_rate | w_int | w_drift | γ | γ* | γ on all models | K_int | K_e | K_vz | "
           "worst slack | binds | model |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in result.points:
@@ -227,8 +234,65 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
     return atomic_write_text(Path(path), "\n".join(L) + "\n")
 
 
+def _flight_words(fv) -> str:
+    """The flight requirements' verdict in words (for the report's first line)."""
+    if fv.flights_met is None:
+        return "the flight requirements were not flown (no campaign): the requirements are not shown met"
+    conf = f"{100 * fv.confidence:g} %"
+    if fv.flights_met:
+        return (f"**and its own {fv.flights}-flight campaign meets the flight requirements** (success ≥ "
+                f"{100 * fv.success_lower_bound:.2f} % at {conf} confidence): **every requirement is met**")
+    names = ", ".join(f"{o.description} ({o.failures} of {fv.flights})" for o, _ in fv.failing)
+    if not fv.failures:
+        return (f"**the flight requirements are not shown**: its {fv.flights}-flight campaign has no failure, but "
+                f"99.73 % at {conf} confidence needs at least {fv.runs_needed} flights")
+    return f"**but its own {fv.flights}-flight campaign fails the flight requirements**: {names}"
+
+
+def _flight_section(fv) -> list[str]:
+    """Which flight requirement fails, what drives it and what limit would pass."""
+    if fv.flights_met is None or not fv.failing:
+        return []
+    L = ["## Flight requirements (the tuned law's campaign)", "",
+         "| requirement | failing flights | median / largest (in control) | strongest driver (Spearman ρ) | "
+         "would pass at |", "|---|---:|---:|---|---:|"]
+    for o, d in fv.failing:
+        p50, top = fv.median_largest.get(o.name, (None, None))
+        spread = "—" if p50 is None or top is None else f"{p50:.4g} / {top:.4g}"
+        driver = "—" if d is None else f"{d.parameter} ({d.spearman:+.2f})"
+        if o.name == "loss_of_control":
+            limit = "—"
+        elif fv.flights < (fv.runs_needed or 0):
+            limit = f"— (needs ≥ {fv.runs_needed} flights)"
+        else:
+            limit = "no limit (too many lost)" if o.passing_limit is None else f"{o.passing_limit:.4g}"
+        L.append(f"| {o.description} | {o.failures} of {fv.flights} | {spread} | {driver} | {limit} |")
+    L += ["", "Frozen-time margins cannot see these: they are time-domain requirements on the dispersed flights. "
+          "'Would pass at' is the smallest limit at which these flights would show 99.73 % at the campaign's "
+          "confidence: the trade a requirement owner can make with this law. The searched structure is the "
+          "paper's rate, integral and drift weights; a law with load relief (α or acceleration feedback) is the "
+          "other trade, not in this search yet.", ""]
+    return L
+
+
 def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
+    from lvhinf.studies.tuning import flight_verdict
+
     lines = [result.summary()] + [f"  NOTE: {n}" for n in result.notes]
+    fv = flight_verdict(result, comparison)
+    if fv.flights_met is None:
+        lines.append("  flight requirements: not flown (no campaign)")
+    elif fv.flights_met:
+        lines.append(f"  flight requirements: met by its {fv.flights}-flight campaign")
+    else:
+        for o, d in fv.failing:
+            why = "" if d is None else f"; strongest driver {d.parameter} (ρ {d.spearman:+.2f})"
+            trade = ("" if o.name == "loss_of_control" or o.passing_limit is None or fv.flights < (fv.runs_needed or 0)
+                     else f"; would pass at <= {o.passing_limit:.4g}")
+            lines.append(f"  FLIGHTS FAIL {o.description}: {o.failures} of {fv.flights}{why}{trade}")
+        if not fv.failing:
+            lines.append(f"  flight requirements: no failure in {fv.flights} flights, too few to show 99.73 % "
+                         f"(needs {fv.runs_needed})")
     for name, o in result.outcomes.items():
         if not o.met:
             extra = f"; short by {o.deficit:.3g}" if o.deficit is not None else ""

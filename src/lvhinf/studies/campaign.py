@@ -1006,6 +1006,9 @@ class RequirementOutcome:
     failures: int
     successes: int
     success_lower_bound: float  # Clopper–Pearson, one-sided, at the campaign's confidence
+    # The smallest limit at which these flights would show the 99.73 % target
+    # (None: loss of control, or no limit can: too few flights or too many lost).
+    passing_limit: float | None = None
 
 
 @dataclass(frozen=True)
@@ -1016,6 +1019,8 @@ class Driver:
     metric: str
     spearman: float
     p_value: float
+    requirement: str | None = None  # the requirement on the metric (None: it has none)
+    fails: bool = False  # some flight fails that requirement on this metric (lost ones: loss of control's)
 
 
 @dataclass(frozen=True, eq=False)
@@ -1055,7 +1060,7 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     """The statistics of a complete run folder (every chunk present)."""
     from scipy import stats
 
-    from lvhinf.studies.requirements import clopper_pearson_lower, percentiles, runs_needed
+    from lvhinf.studies.requirements import clopper_pearson_lower, passing_limit, percentiles, runs_needed
 
     if not isinstance(folder, (str, Path)):
         raise InputError(f"the run folder must be a path; got {type(folder).__name__}")
@@ -1076,32 +1081,45 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     passes = req.passes(cols)
     every = np.ones(n, bool)
     outcomes = []
+    lost = np.isfinite(cols["loss_of_control_s"]) | np.isfinite(cols["diverged_at_s"])
     for name, ok in passes.items():
         every &= ok
         k = int(ok.sum())
+        limit = None if name == "loss_of_control" else passing_limit(cols[req.METRICS[name]], lost, TARGET_SUCCESS,
+                                                                     spec.confidence)
         outcomes.append(RequirementOutcome(name, req.describe(name), n - k, k,
-                                           clopper_pearson_lower(k, n, spec.confidence)))
+                                           clopper_pearson_lower(k, n, spec.confidence), limit))
     successes = int(every.sum())
     lower = clopper_pearson_lower(successes, n, spec.confidence)
     # A lost flight's figures are those of a blow-up: the percentiles and the
     # metric drivers are over the flights that stayed in control; loss of
     # control itself gets its own driver (rank correlation with the 0/1 outcome).
-    lost = np.isfinite(cols["loss_of_control_s"]) | np.isfinite(cols["diverged_at_s"])
     kept = ~lost
     pct = {m: percentiles(cols[m][kept]) for m in campaign_metrics(spec)
            if m not in ("diverged_at_s", "loss_of_control_s")}
+    # How many flights each requirement fails on its own figure: the flights
+    # in control that miss it (a lost flight fails every requirement, and its
+    # driver is loss of control's), and loss of control's lost flights.
+    failing = {name: int(lost.sum()) if name == "loss_of_control" else int((~ok & kept).sum())
+               for name, ok in passes.items()}
+    # The drivers of every metric a requirement limits (and of the pitch
+    # error, δ and δ̇ always); those of the requirement failing most come first.
+    by_metric = {req.METRICS[r]: r for r in req.active() if r != "loss_of_control"}
+    metrics = list(dict.fromkeys(["peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s",
+                                  *[m for m in by_metric if m in cols]]))
     drivers = []
     for pname in spec.dispersions.names:
         x = cols[f"param_{pname}"]
-        targets = [(metric, x[kept], cols[metric][kept])
-                   for metric in ("peak_pitch_error_deg", "peak_delta_deg", "peak_delta_rate_deg_s")]
-        targets.append(("loss_of_control", x, lost.astype(float)))
-        for metric, xs, y in targets:
+        targets = [(metric, x[kept], cols[metric][kept], by_metric.get(metric)) for metric in metrics]
+        targets.append(("loss_of_control", x, lost.astype(float), "loss_of_control" if req.loss_of_control else None))
+        for metric, xs, y, rname in targets:
+            good = np.isfinite(y)
+            xs, y = xs[good], y[good]
             if xs.size < 3 or np.ptp(xs) == 0 or np.ptp(y) == 0:
                 continue
             rho, p = stats.spearmanr(xs, y)
-            drivers.append(Driver(pname, metric, float(rho), float(p)))
-    drivers.sort(key=lambda d: -abs(d.spearman))
+            drivers.append(Driver(pname, metric, float(rho), float(p), rname, failing.get(rname, 0) > 0))
+    drivers.sort(key=lambda d: (-failing.get(d.requirement, 0), -abs(d.spearman)))
     order = np.argsort(-np.nan_to_num(cols["peak_pitch_error_deg"], nan=np.inf), kind="stable")[:10]
     worst = tuple({"flight": int(cols["flight"][i]), "peak_pitch_error_deg": float(cols["peak_pitch_error_deg"][i]),
                    "failed": [name for name, ok in passes.items() if not ok[i]],

@@ -51,6 +51,7 @@ from lvhinf.errors import InputError
 
 __all__ = ["Requirements", "DEFAULT_REQUIREMENTS", "read_requirements", "six_dof_requirements", "MarginSchedule",
            "DEFAULT_MARGIN_REQUIREMENTS", "read_margin_requirements", "margin_schedule", "clopper_pearson_lower", "runs_needed",
+           "failures_allowed", "passing_limit",
            "percentiles", "PERCENTILES"]
 
 #: Percentiles every campaign metric is summarised by (99.73: the 3σ level).
@@ -280,6 +281,40 @@ def clopper_pearson_lower(successes: int, n: int, confidence: float = 0.9) -> fl
     if successes == 0:
         return 0.0
     return float(stats.beta.ppf(1.0 - confidence, successes, n - successes + 1))
+
+
+def failures_allowed(n: int, success_probability: float, confidence: float = 0.9) -> int | None:
+    """The most failures ``n`` runs may hold and still show the success
+    probability at ``confidence`` (Clopper–Pearson); None when even no failure
+    cannot (fewer runs than :func:`runs_needed` with none)."""
+    if clopper_pearson_lower(n, n, confidence) < success_probability:
+        return None
+    lo, hi = 0, n  # shown with lo failures; the bound falls as failures grow
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if clopper_pearson_lower(n - mid, n, confidence) >= success_probability:
+            lo = mid
+        else:
+            hi = mid
+    return hi if clopper_pearson_lower(n - hi, n, confidence) >= success_probability else lo
+
+
+def passing_limit(values, lost, success_probability: float, confidence: float = 0.9) -> float | None:
+    """The smallest limit on a metric at which these flights would show the
+    success probability: with f the failures allowed, the (f - lost + 1)-th
+    largest value of the flights in control (a lost flight fails whatever the
+    limit). None when no limit can: too few flights, or too many lost."""
+    values = np.asarray(values, float)
+    lost = np.asarray(lost, bool)
+    allowed = failures_allowed(int(values.size), success_probability, confidence)
+    if allowed is None:
+        return None
+    finite = ~lost & np.isfinite(values)
+    j = allowed - int((~finite).sum())  # lost flights, and NaN figures of the others, fail any limit
+    if j < 0:
+        return None
+    kept = np.sort(values[finite])[::-1]
+    return float(kept[j]) if j < kept.size else 0.0
 
 
 #: Largest run count runs_needed reports.

@@ -46,7 +46,9 @@ code (:func:`~lvhinf.analysis.margins.margins_at`: every crossing refined
 and checked by closed-loop poles), and those certified values are the ones
 reported. The screen and the certified values must agree (``SCREEN_TOL``)
 or the tuning stops with a NumericalError. ``requirements_met`` is True only
-if every model meets every requirement at every check time.
+if every model meets every margin requirement at every check time; the
+flight requirements are the campaign's, and :func:`flight_verdict` joins the
+two (only a law that passes both is said to meet the requirements).
 """
 
 from __future__ import annotations
@@ -75,7 +77,7 @@ from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS, physical_coefficients
 from lvhinf.vehicle.table import PITCH, CoefficientTable
 
 __all__ = ["Model", "tuning_models", "design_times", "Knobs", "DesignPoint", "RequirementOutcome", "TuningResult",
-           "tune", "REQUIREMENTS", "SYNTHESES", "LOOP_PARAMETERS"]
+           "tune", "REQUIREMENTS", "SYNTHESES", "LOOP_PARAMETERS", "FlightVerdict", "flight_verdict"]
 
 #: The requirements, in the order of every table (``stable`` first).
 REQUIREMENTS = ("stable", "aero_gm", "rigid_gm", "rigid_pm", "delay")
@@ -476,7 +478,8 @@ class TuningResult:
         return bool(np.all(self.screen_slack >= 0.0)) and all(o.met for o in self.outcomes.values())
 
     def summary(self) -> str:
-        verdict = "ALL requirements met" if self.requirements_met else "requirements NOT all met (best compromise)"
+        verdict = ("ALL margin requirements met" if self.requirements_met else
+                   "margin requirements NOT all met (best compromise)")
         parts = [f"{o.name} worst {o.worst_value:.4g} at {o.worst_time_s:g} s ({o.worst_model})"
                  for o in self.outcomes.values() if o.worst_value is not None]
         return (f"tuned {self.synthesis} schedule of {len(self.points)} designs, checked every "
@@ -848,6 +851,56 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
         if progress is not None:
             progress("compare", k + 1, len(controllers))
     return out
+
+
+@dataclass(frozen=True)
+class FlightVerdict:
+    """The tuned law's flight requirements, from its own campaign: only a law
+    whose margins and flights both pass may be said to meet the requirements."""
+
+    margins_met: bool
+    flights_met: bool | None  # None: no campaign was flown
+    flights: int = 0
+    failures: int = 0
+    success_lower_bound: float | None = None
+    confidence: float | None = None
+    failing: tuple = ()  # (RequirementOutcome, strongest Driver of it or None) of each requirement that fails
+    median_largest: dict = field(default_factory=dict)  # failing requirement -> (P50, max) over the flights in control
+    runs_needed: int | None = None  # flights that show the target with no failure
+
+    @property
+    def met(self) -> bool:
+        return self.margins_met and self.flights_met is True
+
+    def as_dict(self) -> dict:
+        return {"requirements_met": self.met, "margin_requirements_met": self.margins_met,
+                "flight_requirements_met": self.flights_met, "campaign_flights": self.flights,
+                "campaign_failures": self.failures, "campaign_success_lower_bound": self.success_lower_bound,
+                "campaign_confidence": self.confidence,
+                "flight_requirements_failing": [
+                    {"requirement": o.name, "description": o.description, "failures": o.failures,
+                     "passing_limit": o.passing_limit,
+                     "median": self.median_largest.get(o.name, (None, None))[0],
+                     "largest": self.median_largest.get(o.name, (None, None))[1],
+                     "strongest_driver": None if d is None else {"parameter": d.parameter, "metric": d.metric,
+                                                                 "spearman": d.spearman}}
+                    for o, d in self.failing]}
+
+
+def flight_verdict(result: TuningResult, comparison: dict | None) -> FlightVerdict:
+    """The verdict of the margins and of the tuned law's campaign together."""
+    c = None if not comparison or "tuned" not in comparison else comparison["tuned"].campaign
+    if c is None:
+        return FlightVerdict(result.requirements_met, None)
+    failing = tuple((o, next((d for d in c.drivers if d.fails and d.requirement == o.name), None))
+                    for o in c.requirements if o.failures)
+    metrics = c.spec.requirements.METRICS
+    spread = {o.name: (c.percentiles[metrics[o.name]]["p50"], c.percentiles[metrics[o.name]]["max"])
+              for o, _ in failing if o.name in metrics and metrics[o.name] in c.percentiles}
+    return FlightVerdict(result.requirements_met, bool(c.target_met), flights=c.flights_completed,
+                         failures=c.flights_failed, success_lower_bound=c.success_lower_bound,
+                         confidence=c.spec.confidence, failing=failing, median_largest=spread,
+                         runs_needed=c.runs_needed_no_failure)
 
 
 # -- resumable runs -------------------------------------------------------------

@@ -1,0 +1,45 @@
+"""The campaign statistics: failures allowed and the limit a campaign would pass at, against brute force and the
+order-statistics run counts (NASA/TP-2010-216447: 99.73 % at 90 % needs 852 runs with no failure, 1,970 with two)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lvhinf.studies.requirements import clopper_pearson_lower, failures_allowed, passing_limit, runs_needed
+
+
+def test_the_published_run_counts():
+    assert failures_allowed(851, 0.9973) is None and failures_allowed(852, 0.9973) == 0
+    assert failures_allowed(1969, 0.9973) == 1 and failures_allowed(1970, 0.9973) == 2
+
+
+@pytest.mark.parametrize("failures", [0, 1, 2, 5])
+def test_failures_allowed_inverts_runs_needed(failures):
+    for p, c in ((0.9973, 0.9), (0.99, 0.95), (0.9, 0.5)):
+        n = runs_needed(p, c, failures)
+        assert failures_allowed(n, p, c) >= failures
+        assert (failures_allowed(n - 1, p, c) or 0) < failures or failures == 0
+
+
+def _brute_force_limit(values, lost, p, c):
+    n = values.size
+    for limit in sorted(set(values[~lost & np.isfinite(values)].tolist()) | {0.0}):
+        ok = ~lost & (values <= limit)
+        if clopper_pearson_lower(int(ok.sum()), n, c) >= p:
+            return limit
+    return None
+
+
+def test_the_passing_limit_is_the_smallest_limit_that_shows_the_target():
+    rng = np.random.default_rng(3)
+    for n, n_lost, p, c in ((900, 0, 0.9973, 0.9), (2500, 2, 0.9973, 0.9), (300, 1, 0.98, 0.9), (400, 9, 0.98, 0.9),
+                            (100, 0, 0.9973, 0.9)):
+        values = rng.gamma(4.0, 2.0, n)
+        lost = np.zeros(n, bool)
+        lost[rng.choice(n, n_lost, replace=False)] = True
+        values[lost] = rng.uniform(0, 100, n_lost)  # a lost flight's figure is a blow-up's: it does not matter
+        assert passing_limit(values, lost, p, c) == _brute_force_limit(values, lost, p, c)
+    values = np.ones(1000)
+    values[5] = np.nan  # a flight in control without the figure fails any limit
+    assert passing_limit(values, np.zeros(1000, bool), 0.9973, 0.9) is None  # 1000 flights allow no failure
