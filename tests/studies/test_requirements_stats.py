@@ -43,3 +43,20 @@ def test_the_passing_limit_is_the_smallest_limit_that_shows_the_target():
     values = np.ones(1000)
     values[5] = np.nan  # a flight in control without the figure fails any limit
     assert passing_limit(values, np.zeros(1000, bool), 0.9973, 0.9) is None  # 1000 flights allow no failure
+
+
+def test_the_report_words_name_the_unit_and_the_lost_flights():
+    import types
+
+    from lvhinf.report.campaign_report import _driver_words, _passing_words
+    from lvhinf.studies.campaign import RequirementOutcome
+
+    qa = RequirementOutcome("peak_qbar_alpha_pa_deg", "peak_qbar_alpha <= 150000 Pa deg", 5, 995, 0.99, 1.62e5)
+    assert _passing_words(qa, 852).endswith("passes at <= 1.62e+05 Pa deg)")
+    rate = RequirementOutcome("peak_delta_rate_deg_s", "peak_delta_rate <= 20 deg/s", 5, 995, 0.99, 21.5)
+    assert _passing_words(rate, 852).endswith("passes at <= 21.5 deg/s)")
+    assert _passing_words(rate, 2000) == ""  # too few flights for any limit: the target line says so
+    lost_only = types.SimpleNamespace(drivers=(), flights_failed=3, lost=np.array([True, True, True, False]))
+    assert "3 lost flight(s) fail every requirement" in _driver_words(lost_only)
+    none = types.SimpleNamespace(drivers=(), flights_failed=0, lost=np.zeros(4, bool))
+    assert _driver_words(none) == "no requirement fails: no failure driver"

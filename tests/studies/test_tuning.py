@@ -171,8 +171,16 @@ def test_comparison_with_a_campaign(tuned, tmp_path):
     failing = {f["requirement"] for f in payload["flight_requirements_failing"]}
     assert failing == {o.name for o in c.requirements if o.failures}
     assert "Every requirement is met" not in text and "The margin requirements are met" in text
-    if failing:
-        assert "## Flight requirements (the tuned law's campaign)" in text
+    assert failing and "## Flight requirements (the tuned law's campaign)" in text  # peak δ fails (median ≈ 11°)
+    # A requirements file's flight keys are the campaign's: with δ allowed to 30°, δ fails no flight.
+    from lvhinf.studies.requirements import Requirements
+
+    loose = tuning_comparison(tuned, table, controller_doc=path.read_text(), flights=8,
+                              campaign_folder=tmp_path / "loose", laws=(), flight_requirements=Requirements(
+                                  peak_delta_deg=30.0))
+    c = loose["tuned"].campaign
+    assert c.spec.requirements.peak_delta_deg == 30.0
+    assert next(o for o in c.requirements if o.name == "peak_delta_deg").failures == 0
 
 
 def test_cli_tune_writes_a_controller_that_simulate_flies(tmp_path, capsys):

@@ -65,13 +65,17 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> tuple[dict, str]:
     from lvhinf.studies.dispersions import dispersions_from
-    from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS, read_margin_requirements
+    from lvhinf.studies.requirements import (
+        DEFAULT_MARGIN_REQUIREMENTS, DEFAULT_REQUIREMENTS, read_margin_requirements, read_requirements,
+    )
     from lvhinf.studies.tuning import STATE_FILE, TuneState, tune, tune_digest
     from lvhinf.vehicle.io import read_table
     from lvhinf.vehicle.reference import reference_vehicle
 
     requirements = (read_margin_requirements(args.requirements) if args.requirements is not None
                     else DEFAULT_MARGIN_REQUIREMENTS)
+    # One file, both kinds: [margins] for the design, the rest for its campaigns' flight verdict.
+    flight_requirements = read_requirements(args.requirements) if args.requirements is not None else DEFAULT_REQUIREMENTS
     dispersions = dispersions_from(args.dispersions)
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
     if args.synthesis == "lmi":
@@ -91,7 +95,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         result = tune(table, requirements=requirements, dispersions=dispersions, k_sigma=args.vertices,
                       samples=args.samples, seed=args.seed, synthesis=args.synthesis, check_step_s=check_step,
                       span=args.span, evals=evals, progress=bar, resume=state.points, on_point=state.save)
-        return _finish(args, table, result, out, flights, bar)
+        return _finish(args, table, result, out, flights, bar, flight_requirements)
     except KeyboardInterrupt:
         bar.close()
         print(f"interrupted: {len(state.points)} design point(s) saved in {out}; run the same command to resume",
@@ -101,7 +105,7 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         bar.close()
 
 
-def _finish(args, table, result, out, flights, bar):
+def _finish(args, table, result, out, flights, bar, flight_requirements):
     from lvhinf.control.controller_file import made_for, write_controller
     from lvhinf.report.tuning_report import (
         knobs_figure, margins_figure, report_markdown, summary_lines, to_json, tracking_figure,
@@ -139,7 +143,7 @@ def _finish(args, table, result, out, flights, bar):
                                        flights=flights if flyable else 0, seed=args.seed,
                                        campaign_folder=out if flyable else None, progress=bar,
                                        vehicle=None if reference else {**table.as_dict(), "name": Path(args.vehicle).name},
-                                       t_end_s=min(150.0, table.span[1]))
+                                       t_end_s=min(150.0, table.span[1]), flight_requirements=flight_requirements)
         files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
     files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
     files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))

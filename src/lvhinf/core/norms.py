@@ -169,6 +169,7 @@ def _first_above(values: np.ndarray, omegas, best: float, peak: float) -> tuple[
     """The first largest of ``values`` if it beats ``best`` (what a loop
     keeping a strictly larger value would end with), else ``best``."""
     if values.size:
+        values = np.where(np.isnan(values), -np.inf, values)  # as the loop did: a NaN never beats
         k = int(np.argmax(values))
         if values[k] > best:
             return float(values[k]), float(omegas[k]), True

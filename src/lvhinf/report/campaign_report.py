@@ -107,6 +107,10 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
     return lines
 
 
+#: A requirement's unit by its name's ending (as Requirements.describe).
+_UNITS = (("_pa_deg", "Pa deg"), ("_deg_s", "deg/s"), ("_deg", "deg"), ("_s", "s"))
+
+
 def _passing_words(r, needed: int) -> str:
     """What limit this campaign would pass at, for a requirement that fails
     (``needed``: the flights that show the target with no failure)."""
@@ -114,8 +118,8 @@ def _passing_words(r, needed: int) -> str:
         return ""  # too few flights for any limit: the target line says how many it needs
     if r.passing_limit is None:
         return "   (no limit passes: too many flights lost)"
-    unit = r.description.rsplit(" ", 1)[-1]
-    return f"   (passes at <= {r.passing_limit:.4g} {unit})"
+    unit = next((u for suffix, u in _UNITS if r.name.endswith(suffix)), "")
+    return f"   (alone, passes at <= {r.passing_limit:.4g} {unit})".rstrip()
 
 
 def _driver_words(result: CampaignResult) -> str:
@@ -125,6 +129,10 @@ def _driver_words(result: CampaignResult) -> str:
         d = failing[0]
         return f"strongest driver of a failing requirement: {d.parameter} on {d.metric} (Spearman ρ {d.spearman:+.2f})"
     if result.flights_failed:
+        n_lost = int(np.sum(result.lost))
+        if n_lost:
+            return (f"the {n_lost} lost flight(s) fail every requirement, and no requirement fails in a flight that "
+                    "stayed in control (loss of control is not a requirement here)")
         return "no dispersed parameter ranks with the failing requirements (Spearman ρ undefined: constant figures)"
     return "no requirement fails: no failure driver"
 
@@ -161,7 +169,7 @@ def envelope_figure(result: CampaignResult, path: Path) -> Path:
                 ax.axhline(-limit, color="C3", lw=1.3)
         ax.set_ylabel(_LABELS[h])
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=7, ncols=3)
+        ax.legend(loc="best", fontsize=7, ncols=3)
     axes[-1].set_xlabel("flight time [s]")
     lost = int(np.sum(result.lost))
     fig.suptitle(f"{result.spec.controller}: percentile envelopes over {result.flights_completed} dispersed flights, "
@@ -332,8 +340,9 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
            f"{'—' if r.name == 'loss_of_control' or r.passing_limit is None else format(r.passing_limit, '.4g')} |"
            for r in result.requirements]
     md += ["", f"Lower bounds are one-sided Clopper–Pearson at {100 * spec.confidence:g} % confidence. A flight "
-           "that loses control fails every requirement. 'Would pass at': the smallest limit at which these flights "
-           "would show 99.73 % (— : none can, with this many flights or this many lost).", "", "## Percentiles", "",
+           "that loses control fails every requirement. 'Would pass at': the smallest limit at which this "
+           "requirement's own failures (with the lost flights) fit in what 99.73 % allows, the others as they are "
+           "(— : none can, with this many flights or this many lost).", "", "## Percentiles", "",
            "| metric | P50 | P95 | P99.73 | max |", "|---|---:|---:|---:|---:|"]
     for m, p in result.percentiles.items():
         cells = ["—" if v is None else f"{v:.4g}" for v in (p["p50"], p["p95"], p["p99_73"], p["max"])]

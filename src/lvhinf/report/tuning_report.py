@@ -251,7 +251,7 @@ def _flight_words(fv) -> str:
 
 def _flight_section(fv) -> list[str]:
     """Which flight requirement fails, what drives it and what limit would pass."""
-    if fv.flights_met is None or not fv.failing:
+    if fv.flights_met is None or fv.flights_met or not fv.failing:
         return []
     L = ["## Flight requirements (the tuned law's campaign)", "",
          "| requirement | failing flights | median / largest (in control) | strongest driver (Spearman ρ) | "
@@ -268,8 +268,9 @@ def _flight_section(fv) -> list[str]:
             limit = "no limit (too many lost)" if o.passing_limit is None else f"{o.passing_limit:.4g}"
         L.append(f"| {o.description} | {o.failures} of {fv.flights} | {spread} | {driver} | {limit} |")
     L += ["", "Frozen-time margins cannot see these: they are time-domain requirements on the dispersed flights. "
-          "'Would pass at' is the smallest limit at which these flights would show 99.73 % at the campaign's "
-          "confidence: the trade a requirement owner can make with this law. The searched structure is the "
+          "'Would pass at': the smallest limit at which this requirement's own failures (with the lost flights) "
+          "fit in what 99.73 % at the campaign's confidence allows; each is the trade of one requirement, the "
+          "others as they are (the campaign passes when all fit together). The searched structure is the "
           "paper's rate, integral and drift weights; a law with load relief (α or acceleration feedback) is the "
           "other trade, not in this search yet.", ""]
     return L

@@ -1033,7 +1033,7 @@ class CampaignResult:
     success_lower_bound: float  # all requirements together
     requirements: tuple[RequirementOutcome, ...]
     percentiles: dict  # metric -> {"p50", "p95", "p99_73", "max"}
-    drivers: tuple[Driver, ...]  # sorted by |ρ|, strongest first
+    drivers: tuple[Driver, ...]  # the most failed requirement's first, then by |ρ|
     worst: tuple[dict, ...]  # the worst flights (largest peak pitch error) with their parameters
     runs_needed_no_failure: int  # for 99.73 % at the confidence
     target_met: bool  # success lower bound >= 99.73 %

@@ -101,7 +101,11 @@ def swept_peak(A, B, C, D, norm: NormResult, *, n: int = 600) -> float:
     lo = 1e-3 * (poles.min() if poles.size else 1.0)
     hi = 1e3 * (poles.max() if poles.size else 1.0)
     grid = np.concatenate([[0.0], np.geomspace(lo, hi, n)])
-    swept = float(np.max(sigma_max_many(A, B, C, D, grid)))
+    values = sigma_max_many(A, B, C, D, grid)
+    if not np.all(np.isfinite(values)):
+        raise NumericalError(f"H∞ norm check failed: the frequency sweep gives a non-finite σ̄ at "
+                             f"ω = {grid[~np.isfinite(values)][0]:.6g} rad/s")
+    swept = float(np.max(values))
     at_peak = sigma_max(A, B, C, D, norm.peak_frequency) if np.isfinite(norm.peak_frequency) else norm.value
     if swept > norm.upper * (1 + 1e-9) or at_peak < norm.value * (1 - 1e-9):
         raise NumericalError(

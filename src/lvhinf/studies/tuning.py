@@ -815,7 +815,7 @@ class LawOutcome:
 @named_errors
 def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
                       campaign_folder=None, laws=COMPARED, progress=None, vehicle: dict | None = None,
-                      t_end_s: float = 150.0) -> dict:
+                      t_end_s: float = 150.0, flight_requirements=None) -> dict:
     """The tuned law beside the paper's LTV law, the RDE law and the optimal-γ
     schedule: margins on the tuning's models, the nominal flights (paper-style
     disturbances; jet-stream wind and gust), and a default-dispersion campaign
@@ -842,6 +842,8 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
         campaign = None
         if flights and campaign_folder is not None:
             where = dict(n=flights, seed=seed, vehicle=vehicle, t_end_s=t_end_s)
+            if flight_requirements is not None:  # the tuning's own flight requirements (default: the campaign's)
+                where["requirements"] = flight_requirements
             spec = (CampaignSpec(controller="tuned", controller_doc=controller_doc, **where)
                     if name == "tuned" else CampaignSpec(controller=name, **where))
             folder = Path(campaign_folder) / f"campaign_{name}"
@@ -892,8 +894,9 @@ def flight_verdict(result: TuningResult, comparison: dict | None) -> FlightVerdi
     c = None if not comparison or "tuned" not in comparison else comparison["tuned"].campaign
     if c is None:
         return FlightVerdict(result.requirements_met, None)
-    failing = tuple((o, next((d for d in c.drivers if d.fails and d.requirement == o.name), None))
-                    for o in c.requirements if o.failures)
+    failing = () if c.target_met else tuple(
+        (o, next((d for d in c.drivers if d.fails and d.requirement == o.name), None))
+        for o in c.requirements if o.failures)
     metrics = c.spec.requirements.METRICS
     spread = {o.name: (c.percentiles[metrics[o.name]]["p50"], c.percentiles[metrics[o.name]]["max"])
               for o, _ in failing if o.name in metrics and metrics[o.name] in c.percentiles}
