@@ -107,10 +107,6 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
     return lines
 
 
-#: A requirement's unit by its name's ending (as Requirements.describe).
-_UNITS = (("_pa_deg", "Pa deg"), ("_deg_s", "deg/s"), ("_deg", "deg"), ("_s", "s"))
-
-
 def _passing_words(r, needed: int) -> str:
     """What limit this campaign would pass at, for a requirement that fails
     (``needed``: the flights that show the target with no failure)."""
@@ -118,7 +114,9 @@ def _passing_words(r, needed: int) -> str:
         return ""  # too few flights for any limit: the target line says how many it needs
     if r.passing_limit is None:
         return "   (no limit passes: too many flights lost)"
-    unit = next((u for suffix, u in _UNITS if r.name.endswith(suffix)), "")
+    from lvhinf.studies.requirements import Requirements
+
+    unit = Requirements.unit(r.name)
     return f"   (alone, passes at <= {r.passing_limit:.4g} {unit})".rstrip()
 
 

@@ -234,12 +234,6 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
     return atomic_write_text(Path(path), "\n".join(L) + "\n")
 
 
-def _unit(name: str) -> str:
-    from lvhinf.report.campaign_report import _UNITS
-
-    return next((u for suffix, u in _UNITS if name.endswith(suffix)), "")
-
-
 def _flight_words(fv) -> str:
     """The flight requirements' verdict in words (for the report's first line)."""
     if fv.flights_met is None:
@@ -283,6 +277,7 @@ def _flight_section(fv) -> list[str]:
 
 
 def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
+    from lvhinf.studies.requirements import Requirements
     from lvhinf.studies.tuning import flight_verdict
 
     lines = [result.summary()] + [f"  NOTE: {n}" for n in result.notes]
@@ -295,7 +290,7 @@ def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
         for o, d in fv.failing:
             why = "" if d is None else f"; strongest driver {d.parameter} (ρ {d.spearman:+.2f})"
             trade = ("" if o.name == "loss_of_control" or o.passing_limit is None or fv.flights < (fv.runs_needed or 0)
-                     else f"; alone, would pass at <= {o.passing_limit:.4g} {_unit(o.name)}")
+                     else f"; alone, would pass at <= {o.passing_limit:.4g} {Requirements.unit(o.name)}")
             lines.append(f"  FLIGHTS FAIL {o.description}: {o.failures} of {fv.flights}{why}{trade}")
         if not fv.failing:
             lines.append(f"  flight requirements: no failure in {fv.flights} flights, too few to show 99.73 % "

@@ -98,10 +98,18 @@ class Requirements:
         names = [k for k in self.METRICS if getattr(self, k) is not None]
         return tuple(names + (["loss_of_control"] if self.loss_of_control else []))
 
+    #: A requirement's unit by its name's ending.
+    UNITS = (("_pa_deg", "Pa deg"), ("_deg_s", "deg/s"), ("_deg", "deg"), ("_s", "s"))
+
+    @classmethod
+    def unit(cls, name: str) -> str:
+        """The unit of requirement ``name`` ("" if it has none)."""
+        return next((u for suffix, u in cls.UNITS if name.endswith(suffix)), "")
+
     def describe(self, name: str) -> str:
         if name == "loss_of_control":
             return "no loss of control (pitch error beyond 10°, or divergence)"
-        for suffix, unit in (("_pa_deg", "Pa deg"), ("_deg_s", "deg/s"), ("_deg", "deg"), ("_s", "s")):
+        for suffix, unit in self.UNITS:
             if name.endswith(suffix):
                 return f"{name.removesuffix(suffix)} <= {getattr(self, name):g} {unit}"
         return f"{name} <= {getattr(self, name):g}"
