@@ -416,3 +416,28 @@ def test_a_ctrl_c_swallowed_by_a_ctypes_callback_still_ends_the_command(tmp_path
     proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 130 and proc.stderr.splitlines() == ["lvhinf design: interrupted"], proc
     assert "finished" not in proc.stdout
+
+
+# -- issue 22: the any-law bound on a campaign
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--bound-flights", "2", "--plant", "nonlinear"], "computed on the linear plant"),
+    (["--bound-flights", "9"], "the campaign has 4 flights"),
+    (["--bound-flights", "0"], "expected a whole number >= 1"),
+])
+def test_bound_flights_refused_before_any_flight(tmp_path, capsys, extra, message):
+    out = tmp_path / "c"
+    _fails(["campaign", "--controller", "ltv", "--n", "4", "--out", str(out)] + extra, capsys, message)
+    assert not out.exists()
+
+
+def test_the_campaign_reports_the_any_law_bound(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["campaign", "--controller", "ltv", "--n", "4", "--seed", "2", "--bound-flights", "1", "--json",
+                 "--out", str(out)]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    b = payload["any_law_bound"]
+    flown = b["per_flight"][0]
+    assert b["flights_examined"] == 1 and flown["any_law_peak_delta_deg"] < flown["flown_peak_delta_deg"]
+    assert (out / "any_law_bound.png").exists()
+    assert "## What any law needs" in (out / "report.md").read_text(encoding="utf-8")

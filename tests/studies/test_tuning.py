@@ -172,6 +172,15 @@ def test_comparison_with_a_campaign(tuned, tmp_path):
     assert failing == {o.name for o in c.requirements if o.failures}
     assert "Every requirement is met" not in text and "The margin requirements are met" in text
     assert failing and "## Flight requirements (the tuned law's campaign)" in text  # peak δ fails (median ≈ 11°)
+    # Is the peak-δ failure the law's or the vehicle's? The any-law bound on its worst flights says.
+    from lvhinf.studies.feasibility import bound_if_peak_delta_fails
+
+    bound = bound_if_peak_delta_fails(c, flights=2)
+    assert bound is not None and bound.verdict.examined == 2
+    assert np.all(bound.bound_deg <= bound.flown_peak_delta_deg)  # their pitch error is under 6°: a feasible point
+    text = report_markdown(tuned, out, files, tmp_path / "tune.md", bound=bound).read_text()
+    assert "## What any law needs (a lower bound on peak δ)" in text and "**Verdict**:" in text
+    assert to_json(tuned, out, files, bound)["any_law_bound"]["flights_examined"] == 2
     # A requirements file's flight keys are the campaign's: with δ allowed to 30°, δ fails no flight.
     from lvhinf.studies.requirements import Requirements
 
@@ -181,6 +190,7 @@ def test_comparison_with_a_campaign(tuned, tmp_path):
     c = loose["tuned"].campaign
     assert c.spec.requirements.peak_delta_deg == 30.0
     assert next(o for o in c.requirements if o.name == "peak_delta_deg").failures == 0
+    assert bound_if_peak_delta_fails(c) is None  # nothing to explain
 
 
 def test_cli_tune_writes_a_controller_that_simulate_flies(tmp_path, capsys):

@@ -66,6 +66,10 @@ def add_parser(sub) -> None:
                    "e.g. 30,60,90 (about 0.1 s per flight and time)")
     p.add_argument("--margin-samples", type=positive_int, default=100,
                    help="how many of the campaign's flights the margins are computed for (default 100)")
+    p.add_argument("--bound-flights", type=positive_int, metavar="K",
+                   help="also the smallest peak δ any law needs (holding the pitch-error requirement) on the K flights "
+                   "with the largest peak δ, and the trade against the pitch error allowed: a linear programme per "
+                   "flight, about 1-3 s each (linear plant)")
     p.add_argument("--out", required=True, help="run folder (created; the same folder resumes a run)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -123,6 +127,14 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                         plant=args.plant, dispersions=dispersions, requirements=requirements,
                         confidence=args.confidence, chunk=args.chunk, vehicle=vehicle, t_end_s=t_end,
                         physics=physics_options(args))
+    if args.bound_flights is not None:
+        if spec.plant != "linear":
+            raise InputError(f"--bound-flights: the any-law bound is computed on the linear plant; this campaign "
+                             f"flies the {spec.plant} plant")
+        if requirements.peak_pitch_error_deg is None or requirements.peak_delta_deg is None:
+            raise InputError("--bound-flights needs both a pitch-error and a peak-δ requirement")
+        if args.bound_flights > spec.n:
+            raise InputError(f"--bound-flights {args.bound_flights}: the campaign has {spec.n} flights")
     if note and not args.json:
         print(note, file=sys.stderr)
     out = output_dir(args.out)
@@ -148,9 +160,37 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 
         margins = channel_margin_dispersions(spec, args.margin_times, flights=args.margin_samples,
                                              requirements=margin_requirements)
-    files = write_campaign_report(result, out, result_run, margins)
-    payload = to_json(result, result_run, files, margins)
+    bound = None
+    if args.bound_flights is not None:
+        from lvhinf.studies.feasibility import campaign_bound
+
+        bound = campaign_bound(result, flights=args.bound_flights, progress=_bound_progress(args))
+    files = write_campaign_report(result, out, result_run, margins, bound)
+    payload = to_json(result, result_run, files, margins, bound)
     if note:
         payload["notes"] = [note]
-    lines = summary_lines(result, result_run) + [f"report: {files['report']}", f"summary: {files['summary']}"]
+    lines = summary_lines(result, result_run)
+    if bound is not None:
+        from lvhinf.report.bound_report import bound_words
+
+        lines.append(f"  any law: {bound_words(bound)}")
+    lines += [f"report: {files['report']}", f"summary: {files['summary']}"]
     return payload, "\n".join(lines)
+
+
+def _bound_progress(args):
+    """A tqdm bar over the bound's programmes on a terminal (None otherwise)."""
+    if args.json or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    bar = tqdm(total=1, desc="any-law bound", unit="LP", file=sys.stderr, leave=False)
+
+    def tick(done, total):
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+        if done >= total:
+            bar.close()
+
+    return tick

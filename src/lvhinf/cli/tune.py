@@ -145,15 +145,24 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
                                        vehicle=None if reference else {**table.as_dict(), "name": Path(args.vehicle).name},
                                        t_end_s=min(150.0, table.span[1]), flight_requirements=flight_requirements)
         files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
+    from lvhinf.studies.feasibility import bound_if_peak_delta_fails
+
+    tuned_campaign = None if not comparison or "tuned" not in comparison else comparison["tuned"].campaign
+    bound = bound_if_peak_delta_fails(tuned_campaign, flights=5 if args.quick else 10,
+                                      progress=lambda done, total: bar("any-law bound", done, total))
+    if bound is not None:
+        from lvhinf.report.bound_report import bound_figure
+
+        files["any_law_bound_figure"] = str(bound_figure(bound, out / "any_law_bound.png", "the tuned law"))
     files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
     files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))
-    payload = to_json(result, comparison, files)
+    payload = to_json(result, comparison, files, bound)
     files["summary"] = str(out / "tune.json")
     files["report"] = str(out / "tune.md")
     payload["files"] = files
-    report_markdown(result, comparison, files, out / "tune.md", notes=notes)
+    report_markdown(result, comparison, files, out / "tune.md", notes=notes, bound=bound)
     atomic_write_text(out / "tune.json", json.dumps(json_safe(payload), indent=1) + "\n")  # last: the run is complete
-    lines = summary_lines(result, comparison) + [f"controller: {controller_path}", f"report: {files['report']}"]
+    lines = summary_lines(result, comparison, bound) + [f"controller: {controller_path}", f"report: {files['report']}"]
     return payload, "\n".join(lines)
 
 

@@ -37,7 +37,7 @@ def _margins_json(margins) -> dict:
 
 
 def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict | None = None,
-            margins=None) -> dict:
+            margins=None, bound=None) -> dict:
     """The ``lvhinf campaign --json`` object."""
     spec = result.spec
     out = {
@@ -62,6 +62,8 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
                    wall_s=run.wall_s, executor=run.executor, workers=run.workers)
     for m in _channels(margins):  # the pitch loop's as "margins", the others' as "margins_<channel>"
         out["margins" if m.channel == "pitch" else f"margins_{m.channel}"] = _margins_json(m)
+    if bound is not None:
+        out["any_law_bound"] = bound.as_dict()
     if files:
         out.update({k: str(v) for k, v in files.items()})
     return out
@@ -321,8 +323,10 @@ def _margin_figure(margins, path: Path) -> Path:
     return save(fig, path)
 
 
-def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | None = None, margins=None) -> dict:
-    """report.md, figures, flights.csv and summary.json (written last) in ``folder``."""
+def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | None = None, margins=None,
+                          bound=None) -> dict:
+    """report.md, figures, flights.csv and summary.json (written last) in ``folder``;
+    ``bound``: the any-law bound (:func:`lvhinf.studies.feasibility.campaign_bound`)."""
     folder = Path(folder)
     files = {
         "envelopes_figure": envelope_figure(result, folder / "envelopes.png"),
@@ -360,6 +364,11 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
         name = "margins" if m.channel == "pitch" else f"margins_{m.channel}"
         files[f"{name}_figure"] = _margin_figure(m, folder / f"{name}.png")
         md += [""] + _margin_markdown(m, spec.confidence) + [f"![{name}]({name}.png)", ""]
+    if bound is not None:
+        from lvhinf.report.bound_report import bound_figure, bound_markdown
+
+        files["any_law_bound_figure"] = bound_figure(bound, folder / "any_law_bound.png", spec.controller)
+        md += [""] + bound_markdown(bound, "any_law_bound.png", spec.controller)
     md += ["", "## Dispersions", "", "| parameter | distribution |", "|---|---|"]
     for p in spec.dispersions.parameters:
         what = (f"normal σ {p.sigma:g}" + (f", truncated at {p.truncate_sigma:g}σ" if p.truncate_sigma else "")
@@ -367,7 +376,7 @@ def write_campaign_report(result: CampaignResult, folder, run: CampaignRun | Non
                 else f"lognormal σ(log) {p.sigma:g}")
         md.append(f"| {p.name} ({p.kind}) | {what} |")
     files["report"] = atomic_write_text(folder / "report.md", "\n".join(md) + "\n")
-    payload = to_json(result, run, files, margins)
+    payload = to_json(result, run, files, margins, bound)
     files["summary"] = atomic_write_text(folder / "summary.json", json.dumps(json_safe(payload), indent=1,
                                                                                allow_nan=False))
     return files

@@ -131,7 +131,8 @@ def tracking_figure(comparison: dict, path):
     return save(fig, path)
 
 
-def to_json(result: TuningResult, comparison: dict | None, files: dict) -> dict:
+def to_json(result: TuningResult, comparison: dict | None, files: dict, bound=None) -> dict:
+    """tune.json; ``bound``: the any-law bound on the tuned law's campaign (or None)."""
     from lvhinf.studies.tuning import flight_verdict
 
     return {
@@ -147,6 +148,7 @@ def to_json(result: TuningResult, comparison: dict | None, files: dict) -> dict:
         "design_points": [p.as_dict() for p in result.points],
         "screen_agreement": result.screen_agreement,
         "comparison": None if comparison is None else {k: o.as_dict() for k, o in comparison.items()},
+        "any_law_bound": None if bound is None else bound.as_dict(),
         "files": files,
     }
 
@@ -163,7 +165,8 @@ def _requirement_rows(result: TuningResult) -> list[str]:
     return rows
 
 
-def report_markdown(result: TuningResult, comparison: dict | None, files: dict, path, *, notes=()) -> Path:
+def report_markdown(result: TuningResult, comparison: dict | None, files: dict, path, *, notes=(),
+                    bound=None) -> Path:
     from lvhinf.studies.tuning import flight_verdict
 
     L = ["# lvhinf tune: a scheduled H∞ autopilot designed to margin requirements", ""]
@@ -185,6 +188,10 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
           "interpolation failed between passing points).", ""]
     L += ["## Requirements over the flight and the models", ""] + _requirement_rows(result) + [""]
     L += _flight_section(fv)
+    if bound is not None:
+        from lvhinf.report.bound_report import bound_markdown
+
+        L += bound_markdown(bound, Path(files.get("any_law_bound_figure", "any_law_bound.png")).name, "the tuned law")
     L += ["## Design points", "", "| t [s] | w_rate | w_int | w_drift | γ | γ* | γ on all models | K_int | K_e | K_vz | "
           "worst slack | binds | model |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in result.points:
@@ -272,11 +279,11 @@ def _flight_section(fv) -> list[str]:
           "fit in what 99.73 % at the campaign's confidence allows; each is the trade of one requirement, the "
           "others as they are (the campaign passes when all fit together). The searched structure is the "
           "paper's rate, integral and drift weights; a law with load relief (α or acceleration feedback) is the "
-          "other trade, not in this search yet.", ""]
+          "other trade, not in this search yet: the lower bound below says how much peak δ any law needs.", ""]
     return L
 
 
-def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
+def summary_lines(result: TuningResult, comparison: dict | None, bound=None) -> list[str]:
     from lvhinf.studies.requirements import Requirements
     from lvhinf.studies.tuning import flight_verdict
 
@@ -295,6 +302,10 @@ def summary_lines(result: TuningResult, comparison: dict | None) -> list[str]:
         if not fv.failing:
             lines.append(f"  flight requirements: no failure in {fv.flights} flights, too few to show 99.73 % "
                          f"(needs {fv.runs_needed})")
+    if bound is not None:
+        from lvhinf.report.bound_report import bound_words
+
+        lines.append(f"  any law: {bound_words(bound)}")
     for name, o in result.outcomes.items():
         if not o.met:
             extra = f"; short by {o.deficit:.3g}" if o.deficit is not None else ""
