@@ -10,16 +10,21 @@ import scipy.integrate as si
 
 
 def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, tau=0.1,
-                      rate_limit=math.radians(25.0), rtol=1e-10, atol=1e-12, max_step=np.inf, dynamic=None):
+                      rate_limit=math.radians(25.0), rtol=1e-10, atol=1e-12, max_step=np.inf, dynamic=None,
+                      position_limit=math.inf):
     """``K_of_t``: the static gain on [∫e_m, e_m, vz] (δc = -K y); or ``dynamic``
-    = (Ak, Bk, Ck, Dk) of an LTI controller on the same y (δc = Ck xk + Dk y)."""
+    = (Ak, Bk, Ck, Dk) of an LTI controller on the same y (δc = Ck xk + Dk y).
+    ``position_limit`` (rad): δ stops there (its rate outward is zero)."""
     wn, zeta = 80 * math.pi, 0.25
     nk = 0 if dynamic is None else np.asarray(dynamic[0]).shape[0]
 
     names = ("Zv", "Zq", "Ztheta", "Zdelta", "Mv", "Mq", "Mdelta")
 
     def servo(delta, command):
-        return min(max((command - delta) / tau, -rate_limit), rate_limit)
+        rate = min(max((command - delta) / tau, -rate_limit), rate_limit)
+        if (delta >= position_limit and rate > 0) or (delta <= -position_limit and rate < 0):
+            return 0.0
+        return rate
 
     def rhs(t, x):
         c = dict(zip(names, table.values_many(names, np.array([t]))[:, 0].tolist()))
@@ -62,4 +67,5 @@ def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, 
         "peak_pitch_error_deg": np.max(np.abs(int_e)) * deg,
         "peak_delta_deg": np.max(np.abs(delta)) * deg,
         "peak_delta_rate_deg_s": np.max(np.abs(ddot)) * deg,
+        "time_at_position_limit_s": float(dt * np.sum(np.abs(delta[1:]) >= position_limit * (1 - 1e-6))),
     }

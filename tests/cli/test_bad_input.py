@@ -441,3 +441,35 @@ def test_the_campaign_reports_the_any_law_bound(tmp_path, capsys):
     assert b["flights_examined"] == 1 and flown["any_law_peak_delta_deg"] < flown["flown_peak_delta_deg"]
     assert (out / "any_law_bound.png").exists()
     assert "## What any law needs" in (out / "report.md").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "95", "six"])
+@pytest.mark.parametrize("command", ["campaign", "tune"])
+def test_a_gimbal_limit_must_be_a_positive_angle(tmp_path, capsys, command, value):
+    argv = [command, f"--gimbal-limit-deg={value}", "--out", str(tmp_path / "c")]
+    if command == "campaign":
+        argv += ["--controller", "ltv", "--n", "2"]
+    _fails(argv, capsys, "--gimbal-limit-deg")
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize(("text", "extra", "message"), [
+    ("altitude [m],speed [m/s],direction [deg]\n0,5,270\n9000,5,270\n8000,5,270\n", [], "w.csv:4: column 1 (altitude)"),
+    ("altitude [m],speed [m/s],direction [deg]\n0,5,270\n9000,5,361\n", [], "361 deg is outside [0, 360]"),
+    ("altitude [m],speed [m/s],direction [deg]\n0,5,270\n9000,5,270\n", [],
+     "the sounding stops at 9000 m and the flight climbs to"),
+    ("altitude [m],speed [m/s],direction [deg]\n0,5,270\n9000,5,270\n", ["--plant", "nonlinear", "--wind-above",
+                                                                           "zero"], "flown on the linear plant"),
+])
+def test_a_bad_wind_profile_is_named_before_any_flight(tmp_path, capsys, text, extra, message):
+    path = tmp_path / "w.csv"
+    path.write_text(text, encoding="utf-8")
+    out = tmp_path / "c"
+    _fails(["campaign", "--controller", "ltv", "--n", "2", "--wind-profile", str(path), "--out", str(out)] + extra,
+           capsys, message)
+    assert not out.exists()
+
+
+def test_wind_profile_options_need_a_profile(tmp_path, capsys):
+    _fails(["campaign", "--controller", "ltv", "--n", "2", "--wind-above", "zero", "--out", str(tmp_path / "c")],
+           capsys, "go with --wind-profile")

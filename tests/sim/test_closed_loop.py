@@ -31,14 +31,15 @@ def short_pulses(w2):
                             w1_duration_s=3.0, w2_start_s=61.0, w2_duration_s=1.0, w2_gap_s=1.5)
 
 
-def compare(table, w2, t1):
+def compare(table, w2, t1, position_limit=math.inf):
     ctrl = paper_ltv(X_PAPER, table)
     dist = short_pulses(w2)
     cfg = SimulationConfig(t_start_s=60.0, t_end_s=t1, dt_s=0.002)
-    got = simulate(table, ctrl, disturbance=dist, config=cfg).summary.flight()
+    actuators = None if math.isinf(position_limit) else {"position_limit_rad": position_limit}
+    got = simulate(table, ctrl, disturbance=dist, config=cfg, actuators=actuators).summary.flight()
     ref = reference_summary(
         table, lambda t: ctrl.gains(np.array([t]))[0], DEFAULT_PROGRAM, lambda t: dist(np.array([t]))[0],
-        t0=60.0, t1=t1, dt=0.002,
+        t0=60.0, t1=t1, dt=0.002, position_limit=position_limit,
     )
     return got, ref
 
@@ -58,6 +59,22 @@ def test_agrees_with_adaptive_reference_on_the_rate_limit(table):
     assert got["peak_delta_rate_deg_s"] == pytest.approx(25.0, rel=1e-12)
     for name in FIGURES:
         assert got[name] == pytest.approx(ref[name], rel=2e-5), name
+
+
+def test_agrees_with_adaptive_reference_on_the_gimbal_limit(table):
+    """δ held on a 0.3° stop: the kernel's clamp after each RK4 step against
+    DOP853 on the servo whose outward rate is zero there. δ's peak is the
+    stop itself, and the time on it agrees within a few steps."""
+    stop = math.radians(0.3)
+    free, _ = compare(table, 0.05, 64.0)
+    assert free["peak_delta_deg"] > 0.5 and free["time_at_position_limit_s"] == 0.0
+    got, ref = compare(table, 0.05, 64.0, position_limit=stop)
+    assert got["peak_delta_deg"] == pytest.approx(0.3, rel=1e-12)
+    assert ref["peak_delta_deg"] == pytest.approx(0.3, rel=1e-6)
+    assert got["time_at_position_limit_s"] > 0.5
+    assert got["time_at_position_limit_s"] == pytest.approx(ref["time_at_position_limit_s"], abs=0.01)
+    assert got["peak_pitch_error_deg"] > free["peak_pitch_error_deg"]  # the stop costs attitude
+    assert got["peak_pitch_error_deg"] == pytest.approx(ref["peak_pitch_error_deg"], rel=1e-4)
 
 
 def test_batched_flights_equal_single_flights_to_round_off(table):
@@ -229,6 +246,9 @@ def test_per_flight_actuators_equal_the_loop_with_those_values(table):
         simulate(table, ctrl, n_flights=2, actuators={"servo_time_constant_s": [0.1, -0.1]}, config=cfg)
     with pytest.raises(InputError, match="unknown key"):
         simulate(table, ctrl, actuators={"servo_tau": 0.1}, config=cfg)
+    for bad in (0.0, -0.1, math.inf, math.nan):
+        with pytest.raises(InputError, match="position_limit_rad.*flight 0"):
+            simulate(table, ctrl, actuators={"position_limit_rad": bad}, config=cfg)
 
 
 def test_a_disturbance_on_a_coarser_grid_is_linear_in_between(table):

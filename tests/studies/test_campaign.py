@@ -415,3 +415,71 @@ def test_a_campaign_flies_the_physics_options_it_names(tmp_path):
                          ({"plant": "nonlinear", "physics": {"latitude_deg": [1]}}, "latitude_deg")):
         with pytest.raises(InputError, match=word):
             _spec(**kwargs)
+
+
+def test_a_gimbal_limit_stops_delta_and_is_timed(tmp_path):
+    """The TVC's position limit per campaign: every flight's δ stays within
+    it, the time on it is a stored figure with its requirement, the spec
+    keeps it (and one without it keeps its old identity), and a flight flown
+    again alone is the stored one."""
+    from lvhinf.studies.campaign import refly
+
+    with pytest.raises(InputError, match="gimbal_limit_deg"):
+        _spec(gimbal_limit_deg=0.0)
+    with pytest.raises(InputError, match="gimbal_limit_deg"):
+        _spec(gimbal_limit_deg=float("nan"))
+    assert "gimbal_limit_deg" not in _spec().as_dict()
+    spec = CampaignSpec(controller="ltv", n=6, seed=1, chunk=6, t_end_s=70.0, gimbal_limit_deg=2.0)
+    back = CampaignSpec.from_json(spec.to_json())
+    assert back.gimbal_limit_deg == 2.0 and back.digest() == spec.digest()
+    run_campaign(spec, tmp_path / "g")
+    r = summarize(tmp_path / "g")
+    delta, on = r.columns["peak_delta_deg"], r.columns["time_at_position_limit_s"]
+    assert np.all(delta <= 2.0 * (1 + 1e-12)) and np.any(on > 0.0)
+    assert np.all((on > 0.0) == (delta >= 2.0 * (1 - 1e-9)))  # on the stop exactly when δ reached it
+    limit = next(o for o in r.requirements if o.name == "time_at_position_limit_s")
+    assert limit.failures >= int(np.sum(on > 0.0))
+    k = int(np.argmax(on))
+    again = refly(tmp_path / "g", k)[2].summary.flight()
+    assert again["time_at_position_limit_s"] == on[k] and again["peak_delta_deg"] == delta[k]
+
+
+def test_a_measured_profile_that_is_the_jet_stream_flies_the_jet_streams_flights(tmp_path):
+    """The built-in jet stream written out as a sounding (every 25 m, from
+    the west, launched east: a tail wind W(h)) goes the other way through the
+    code (tabulated, on the turbulence grid, linear in between) and must give
+    the same flights to its interpolation error."""
+    from lvhinf.vehicle.disturbances import WindProfile
+    from lvhinf.vehicle.wind_profile import WindSounding
+
+    h = np.arange(0.0, 120_000.0, 25.0)
+    sounding = WindSounding(h, WindProfile()(h), np.full(h.size, 270.0), source="jet.csv")
+    doc = {**sounding.as_dict(), "azimuth_deg": 90.0, "above": "hold"}
+    jet = CampaignSpec(controller="ltv", n=4, seed=2, chunk=4, t_end_s=80.0)
+    measured = CampaignSpec(controller="ltv", n=4, seed=2, chunk=4, t_end_s=80.0, wind_profile=doc)
+    assert measured.digest() != jet.digest()
+    run_campaign(jet, tmp_path / "jet")
+    run_campaign(measured, tmp_path / "measured")
+    a, b = summarize(tmp_path / "jet").columns, summarize(tmp_path / "measured").columns
+    for name in ("peak_delta_deg", "peak_pitch_error_deg", "peak_delta_rate_deg_s"):
+        assert b[name] == pytest.approx(a[name], rel=1e-4), name
+    # From the east instead: a head wind, and other flights.
+    east = CampaignSpec(controller="ltv", n=4, seed=2, chunk=4, t_end_s=80.0,
+                        wind_profile={**doc, "direction_deg": [90.0] * h.size})
+    run_campaign(east, tmp_path / "east")
+    c = summarize(tmp_path / "east").columns
+    assert not np.allclose(c["peak_delta_deg"], a["peak_delta_deg"], rtol=1e-2)
+
+
+def test_a_profile_below_the_flight_is_refused_by_name():
+    from lvhinf.vehicle.wind_profile import WindSounding
+
+    low = {**WindSounding(np.array([0.0, 20_000.0]), np.array([5.0, 30.0]), np.array([270.0, 270.0]),
+                          source="balloon.csv").as_dict(), "azimuth_deg": 90.0, "above": None}
+    with pytest.raises(InputError, match="balloon.csv: the sounding stops at 20000 m and the flight climbs to"):
+        CampaignSpec(controller="ltv", n=2, seed=0, wind_profile=low)
+    CampaignSpec(controller="ltv", n=2, seed=0, wind_profile={**low, "above": "zero"})
+    with pytest.raises(InputError, match="linear plant"):
+        CampaignSpec(controller="ltv", n=2, seed=0, plant="nonlinear", wind_profile={**low, "above": "zero"})
+    with pytest.raises(InputError, match="above must be one of"):
+        CampaignSpec(controller="ltv", n=2, seed=0, wind_profile={**low, "above": "extrapolate"})

@@ -74,6 +74,23 @@ def positive_int(text: str) -> int:
     return _whole_number(text, 1)
 
 
+def gimbal_limit(text: str) -> float:
+    """``--gimbal-limit-deg``: a number of degrees in (0, 90)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of degrees") from None
+    import math
+
+    if not (math.isfinite(value) and 0.0 < value < 90.0):
+        raise argparse.ArgumentTypeError(f"{value:g}: a gimbal limit is a number of degrees in (0, 90), e.g. 8")
+    return value
+
+
+GIMBAL_HELP = ("the TVC's gimbal (servo position) limit, ± deg: δ stops there, and the time on it is a flight figure "
+               "(requirement time_at_position_limit_s, 0 by default); default: none (the paper's servo)")
+
+
 def number_in(low: float, high: float, meaning: str, *, open_interval: bool = False):
     """An argparse type: a finite number in [low, high] ((low, high) with
     ``open_interval``); ``meaning`` completes the refusal, e.g. "the check

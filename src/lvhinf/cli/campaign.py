@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from lvhinf.cli._paths import non_negative_int, number_in, output_dir, positive_int
+from lvhinf.cli._paths import GIMBAL_HELP, gimbal_limit, non_negative_int, number_in, output_dir, positive_int
 from lvhinf.cli._physics import add_physics_arguments, physics_options
 from lvhinf.errors import InputError
 
@@ -58,6 +58,17 @@ def add_parser(sub) -> None:
                    "yaw and the scheduled roll H∞ design on roll, the wind from any azimuth (default dispersions: "
                    "the built-in '6dof' set; requirements add the yaw angle and the roll rate)")
     add_physics_arguments(p)
+    p.add_argument("--gimbal-limit-deg", type=gimbal_limit, metavar="DEG", help=GIMBAL_HELP)
+    p.add_argument("--wind-profile", metavar="FILE",
+                   help="a measured wind profile (CSV: 'altitude [m],speed [m/s],direction [deg]', direction where "
+                   "the wind blows from) in place of the built-in jet stream, scaled and shifted by the wind "
+                   "dispersions (linear plant)")
+    p.add_argument("--launch-azimuth-deg", type=number_in(-360.0, 360.0, "an azimuth lies in [-360, 360] deg"),
+                   default=90.0, metavar="DEG",
+                   help="the flight's azimuth, clockwise from north, for --wind-profile (default 90: east)")
+    p.add_argument("--wind-above", choices=("zero", "hold"),
+                   help="the wind above the profile's top, when the flight climbs above it: none, or the top "
+                   "level's (without it such a profile is refused)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=positive_int, help="start a local Dask cluster of W processes")
     where.add_argument("--scheduler", metavar="ADDRESS", help="connect to a running Dask scheduler")
@@ -123,10 +134,19 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 
         table, vehicle, t_end, span = reference_vehicle(), None, 150.0, (0.0, 150.0)
     label, doc, note = _controller(args.controller, table, span)
+    wind_profile = None
+    if args.wind_profile is not None:
+        from lvhinf.vehicle.wind_profile import read_wind_profile
+
+        wind_profile = {**read_wind_profile(args.wind_profile).as_dict(), "azimuth_deg": args.launch_azimuth_deg,
+                        "above": args.wind_above}
+    elif args.wind_above is not None or args.launch_azimuth_deg != 90.0:
+        raise InputError("--wind-above and --launch-azimuth-deg go with --wind-profile")
     spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,
                         plant=args.plant, dispersions=dispersions, requirements=requirements,
                         confidence=args.confidence, chunk=args.chunk, vehicle=vehicle, t_end_s=t_end,
-                        physics=physics_options(args))
+                        physics=physics_options(args), gimbal_limit_deg=args.gimbal_limit_deg,
+                        wind_profile=wind_profile)
     if args.bound_flights is not None:
         if spec.plant != "linear":
             raise InputError(f"--bound-flights: the any-law bound is computed on the linear plant; this campaign "

@@ -7,7 +7,7 @@ import argparse
 import math
 import sys
 
-from lvhinf.cli._paths import non_negative_int, number_in, output_dir
+from lvhinf.cli._paths import GIMBAL_HELP, gimbal_limit, non_negative_int, number_in, output_dir
 from lvhinf.errors import InputError
 
 
@@ -59,6 +59,8 @@ def add_parser(sub) -> None:
     p.add_argument("--no-compare", action="store_true", help="skip the comparison with the other laws")
     p.add_argument("--quick", action="store_true",
                    help="a quicker, coarser run: check every 2 s, a smaller search, 200-flight campaigns")
+    p.add_argument("--gimbal-limit-deg", type=gimbal_limit, metavar="DEG",
+                   help=GIMBAL_HELP.replace("δ stops", "the campaigns' δ stops"))
     p.add_argument("--out", default="tune", help="output folder (default: tune/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -143,7 +145,8 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
                                        flights=flights if flyable else 0, seed=args.seed,
                                        campaign_folder=out if flyable else None, progress=bar,
                                        vehicle=None if reference else {**table.as_dict(), "name": Path(args.vehicle).name},
-                                       t_end_s=min(150.0, table.span[1]), flight_requirements=flight_requirements)
+                                       t_end_s=min(150.0, table.span[1]), flight_requirements=flight_requirements,
+                                       gimbal_limit_deg=args.gimbal_limit_deg)
         files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
     from lvhinf.studies.feasibility import bound_if_peak_delta_fails
 

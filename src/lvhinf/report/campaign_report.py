@@ -42,7 +42,8 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     spec = result.spec
     out = {
         "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling, "plant": spec.plant,
-        "physics": spec.physics, "vehicle": _vehicle_name(spec), "span_s": [spec.t_start_s, spec.t_end_s],
+        "physics": spec.physics, "gimbal_limit_deg": spec.gimbal_limit_deg, "vehicle": _vehicle_name(spec),
+        "span_s": [spec.t_start_s, spec.t_end_s],
         "flights_completed": result.flights_completed, "flights_failed": result.flights_failed,
         "success_lower_bound": result.success_lower_bound, "confidence": spec.confidence,
         "target_success": 0.9973, "target_met": result.target_met,
@@ -85,6 +86,16 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
              f"({_vehicle_name(spec)}, {spec.t_start_s:g}-{spec.t_end_s:g} s), dispersions: {spec.dispersions.source}"]
     if spec.physics is not None:
         lines.append("  physics: " + ", ".join(f"{k} {v}" for k, v in sorted(spec.physics.items())))
+    if spec.wind_profile is not None:
+        w = spec.wind_profile
+        lines.append(f"  wind: the measured profile {w.get('source', '')} (launch azimuth {w.get('azimuth_deg', 90.0):g} "
+                     f"deg; above its top {w['altitude_m'][-1]:g} m: {w.get('above') or 'never reached'}) in place of "
+                     "the jet stream")
+    if spec.gimbal_limit_deg is not None:
+        t = np.asarray(result.columns.get("time_at_position_limit_s", []), float)
+        on = int(np.sum(t > 0.0))
+        lines.append(f"  TVC gimbal limit ±{spec.gimbal_limit_deg:g} deg: {on} flight(s) reach it"
+                     + (f" (longest {float(np.nanmax(t)):.3g} s on it)" if on else ""))
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
                      f"{run.workers} worker(s), {run.wall_s:.1f} s)")

@@ -178,15 +178,18 @@ class FlightSummary:
     peak_alpha_deg: np.ndarray
     peak_qbar_alpha_pa_deg: np.ndarray  # q̄ |α| (Pa deg), where the table has V and qbar
     peak_load_factor_g: np.ndarray | None = None  # |normal load factor| (g), the nonlinear plant (NaN otherwise)
+    time_at_position_limit_s: np.ndarray | None = None  # on the servo's position (gimbal) limit (0 without one)
 
     #: The figures a diverged flight does not have.
     FIGURES = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
                "peak_delta_rate_deg_s", "time_at_rate_limit_s", "peak_normal_velocity_m_s", "peak_alpha_deg",
-               "peak_qbar_alpha_pa_deg", "peak_load_factor_g")
+               "peak_qbar_alpha_pa_deg", "peak_load_factor_g", "time_at_position_limit_s")
 
     def __post_init__(self) -> None:
         if self.peak_load_factor_g is None:
             object.__setattr__(self, "peak_load_factor_g", np.full(np.shape(self.peak_delta_deg), np.nan))
+        if self.time_at_position_limit_s is None:
+            object.__setattr__(self, "time_at_position_limit_s", np.zeros(np.shape(self.peak_delta_deg)))
         diverged = np.isfinite(np.asarray(self.diverged_at_s, float))
         if np.any(diverged):
             for name in self.FIGURES:
@@ -228,6 +231,7 @@ class FlightSummary:
             peak_alpha_deg=col["peak_alpha"] * _DEG,
             peak_qbar_alpha_pa_deg=col["peak_qbar_alpha"] * _DEG,
             peak_load_factor_g=col["peak_load_factor"].copy(),
+            time_at_position_limit_s=col["time_at_position_limit"].copy(),
         )._with_extra(dict(extra or {}))
 
     def columns(self) -> dict:
@@ -350,7 +354,7 @@ def _per_flight(value, name: str, cols: int) -> np.ndarray | None:
 
 #: Per-flight actuator parameters simulate accepts, and whether each must be > 0.
 ACTUATOR_KEYS = {"servo_time_constant_s": True, "rate_limit_rad_s": True, "gyro_frequency_rad_s": True,
-                 "gyro_damping": True, "misalignment_rad": False}
+                 "gyro_damping": True, "misalignment_rad": False, "position_limit_rad": True}
 
 
 def _actuators(actuators, N: int, use_gyro: bool, dt: float) -> dict:
@@ -501,7 +505,8 @@ def simulate(
         Per-flight servo, gyro and thrust parameters, each key optional:
         ``servo_time_constant_s``, ``rate_limit_rad_s``, ``gyro_frequency_rad_s``,
         ``gyro_damping``, ``misalignment_rad`` (a thrust misalignment: the
-        plant sees δ + misalignment). Missing keys take the loop's values.
+        plant sees δ + misalignment), ``position_limit_rad`` (the gimbal
+        stop, > 0). Missing keys take the loop's values.
     wind : PlaneWind or PlaneWinds, optional
         The nonlinear plant's wind (:mod:`lvhinf.vehicle.nonlinear`); the
         linear forms take wind through ``disturbance``.
@@ -612,7 +617,7 @@ def simulate(
     per_flight = dict(
         tau=act.get("servo_time_constant_s", np.full(N, servo.time_constant_s)),
         rate_limit=act.get("rate_limit_rad_s", np.full(N, servo.rate_limit)),
-        position_limit=np.full(N, servo.position_limit),
+        position_limit=act.get("position_limit_rad", np.full(N, servo.position_limit)),
         wn2=wn**2 if "gyro_frequency_rad_s" in act else np.full(N, g.wn2),
         two_zeta_wn=2.0 * zeta * wn if ("gyro_frequency_rad_s" in act or "gyro_damping" in act)
         else np.full(N, g.two_zeta_wn),

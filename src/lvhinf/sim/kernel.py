@@ -44,11 +44,11 @@ from numba.core.errors import NumbaIRAssumptionWarning
 from lvhinf._jit import compiled, inlined, parallel
 from lvhinf.sim.columns import (
     S_DIVERGED, S_FLOWN, S_INTEGRAL_E2, S_LOST, S_PEAK_ALPHA, S_PEAK_DELTA, S_PEAK_DELTA_RATE, S_PEAK_E, S_PEAK_LOAD,
-    S_PEAK_PITCH, S_PEAK_QA, S_PEAK_VN, S_T_LIMIT,
+    S_PEAK_PITCH, S_PEAK_QA, S_PEAK_VN, S_T_LIMIT, S_T_POSITION,
 )
 from lvhinf.sim.forms import (
     BLOCK, R_ALIVE, R_BAD, R_DB, R_DIV, R_DS, R_E2P, R_LOST, R_PA, R_PD, R_PDD, R_PE, R_PL, R_PP, R_PQA, R_PVN, R_RL,
-    R_SE2, R_TAU, R_TL, R_TZW, R_W, R_WN2, form_bad, form_finish, form_observe, form_record, form_stage, form_start,
+    R_SE2, R_TAU, R_TL, R_TP, R_TZW, R_W, R_WN2, form_bad, form_finish, form_observe, form_record, form_stage, form_start,
     layout, sampled_into, sel_max,
 )
 
@@ -239,6 +239,8 @@ def _fly_block(inp, p, a, nb, summary, hist):
             e2 = rate_err * rate_err
             G[R_SE2, b] += counted * (0.5 * (e2 + G[R_E2P, b]) * dt)
             G[R_TL, b] += counted * dt if abs(ddot) >= G[R_RL, b] * (1.0 - 1e-9) else 0.0
+            # On the gimbal stop (an infinite limit is never reached).
+            G[R_TP, b] += counted * dt if abs(G[X + i_delta, b]) >= G[R_PL, b] * (1.0 - 1e-9) else 0.0
             G[R_E2P, b] = e2
             first_loss = (live > 0.0) & (abs(G[rl, b]) > inp.loss_limit) & math.isnan(G[R_LOST, b])
             G[R_LOST, b] = t if first_loss else G[R_LOST, b]
@@ -305,6 +307,7 @@ def _fly_block(inp, p, a, nb, summary, hist):
         summary[n, S_PEAK_DELTA] = G[R_PD, b]
         summary[n, S_PEAK_DELTA_RATE] = G[R_PDD, b]
         summary[n, S_T_LIMIT] = G[R_TL, b]
+        summary[n, S_T_POSITION] = G[R_TP, b]
         summary[n, S_DIVERGED] = G[R_DIV, b]
         summary[n, S_LOST] = G[R_LOST, b]
         summary[n, S_PEAK_VN] = G[R_PVN, b]

@@ -63,7 +63,7 @@ __all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign
 #: Flight-summary metrics stored per flight (FlightSummary names).
 METRICS = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_deg", "peak_delta_deg",
            "peak_delta_rate_deg_s", "time_at_rate_limit_s", "diverged_at_s", "loss_of_control_s", "peak_alpha_deg",
-           "peak_qbar_alpha_pa_deg")
+           "peak_qbar_alpha_pa_deg", "time_at_position_limit_s")
 #: Histories stored per flight for the percentile envelopes (every this many s).
 HISTORY_STEP_S = 1.0
 HISTORIES = ("pitch_error_deg", "delta_deg", "delta_rate_deg_s")
@@ -98,6 +98,14 @@ class CampaignSpec:
     #: Options of the nonlinear and 6-DOF plants' physics (``NonlinearVehicle``'s
     #: variable_mass, earth, latitude_deg, azimuth_deg; None: the default).
     physics: dict | None = None
+    #: The TVC's gimbal (servo position) limit, ± deg (None: none, the paper's servo).
+    gimbal_limit_deg: float | None = None
+    #: A measured wind profile in place of the built-in jet stream (linear
+    #: plant): ``WindSounding.as_dict()`` with ``azimuth_deg`` (the launch
+    #: azimuth, clockwise from north) and ``above`` ("zero" or "hold" above
+    #: its top, or None). The wind_scale and wind_altitude_shift_m dispersions
+    #: scale and shift it as they do the jet stream.
+    wind_profile: dict | None = None
 
     def __post_init__(self) -> None:
         from lvhinf.studies.laws import LAWS
@@ -137,6 +145,12 @@ class CampaignSpec:
             raise InputError(f"confidence must lie in (0, 1); got {self.confidence!r}")
         if isinstance(self.t_end_s, bool) or not isinstance(self.t_end_s, (int, float)) or not math.isfinite(self.t_end_s):
             raise InputError(f"t_end_s must be a flight time in s; got {self.t_end_s!r:.40}")
+        g = self.gimbal_limit_deg
+        if g is not None and (isinstance(g, bool) or not isinstance(g, (int, float)) or not math.isfinite(g)
+                              or not 0.0 < g < 90.0):
+            raise InputError(f"gimbal_limit_deg must be a number of degrees in (0, 90) (None: no limit); got {g!r:.40}")
+        if self.wind_profile is not None:
+            self._check_wind_profile()
         if self.physics is not None:
             if self.plant == "linear":
                 raise InputError("physics: options of the nonlinear vehicle's physics, for plant 'nonlinear' or "
@@ -147,6 +161,17 @@ class CampaignSpec:
                 raise InputError(f"t_end_s must lie in [1, 150] s (the reference vehicle's span); got {self.t_end_s!r}")
         else:
             self._check_vehicle()
+
+    def _check_wind_profile(self) -> None:
+        if self.plant != "linear":
+            raise InputError(f"a measured wind profile is flown on the linear plant; this campaign flies the "
+                             f"{self.plant} plant (its wind is the jet stream along its own trajectory)")
+        if not isinstance(self.wind_profile, dict):
+            raise InputError("wind_profile must be a WindSounding's as_dict() with azimuth_deg and above")
+        sounding, azimuth, above = _sounding(self.wind_profile)
+        _, flight = _vehicle(_vehicle_key(self))
+        t = np.linspace(self.t_start_s, self.t_end_s, 301)
+        sounding.downrange(np.interp(t, flight.t, flight.altitude), azimuth, above=above)  # a named error if too low
 
     def _check_plant(self) -> None:
         """Dispersions and requirements the plant does not fly are refused by name."""
@@ -214,7 +239,9 @@ class CampaignSpec:
                 **({} if self.controller_doc is None else {"controller_doc": self.controller_doc}),
                 **({} if self.plant == "linear" else {"plant": self.plant}),
                 **({} if self.vehicle is None else {"vehicle": self.vehicle}),
-                **({} if self.physics is None else {"physics": self.physics})}
+                **({} if self.physics is None else {"physics": self.physics}),
+                **({} if self.gimbal_limit_deg is None else {"gimbal_limit_deg": self.gimbal_limit_deg}),
+                **({} if self.wind_profile is None else {"wind_profile": self.wind_profile})}
 
     def to_json(self) -> str:
         return json.dumps(self.as_dict(), sort_keys=True)
@@ -228,7 +255,8 @@ class CampaignSpec:
                        dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
                        requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
                        t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"), plant=d.get("plant", "linear"),
-                       vehicle=d.get("vehicle"), physics=d.get("physics"))
+                       vehicle=d.get("vehicle"), physics=d.get("physics"),
+                       gimbal_limit_deg=d.get("gimbal_limit_deg"), wind_profile=d.get("wind_profile"))
         except KeyError as exc:
             raise InputError(f"campaign spec: the key {exc} is missing") from None
         except (TypeError, ValueError, AttributeError, RecursionError) as exc:
@@ -290,10 +318,46 @@ def campaign_plant(name: str) -> CampaignPlant:
         raise InputError(f"plant {name!r:.40}; expected one of {', '.join(_PLANTS)}") from None
 
 
+def _sounding(doc: dict):
+    """(WindSounding, azimuth_deg, above) of a spec's wind_profile."""
+    from lvhinf.vehicle.wind_profile import ABOVE, WindSounding
+
+    sounding = WindSounding.from_dict(doc, str(doc.get("source", "the campaign's wind profile")))
+    azimuth, above = doc.get("azimuth_deg", 90.0), doc.get("above")
+    if isinstance(azimuth, bool) or not isinstance(azimuth, (int, float)) or not math.isfinite(azimuth):
+        raise InputError(f"wind profile: azimuth_deg must be a finite number of degrees; got {azimuth!r:.40}")
+    if above is not None and above not in ABOVE:
+        raise InputError(f"wind profile: above must be one of {', '.join(ABOVE)} or absent; got {above!r:.40}")
+    return sounding, float(azimuth), above
+
+
+def _sounding_wind(spec, flights: np.ndarray, params: dict[str, np.ndarray], turbulence):
+    """The flights' normal wind of the measured profile, vw⊥ = s W(h - Δh)
+    sin θ along the nominal trajectory, on the turbulence grid and added to
+    each flight's turbulence there: (grid, (T_grid, m))."""
+    from lvhinf.vehicle.disturbances import normal_wind
+    from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
+
+    sounding, azimuth, above = _sounding(spec.wind_profile)
+    _, flight = _vehicle(_vehicle_key(spec))
+    grid = _turbulence_filter(spec.t_end_s, _vehicle_key(spec))[0] if turbulence is None else turbulence[0]
+    m = flights.size
+    h = np.interp(grid, flight.t, flight.altitude)[:, None] - params.get("wind_altitude_shift_m", np.zeros(m))[None, :]
+    along = sounding.downrange(np.maximum(h, 0.0), azimuth, above="hold" if above is None else above)
+    normal = params.get("wind_scale", np.ones(m))[None, :] * normal_wind(
+        along, DEFAULT_PROGRAM.attitude(grid)[:, None])
+    return grid, normal if turbulence is None else normal + turbulence[1]
+
+
 def _linear_flights(spec, index, params, factors, offsets, turbulence):
-    """Eq. 11 on the vehicle's table, the wind as its w."""
+    """Eq. 11 on the vehicle's table, the wind as its w (the jet stream, or
+    the campaign's measured profile)."""
     table, flight = _vehicle(_vehicle_key(spec))
-    return table, {"disturbance": _wind(table, flight, params, factors, turbulence, offsets), "dispersion": factors,
+    jet = True
+    if spec.wind_profile is not None:
+        turbulence, jet = _sounding_wind(spec, index, params, turbulence), False
+    return table, {"disturbance": _wind(table, flight, params, factors, turbulence, offsets, jet=jet),
+                   "dispersion": factors,
                    **({} if offsets is None else {"offsets": offsets, "offset_basis": _basis()})}
 
 
@@ -526,13 +590,15 @@ def _basis():
     return offset_basis(flight)
 
 
-def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, turbulence=None, offsets=None):
+def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, turbulence=None, offsets=None,
+          jet: bool = True):
     """The flights' disturbance w(t) (T, m, 2): normal wind along the nominal
     trajectory, w1 = -Zv vw⊥, w2 = Mv vw⊥ with each flight's Zv, Mv
     (:func:`lvhinf.vehicle.disturbances.dispersed_wind`; Mv with its offset
     of a physical dispersion, if ``offsets``); ``turbulence``: (grid,
-    (T_turb, m)) of each flight's turbulence."""
-    from lvhinf.vehicle.disturbances import Gust, dispersed_wind
+    (T_turb, m)) of each flight's turbulence; ``jet`` False: no jet stream
+    (a measured profile rides in ``turbulence``)."""
+    from lvhinf.vehicle.disturbances import Gust, WindProfile, dispersed_wind
     from lvhinf.vehicle.equations import BODY
     from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM
 
@@ -551,7 +617,8 @@ def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, tur
                               gust_amplitude_m_s=params.get("gust_amplitude_m_s", np.full(m, gust.amplitude_m_s)),
                               gust_start_s=gust.start_s + params.get("gust_time_s", np.zeros(m)),
                               gust_duration_s=gust.duration_s, Zv_factor=factors[:, zv], Mv_factor=factors[:, mv],
-                              turbulence=turbulence, **extra)
+                              turbulence=turbulence, profile=None if jet else WindProfile(peak_speed_m_s=0.0),
+                              **extra)
 
     return w
 
@@ -589,6 +656,8 @@ def _flight_inputs(spec: CampaignSpec, start: int, stop: int):
         "gyro_damping": gyro.damping * params.get("gyro_damping", np.ones(m)),
         "misalignment_rad": np.radians(params.get("misalignment_deg", np.zeros(m))),
     }
+    if spec.gimbal_limit_deg is not None:
+        actuators["position_limit_rad"] = np.full(m, math.radians(spec.gimbal_limit_deg))
     return values, params, factors, offsets, actuators
 
 

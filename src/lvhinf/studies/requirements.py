@@ -9,6 +9,7 @@ File format (TOML; every key optional, a missing one keeps its default,
     peak_delta_deg = 6.0           # |δ|
     peak_delta_rate_deg_s = 20.0   # |δ̇| (the servo's own limit is 25 deg/s)
     time_at_rate_limit_s = 1.0     # time the servo spends on its rate limit
+    time_at_position_limit_s = 0.0 # time δ spends on the gimbal stop (campaigns with --gimbal-limit-deg)
     loss_of_control = true         # no flight may lose control (pitch error > 10°)
     peak_alpha_deg = 6.0           # |α| where the vehicle table has V
     peak_qbar_alpha_pa_deg = 1.5e5 # q̄ |α| where the table has V and qbar (off by default)
@@ -66,6 +67,8 @@ class Requirements:
     peak_delta_deg: float | None = 6.0
     peak_delta_rate_deg_s: float | None = 20.0
     time_at_rate_limit_s: float | None = 1.0
+    #: On the gimbal stop: none (a campaign without a gimbal limit never is).
+    time_at_position_limit_s: float | None = 0.0
     loss_of_control: bool = True
     peak_alpha_deg: float | None = None
     peak_qbar_alpha_pa_deg: float | None = None
@@ -78,6 +81,7 @@ class Requirements:
     #: Requirement -> the flight-summary metric it limits.
     METRICS = {"peak_pitch_error_deg": "peak_pitch_error_deg", "peak_delta_deg": "peak_delta_deg",
                "peak_delta_rate_deg_s": "peak_delta_rate_deg_s", "time_at_rate_limit_s": "time_at_rate_limit_s",
+               "time_at_position_limit_s": "time_at_position_limit_s",
                "peak_alpha_deg": "peak_alpha_deg", "peak_qbar_alpha_pa_deg": "peak_qbar_alpha_pa_deg",
                "peak_yaw_deg": "peak_yaw_deg", "peak_roll_rate_deg_s": "peak_roll_rate_deg_s",
                "peak_total_alpha_deg": "peak_total_alpha_deg",
@@ -116,7 +120,9 @@ class Requirements:
 
     def passes(self, metrics: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Per requirement, per flight: met (True) or not. A flight that lost
-        control fails every requirement (its figures are those of a lost vehicle)."""
+        control fails every requirement (its figures are those of a lost
+        vehicle). A figure meets its limit to 1e-12 relative: δ held on a 6°
+        gimbal stop is 6° after the trip to radians and back, not 6 + 1 ulp."""
         lost = np.isfinite(np.asarray(metrics["loss_of_control_s"], float)) | \
             np.isfinite(np.asarray(metrics["diverged_at_s"], float))
         out = {}
@@ -125,7 +131,8 @@ class Requirements:
                 out[name] = ~lost
             else:
                 values = np.asarray(metrics[self.METRICS[name]], float)
-                out[name] = ~lost & (values <= getattr(self, name))
+                limit = getattr(self, name)
+                out[name] = ~lost & (values <= limit + 1e-12 * limit)
         return out
 
     def as_dict(self) -> dict:

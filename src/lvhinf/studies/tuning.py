@@ -815,13 +815,14 @@ class LawOutcome:
 @named_errors
 def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
                       campaign_folder=None, laws=COMPARED, progress=None, vehicle: dict | None = None,
-                      t_end_s: float = 150.0, flight_requirements=None) -> dict:
+                      t_end_s: float = 150.0, flight_requirements=None, gimbal_limit_deg: float | None = None) -> dict:
     """The tuned law beside the paper's LTV law, the RDE law and the optimal-γ
     schedule: margins on the tuning's models, the nominal flights (paper-style
     disturbances; jet-stream wind and gust), and a default-dispersion campaign
     of ``flights`` flights each (on the reference vehicle, or ``vehicle``, a
     table's ``as_dict()`` with an altitude column, to ``t_end_s``;
-    ``campaign_folder`` holds one run folder per law, which resumes)."""
+    ``campaign_folder`` holds one run folder per law, which resumes;
+    ``gimbal_limit_deg``: the campaigns' TVC position limit)."""
     from pathlib import Path
 
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
@@ -841,7 +842,7 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
         fl = {s: fly(table, c, w, table.span) for s, w in disturbances.items()}
         campaign = None
         if flights and campaign_folder is not None:
-            where = dict(n=flights, seed=seed, vehicle=vehicle, t_end_s=t_end_s)
+            where = dict(n=flights, seed=seed, vehicle=vehicle, t_end_s=t_end_s, gimbal_limit_deg=gimbal_limit_deg)
             if flight_requirements is not None:  # the tuning's own flight requirements (default: the campaign's)
                 where["requirements"] = flight_requirements
             spec = (CampaignSpec(controller="tuned", controller_doc=controller_doc, **where)

@@ -47,7 +47,7 @@ from lvhinf.errors import InputError
 __all__ = ["KernelForm", "register_form", "kernel_form", "registered_forms", "layout", "Layout", "command", "PackedController", "Prepared",
            "sampled_into", "sel_max", "BLOCK", "R_W", "R_TAU", "R_RL", "R_PL", "R_WN2", "R_TZW", "R_DS", "R_ALIVE", "R_BAD",
            "R_SE2", "R_E2P", "R_PE", "R_PP", "R_PD", "R_PDD", "R_TL", "R_PVN", "R_PA", "R_LOST", "R_DIV", "R_DB",
-           "R_PQA", "N_COMMON", "no_stage_hook", "no_block_hook", "no_record", "no_finish"]
+           "R_PQA", "R_TP", "N_COMMON", "no_stage_hook", "no_block_hook", "no_record", "no_finish"]
 
 #: Flights per block: a multiple of the SIMD width, small enough that a
 #: block's work array (about 100 rows of BLOCK doubles) stays in L1.
@@ -64,7 +64,8 @@ R_ALIVE, R_BAD = 9, 10
 R_SE2, R_E2P, R_PE, R_PP, R_PD, R_PDD, R_TL, R_PVN, R_PA, R_LOST, R_DIV = range(11, 22)
 R_DB = 22  # misalignment (a deflection bias the plant sees)
 R_PQA = 23  # peak q̄ |α|
-N_COMMON = 24
+R_TP = 24  # time at the position (gimbal) limit
+N_COMMON = 25
 
 #: The rows of a form in the work array, and the states the kernel's common
 #: figures read (all compile-time constants of the form's kernel).
