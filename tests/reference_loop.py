@@ -11,10 +11,11 @@ import scipy.integrate as si
 
 def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, tau=0.1,
                       rate_limit=math.radians(25.0), rtol=1e-10, atol=1e-12, max_step=np.inf, dynamic=None,
-                      position_limit=math.inf):
+                      position_limit=math.inf, accel_gain: float = 0.0):
     """``K_of_t``: the static gain on [∫e_m, e_m, vz] (δc = -K y); or ``dynamic``
     = (Ak, Bk, Ck, Dk) of an LTI controller on the same y (δc = Ck xk + Dk y).
-    ``position_limit`` (rad): δ stops there (its rate outward is zero)."""
+    ``position_limit`` (rad): δ stops there (its rate outward is zero).
+    ``accel_gain``: δc -= accel_gain a_n, the accelerometer a_n = Zv vz + Zδ δ + w1."""
     wn, zeta = 80 * math.pi, 0.25
     nk = 0 if dynamic is None else np.asarray(dynamic[0]).shape[0]
 
@@ -33,6 +34,7 @@ def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, 
         int_e, e, vz, delta, qm, qmd, int_em = x[:7]
         e_m = qc - qm if gyro else e
         y = np.array([int_em, e_m, vz])
+        a_n = c["Zv"] * vz + c["Zdelta"] * delta + w1
         if dynamic is None:
             K = K_of_t(t)
             dc = -(K[0] * int_em + K[1] * e_m + K[2] * vz)
@@ -42,6 +44,7 @@ def reference_summary(table, K_of_t, program, w_of_t, *, t0, t1, dt, gyro=True, 
             xk = np.asarray(x[7:])
             dc = float((Ck @ xk + Dk @ y)[0])
             dxk = list(Ak @ xk + Bk @ y)
+        dc -= accel_gain * a_n
         return [
             e,
             c["Mq"] * e - c["Mv"] * vz - c["Mdelta"] * delta + qcd - c["Mq"] * qc + w2,

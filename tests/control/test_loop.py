@@ -20,14 +20,17 @@ def static(D, inputs, outputs):
     return control.ss(np.zeros((0, 0)), np.zeros((0, nu)), np.zeros((ny, 0)), D, inputs=inputs, outputs=outputs)
 
 
-def reference_poles(coefficients, K, *, gyro: bool) -> np.ndarray:
-    """Closed-loop poles of the loop wired from named blocks (python-control)."""
+def reference_poles(coefficients, K, *, gyro: bool, ka: float = 0.0) -> np.ndarray:
+    """Closed-loop poles of the loop wired from named blocks (python-control);
+    ``ka``: δc -= ka a_n, the accelerometer a_n = Zv vz + Zδ δ."""
     plant = tracking_error_plant(coefficients)
     k_int, k_e, k_vz = np.asarray(K, float).ravel()
     tau = PAPER_SERVO.time_constant_s
     blocks = [
         control.ss(plant.A, plant.B, np.eye(3), np.zeros((3, 1)), inputs="delta", outputs=["ie", "e", "vz"]),
-        control.tf2ss(control.tf([1.0], [tau, 1.0]), inputs="dc", outputs="delta"),
+        control.tf2ss(control.tf([1.0], [tau, 1.0]), inputs="dc0", outputs="delta"),
+        static([[float(coefficients["Zv"]), float(coefficients["Zdelta"])]], inputs=["vz", "delta"], outputs="an"),
+        static([[1.0, -ka]], inputs=["dc", "an"], outputs="dc0"),
     ]
     if gyro:
         wn, z = PAPER_GYRO.natural_frequency_rad_s, PAPER_GYRO.damping
@@ -68,6 +71,27 @@ def test_servo_loop_and_design_model(t):
     assert matched(ours, reference_poles(coefficients, PAPER_K_LTI, gyro=False)) < 1e-6
     plant = tracking_error_plant(coefficients)
     assert np.allclose(frozen_closed_loop(coefficients, PAPER_K_LTI), plant.A - plant.B @ PAPER_K_LTI)
+
+
+@pytest.mark.parametrize("t", [20.0, 60.0, 100.0])
+def test_an_accelerometer_gain_matches_python_control(t):
+    """A load-relief gain on an_m beside the paper's gain: the loop broken at
+    δc against the blocks wired by python-control (servo, gyro, accelerometer)."""
+    from lvhinf.control.controllers import static_gain
+
+    coefficients = reference_vehicle().at(t)
+    ka = 0.005
+    law = static_gain(np.append(np.asarray(PAPER_K_LTI, float).ravel(), ka)[None, :],
+                      measurements=("int_e_m", "e_m", "vz", "an_m"))
+    ours = np.linalg.eigvals(frozen_closed_loop(coefficients, law, servo=PAPER_SERVO, gyro=PAPER_GYRO))
+    ref = reference_poles(coefficients, PAPER_K_LTI, gyro=True, ka=ka)
+    k = int(np.argmin(np.abs(ref)))
+    assert abs(ref[k]) < 1e-6
+    assert matched(ours, np.delete(ref, k)) < 1e-6
+    plain = np.linalg.eigvals(frozen_closed_loop(coefficients, PAPER_K_LTI, servo=PAPER_SERVO, gyro=PAPER_GYRO))
+    assert matched(ours, plain) > 1e-3  # the gain moves the poles
+    with pytest.raises(InputError, match="without the servo"):
+        frozen_closed_loop(coefficients, law)
 
 
 def test_bad_loop_requests_are_named():

@@ -77,6 +77,33 @@ def test_agrees_with_adaptive_reference_on_the_gimbal_limit(table):
     assert got["peak_pitch_error_deg"] == pytest.approx(ref["peak_pitch_error_deg"], rel=1e-4)
 
 
+def test_the_accelerometer_against_the_adaptive_reference(table):
+    """A load-relief gain on an_m (the accelerometer, Zv vz + Zδ δ + w1)
+    beside the paper's LTV law, in the kernel and in the reference written
+    out again with DOP853; it feeds the gust's normal force back, so δ and
+    the pitch error change."""
+    from lvhinf.control.controllers import Controller
+
+    ka = 0.004  # rad of δc per m/s² of normal specific force
+    ltv = paper_ltv(X_PAPER, table)
+    tg = np.arange(60.0, 64.0 + 1e-9, 0.01)
+    K = ltv.gains(tg)  # (T, 3): δc = -K y
+    both = Controller(("int_e_m", "e_m", "vz", "an_m"), np.zeros((tg.size, 0, 0)), np.zeros((tg.size, 0, 4)),
+                      np.zeros((tg.size, 1, 0)), -np.concatenate([K, np.full((tg.size, 1), ka)], axis=1)[:, None, :],
+                      times=tg)
+    dist = short_pulses(0.05)
+    cfg = SimulationConfig(t_start_s=60.0, t_end_s=64.0, dt_s=0.002)
+    got = simulate(table, both, disturbance=dist, config=cfg).summary.flight()
+    without = simulate(table, ltv, disturbance=dist, config=cfg).summary.flight()
+    ref = reference_summary(table, lambda t: ltv.gains(np.array([t]))[0], DEFAULT_PROGRAM,
+                            lambda t: dist(np.array([t]))[0], t0=60.0, t1=64.0, dt=0.002, accel_gain=ka)
+    for name in FIGURES:
+        assert got[name] == pytest.approx(ref[name], rel=2e-5), name
+    assert abs(got["peak_delta_deg"] - without["peak_delta_deg"]) > 1e-3 * without["peak_delta_deg"]
+    # A gain array is still on the three state measurements; the nonlinear plant has no accelerometer.
+    assert simulate(table, ltv.gains(np.array([62.0]))[0], config=cfg).summary.n_flights == 1
+
+
 def test_batched_flights_equal_single_flights_to_round_off(table):
     rng = np.random.default_rng(4)
     N = 6

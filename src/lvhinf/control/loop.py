@@ -40,7 +40,7 @@ from lvhinf._validate import named_errors, readonly
 from lvhinf.control.controllers import Controller, as_controller
 from lvhinf.errors import InputError
 from lvhinf.vehicle.actuators import RateGyro, Servo
-from lvhinf.vehicle.body import STATE_NAMES, tracking_error_plant
+from lvhinf.vehicle.body import STATE_NAMES, _coefficient, tracking_error_plant
 from lvhinf.vehicle.drift import DRIFT_STATES, drift_plant
 from lvhinf.vehicle.equations import FORMS
 
@@ -66,10 +66,12 @@ class ActuatorLoop:
         return self.A - g * self.B @ self.C
 
 
-def _controller(controller, measurements: tuple[str, ...], time_s: float | None) -> Controller:
+def _controller(controller, measurements: tuple[str, ...], time_s: float | None,
+                gain_measurements: tuple[str, ...] | None = None) -> Controller:
     """The controller frozen at ``time_s``, its matrices on the loop's full
-    measurement vector (columns of measurements it does not use are zero)."""
-    c = as_controller(controller, measurements=measurements)
+    measurement vector (columns of measurements it does not use are zero); a
+    gain array is on ``gain_measurements`` (default: all)."""
+    c = as_controller(controller, measurements=gain_measurements or measurements)
     unknown = [m for m in c.measurements if m not in measurements]
     if unknown:
         raise InputError(f"controller {c.name!r} uses measurement(s) {', '.join(unknown)}; this loop measures "
@@ -117,7 +119,12 @@ def actuator_loop(
         rate_row = np.array([[0.0, 0.0, 0.0, 1.0]])
     names = list(MODEL_STATES[model])
     n_p = Ap.shape[0]
-    Ak, Bk, Ck, Dk = _controller(controller, FORMS[model].measurements, time_s)
+    measured = FORMS[model].all_measurements
+    Ak, Bk, Ck, Dk = _controller(controller, measured, time_s, FORMS[model].measurements)
+    extra = [m for j, m in enumerate(measured) if j >= n_p and (np.any(Bk[:, j]) or np.any(Dk[:, j]))]
+    if extra and servo is None:
+        raise InputError(f"the loop without the servo has δ = δc, which {', '.join(extra)} would see at once (an "
+                         "algebraic loop): give servo= to analyse a controller on it")
     blocks = [("plant", n_p)]
     if servo is not None:
         blocks.append(("servo", 1))
@@ -147,9 +154,14 @@ def actuator_loop(
         B[S, 0] = 1.0 / tau
     else:
         B[P, :] = Bp
-    # y = M x: the measured states.
-    M = np.zeros((n_p, n))
-    M[:, P] = np.eye(n_p)
+    # y = M x: the measured states, then the accelerometer (body form):
+    # an_m = Zv vz + Zδ δ (the disturbance's w1 does not enter the loop broken at δc).
+    M = np.zeros((len(measured), n))
+    M[:n_p, P] = np.eye(n_p)
+    if "an_m" in measured and servo is not None:
+        j = measured.index("an_m")
+        M[j, P.start + MODEL_STATES[model].index("vz")] = _coefficient(coefficients, "Zv")
+        M[j, index["servo"]] = _coefficient(coefficients, "Zdelta")
     if gyro is not None:
         G = index["gyro"]
         ga, gb, gc, _ = gyro.state_space()

@@ -536,7 +536,7 @@ def simulate(
     if isinstance(controller, str):  # a built-in law by name ("lti", "ltv", ...), designed for this vehicle
         from lvhinf.control.laws import LAWS, built_in_law
 
-        if controller in LAWS and form.measurements != BODY.measurements:
+        if controller in LAWS and (form.gain_measurements or form.measurements) != BODY.measurements:
             raise InputError(f"controller {controller!r}: the built-in laws are Eq. 11 (body-form) laws; the "
                              f"{form.name} form takes a controller on its own measurements "
                              f"({', '.join(form.measurements)})")
@@ -710,7 +710,7 @@ def _one_controller(controller, form: KernelForm, tg: np.ndarray) -> PackedContr
     if nu != 1:
         raise InputError(f"the {form.name} form takes {nu} commands ({', '.join(form.commands)}); a controller "
                          "gives one")
-    ctrl = as_controller(controller, measurements=form.measurements)
+    ctrl = as_controller(controller, measurements=form.gain_measurements or form.measurements)
     unknown = [m for m in ctrl.measurements if m not in form.measurements]
     if unknown:
         raise InputError(f"controller {ctrl.name!r} uses measurement(s) {', '.join(unknown)}; the {form.name} "

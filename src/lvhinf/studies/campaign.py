@@ -409,7 +409,7 @@ def _register_built_in_plants() -> None:
     from lvhinf.sim.forms.six_dof import SUMMARY_EXTRA
     from lvhinf.vehicle.equations import BODY
 
-    register_campaign_plant(CampaignPlant("linear", _linear_flights, BODY.measurements))
+    register_campaign_plant(CampaignPlant("linear", _linear_flights, BODY.all_measurements))
     register_campaign_plant(CampaignPlant("nonlinear", _nonlinear_plant_flights, BODY.measurements))
     register_campaign_plant(CampaignPlant("6dof", _six_dof_flights, BODY.measurements,
                                           pitch_error_history="pitch_error", delta_history="delta_pitch",

@@ -22,6 +22,15 @@ Drift form (Greensite; state ``[z, ż, θ, q]``, disturbance the wind angle αw)
     q̇ = (A6/V) ż + A6 θ + K1 δ - A6 αw
 
 The gyro sees q itself.
+
+Besides its states, a body-form controller may measure ``an_m``, the
+accelerometer at the centre of gravity: the normal specific force
+
+    a_n = Zv (vz - vw⊥) + Zδ δ = Zv vz + Zδ δ + w1     (m/s²)
+
+(aerodynamic and thrust-vector; gravity and the frame's rotation, the Zθ and
+Zq terms, are not sensed). It is the classic load-relief measurement: it
+sees the wind's normal force directly.
 """
 
 from __future__ import annotations
@@ -62,13 +71,21 @@ class PlantForm:
     name: str
     coefficients: tuple[str, ...]  # the table columns the equation takes, in order
     states: tuple[str, ...]
-    measurements: tuple[str, ...]  # what a controller may see (gyro-measured rate where the rate enters)
+    measurements: tuple[str, ...]  # what a gain array is on (gyro-measured rate where the rate enters)
     disturbances: tuple[str, ...]
+    #: Further measurements a named controller may use (the body form's accelerometer).
+    extra_measurements: tuple[str, ...] = ()
+
+    @property
+    def all_measurements(self) -> tuple[str, ...]:
+        """Everything a controller of this form may measure."""
+        return self.measurements + self.extra_measurements
 
 
-#: Paper Eq. 11. The controller sees ∫e_m, e_m = qc - q_m (gyro) and vz.
+#: Paper Eq. 11. The controller sees ∫e_m, e_m = qc - q_m (gyro) and vz, and
+#: may see the accelerometer an_m.
 BODY = PlantForm("body", tuple(PITCH), ("int_e", "e", "vz"),
-                 ("int_e_m", "e_m", "vz"), ("w1", "w2"))
+                 ("int_e_m", "e_m", "vz"), ("w1", "w2"), ("an_m",))
 #: Greensite's drift form. The controller sees z, ż, θ and the gyro's q_m.
 DRIFT = PlantForm("drift", tuple(DRIFT_COLUMNS), ("z", "zdot", "theta", "q"),
                   ("z", "zdot", "theta", "q_m"), ("alpha_w",))

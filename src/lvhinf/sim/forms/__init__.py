@@ -124,6 +124,8 @@ class KernelForm:
     prepare: Callable  # (vehicle, *, program, disturbance, config, tg, stride, wind) -> Prepared
     accepts: Callable  # vehicle -> bool: whether simulate flies this vehicle on this form
     commands: tuple[str, ...] = ("delta_c",)
+    #: What a gain array (δc = -K y) is on (None: all of ``measurements``).
+    gain_measurements: tuple[str, ...] | None = None
     delta_state: str = "delta"  # the first command's δ (the commands' δ states are consecutive)
     # What the common figures read: a state, or one of ``figures``.
     rate_error_state: str = "e"

@@ -3,9 +3,11 @@
 Loop states ``[∫e, e, vz, δ, q_m, q̇_m, ∫e_m]``: the plant (Eq. 11,
 :func:`lvhinf.vehicle.equations.body_rhs`), the servo δ, the rate gyro on
 the true rate q = qc - e, and the integral of the measured rate error
-e_m = qc - q_m. The controller sees ``int_e_m, e_m, vz``. The nonlinear
-pitch-plane form has the same first seven states and measurements and uses
-:func:`body_measure` and :func:`body_actuate` from here.
+e_m = qc - q_m. The controller sees ``int_e_m, e_m, vz`` and the
+accelerometer ``an_m`` = Zv vz + Zδ (δ + misalignment) + w1
+(:mod:`lvhinf.vehicle.equations`). The nonlinear pitch-plane form has the
+same first seven states and the first three measurements, and uses
+:func:`body_measure`, :func:`body_command` and :func:`body_actuate` from here.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, 
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import BODY, body_rhs
 
-__all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_actuate", "body_start", "body_record", "STATES",
+__all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_command", "body_actuate", "body_start", "body_record", "STATES",
            "pitch_loop", "pitch_stage", "table_hooks"]
 
 #: The body form has no inputs of its own (Eq. 11 reads the common ones).
@@ -37,9 +39,10 @@ HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["body"]}
 
 @inlined
 def body_measure(G, L, b, rin, h, qc, g_on, g_off):
-    """The body form's loop states at the stage point (∫e, e, vz, δ, q_m, q̇_m),
-    its measurements into rows M and the command into U (the nonlinear
-    plant's first states are the same): returns the states, e_m and δc."""
+    """The body form's loop states at the stage point (∫e, e, vz, δ, q_m, q̇_m)
+    and its first three measurements into rows M (the nonlinear plant's
+    first states are the same): returns the states and e_m. The caller
+    writes any further measurement, then :func:`body_command`."""
     X = L.X
     int_e = G[X, b] + h * G[rin, b]
     e = G[X + 1, b] + h * G[rin + 1, b]
@@ -52,9 +55,15 @@ def body_measure(G, L, b, rin, h, qc, g_on, g_off):
     G[L.M, b] = y0
     G[L.M + 1, b] = e_m
     G[L.M + 2, b] = vz
+    return int_e, e, vz, delta, q_m, q_md, e_m
+
+
+@inlined
+def body_command(G, L, b):
+    """δc from the measurements in rows M, into U."""
     u = command(G, L, b, 0)
     G[L.U, b] = u
-    return int_e, e, vz, delta, q_m, q_md, e_m, u
+    return u
 
 
 @inlined
@@ -73,7 +82,10 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     C = L.C
     qc, qcd, iqc = inp.ref[0, i], inp.ref[1, i], inp.ref[2, i]
     for b in range(BLOCK):
-        int_e, e, vz, delta, q_m, q_md, e_m, u = body_measure(G, L, b, rin, h, qc, g_on, g_off)
+        int_e, e, vz, delta, q_m, q_md, e_m = body_measure(G, L, b, rin, h, qc, g_on, g_off)
+        # The accelerometer: Zv vz + Zδ (δ + misalignment) + w1 (PITCH order: Zv is row 0, Zδ row 3).
+        G[L.M + 3, b] = G[C, b] * vz + G[C + 3, b] * (delta + G[R_DB, b]) + G[R_W, b]
+        u = body_command(G, L, b)
         d0, d1, d2 = body_rhs(G[C, b], G[C + 1, b], G[C + 2, b], G[C + 3, b], G[C + 4, b], G[C + 5, b],
                               G[C + 6, b], int_e, e, vz, delta + G[R_DB, b], G[R_W, b], G[R_W + 1, b], qc, qcd, iqc)
         G[rk, b] = d0
@@ -170,6 +182,7 @@ def table_hooks(kind: str, inputs):
 _accepts, _prepare = table_hooks("CoefficientTable", BodyInputs(0.0))
 
 BODY_FORM = register_form(KernelForm(
-    name="body", inputs=BodyInputs, states=STATES, coefficients=BODY.coefficients, measurements=BODY.measurements,
+    name="body", inputs=BodyInputs, states=STATES, coefficients=BODY.coefficients, measurements=BODY.all_measurements,
+    gain_measurements=BODY.measurements,
     histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, start=body_start, record=body_record,
 ))

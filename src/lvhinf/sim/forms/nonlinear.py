@@ -1,7 +1,7 @@
 """The nonlinear pitch-plane vehicle as a kernel form.
 
 Loop states ``[∫e, e, vz = w, δ, q_m, q̇_m, ∫e_m, u, x, h]``: the body form's
-seven (same measurements, same servo and gyro, :func:`body_measure`) and the
+seven (its first three measurements, same servo and gyro, :func:`body_measure`) and the
 axial velocity, downrange and altitude. The plant is
 :func:`lvhinf.vehicle.nonlinear.pitch_plane_rhs`; the wind is the jet-stream
 profile along the flight's altitude (per-flight scale, altitude shift and
@@ -22,7 +22,7 @@ from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS, S_PEAK_ALPHA, S_PE
 from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, KernelForm, Prepared, layout, \
     register_form, sampled_into, sel_max
 from lvhinf.sim.forms.body import STATES as BODY_STATES
-from lvhinf.sim.forms.body import body_actuate, body_measure, body_record, body_start, pitch_stage
+from lvhinf.sim.forms.body import body_actuate, body_command, body_measure, body_record, body_start, pitch_stage
 from lvhinf.vehicle.disturbances import jet_stream_speed
 from lvhinf.vehicle.equations import BODY
 from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS, pitch_plane_rhs
@@ -74,7 +74,8 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     t = inp.t0 + 0.5 * inp.dt * i
     peak_speed, peak_altitude = p.wind_profile[0], p.wind_profile[1]
     for b in range(BLOCK):
-        int_e, e, vz, delta, q_m, q_md, e_m, cmd = body_measure(G, L, b, rin, h, qc, g_on, g_off)
+        int_e, e, vz, delta, q_m, q_md, e_m = body_measure(G, L, b, rin, h, qc, g_on, g_off)
+        cmd = body_command(G, L, b)
         u = G[X + _U, b] + h * G[rin + _U, b]
         down = G[X + _U + 1, b] + h * G[rin + _U + 1, b]
         alt = G[X + _U + 2, b] + h * G[rin + _U + 2, b]
