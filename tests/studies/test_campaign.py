@@ -174,7 +174,8 @@ def test_a_different_spec_in_the_same_folder_is_refused(tmp_path):
 
 def test_statistics_of_a_campaign(tmp_path):
     spec = _spec(n=32, chunk=32, requirements=Requirements(peak_pitch_error_deg=1.0, peak_delta_deg=None,
-                                                           peak_delta_rate_deg_s=None, time_at_rate_limit_s=None))
+                                                           peak_delta_rate_deg_s=None, time_at_rate_limit_s=None,
+                                                           pitch_error_growth_deg_s=None))
     run_campaign(spec, tmp_path / "s")
     r = summarize(tmp_path / "s", spec)
     cols = r.columns
@@ -483,3 +484,36 @@ def test_a_profile_below_the_flight_is_refused_by_name():
         CampaignSpec(controller="ltv", n=2, seed=0, plant="nonlinear", wind_profile={**low, "above": "zero"})
     with pytest.raises(InputError, match="above must be one of"):
         CampaignSpec(controller="ltv", n=2, seed=0, wind_profile={**low, "above": "extrapolate"})
+
+
+def test_pitch_error_growth_by_hand():
+    from lvhinf.studies.campaign import pitch_error_growth
+
+    t = np.arange(0.0, 31.0)
+    pe = np.stack([t - 10.0, -(t - 10.0), 5.0 - 0.0 * t, 30.0 - t])  # grows, grows (negative), steady, shrinks
+    g = pitch_error_growth(pe, t)
+    assert g == pytest.approx([1.0, 1.0, 0.0, -1.0])
+    short = pitch_error_growth(pe[:, :4], t[:4])  # a span shorter than 10 s: the whole of it
+    assert short[0] == pytest.approx(-1.0)  # |−10| → |−7|: shrinking
+
+
+def test_a_law_that_drifts_off_the_program_at_the_end_fails_the_growth_requirement(tmp_path):
+    """The optimal-γ schedule ends the reference flight with its pitch error
+    still growing (7° at 150 s, about 0.11 deg/s over the last 10 s, with no
+    wind left); the paper's LTV law converges there. The requirement tells
+    them apart, and the report says so."""
+    from lvhinf.report.campaign_report import write_campaign_report
+
+    out = {}
+    for law in ("scheduled", "ltv"):
+        spec = CampaignSpec(controller=law, n=3, seed=4, chunk=3)
+        run_campaign(spec, tmp_path / law)
+        out[law] = summarize(tmp_path / law)
+    growth = {k: next(o for o in r.requirements if o.name == "pitch_error_growth_deg_s") for k, r in out.items()}
+    assert growth["scheduled"].failures == 3 and growth["ltv"].failures == 0
+    assert np.all(out["scheduled"].columns["pitch_error_growth_deg_s"] > 0.05)
+    assert out["scheduled"].percentiles["pitch_error_growth_deg_s"]["max"] > 0.05
+    write_campaign_report(out["scheduled"], tmp_path / "scheduled")
+    assert "pitch error growth over the last 10 s <= 0.05 deg/s" in (tmp_path / "scheduled" / "report.md").read_text()
+    header = (tmp_path / "scheduled" / "flights.csv").read_text().splitlines()[0]
+    assert "pitch_error_growth_deg_s" in header

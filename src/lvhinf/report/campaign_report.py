@@ -12,7 +12,7 @@ import numpy as np
 
 from lvhinf._files import atomic_write_text, json_safe
 from lvhinf.report._common import save
-from lvhinf.studies.campaign import HISTORIES, CampaignResult, CampaignRun, campaign_metrics
+from lvhinf.studies.campaign import HISTORIES, CampaignResult, CampaignRun, summary_metrics
 
 __all__ = ["write_campaign_report", "to_json", "summary_lines", "envelope_figure"]
 
@@ -256,7 +256,7 @@ def _driver_figure(result: CampaignResult, path: Path) -> Path:
 def _flights_csv(result: CampaignResult, path: Path) -> Path:
     cols = result.columns
     params = [f"param_{p}" for p in result.spec.dispersions.names]
-    names = ["flight"] + list(campaign_metrics(result.spec)) + params
+    names = ["flight"] + list(summary_metrics(result.spec)) + params
     lines = [",".join(names)]
     for i in range(result.flights_completed):
         row = [str(int(cols["flight"][i]))]

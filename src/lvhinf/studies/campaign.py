@@ -57,6 +57,7 @@ from lvhinf.studies.dispersions import (
 from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
 __all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign_plant", "campaign_metrics",
+           "summary_metrics", "pitch_error_growth", "DERIVED", "GROWTH_WINDOW_S",
            "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks", "summarize", "refly",
            "margin_dispersion", "channel_margin_dispersions", "MarginDispersion"]
 
@@ -66,6 +67,24 @@ METRICS = ("rms_rate_error_deg_s", "peak_rate_error_deg_s", "peak_pitch_error_de
            "peak_qbar_alpha_pa_deg", "time_at_position_limit_s")
 #: Histories stored per flight for the percentile envelopes (every this many s).
 HISTORY_STEP_S = 1.0
+#: Figures a summary derives from the stored histories (not the kernel's).
+DERIVED = ("pitch_error_growth_deg_s",)
+#: The end of the flight over which the pitch error's growth is measured (s).
+GROWTH_WINDOW_S = 10.0
+
+
+def pitch_error_growth(pitch_error_deg: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """How fast |pitch error| still grows at the end of each flight (deg/s):
+    (|θe(t_end)| - |θe(t_end - W)|) / W on the stored history (W =
+    :data:`GROWTH_WINDOW_S`, or the span if shorter). A law that drifts away
+    from the program after the wind has gone (the tuned law of issue 22: its
+    vz gain cancelling its integral gain after staging) shows here; a law
+    that converges has it negative."""
+    pe = np.abs(np.asarray(pitch_error_deg, float))
+    t = np.asarray(t, float)
+    j = int(np.searchsorted(t, t[-1] - GROWTH_WINDOW_S - 1e-9))
+    j = min(j, t.size - 2)
+    return (pe[:, -1] - pe[:, j]) / (t[-1] - t[j])
 HISTORIES = ("pitch_error_deg", "delta_deg", "delta_rate_deg_s")
 #: Flights per kernel call inside a chunk: each carries its own wind on the
 #: stage grid (2.4 MB a flight), so a sub-batch bounds the memory; two of the
@@ -420,6 +439,12 @@ def _register_built_in_plants() -> None:
 def campaign_metrics(spec) -> tuple[str, ...]:
     """The per-flight metrics a campaign stores: every plant's and its plant's own."""
     return METRICS + campaign_plant(spec.plant).metrics
+
+
+def summary_metrics(spec) -> tuple[str, ...]:
+    """The per-flight metrics a campaign's summary holds: the stored ones and
+    those derived from the histories (:data:`DERIVED`)."""
+    return campaign_metrics(spec) + DERIVED
 
 
 def _physics_key(physics) -> tuple:
@@ -1143,6 +1168,7 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
         raise InputError(f"{folder}: {len(missing)} of {spec.n_chunks} chunks are missing; run the campaign again "
                          "to complete it")
     cols, t = read_chunks(folder, spec.digest())
+    cols["pitch_error_growth_deg_s"] = pitch_error_growth(cols["pitch_error_deg"], t)
     n = int(cols["flight"].size)
     if n != spec.n or not np.array_equal(cols["flight"], np.arange(n)):
         raise InputError(f"{folder}: the chunks hold {n} flights, not the campaign's {spec.n} (a damaged folder)")
@@ -1164,7 +1190,7 @@ def summarize(folder, spec: CampaignSpec | None = None) -> CampaignResult:
     # metric drivers are over the flights that stayed in control; loss of
     # control itself gets its own driver (rank correlation with the 0/1 outcome).
     kept = ~lost
-    pct = {m: percentiles(cols[m][kept]) for m in campaign_metrics(spec)
+    pct = {m: percentiles(cols[m][kept]) for m in summary_metrics(spec)
            if m not in ("diverged_at_s", "loss_of_control_s")}
     # How many flights each requirement fails on its own figure: the flights
     # in control that miss it (a lost flight fails every requirement, and its

@@ -10,6 +10,7 @@ File format (TOML; every key optional, a missing one keeps its default,
     peak_delta_rate_deg_s = 20.0   # |δ̇| (the servo's own limit is 25 deg/s)
     time_at_rate_limit_s = 1.0     # time the servo spends on its rate limit
     time_at_position_limit_s = 0.0 # time δ spends on the gimbal stop (campaigns with --gimbal-limit-deg)
+    pitch_error_growth_deg_s = 0.05 # how fast |pitch error| may still grow over the last 10 s
     loss_of_control = true         # no flight may lose control (pitch error > 10°)
     peak_alpha_deg = 6.0           # |α| where the vehicle table has V
     peak_qbar_alpha_pa_deg = 1.5e5 # q̄ |α| where the table has V and qbar (off by default)
@@ -69,6 +70,9 @@ class Requirements:
     time_at_rate_limit_s: float | None = 1.0
     #: On the gimbal stop: none (a campaign without a gimbal limit never is).
     time_at_position_limit_s: float | None = 0.0
+    #: |pitch error| may grow by at most 0.5° over the flight's last 10 s (a
+    #: law drifting off the program after the wind has gone fails it).
+    pitch_error_growth_deg_s: float | None = 0.05
     loss_of_control: bool = True
     peak_alpha_deg: float | None = None
     peak_qbar_alpha_pa_deg: float | None = None
@@ -82,6 +86,7 @@ class Requirements:
     METRICS = {"peak_pitch_error_deg": "peak_pitch_error_deg", "peak_delta_deg": "peak_delta_deg",
                "peak_delta_rate_deg_s": "peak_delta_rate_deg_s", "time_at_rate_limit_s": "time_at_rate_limit_s",
                "time_at_position_limit_s": "time_at_position_limit_s",
+               "pitch_error_growth_deg_s": "pitch_error_growth_deg_s",
                "peak_alpha_deg": "peak_alpha_deg", "peak_qbar_alpha_pa_deg": "peak_qbar_alpha_pa_deg",
                "peak_yaw_deg": "peak_yaw_deg", "peak_roll_rate_deg_s": "peak_roll_rate_deg_s",
                "peak_total_alpha_deg": "peak_total_alpha_deg",
@@ -113,6 +118,8 @@ class Requirements:
     def describe(self, name: str) -> str:
         if name == "loss_of_control":
             return "no loss of control (pitch error beyond 10°, or divergence)"
+        if name == "pitch_error_growth_deg_s":
+            return f"pitch error growth over the last 10 s <= {self.pitch_error_growth_deg_s:g} deg/s"
         for suffix, unit in self.UNITS:
             if name.endswith(suffix):
                 return f"{name.removesuffix(suffix)} <= {getattr(self, name):g} {unit}"
