@@ -178,6 +178,10 @@ def envelope_figure(result: CampaignResult, path: Path) -> Path:
             ax.axhline(limit, color="C3", lw=1.3, label=f"requirement {limit:g}")
             if h == "delta_deg":
                 ax.axhline(-limit, color="C3", lw=1.3)
+        stop = result.spec.gimbal_limit_deg
+        if h == "delta_deg" and stop is not None:
+            ax.axhline(stop, color="k", lw=1.1, ls="--", label=f"gimbal limit ±{stop:g}")
+            ax.axhline(-stop, color="k", lw=1.1, ls="--")
         ax.set_ylabel(_LABELS[h])
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=7, ncols=3)
