@@ -517,3 +517,18 @@ def test_a_law_that_drifts_off_the_program_at_the_end_fails_the_growth_requireme
     assert "pitch error growth over the last 10 s <= 0.05 deg/s" in (tmp_path / "scheduled" / "report.md").read_text()
     header = (tmp_path / "scheduled" / "flights.csv").read_text().splitlines()[0]
     assert "pitch_error_growth_deg_s" in header
+
+
+def test_a_campaign_stored_before_the_later_requirements_keeps_its_identity():
+    """A manifest without the requirements added since (gimbal stop, pitch
+    error growth) is the campaign it was: those are off, and its digest is
+    the one its chunks were written under."""
+    from lvhinf.studies.requirements import Requirements
+
+    off = Requirements(**{k: None for k in Requirements.LATER})
+    old = _spec(requirements=off)
+    doc = json.loads(old.to_json())
+    assert not set(Requirements.LATER) & set(doc["requirements"])
+    back = CampaignSpec.from_json(json.dumps(doc))
+    assert back.digest() == old.digest() and back.requirements.pitch_error_growth_deg_s is None
+    assert _spec().digest() != old.digest()  # today's defaults are another campaign

@@ -72,3 +72,12 @@ def test_bad_files_are_named(tmp_path, text, words):
 def test_a_missing_file_is_named(tmp_path):
     with pytest.raises(InputError, match="no such file"):
         read_wind_profile(tmp_path / "none.csv")
+
+
+def test_a_binary_file_or_a_folder_is_named(tmp_path):
+    blob = tmp_path / "b.csv"
+    blob.write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00")
+    with pytest.raises(InputError, match="not UTF-8 text"):
+        read_wind_profile(blob)
+    with pytest.raises(InputError, match="is a folder"):
+        read_wind_profile(tmp_path)

@@ -272,7 +272,8 @@ class CampaignSpec:
             disp = d["dispersions"]
             return cls(controller=d["controller"], n=d["n"], seed=d["seed"], sampling=d["sampling"],
                        dispersions=dispersion_set(disp["parameter"], disp["correlation"], source="campaign spec"),
-                       requirements=Requirements(**d["requirements"]), confidence=d["confidence"], chunk=d["chunk"],
+                       requirements=Requirements.from_stored(d["requirements"]), confidence=d["confidence"],
+                       chunk=d["chunk"],
                        t_end_s=d["t_end_s"], controller_doc=d.get("controller_doc"), plant=d.get("plant", "linear"),
                        vehicle=d.get("vehicle"), physics=d.get("physics"),
                        gimbal_limit_deg=d.get("gimbal_limit_deg"), wind_profile=d.get("wind_profile"))
@@ -841,7 +842,11 @@ def read_chunks(folder: Path, digest: str | None = None) -> tuple[dict[str, np.n
                 parts.append(np.asarray(col.to_numpy(zero_copy_only=False), float))
         columns[name] = np.concatenate(parts)
     order = np.argsort(columns["flight"], kind="stable")
-    return {k: v[order] for k, v in columns.items()}, t
+    out = {k: v[order] for k, v in columns.items()}
+    # Chunks stored before the gimbal limit existed: their servo had none, so no time on it.
+    if "time_at_position_limit_s" not in out:
+        out["time_at_position_limit_s"] = np.zeros(out["flight"].size)
+    return out, t
 
 
 def _versions() -> dict:

@@ -93,6 +93,9 @@ class Requirements:
                "peak_qbar_total_alpha_pa_deg": "peak_qbar_total_alpha_pa_deg"}
     #: The requirements on the 6-DOF plant's own figures.
     SIX_DOF = ("peak_yaw_deg", "peak_roll_rate_deg_s", "peak_total_alpha_deg", "peak_qbar_total_alpha_pa_deg")
+    #: Requirements added after campaigns were first stored: a stored
+    #: campaign without them had them off (and keeps its identity).
+    LATER = ("time_at_position_limit_s", "pitch_error_growth_deg_s")
 
     def __post_init__(self) -> None:
         for name in self.METRICS:
@@ -143,8 +146,14 @@ class Requirements:
         return out
 
     def as_dict(self) -> dict:
-        # The 6-DOF ones only when set: a campaign's identity (its digest) stays what it was without them.
-        return {k: v for k, v in asdict(self).items() if not (k in self.SIX_DOF and v is None)}
+        # The 6-DOF and later ones only when set: a campaign's identity (its digest) stays what it was without them.
+        return {k: v for k, v in asdict(self).items() if not (k in self.SIX_DOF + self.LATER and v is None)}
+
+    @classmethod
+    def from_stored(cls, doc: dict) -> Requirements:
+        """The requirements of a stored campaign (its manifest): those added
+        since (:data:`LATER`) are off when it does not name them."""
+        return cls(**{**{k: None for k in cls.LATER}, **doc})
 
 
 def six_dof_requirements(base: Requirements | None = None) -> Requirements:

@@ -33,7 +33,6 @@ import io
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -137,20 +136,14 @@ class WindSounding:
 
 def read_wind_profile(path) -> WindSounding:
     """A sounding CSV (see the module); errors name the file, line and column."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"wind profile {path}: no such file") from None
-    except UnicodeDecodeError:
-        raise InputError(f"wind profile {path}: not a UTF-8 text file") from None
-    except OSError as exc:
-        raise InputError(f"wind profile {path}: cannot be read ({exc.strerror})") from None
+    from lvhinf.vehicle.io import _existing_file, _number, _text
+
+    path = _existing_file(path)  # a folder, a device or no file at all: named
+    text = _text(path)  # UTF-8 (a BOM accepted); a binary or empty file: named
     rows = [(n, r) for n, r in enumerate(csv.reader(io.StringIO(text)), start=1)
             if r and not r[0].lstrip().startswith("#") and any(c.strip() for c in r)]
     if not rows:
-        raise InputError(f"wind profile {path}: empty (expected a header such as "
-                         "'altitude [m],speed [m/s],direction [deg]')")
+        raise InputError(f"{path}: no header (expected one such as 'altitude [m],speed [m/s],direction [deg]')")
     line, header = rows[0]
     columns, scale = {}, {}
     for j, cell in enumerate(header, start=1):
@@ -175,13 +168,7 @@ def read_wind_profile(path) -> WindSounding:
         if len(row) != len(header):
             raise InputError(f"{path}:{line}: {len(row)} values; the header has {len(header)} columns")
         for name, j in columns.items():
-            cell = row[j].strip()
-            try:
-                v = float(cell)
-            except ValueError:
-                raise InputError(f"{path}:{line}: column {j + 1} ({name}): {cell!r:.30} is not a number") from None
-            if not math.isfinite(v):
-                raise InputError(f"{path}:{line}: column {j + 1} ({name}): {cell!r:.30} is not finite")
+            v = _number(row[j], f"{path}:{line}: column {j + 1} ({name})")
             if name == "direction" and not 0.0 <= v <= 360.0:
                 raise InputError(f"{path}:{line}: column {j + 1} (direction): {v:g} deg is outside [0, 360] "
                                  "(where the wind blows from, clockwise from north)")
