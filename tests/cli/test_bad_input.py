@@ -473,3 +473,23 @@ def test_a_bad_wind_profile_is_named_before_any_flight(tmp_path, capsys, text, e
 def test_wind_profile_options_need_a_profile(tmp_path, capsys):
     _fails(["campaign", "--controller", "ltv", "--n", "2", "--wind-above", "zero", "--out", str(tmp_path / "c")],
            capsys, "go with --wind-profile")
+
+
+def test_a_controller_file_on_the_accelerometer_flies_and_is_analysed(tmp_path, capsys):
+    """an_m beside the state measurements: simulate, campaign and margins
+    take it on the linear plant; the nonlinear plant, which has no
+    accelerometer yet, refuses it by name."""
+    from lvhinf.control.controllers import static_gain
+    from lvhinf.control.controller_file import write_controller
+    from lvhinf.control.paper import PAPER_K_LTI
+
+    law = static_gain(np.append(np.asarray(PAPER_K_LTI, float).ravel(), -0.004)[None, :],
+                      measurements=("int_e_m", "e_m", "vz", "an_m"), name="lti+an")
+    path = write_controller(tmp_path / "acc.json", law)
+    assert main(["margins", "--controller", str(path), "--time", "60", "--servo", "--gyro", "--json"]) == 0
+    capsys.readouterr()
+    _fails(["margins", "--controller", str(path), "--time", "60"], capsys, "lvhinf margins --servo")
+    assert main(["campaign", "--controller", str(path), "--n", "2", "--out", str(tmp_path / "c"), "--json"]) == 0
+    capsys.readouterr()
+    _fails(["campaign", "--controller", str(path), "--n", "2", "--plant", "nonlinear", "--out", str(tmp_path / "n")],
+           capsys, "an_m")

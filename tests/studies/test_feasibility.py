@@ -82,3 +82,14 @@ def test_bad_input_is_named(flown):
         flight_peak_delta_bound(flown.spec, 0, step_s=math.nan)
     with pytest.raises(InputError, match="1..4"):
         campaign_bound(flown, flights=0)
+
+
+def test_past_the_gimbal_stop_no_law_holds_the_attitude(flown):
+    from dataclasses import replace
+
+    k = int(flown.columns["flight"][0])
+    free = flight_peak_delta_bound(flown.spec, k).peak_delta_deg
+    roomy = flight_peak_delta_bound(replace(flown.spec, gimbal_limit_deg=2.0 * free), k).peak_delta_deg
+    tight = flight_peak_delta_bound(replace(flown.spec, gimbal_limit_deg=0.5 * free), k)
+    assert roomy == free  # a stop the optimum does not reach changes nothing
+    assert math.isinf(tight.peak_delta_deg) and tight.delta_deg is None

@@ -81,3 +81,15 @@ def test_a_binary_file_or_a_folder_is_named(tmp_path):
         read_wind_profile(blob)
     with pytest.raises(InputError, match="is a folder"):
         read_wind_profile(tmp_path)
+
+
+def test_a_spreadsheet_export_with_a_byte_order_mark_reads(tmp_path):
+    p = tmp_path / "bom.csv"
+    p.write_bytes(b"\xef\xbb\xbf" + GOOD.encode())
+    assert read_wind_profile(p).top_m == 20000.0
+
+
+def test_semicolons_are_pointed_out(tmp_path):
+    text = "altitude [m];speed [m/s];direction [deg]\n0;5;270\n"
+    with pytest.raises(InputError, match="separated by commas"):
+        read_wind_profile(_file(tmp_path, text))

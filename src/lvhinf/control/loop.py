@@ -124,7 +124,7 @@ def actuator_loop(
     extra = [m for j, m in enumerate(measured) if j >= n_p and (np.any(Bk[:, j]) or np.any(Dk[:, j]))]
     if extra and servo is None:
         raise InputError(f"the loop without the servo has δ = δc, which {', '.join(extra)} would see at once (an "
-                         "algebraic loop): give servo= to analyse a controller on it")
+                         "algebraic loop): analyse it with the servo in the loop (servo=; lvhinf margins --servo)")
     blocks = [("plant", n_p)]
     if servo is not None:
         blocks.append(("servo", 1))

@@ -43,6 +43,10 @@ def to_json(result: CampaignResult, run: CampaignRun | None = None, files: dict 
     out = {
         "controller": spec.controller, "n": spec.n, "seed": spec.seed, "sampling": spec.sampling, "plant": spec.plant,
         "physics": spec.physics, "gimbal_limit_deg": spec.gimbal_limit_deg, "vehicle": _vehicle_name(spec),
+        "wind_profile": None if spec.wind_profile is None else {
+            "source": spec.wind_profile.get("source"), "azimuth_deg": spec.wind_profile.get("azimuth_deg"),
+            "above": spec.wind_profile.get("above"), "levels": len(spec.wind_profile["altitude_m"]),
+            "bottom_m": spec.wind_profile["altitude_m"][0], "top_m": spec.wind_profile["altitude_m"][-1]},
         "span_s": [spec.t_start_s, spec.t_end_s],
         "flights_completed": result.flights_completed, "flights_failed": result.flights_failed,
         "success_lower_bound": result.success_lower_bound, "confidence": spec.confidence,
@@ -89,13 +93,15 @@ def summary_lines(result: CampaignResult, run: CampaignRun | None = None) -> lis
     if spec.wind_profile is not None:
         w = spec.wind_profile
         lines.append(f"  wind: the measured profile {w.get('source', '')} (launch azimuth {w.get('azimuth_deg', 90.0):g} "
-                     f"deg; above its top {w['altitude_m'][-1]:g} m: {w.get('above') or 'never reached'}) in place of "
-                     "the jet stream")
+                     f"deg; below its first level, {w['altitude_m'][0]:g} m, that level's wind; above its top, "
+                     f"{w['altitude_m'][-1]:g} m: {w.get('above') or 'never reached'}) in place of the jet stream")
     if spec.gimbal_limit_deg is not None:
         t = np.asarray(result.columns.get("time_at_position_limit_s", []), float)
         on = int(np.sum(t > 0.0))
+        unknown = int(np.sum(~np.isfinite(t)))  # a diverged flight's figures are not kept
         lines.append(f"  TVC gimbal limit ±{spec.gimbal_limit_deg:g} deg: {on} flight(s) reach it"
-                     + (f" (longest {float(np.nanmax(t)):.3g} s on it)" if on else ""))
+                     + (f" (longest {float(np.nanmax(t)):.3g} s on it)" if on else "")
+                     + (f"; {unknown} diverged flight(s) not counted" if unknown else ""))
     if run is not None:
         lines.append(f"  {run.chunks_run} chunks flown, {run.chunks_skipped} already stored ({run.executor}, "
                      f"{run.workers} worker(s), {run.wall_s:.1f} s)")
@@ -141,6 +147,10 @@ def _driver_words(result: CampaignResult) -> str:
         return f"strongest driver of a failing requirement: {d.parameter} on {d.metric} (Spearman ρ {d.spearman:+.2f})"
     if result.flights_failed:
         n_lost = int(np.sum(result.lost))
+        if n_lost and result.spec.requirements.loss_of_control:
+            why = "every flight was lost" if n_lost == result.flights_completed else "constant figures"
+            return (f"the {n_lost} lost flight(s) fail every requirement; no dispersed parameter ranks with loss of "
+                    f"control (Spearman ρ undefined: {why})")
         if n_lost:
             return (f"the {n_lost} lost flight(s) fail every requirement, and no requirement fails in a flight that "
                     "stayed in control (loss of control is not a requirement here)")

@@ -64,7 +64,9 @@ def flight_peak_delta_bound(spec, flight: int, *, pitch_error_deg: float | None 
                             step_s: float = BOUND_STEP_S) -> FlightBound:
     """The bound of flight ``flight`` of the campaign ``spec`` (a
     :class:`~lvhinf.studies.campaign.CampaignSpec` on the linear plant);
-    ``pitch_error_deg`` defaults to the campaign's requirement."""
+    ``pitch_error_deg`` defaults to the campaign's requirement. With a
+    gimbal limit, a flight that needs more δ than the stop allows has no
+    bound (inf): no law holds its attitude."""
     from lvhinf.core.peak_bound import min_peak_input
     from lvhinf.studies import campaign as cp
     from lvhinf.vehicle.equations import BODY, body_matrices
@@ -104,7 +106,9 @@ def flight_peak_delta_bound(spec, flight: int, *, pitch_error_deg: float | None 
     d[:, 1] += w[:, 1]
     res = min_peak_input(t, A, B, d, x0=np.zeros(3), state_bounds={0: math.radians(pitch_error_deg)},
                          rate_limit=float(actuators["rate_limit_rad_s"][0]))
-    if not res.feasible:
+    # Past the gimbal stop no δ exists: such a flight holds the attitude under no law.
+    stop = math.inf if spec.gimbal_limit_deg is None else math.radians(spec.gimbal_limit_deg)
+    if not res.feasible or res.peak > stop:
         return FlightBound(k, float(pitch_error_deg), math.inf, t, None, None)
     return FlightBound(k, float(pitch_error_deg), math.degrees(res.peak), t, np.degrees(res.u),
                        np.degrees(res.x[:, 0]))
@@ -185,8 +189,9 @@ class CampaignBound:
     trade of the flight with the largest bound (its bound against the
     pitch-error limit)."""
 
-    flights: np.ndarray  # (K,) indices examined
-    flown_peak_delta_deg: np.ndarray  # (K,) the campaign law's
+    flights: np.ndarray  # (K,) indices examined: the lost flights first, then by peak δ
+    flown_peak_delta_deg: np.ndarray  # (K,) the campaign law's (NaN: it diverged)
+    flown_lost: np.ndarray  # (K,) the campaign law lost control of it
     flown_peak_pitch_error_deg: np.ndarray  # (K,)
     bound_deg: np.ndarray  # (K,) the smallest peak δ any law needs (inf: none holds the attitude)
     verdict: AnyLawVerdict
@@ -194,22 +199,31 @@ class CampaignBound:
     trade_pitch_error_deg: np.ndarray  # (M,)
     trade_bound_deg: np.ndarray  # (M,)
     step_s: float
+    gimbal_limit_deg: float | None = None  # the campaign's stop (the bound is inf past it)
 
     def as_dict(self) -> dict:
         v = self.verdict
         return {"pitch_error_deg": v.pitch_error_deg, "peak_delta_limit_deg": v.limit_deg, "step_s": self.step_s,
+                "gimbal_limit_deg": self.gimbal_limit_deg,
                 "flights_examined": v.examined, "flights": v.flights,
                 "flights_infeasible_for_any_law": v.infeasible,
                 "any_law_success_upper_bound": v.success_upper_bound, "confidence": v.confidence,
                 "any_law_target_impossible": v.impossible, "failures_allowed": v.failures_allowed,
                 "any_law_campaign_impossible": v.campaign_impossible,
-                "necessary_peak_delta_limit_deg": v.necessary_limit_deg,
-                "per_flight": [{"flight": int(f), "flown_peak_delta_deg": float(a), "flown_peak_pitch_error_deg":
-                                float(p), "any_law_peak_delta_deg": float(b)}
-                               for f, a, p, b in zip(self.flights, self.flown_peak_delta_deg,
-                                                     self.flown_peak_pitch_error_deg, self.bound_deg, strict=True)],
+                "necessary_peak_delta_limit_deg": None if v.necessary_limit_deg is None else _num(v.necessary_limit_deg),
+                "per_flight": [{"flight": int(f), "flown_lost": bool(lo), "flown_peak_delta_deg": _num(a),
+                                "flown_peak_pitch_error_deg": _num(p), "any_law_peak_delta_deg": _num(b)}
+                               for f, lo, a, p, b in zip(self.flights, self.flown_lost, self.flown_peak_delta_deg,
+                                                         self.flown_peak_pitch_error_deg, self.bound_deg,
+                                                         strict=True)],
                 "trade": {"flight": self.trade_flight, "pitch_error_deg": [float(x) for x in self.trade_pitch_error_deg],
-                          "any_law_peak_delta_deg": [float(x) for x in self.trade_bound_deg]}}
+                          "any_law_peak_delta_deg": [_num(x) for x in self.trade_bound_deg]}}
+
+
+def _num(v) -> float | None:
+    """A JSON number: None for NaN and inf (none known, or no δ at all)."""
+    v = float(v)
+    return v if math.isfinite(v) else None
 
 
 @named_errors
@@ -228,7 +242,10 @@ def campaign_bound(result, *, flights: int = 20, step_s: float = BOUND_STEP_S, p
     peak = np.asarray(result.columns["peak_delta_deg"], float)
     pitch = np.asarray(result.columns["peak_pitch_error_deg"], float)
     index = np.asarray(result.columns["flight"], int)
-    order = np.argsort(np.where(np.isfinite(peak), -peak, np.inf), kind="stable")[:int(flights)]
+    # The lost flights first (the law could not hold them at all), then by peak δ.
+    lost = np.asarray(result.lost, bool) if result.lost is not None else ~np.isfinite(peak)
+    key = np.where(lost, -np.inf, np.where(np.isfinite(peak), -peak, np.inf))
+    order = np.argsort(key, kind="stable")[:int(flights)]
     chosen = index[order]
     limits = np.array([f * req.peak_pitch_error_deg for f in TRADE_FACTORS])
     total = len(chosen) + len(limits)
@@ -245,7 +262,8 @@ def campaign_bound(result, *, flights: int = 20, step_s: float = BOUND_STEP_S, p
         trade[j] = flight_peak_delta_bound(spec, worst, pitch_error_deg=float(x), step_s=step_s).peak_delta_deg
         if progress is not None:
             progress(len(chosen) + j + 1, total)
-    return CampaignBound(chosen, peak[order], pitch[order], bounds, verdict, worst, limits, trade, float(step_s))
+    return CampaignBound(chosen, peak[order], lost[order], pitch[order], bounds, verdict, worst, limits, trade,
+                         float(step_s), spec.gimbal_limit_deg)
 
 
 def bound_if_peak_delta_fails(result, *, flights: int = 10, progress=None) -> CampaignBound | None:

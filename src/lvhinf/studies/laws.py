@@ -49,7 +49,7 @@ def controller_file_for(arg: str, table, *, measured: tuple[str, ...] | None = N
                          "controller file (.json, as lvhinf tune writes)")
     f = read_controller(arg)
     if measured is None:
-        measured = FORMS["drift" if isinstance(table, DriftTable) else "body"].measurements
+        measured = FORMS["drift" if isinstance(table, DriftTable) else "body"].all_measurements
     unknown = [m for m in f.controller.measurements if m not in measured]
     if unknown:
         raise InputError(f"controller file {arg}: it measures {', '.join(unknown)}, which {loop} does "

@@ -149,8 +149,9 @@ def read_wind_profile(path) -> WindSounding:
     for j, cell in enumerate(header, start=1):
         m = _HEADER.match(cell)
         if not m:
+            hint = " (the columns are separated by commas)" if ";" in cell or "\t" in cell else ""
             raise InputError(f"{path}:{line}: column {j} header {cell.strip()!r:.40}: expected 'altitude [m]', "
-                             "'speed [m/s]' or 'direction [deg]' (units in brackets)")
+                             f"'speed [m/s]' or 'direction [deg]' (units in brackets){hint}")
         name, unit = m.group(1).lower(), m.group(2)
         units = {"altitude": _ALTITUDE, "speed": _SPEED, "direction": {"deg": 1.0}}[name]
         if unit not in units:
