@@ -56,7 +56,17 @@ def test_the_report_words_name_the_unit_and_the_lost_flights():
     rate = RequirementOutcome("peak_delta_rate_deg_s", "peak_delta_rate <= 20 deg/s", 5, 995, 0.99, 21.5)
     assert _passing_words(rate, 852).endswith("passes at <= 21.5 deg/s)")
     assert _passing_words(rate, 2000) == ""  # too few flights for any limit: the target line says so
-    lost_only = types.SimpleNamespace(drivers=(), flights_failed=3, lost=np.array([True, True, True, False]))
-    assert "3 lost flight(s) fail every requirement" in _driver_words(lost_only)
+    from lvhinf.studies.requirements import Requirements
+
+    def lost_only(loss_is_a_requirement, lost):
+        spec = types.SimpleNamespace(requirements=Requirements(loss_of_control=loss_is_a_requirement))
+        return types.SimpleNamespace(drivers=(), flights_failed=int(sum(lost)), lost=np.array(lost),
+                                     flights_completed=len(lost), spec=spec)
+
+    words = _driver_words(lost_only(False, [True, True, True, False]))
+    assert "3 lost flight(s) fail every requirement" in words and "not a requirement here" in words
+    words = _driver_words(lost_only(True, [True, True, True, True]))  # every flight lost: no rank correlation
+    assert "4 lost flight(s) fail every requirement" in words and "every flight was lost" in words
+    assert "not a requirement" not in words
     none = types.SimpleNamespace(drivers=(), flights_failed=0, lost=np.zeros(4, bool))
     assert _driver_words(none) == "no requirement fails: no failure driver"

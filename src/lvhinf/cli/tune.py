@@ -36,7 +36,9 @@ def add_parser(sub) -> None:
         "RDE law and the optimal-γ schedule, campaigns included. Where the requirements cannot all be met it says "
         "where, by how much and which binds, and keeps the best compromise. The tuned law's own campaign decides the "
         "flight requirements: requirements_met in the JSON is true only when the margins and the campaign both pass "
-        "(the exit status is 0 either way). Measured on 2 cores shared with a test run: 16 minutes (--quick: 7).")
+        "(the exit status is 0 either way). When that campaign fails peak δ, the smallest peak δ any law needs on its "
+        "10 worst flights says whether the failure is the law's or the vehicle's (about 2 minutes more). Measured on "
+        "2 cores shared with a test run: 16 minutes (--quick: 7) before that bound.")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
     p.add_argument("--requirements", metavar="FILE",
                    help="requirements file (TOML): its [margins] table (flight-time windows allowed); default "
