@@ -334,3 +334,30 @@ def test_a_factor_that_can_reach_zero_is_refused(entry, accepted):
     else:
         with pytest.raises(InputError, match="must stay positive"):
             dispersion_set([entry])
+
+
+def test_above_the_atmosphere_the_design_has_no_vz_gain_and_the_attitude_does_not_drift():
+    """Where vz moves no moment (the reference vehicle's second stage) the
+    design is on (∫e, e) alone: no vz gain, so the pitch error of a flight
+    with no disturbance settles instead of following vz. Reference: the
+    stiffness |Mv Zq| read off the table, and the flown pitch error."""
+    from lvhinf.sim import SimulationConfig, simulate
+    from lvhinf.studies.tuning import VACUUM_FRACTION, above_atmosphere
+    from lvhinf.vehicle.table import CoefficientTable
+
+    table = lvhinf.reference_vehicle()
+    t0 = above_atmosphere(table)
+    stiffness = np.abs(table.columns["Mv"] * table.columns["Zq"])
+    after = table.time >= t0
+    assert np.all(stiffness[after] <= VACUUM_FRACTION * stiffness.max())
+    assert stiffness[np.searchsorted(table.time, t0) - 1] > VACUUM_FRACTION * stiffness.max()
+    assert 110.0 <= t0 <= 115.0  # the reference vehicle's second stage (staging at 111.5-112 s)
+    r = tune(dispersions=SMALL, span=(t0, 150.0), check_step_s=5.0, evals=40)
+    assert all(p.K[0, 2] == 0.0 for p in r.points)
+    flown = simulate(table, r.controller, config=SimulationConfig(t_start_s=t0, t_end_s=150.0, record_dt_s=1.0))
+    e = np.degrees(np.asarray(flown.histories["int_e"])[:, 0])
+    assert np.max(np.abs(e)) < 0.5 and abs(e[-1]) < 0.01, e[-10:]
+    # a vehicle whose airframe never leaves the air keeps its vz gain everywhere
+    thick = CoefficientTable(table.time, {**table.columns, "Mv": np.full(table.time.size, -3e-3)}, table.units,
+                             table.interpolation, "no vacuum")
+    assert above_atmosphere(thick) == math.inf

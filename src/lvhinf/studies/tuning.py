@@ -77,7 +77,7 @@ from lvhinf.vehicle.physical import PHYSICAL_PARAMETERS, physical_coefficients
 from lvhinf.vehicle.table import PITCH, CoefficientTable
 
 __all__ = ["Model", "tuning_models", "design_times", "Knobs", "DesignPoint", "RequirementOutcome", "TuningResult",
-           "tune", "REQUIREMENTS", "SYNTHESES", "LOOP_PARAMETERS", "FlightVerdict", "flight_verdict"]
+           "tune", "above_atmosphere", "VACUUM_FRACTION", "REQUIREMENTS", "SYNTHESES", "LOOP_PARAMETERS", "FlightVerdict", "flight_verdict"]
 
 #: The requirements, in the order of every table (``stable`` first).
 REQUIREMENTS = ("stable", "aero_gm", "rigid_gm", "rigid_pm", "delay")
@@ -101,6 +101,10 @@ MAX_MODELS = 4097
 #: large integral gain stepping on the accumulated attitude error) is not in
 #: a frozen loop's margins.
 GAMMA_FLOOR = 1.2
+#: Past its peak, where the aerodynamic stiffness |Mv Zq| is below this
+#: share of the peak, the design is on the rotational pair (∫e, e) with no vz
+#: gain (:func:`above_atmosphere`; from 112 s on the reference vehicle, its second stage).
+VACUUM_FRACTION = 0.01
 #: The continuation penalty of the knob search (a relative performance cost
 #: per unit squared change of the log-knobs from the previous design time).
 SMOOTHING = 0.05
@@ -232,10 +236,13 @@ START = Knobs(rate=1.7, integral=1.2, drift=2e-3, gamma=1.0)
 
 
 class _Frozen:
-    """The models' loops and design plants at one flight time."""
+    """The models' loops and design plants at one flight time. ``rotational``:
+    above the sensible atmosphere vz moves no moment, and the design is made
+    on the rotational pair (∫e, e) alone with no vz gain (:data:`VACUUM_FRACTION`)."""
 
-    def __init__(self, table, basis, models, t):
+    def __init__(self, table, basis, models, t, rotational: bool = False):
         self.t = float(t)
+        self.rotational = bool(rotational)
         nominal = table.at(t)
         b = basis.at(t) if basis is not None else None
         self.coeffs = [m.coefficients(nominal, b) for m in models]
@@ -249,6 +256,42 @@ class _Frozen:
                 p = tracking_error_plant(c)
                 self.plants.append((p.A, p.Bw, p.B))
         self.nominal_plant = self.plants[0]
+        n = 2 if self.rotational else 3
+        self.design_plants = [(A[:n, :n], Bw[:n], B[:n]) for A, Bw, B in self.plants]
+        self.nominal_design = self.design_plants[0]
+
+    def matrices(self, weights: PitchWeights) -> tuple[np.ndarray, np.ndarray]:
+        """(C1, D12) of ``weights`` on the design plant's states."""
+        C1, D12 = weights.matrices()
+        return (C1[:, :2], D12) if self.rotational else (C1, D12)
+
+    def lift(self, K) -> np.ndarray:
+        """A design gain as the (1, 3) gain on [∫e, e, vz] (no vz gain on the rotational pair)."""
+        K = np.asarray(K, dtype=float).reshape(1, -1)
+        return np.hstack([K, np.zeros((1, 1))]) if self.rotational else K
+
+
+def above_atmosphere(table) -> float:
+    """The flight time from which vz moves no moment worth a gain: the nominal
+    aerodynamic stiffness |Mv Zq| (Mα, since Zq is the speed) stays below
+    :data:`VACUUM_FRACTION` of its flight peak for the rest of the flight
+    (inf: it never does; a sign change of Mv on the way is not the end of the
+    atmosphere).
+
+    There a vz gain buys nothing and costs the attitude: vz is then the
+    programme's own departure from the velocity direction, and any vz gain
+    holds the attitude error at -K_vz/K_∫e vz, growing with it (the tuned
+    law's pitch error drifted from 0 to -3.8 deg over the last 20 s of the
+    flight before designs there were made on (∫e, e) alone)."""
+    t = np.asarray(table.time, float)
+    mv, zq = table.values_many(("Mv", "Zq"), t)
+    stiffness = np.abs(mv * zq)
+    peak = float(np.max(stiffness))
+    if not peak > 0:
+        return math.inf
+    above = np.nonzero(stiffness > VACUUM_FRACTION * peak)[0]
+    last = int(above[-1])
+    return float(t[last + 1]) if last + 1 < t.size else math.inf
 
 
 def _slack(screen, req: MarginRequirements) -> np.ndarray:
@@ -301,19 +344,21 @@ def _certified_value(lm, name: str) -> float:
     return math.nan if v is None else float(v)
 
 
-def _performance(plant, K) -> float:
-    """The nominal ‖T_zw‖∞ with the paper's weights (inf if unstable)."""
-    C1, D12 = DEFAULT_WEIGHTS.matrices()
-    cl = closed_loop_state_feedback(*plant, C1, D12, np.zeros((4, 2)), K)
+def _performance(frozen: _Frozen, K) -> float:
+    """The nominal ‖T_zw‖∞ with the paper's weights on the design plant (inf if unstable)."""
+    C1, D12 = frozen.matrices(DEFAULT_WEIGHTS)
+    n = C1.shape[1]
+    cl = closed_loop_state_feedback(*frozen.nominal_design, C1, D12, np.zeros((4, 2)), np.asarray(K)[:, :n])
     if not is_hurwitz(cl[0]):
         return math.inf
     return float(hinf_norm_peak(*cl).upper)
 
 
-def _riccati_gain(plant, knobs: Knobs):
-    C1, D12 = knobs.weights().matrices()
+def _riccati_gain(frozen: _Frozen, knobs: Knobs):
+    """The nominal design plant's H∞ gain at the knobs, on [∫e, e, vz] (None: no design there)."""
+    C1, D12 = frozen.matrices(knobs.weights())
     try:
-        return hinf_state_feedback(*plant, C1, D12, gamma=knobs.gamma).K
+        return frozen.lift(hinf_state_feedback(*frozen.nominal_design, C1, D12, gamma=knobs.gamma).K)
     except (InfeasibleError, NumericalError):
         return None
 
@@ -353,7 +398,6 @@ class DesignPoint:
 def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: int,
             smooth: bool = True) -> tuple[Knobs, np.ndarray, float]:
     """The knobs at one time: (knobs, K, worst slack)."""
-    plant = frozen.nominal_plant
     cache = {}
 
     def evaluate(x):
@@ -361,21 +405,21 @@ def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: in
         if key in cache:
             return cache[key]
         knobs = Knobs(*np.exp(x))
-        K = _riccati_gain(plant, knobs)
-        if K is not None and _riccati_gain(plant, replace(knobs, gamma=knobs.gamma / GAMMA_FLOOR)) is None:
+        K = _riccati_gain(frozen, knobs)
+        if K is not None and _riccati_gain(frozen, replace(knobs, gamma=knobs.gamma / GAMMA_FLOOR)) is None:
             # γ/GAMMA_FLOOR infeasible: γ is within GAMMA_FLOOR of γ*, where the gains grow without bound
             out = (None, -9.0, math.inf)
         elif K is None:
             out = (None, -10.0, math.inf)
         else:
             s = float(np.min(_slack(frozen.family.screen(K[0]), req)))
-            out = (K, s, _performance(plant, K) if s >= SLACK else math.inf)
+            out = (K, s, _performance(frozen, K) if s >= SLACK else math.inf)
         cache[key] = out
         return out
 
     # start: the previous knobs, with γ raised to a feasible level for these weights
     w = start.weights()
-    g_star = hinf_state_feedback(*plant, *w.matrices(), gamma=None, rtol=1e-2).gamma_opt
+    g_star = hinf_state_feedback(*frozen.nominal_design, *frozen.matrices(w), gamma=None, rtol=1e-2).gamma_opt
     gamma0 = max(start.gamma, 1.05 * GAMMA_FLOOR * g_star)
     x0 = np.log([start.rate, start.integral, start.drift, gamma0])
 
@@ -418,18 +462,18 @@ def _search(frozen: _Frozen, req: MarginRequirements, start: Knobs, *, evals: in
 
 
 def _point(frozen: _Frozen, req: MarginRequirements, knobs: Knobs, K, synthesis: str, models) -> DesignPoint:
-    w = knobs.weights()
-    C1, D12 = w.matrices()
-    opt = hinf_state_feedback(*frozen.nominal_plant, C1, D12, gamma=None, rtol=1e-3)
+    C1, D12 = frozen.matrices(knobs.weights())
+    n = C1.shape[1]
+    opt = hinf_state_feedback(*frozen.nominal_design, C1, D12, gamma=None, rtol=1e-3)
     gamma_star = min(opt.gamma_opt, knobs.gamma)  # the knobs' level was designed, so it is feasible too
     norms = []
-    for plant in frozen.plants:
-        cl = closed_loop_state_feedback(*plant, C1, D12, np.zeros((4, 2)), K)
+    for plant in frozen.design_plants:
+        cl = closed_loop_state_feedback(*plant, C1, D12, np.zeros((4, 2)), np.asarray(K)[:, :n])
         norms.append(float(hinf_norm_peak(*cl).upper) if is_hurwitz(cl[0]) else math.inf)
     s = _slack(frozen.family.screen(K[0]), req)
     i, j = np.unravel_index(int(np.argmin(s)), s.shape)
     return DesignPoint(frozen.t, knobs, np.asarray(K), float(gamma_star), float(opt.gamma_lower), float(max(norms)),
-                       _performance(frozen.nominal_plant, K), float(s[i, j]), REQUIREMENTS[j], models[i].label,
+                       _performance(frozen, K), float(s[i, j]), REQUIREMENTS[j], models[i].label,
                        bool(s[i, j] >= 0.0), synthesis)
 
 
@@ -629,10 +673,10 @@ def tune(table=None, *, requirements: MarginSchedule = DEFAULT_MARGIN_REQUIREMEN
         if synthesis == "lmi":
             from lvhinf.control.robust import robust_state_feedback
 
-            C1, D12 = knobs.weights().matrices()
+            C1, D12 = f.matrices(knobs.weights())
             try:
-                r = robust_state_feedback(f.plants, C1, D12)
-                K, used = r.K, "lmi"
+                r = robust_state_feedback(f.design_plants, C1, D12)
+                K, used = f.lift(r.K), "lmi"
             except (InfeasibleError, NumericalError) as exc:
                 used = f"riccati (the LMI failed here: {str(exc)[:80]})"
         return _point(f, req, knobs, K, used, models)
@@ -731,12 +775,14 @@ class ModelLoops:
     def __init__(self, table, basis, models):
         self.table, self.basis, self.models = table, basis, models
         self._cache: dict[float, _Frozen] = {}
+        self.above_atmosphere_s = above_atmosphere(table)
 
     def at(self, t) -> _Frozen:
         t = float(t)
         if t not in self._cache:
             try:
-                self._cache[t] = _Frozen(self.table, self.basis, self.models, t)
+                self._cache[t] = _Frozen(self.table, self.basis, self.models, t,
+                                         rotational=t >= self.above_atmosphere_s)
             except InputError as exc:  # name the table and the time, not only the function that tripped
                 source = getattr(self.table, "source", "") or "the vehicle table"
                 raise InputError(f"{source}: the frozen loops at t = {t:g} s cannot be built ({exc}); check the "
