@@ -63,6 +63,11 @@ def add_parser(sub) -> None:
                    help="a quicker, coarser run: check every 2 s, a smaller search, 200-flight campaigns")
     p.add_argument("--gimbal-limit-deg", type=gimbal_limit, metavar="DEG",
                    help=GIMBAL_HELP.replace("δ stops", "the campaigns' δ stops"))
+    p.add_argument("--load-relief", type=non_negative_int, default=None, metavar="N",
+                   help="when the tuned law's campaign fails peak δ, design load relief (accelerometer gain and a "
+                   "softer attitude gain through high q̄) on its N worst flights, verify it by its own campaign and "
+                   "add the flights it fails, written as controller_relieved.json (default 12; 6 with --quick; 0: "
+                   "none)")
     p.add_argument("--out", default="tune", help="output folder (default: tune/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -112,7 +117,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
 def _finish(args, table, result, out, flights, bar, flight_requirements):
     from lvhinf.control.controller_file import made_for, write_controller
     from lvhinf.report.tuning_report import (
-        knobs_figure, margins_figure, report_markdown, summary_lines, to_json, tracking_figure,
+        knobs_figure, margins_figure, relief_json, relief_words, report_markdown, summary_lines, to_json,
+        tracking_figure,
     )
     from lvhinf.studies.tuning import tuning_comparison
     from lvhinf._files import atomic_write_text
@@ -159,16 +165,59 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
         from lvhinf.report.bound_report import bound_figure
 
         files["any_law_bound_figure"] = str(bound_figure(bound, out / "any_law_bound.png", "the tuned law"))
+    relief = None
+    scenario_flights = args.load_relief if args.load_relief is not None else (6 if args.quick else 12)
+    if tuned_campaign is not None and scenario_flights and any(
+            o.name == "peak_delta_deg" and o.failures for o in tuned_campaign.requirements):
+        relief = _relieve(result, table, tuned_campaign, out, scenario_flights, args.quick, bar, span)
+        comparison["relieved"] = relief[0]
+        files["relieved_controller"] = str(out / "controller_relieved.json")
+        files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
     files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
     files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))
     payload = to_json(result, comparison, files, bound)
+    if relief is not None:
+        payload["load_relief"] = relief_json(*relief)
     files["summary"] = str(out / "tune.json")
     files["report"] = str(out / "tune.md")
     payload["files"] = files
-    report_markdown(result, comparison, files, out / "tune.md", notes=notes, bound=bound)
+    report_markdown(result, comparison, files, out / "tune.md", notes=notes, bound=bound, relief=relief)
     atomic_write_text(out / "tune.json", json.dumps(json_safe(payload), indent=1) + "\n")  # last: the run is complete
-    lines = summary_lines(result, comparison, bound) + [f"controller: {controller_path}", f"report: {files['report']}"]
+    lines = summary_lines(result, comparison, bound) + [f"controller: {controller_path}"]
+    if relief is not None:
+        lines += [relief_words(*relief), f"relieved controller: {files['relieved_controller']}"]
+    lines.append(f"report: {files['report']}")
     return payload, "\n".join(lines)
+
+
+def _relieve(result, table, tuned_campaign, out, flights, quick, bar, span):
+    """Load relief on the tuned law (studies.load_relief), its file, margins and campaign:
+    (LawOutcome, ReliefResult, rounds)."""
+    from lvhinf.control.controller_file import made_for, write_controller
+    from lvhinf.studies.load_relief import relief_rounds
+    from lvhinf.studies.tuning import LawOutcome, law_margins, nominal_flights
+
+    margins = {}
+
+    def write(relief):
+        m = law_margins(result, relief.controller, "relieved")
+        margins["last"] = m
+        verdict = "meet" if m.met else "do NOT all meet"
+        certificate = (f"load relief on the tuned law: its margins {verdict} the requirements at "
+                       f"{result.check_times.size} check times on {result.n_models} models (screened; the worst of "
+                       "each re-computed by the independent margin code)")
+        path = write_controller(out / "controller_relieved.json", relief.controller, certificate=certificate,
+                                metadata={"load_relief": relief.as_dict(), "margins_met": m.met},
+                                made_for=made_for(table, span))
+        return path.read_text(encoding="utf-8")
+
+    relief, campaign, rounds = relief_rounds(result, tuned_campaign, out, write=write, flights=flights,
+                                             rounds=2 if quick else 3, evals=150 if quick else 300,
+                                             progress=bar)
+    write(relief)  # the file holds the law the campaign flew (the best round's)
+    outcome = LawOutcome("relieved", relief.controller, margins["last"], nominal_flights(table, relief.controller),
+                         campaign)
+    return outcome, relief, rounds
 
 
 class _progress:

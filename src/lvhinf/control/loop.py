@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lvhinf._validate import named_errors, readonly
-from lvhinf.control.controllers import Controller, as_controller
+from lvhinf.control.controllers import Controller, as_controller, static_gain
 from lvhinf.errors import InputError
 from lvhinf.vehicle.actuators import RateGyro, Servo
 from lvhinf.vehicle.body import STATE_NAMES, _coefficient, tracking_error_plant
@@ -249,25 +249,34 @@ def frozen_closed_loop(
 
 
 @named_errors
-def loop_family(coefficients, servos, gyros, *, model: str = "body"):
+def loop_family(coefficients, servos, gyros, *, model: str = "body", measurements: tuple[str, ...] | None = None):
     """The loops of a static gain on the measurements around several frozen
     plants (one servo and gyro each), as one
     :class:`~lvhinf.core.margins.LoopFamily`: a search can then try a gain on
-    all of them at the cost of one contraction.
+    all of them at the cost of one contraction. ``measurements``: what the
+    gain is on, in order (default the form's states' measurements; the body
+    form's accelerometer ``an_m`` needs the servo in every loop).
 
     The loop with every gain on fixes each loop's states; each measurement's
     row of the loop output comes from the loop with that gain alone, placed
     by state name (a state such a loop drops does not enter its row)."""
     from lvhinf.core.margins import LoopFamily
 
-    ny = len(FORMS[model].measurements)
+    names = FORMS[model].measurements if measurements is None else tuple(measurements)
+    unknown = [m for m in names if m not in FORMS[model].all_measurements]
+    if unknown or not names:
+        raise InputError(f"loop_family: the {model} form measures {', '.join(FORMS[model].all_measurements)}; got "
+                         f"{', '.join(names) or 'none'}")
+    ny = len(names)
+    unit = [static_gain([1.0], measurements=(m,)) for m in names]
     As, Bs, Ms = [], [], []
     for c, servo, gyro in zip(coefficients, servos, gyros, strict=True):
-        each = [actuator_loop(c, np.eye(ny)[j:j + 1], model=model, servo=servo, gyro=gyro) for j in range(ny)]
+        each = [actuator_loop(c, unit[j], model=model, servo=servo, gyro=gyro) for j in range(ny)]
         if all(lp.state_names == each[0].state_names for lp in each):
             full = each[0]
         else:
-            full = actuator_loop(c, np.ones((1, ny)), model=model, servo=servo, gyro=gyro)
+            full = actuator_loop(c, static_gain(np.ones(ny), measurements=names), model=model, servo=servo,
+                                 gyro=gyro)
         rows = np.zeros((ny, full.A.shape[0]))
         for j, lp in enumerate(each):
             for k, name in enumerate(lp.state_names):

@@ -23,7 +23,7 @@ _TITLES = {"aero_gm": ("aero GM (gain reduction, magnitude)", "dB", "aero_gm_db"
            "rigid_pm": ("rigid PM", "deg", "rigid_pm_deg"),
            "delay": ("delay margin", "s", "delay_margin_s")}
 _LAW_LABELS = {"tuned": "tuned (lvhinf tune)", "ltv": "paper LTV (Eqs. 12-13)", "rde": "RDE time-varying H∞",
-               "scheduled": "optimal-γ schedule"}
+               "scheduled": "optimal-γ schedule", "relieved": "tuned + load relief"}
 
 
 def _fmt(v, spec=".4g"):
@@ -165,8 +165,62 @@ def _requirement_rows(result: TuningResult) -> list[str]:
     return rows
 
 
+def relief_json(outcome, relief, rounds) -> dict:
+    """tune.json's ``load_relief``: the relieved law, its margins, rounds and verification campaign."""
+    c = outcome.campaign
+    return {**relief.as_dict(), "controller_file": "controller_relieved.json", "margins_met": outcome.margins.met,
+            "rounds": [r.as_dict() for r in rounds],
+            "campaign_flights": c.flights_completed, "campaign_failures": c.flights_failed,
+            "campaign_success_lower_bound": c.success_lower_bound, "confidence": c.spec.confidence,
+            "failures_by_requirement": {o.name: o.failures for o in c.requirements},
+            "percentiles": {k: c.percentiles[k] for k in ("peak_delta_deg", "peak_pitch_error_deg",
+                                                            "peak_delta_rate_deg_s") if k in c.percentiles}}
+
+
+def relief_words(outcome, relief, rounds) -> str:
+    """One line: what load relief did to the campaign."""
+    c = outcome.campaign
+    fails = ", ".join(f"{o.name} {o.failures}" for o in c.requirements if o.failures) or "none"
+    d = c.percentiles.get("peak_delta_deg", {})
+    return (f"load relief: {c.flights_failed} of {c.flights_completed} flights fail (by requirement: {fails}); "
+            f"peak δ median {d.get('p50', float('nan')):.3g}, largest {d.get('max', float('nan')):.3g} deg; margins "
+            f"{'met' if outcome.margins.met else 'NOT all met'}; {len(rounds)} round(s)")
+
+
+def _relief_section(outcome, relief, rounds, tuned) -> list[str]:
+    c = outcome.campaign
+    L = ["## Load relief", "",
+         "The tuned law with an accelerometer gain k_a and its attitude gain scaled by s through the high-q̄ region "
+         "(studies/load_relief): δc = -s K_∫e ∫e_m - K_e e_m - K_vz vz - k_a an_m, tuned on the tuned law's worst "
+         "campaign flights for the smallest worst flight requirement, its margins screened on every model where it "
+         "acts (met where the tuned law's are, no worse elsewhere), then flown in its own campaign; the flights it "
+         "fails join the scenario for the next round.", "",
+         "| knot [s] | " + " | ".join(f"{t:.4g}" for t in relief.knots_s) + " |",
+         "|---|" + "---|" * relief.knots_s.size,
+         "| attitude-gain scale s | " + " | ".join(f"{v:.3g}" for v in relief.attitude_scale) + " |",
+         "| k_a [rad per m/s²] | " + " | ".join(f"{v:.3g}" for v in relief.accel_gain) + " |", "",
+         "| round | scenario flights | worst normalised requirement on it | campaign failures |", "|---|---:|---:|---:|"]
+    L += [f"| {i + 1} | {r.scenario_flights} | {r.worst_excess:.3g} | {r.campaign_failures} of {r.campaign_flights} |"
+          for i, r in enumerate(rounds)]
+    rows = ["", "| campaign | failed | success ≥ | peak δ P50 / max [deg] | peak pitch error P50 / max [deg] | "
+            "failures by requirement |", "|---|---:|---:|---:|---:|---|"]
+    for name, camp in (("tuned", tuned), ("relieved", c)):
+        if camp is None:
+            continue
+        d, p = camp.percentiles["peak_delta_deg"], camp.percentiles["peak_pitch_error_deg"]
+        rows.append(f"| {name} | {camp.flights_failed} of {camp.flights_completed} | "
+                    f"{100 * camp.success_lower_bound:.2f} % | {d['p50']:.3g} / {d['max']:.3g} | "
+                    f"{p['p50']:.3g} / {p['max']:.3g} | "
+                    f"{', '.join(f'{o.name} {o.failures}' for o in camp.requirements if o.failures) or 'none'} |")
+    L += rows + ["", f"Margins of the relieved law: {'met' if outcome.margins.met else '**not all met**'} on every "
+                 "model at every check time (screened; the worst of each certified). A causal law sees the wind only "
+                 "as it blows; the any-law bound above knows the whole flight's wind, as a wind-biased trajectory "
+                 "would: the gap between the two is what biasing can still buy.", ""]
+    return L
+
+
 def report_markdown(result: TuningResult, comparison: dict | None, files: dict, path, *, notes=(),
-                    bound=None) -> Path:
+                    bound=None, relief=None) -> Path:
     from lvhinf.studies.tuning import flight_verdict
 
     L = ["# lvhinf tune: a scheduled H∞ autopilot designed to margin requirements", ""]
@@ -192,6 +246,9 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
         from lvhinf.report.bound_report import bound_markdown
 
         L += bound_markdown(bound, Path(files.get("any_law_bound_figure", "any_law_bound.png")).name, "the tuned law")
+    if relief is not None:
+        L += _relief_section(*relief, None if not comparison or "tuned" not in comparison
+                             else comparison["tuned"].campaign)
     L += ["## Design points", "", "| t [s] | w_rate | w_int | w_drift | γ | γ* | γ on all models | K_int | K_e | K_vz | "
           "worst slack | binds | model |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in result.points:
@@ -278,8 +335,8 @@ def _flight_section(fv) -> list[str]:
           "'Would pass at': the smallest limit at which this requirement's own failures (with the lost flights) "
           "fit in what 99.73 % at the campaign's confidence allows; each is the trade of one requirement, the "
           "others as they are (the campaign passes when all fit together). The searched structure is the "
-          "paper's rate, integral and drift weights; a law with load relief (α or acceleration feedback) is the "
-          "other trade, not in this search yet: the lower bound below says how much peak δ any law needs.", ""]
+          "paper's rate, integral and drift weights; load relief (below, when it ran) trades peak δ for pitch error; "
+          "the lower bound below says how much peak δ any law needs.", ""]
     return L
 
 

@@ -58,7 +58,7 @@ from lvhinf.studies.requirements import DEFAULT_REQUIREMENTS, Requirements
 
 __all__ = ["CampaignSpec", "CampaignPlant", "register_campaign_plant", "campaign_plant", "campaign_metrics",
            "summary_metrics", "pitch_error_growth", "DERIVED", "GROWTH_WINDOW_S",
-           "fly_chunk", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks", "summarize", "refly",
+           "fly_chunk", "Scenario", "run_campaign", "CampaignRun", "METRICS", "HISTORY_STEP_S", "read_chunks", "summarize", "refly",
            "margin_dispersion", "channel_margin_dispersions", "MarginDispersion"]
 
 #: Flight-summary metrics stored per flight (FlightSummary names).
@@ -722,6 +722,40 @@ def refly(folder, flight: int, *, record_dt_s: float = 0.05):
     flown = controller if plant.controllers is None else plant.controllers(spec, controller)
     result = simulate(vehicle, flown, actuators=actuators, config=config, n_flights=1, **per_flight)
     return spec, dict(zip(spec.dispersions.names, (float(v) for v in values[0]), strict=True)), result
+
+
+class Scenario:
+    """Chosen flights of a campaign with their inputs built once, to be flown
+    by any law many times (a design search): each flight's inputs come from
+    (seed, flight) alone, so a law flies them here exactly as in the campaign."""
+
+    def __init__(self, spec: CampaignSpec, flights):
+        flights = np.asarray(flights)
+        if flights.ndim != 1 or flights.size < 1 or not np.issubdtype(flights.dtype, np.integer) \
+                or np.any(flights < 0) or np.any(flights >= spec.n):
+            raise InputError(f"scenario flights must be flight numbers in 0..{spec.n - 1}; got {flights!r:.60}")
+        self.spec = spec
+        self.flights = flights.astype(int)
+        self.plant = campaign_plant(spec.plant)
+        parts = [_flight_inputs(spec, int(k), int(k) + 1) for k in self.flights]
+        params = {name: np.concatenate([p[1][name] for p in parts]) for name in parts[0][1]}
+        factors = np.concatenate([p[2] for p in parts])
+        offsets = None if parts[0][3] is None else np.concatenate([p[3] for p in parts])
+        self.actuators = {name: np.concatenate([p[4][name] for p in parts]) for name in parts[0][4]}
+        turbulence = (_turbulence(spec, self.flights, params["turbulence_sigma_m_s"])
+                      if "turbulence_sigma_m_s" in params else None)
+        self.vehicle, self.per_flight = self.plant.flights(spec, self.flights, params, factors, offsets, turbulence)
+        self.config = _config(spec, HISTORY_STEP_S, 0)
+
+    def fly(self, controller) -> dict[str, np.ndarray]:
+        """The flights' summary columns (the campaign's metrics) under ``controller``."""
+        from lvhinf.sim import simulate
+
+        flown = controller if self.plant.controllers is None else self.plant.controllers(self.spec, controller)
+        result = simulate(self.vehicle, flown, actuators=self.actuators, config=self.config,
+                          n_flights=self.flights.size, **self.per_flight)
+        columns = result.summary.columns()
+        return {name: np.asarray(columns[name]) for name in campaign_metrics(self.spec)}
 
 
 def fly_chunk(spec_json: str, start: int, stop: int, *, single_thread: bool = False) -> dict[str, np.ndarray]:

@@ -259,6 +259,30 @@ class _Frozen:
         n = 2 if self.rotational else 3
         self.design_plants = [(A[:n, :n], Bw[:n], B[:n]) for A, Bw, B in self.plants]
         self.nominal_design = self.design_plants[0]
+        self._servos, self._gyros = [m.servo for m in models], [m.gyro for m in models]
+        self._relief_family = None
+
+    @property
+    def relief_family(self):
+        """The models' loops of a static gain on the measurements and the
+        accelerometer (:data:`~lvhinf.studies.load_relief.RELIEF_MEASUREMENTS`), built on first use."""
+        if self._relief_family is None:
+            from lvhinf.vehicle.equations import BODY
+
+            self._relief_family = loop_family(self.coeffs, self._servos, self._gyros,
+                                              measurements=BODY.all_measurements)
+        return self._relief_family
+
+    def family_for(self, measurements) -> object:
+        """The loop family of a static law on ``measurements`` (the states' or with the accelerometer)."""
+        from lvhinf.vehicle.equations import BODY
+
+        if tuple(measurements) == BODY.measurements:
+            return self.family
+        if tuple(measurements) == BODY.all_measurements:
+            return self.relief_family
+        raise InputError(f"a static law on {', '.join(measurements)}: the tuning's loops screen gains on "
+                         f"{', '.join(BODY.measurements)} (and an_m)")
 
     def matrices(self, weights: PitchWeights) -> tuple[np.ndarray, np.ndarray]:
         """(C1, D12) of ``weights`` on the design plant's states."""
@@ -815,7 +839,7 @@ def law_margins(result: TuningResult, controller, name: str) -> LawMargins:
         raise InputError(f"law_margins screens static (scheduled) gain laws; {controller.name!r} is not one")
     loops, check, req = result.loops, result.check_times, result.requirements
     gains = controller.gains(check)
-    screens = [loops.at(t).family.screen(gains[k]) for k, t in enumerate(check)]
+    screens = [loops.at(t).family_for(controller.measurements).screen(gains[k]) for k, t in enumerate(check)]
     slack = np.stack([_slack(sc, req.at(t)) for sc, t in zip(screens, check, strict=True)])
     worst, failing = {}, {}
     for j, r in enumerate(REQUIREMENTS):
@@ -859,6 +883,18 @@ class LawOutcome:
 
 
 @named_errors
+def nominal_flights(table, controller) -> dict:
+    """The comparison's nominal flights of ``controller``: paper-style
+    disturbances, and the nominal jet-stream wind with its gust."""
+    from lvhinf.studies.common import fly
+    from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
+    from lvhinf.vehicle.reference import nominal_normal_wind
+
+    disturbances = {"paper": PaperDisturbance(),
+                    "wind": WindDisturbance(table, nominal_normal_wind(t_end_s=table.span[1]))}
+    return {s: fly(table, controller, w, table.span) for s, w in disturbances.items()}
+
+
 def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
                       campaign_folder=None, laws=COMPARED, progress=None, vehicle: dict | None = None,
                       t_end_s: float = 150.0, flight_requirements=None, gimbal_limit_deg: float | None = None) -> dict:
@@ -872,20 +908,15 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
     from pathlib import Path
 
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
-    from lvhinf.studies.common import fly
     from lvhinf.studies.laws import built_in_law
-    from lvhinf.vehicle.disturbances import PaperDisturbance, WindDisturbance
-    from lvhinf.vehicle.reference import nominal_normal_wind
 
     controllers = {"tuned": result.controller}
     for name in laws:
         controllers[name] = built_in_law(name, table)[0]
-    disturbances = {"paper": PaperDisturbance(),
-                    "wind": WindDisturbance(table, nominal_normal_wind(t_end_s=table.span[1]))}
     out = {}
     for k, (name, c) in enumerate(controllers.items()):
         margins = law_margins(result, c, name)
-        fl = {s: fly(table, c, w, table.span) for s, w in disturbances.items()}
+        fl = nominal_flights(table, c)
         campaign = None
         if flights and campaign_folder is not None:
             where = dict(n=flights, seed=seed, vehicle=vehicle, t_end_s=t_end_s, gimbal_limit_deg=gimbal_limit_deg)

@@ -1,0 +1,305 @@
+"""Load relief for a tuned autopilot: accelerometer feedback and a softer
+attitude loop through the high-q̄ region, tuned on dispersed flights.
+
+A law that holds attitude through the jet stream pays for the wind's
+aerodynamic moment on the unstable airframe in gimbal angle: with the
+attitude held, α is the wind's angle and δ ≈ (Mα/Mδ) α, whatever the law.
+Only a vehicle that turns into the wind sheds that moment, and the turn is a
+pitch error: load relief is the trade between the two. The relieved law is
+
+    δc = -s(t) K_∫e(t) ∫e_m - K_e(t) e_m - K_vz(t) vz - k_a(t) an_m
+
+on the tuned law's gains K(t), with the accelerometer ``an_m = Zv vz + Zδ δ
++ w1`` (the aerodynamic and nozzle normal acceleration: the only measurement
+that sees the wind), an attitude-gain scale s(t) and an accelerometer gain
+k_a(t) at knots spread over the flight times where the airframe's
+aerodynamic stiffness |Mv Zq| is at least :data:`ACTIVE_FRACTION` of its
+peak, linear in between and back to the tuned law (s = 1, k_a = 0) one knot
+spacing outside. Outside that window the law is the tuned one.
+
+Goals. The knobs (log s and k_a at each knot) are searched (Nelder-Mead,
+from the tuned law) for the smallest soft maximum over the scenario flights
+of each flight's worst normalised flight requirement (peak δ / its limit,
+peak pitch error / its limit, and so on; a lost flight counts 5), with the
+frozen-loop margins screened on every model of the tuning at every check
+time where the relief acts: where the tuned law keeps its margins
+:data:`~lvhinf.studies.tuning.SLACK` above their requirements the relieved
+law must, and where it does not, the relieved law may be no worse (a
+penalty beyond; the tuned law itself is always a candidate). The scenario is the worst flights of
+a campaign of the tuned law; :func:`relief_rounds` flies the relieved law's
+own campaign, adds the flights it fails, and designs again while that
+removes failures.
+
+What it cannot do. A causal law sees the wind only once it blows; the
+any-law bound of :mod:`lvhinf.studies.feasibility` knows the whole flight's
+wind in advance (as a wind-biased trajectory would). The gap between the two
+is what wind biasing can still buy, and the relief result says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import optimize
+
+from lvhinf.control.controllers import Controller, scheduled_gain
+from lvhinf.errors import InputError
+from lvhinf.vehicle.equations import BODY
+
+__all__ = ["ReliefResult", "ReliefRound", "relief_knots", "relief_law", "relieve", "relief_rounds", "worst_flights",
+           "flight_excess", "RELIEF_MEASUREMENTS",
+           "ACTIVE_FRACTION", "N_KNOTS", "LOST_EXCESS"]
+
+#: What the relieved law measures.
+RELIEF_MEASUREMENTS = BODY.all_measurements
+#: The relief acts where |Mv Zq| is at least this share of its flight peak.
+ACTIVE_FRACTION = 0.1
+#: Knots of s(t) and k_a(t).
+N_KNOTS = 6
+#: A lost flight's normalised excess in the goal (any figure at 5x its limit).
+LOST_EXCESS = 5.0
+#: The accelerometer knob's unit (rad of δc per m/s² of an_m): knobs of order one.
+ACCEL_UNIT = 1e-2
+#: Sharpness of the soft maximum over the flights (log-mean-exp).
+SHARPNESS = 12.0
+#: The search screens the margins at this many of the check times where the relief acts (then all).
+SEARCH_TIMES = 16
+#: Weight of the margin penalty (per unit of normalised slack short of SLACK).
+MARGIN_WEIGHT = 20.0
+
+
+def relief_knots(table, n: int = N_KNOTS, fraction: float = ACTIVE_FRACTION) -> np.ndarray:
+    """``n`` knots evenly over the flight times where the nominal aerodynamic
+    stiffness |Mv Zq| is at least ``fraction`` of its peak."""
+    t = np.asarray(table.time, float)
+    mv, zq = table.values_many(("Mv", "Zq"), t)
+    stiffness = np.abs(mv * zq)
+    if not np.max(stiffness) > 0:
+        raise InputError("the vehicle's table has no aerodynamic stiffness (Mv Zq is zero throughout): there is "
+                         "no aerodynamic load to relieve")
+    active = t[stiffness >= fraction * np.max(stiffness)]
+    return np.linspace(float(active[0]), float(active[-1]), n)
+
+
+def _profile(grid, knots, values, rest):
+    """values at the knots, ``rest`` one knot spacing outside, linear in between."""
+    h = (knots[-1] - knots[0]) / max(len(knots) - 1, 1)
+    x = np.r_[knots[0] - h, knots, knots[-1] + h]
+    return np.interp(grid, x, np.r_[rest, values, rest])
+
+
+def relief_law(base: Controller, knots, x, *, name: str = "relieved") -> Controller:
+    """The relieved law of a scheduled static ``base`` on
+    :data:`~lvhinf.vehicle.equations.BODY` measurements: ``x`` = (log s at
+    the knots, k_a / :data:`ACCEL_UNIT` at the knots)."""
+    knots = np.asarray(knots, float)
+    x = np.asarray(x, float)
+    if not base.is_static or base.per_flight or tuple(base.measurements) != BODY.measurements:
+        raise InputError(f"load relief is added to a scheduled static gain on {', '.join(BODY.measurements)} (a "
+                         f"tuned law); {base.name!r} is not one")
+    if x.shape != (2 * knots.size,) or not np.all(np.isfinite(x)):
+        raise InputError(f"relief knobs: {2 * knots.size} finite numbers (log s and k_a at {knots.size} knots)")
+    times = base.times if base.times is not None else np.array([0.0])
+    grid = np.unique(np.r_[times, knots, knots[0] - (knots[1] - knots[0]) if knots.size > 1 else knots[0],
+                           np.linspace(knots[0], knots[-1], 8 * knots.size)])
+    grid = grid[(grid >= times[0]) & (grid <= times[-1])] if times.size > 1 else grid
+    K = base.gains(grid)
+    s = np.exp(_profile(grid, knots, x[:knots.size], 0.0))
+    ka = _profile(grid, knots, x[knots.size:], 0.0) * ACCEL_UNIT
+    gains = np.column_stack([s * K[:, 0], K[:, 1], K[:, 2], ka])
+    return scheduled_gain(grid, gains, measurements=RELIEF_MEASUREMENTS, name=name,
+                          description=f"{base.name} with load relief: attitude-gain scale and accelerometer gain at "
+                                      f"{knots.size} knots {knots[0]:g}-{knots[-1]:g} s, linear in between")
+
+
+def flight_excess(metrics: dict[str, np.ndarray], requirements) -> np.ndarray:
+    """Each flight's worst normalised flight requirement (figure / limit; a
+    zero limit counts 1 + the figure; a lost flight :data:`LOST_EXCESS`)."""
+    lost = np.isfinite(np.asarray(metrics["loss_of_control_s"], float)) | \
+        np.isfinite(np.asarray(metrics["diverged_at_s"], float))
+    worst = np.zeros(lost.size)
+    for name in requirements.active():
+        if name == "loss_of_control" or requirements.METRICS[name] not in metrics:
+            continue  # derived from histories (growth): the relief acts where the flight is, not at its end
+        values = np.asarray(metrics[requirements.METRICS[name]], float)
+        limit = getattr(requirements, name)
+        v = values / limit if limit > 0 else np.where(values > 0, 1.0 + values, 0.0)
+        worst = np.maximum(worst, np.where(np.isfinite(v), v, LOST_EXCESS))
+    return np.where(lost, np.maximum(worst, LOST_EXCESS), worst)
+
+
+@dataclass(frozen=True, eq=False)
+class ReliefResult:
+    """A relieved law and what backs it."""
+
+    controller: Controller
+    knots_s: np.ndarray
+    attitude_scale: np.ndarray  # s at the knots
+    accel_gain: np.ndarray  # k_a at the knots (rad of δc per m/s² of an_m; δc = ... - k_a an_m)
+    flights: np.ndarray  # the scenario's flight numbers
+    excess_before: np.ndarray  # each scenario flight's worst normalised requirement, tuned law
+    excess_after: np.ndarray  # the same, relieved law
+    screen_slack: float  # worst screened margin slack over the models and the relief's check times
+    evaluations: int
+
+    def as_dict(self) -> dict:
+        return {"knots_s": self.knots_s.tolist(), "attitude_scale": self.attitude_scale.tolist(),
+                "accel_gain_rad_per_m_s2": self.accel_gain.tolist(), "scenario_flights": self.flights.tolist(),
+                "worst_excess_before": float(np.max(self.excess_before)),
+                "worst_excess_after": float(np.max(self.excess_after)),
+                "screen_slack": self.screen_slack, "evaluations": self.evaluations}
+
+
+def relieve(result, scenario, *, knots=None, evals: int = 300, start=None, progress=None) -> ReliefResult:
+    """Load relief for the tuned law of ``result`` (a
+    :class:`~lvhinf.studies.tuning.TuningResult`) on the flights of
+    ``scenario`` (a :class:`~lvhinf.studies.campaign.Scenario` on the linear
+    plant), its margins screened on the tuning's models (module docstring).
+    ``start``: knobs to start from (a previous round's); ``progress``: a
+    callable(done, total)."""
+    from lvhinf.studies.tuning import SLACK, _slack
+
+    if scenario.spec.plant != "linear":
+        raise InputError(f"load relief is designed on the linear plant (it measures an_m, which the "
+                         f"{scenario.spec.plant} plant does not give a controller yet)")
+    if isinstance(evals, bool) or not isinstance(evals, int) or not 10 <= evals <= 100_000:
+        raise InputError(f"evals must be a whole number in [10, 100000]; got {evals!r:.40}")
+    base = result.controller
+    knots = relief_knots(result.loops.table) if knots is None else np.asarray(knots, float)
+    if knots.ndim != 1 or knots.size < 2 or np.any(np.diff(knots) <= 0):
+        raise InputError("relief knots must be at least two increasing flight times")
+    h = (knots[-1] - knots[0]) / (knots.size - 1)
+    check = result.check_times[(result.check_times > knots[0] - h) & (result.check_times < knots[-1] + h)]
+    # The search screens a coarse subset (at most SEARCH_TIMES check times); the knobs it finds are then
+    # screened at every check time where the relief acts, and drawn back towards the tuned law until they pass.
+    coarse = check[np.unique(np.linspace(0, check.size - 1, min(SEARCH_TIMES, check.size)).round().astype(int))] \
+        if check.size else check
+    requirements = scenario.spec.requirements
+    n = knots.size
+
+    def margins(law, times) -> np.ndarray:
+        """The worst screened slack over the models and requirements at each of ``times``."""
+        gains = law.gains(times) if times.size else np.zeros((0, len(RELIEF_MEASUREMENTS)))
+        return np.array([float(np.min(_slack(result.loops.at(t).family_for(RELIEF_MEASUREMENTS).screen(gains[k]),
+                                             result.requirements.at(t)))) for k, t in enumerate(times)])
+
+    # Where the tuned law keeps the slack the relieved one must; where it does not, no worse than it.
+    tuned = relief_law(base, knots, np.zeros(2 * n))
+    floor_all = np.minimum(margins(tuned, check), SLACK)
+    floor = floor_all[np.isin(check, coarse)]
+    cache: dict = {}
+    count = [0]
+
+    def goal(x):
+        key = tuple(np.round(x, 9))
+        if key not in cache:
+            law = relief_law(base, knots, x)
+            short = float(np.sum(np.maximum(floor - margins(law, coarse), 0.0)))
+            excess = flight_excess(scenario.fly(law), requirements)
+            soft = float(np.log(np.mean(np.exp(SHARPNESS * np.minimum(excess, 50.0)))) / SHARPNESS)
+            cache[key] = (soft + MARGIN_WEIGHT * short, excess, short)
+            count[0] += 1
+            if progress is not None:
+                progress(min(count[0], evals), evals)
+        return cache[key][0]
+
+    x0 = np.zeros(2 * n) if start is None else np.asarray(start, float)
+    goal(np.zeros(2 * n))
+    before = cache[tuple(np.round(np.zeros(2 * n), 9))][1]
+    simplex = x0 + np.vstack([np.zeros(2 * n), np.diag([-0.5] * n + [3.0] * n)])
+    optimize.minimize(goal, x0, method="Nelder-Mead",
+                      options={"initial_simplex": simplex, "maxfev": evals, "xatol": 1e-3, "fatol": 1e-4})
+    feasible = [k for k in cache if cache[k][2] <= 1e-12]  # the tuned law (x = 0) is one
+    best = min(feasible, key=lambda k: cache[k][0])
+    x = np.array(best)
+    # every check time where it acts: draw the knobs back towards the tuned law (x = 0) until they pass
+    for shrink in (1.0, 0.85, 0.7, 0.5, 0.3, 0.0):
+        slacks = margins(relief_law(base, knots, shrink * x), check)
+        if np.all(slacks >= floor_all - 1e-12):
+            break
+    x = shrink * x
+    goal(x)
+    _, after, _ = cache[tuple(np.round(x, 9))]
+    slack = float(np.min(slacks)) if check.size else float("nan")
+    return ReliefResult(relief_law(base, knots, x), knots, np.exp(x[:n]), x[n:] * ACCEL_UNIT, scenario.flights,
+                        before, after, float(slack), count[0])
+
+
+def worst_flights(columns: dict[str, np.ndarray], requirements, k: int, *, exclude=()) -> np.ndarray:
+    """The flight numbers of the ``k`` flights of a campaign's columns with the
+    largest :func:`flight_excess` (lost flights first), ``exclude`` left out."""
+    excess = flight_excess(columns, requirements)
+    order = np.argsort(-excess, kind="stable")
+    flights = np.asarray(columns["flight"], int)[order]
+    keep = ~np.isin(flights, np.asarray(list(exclude), int))
+    return flights[keep][:k]
+
+
+@dataclass(frozen=True, eq=False)
+class ReliefRound:
+    """One design-and-verify round."""
+
+    scenario_flights: int
+    worst_excess: float  # on the scenario
+    campaign_flights: int
+    campaign_failures: int
+    folder: str  # the round's campaign folder (its name)
+
+    def as_dict(self) -> dict:
+        return {"scenario_flights": self.scenario_flights, "worst_excess": self.worst_excess,
+                "campaign_flights": self.campaign_flights, "campaign_failures": self.campaign_failures,
+                "campaign_folder": self.folder}
+
+
+def relief_rounds(result, base_campaign, folder, *, write, flights: int = 12, rounds: int = 3, evals: int = 300,
+                  progress=None):
+    """Relief designed on the ``flights`` worst flights of ``base_campaign``
+    (the tuned law's :class:`~lvhinf.studies.campaign.CampaignResult`) and
+    verified by the relieved law's own campaign of the same flights (in
+    ``folder``/campaign_relieved_<round>); while it fails, up to ``flights`` of its
+    failing flights (worst first) join the scenario and the relief is designed
+    again from the last knobs, for at most ``rounds`` rounds or until a round
+    removes no failure. ``write(relief)`` writes the relieved law's controller
+    file and returns its text (the campaign flies exactly that file; the
+    caller writes the best round's law last). Returns (the best ReliefResult,
+    its CampaignResult, the rounds)."""
+    from dataclasses import replace
+
+    from lvhinf.studies.campaign import Scenario, run_campaign, summarize
+
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or not 1 <= rounds <= 20:
+        raise InputError(f"rounds must be a whole number in [1, 20]; got {rounds!r:.40}")
+    if isinstance(flights, bool) or not isinstance(flights, int) or not 1 <= flights <= 1000:
+        raise InputError(f"scenario flights must be a whole number in [1, 1000]; got {flights!r:.40}")
+    spec0 = base_campaign.spec
+    requirements = spec0.requirements
+    scenario = worst_flights(base_campaign.columns, requirements, flights)
+    best = None
+    history = []
+    x = None
+    for r in range(rounds):
+        relief = relieve(result, Scenario(spec0, scenario), evals=evals, start=x,
+                         progress=None if progress is None else (lambda d, t, r=r: progress(f"relief {r + 1}", d, t)))
+        x = np.r_[np.log(relief.attitude_scale), relief.accel_gain / ACCEL_UNIT]
+        doc = write(relief)
+        spec = replace(spec0, controller="relieved", controller_doc=doc)
+        where = Path(folder) / f"campaign_relieved_{r + 1}"  # one folder per round: a rerun resumes each
+        run_campaign(spec, where)
+        campaign = summarize(where, spec)
+        history.append(ReliefRound(int(scenario.size), float(np.max(relief.excess_after)), campaign.flights_completed,
+                                   campaign.flights_failed, where.name))
+        if best is None or campaign.flights_failed < best[1].flights_failed:
+            best = (relief, campaign)
+        else:
+            break  # this round removed no failure: the previous law stands
+        if campaign.flights_failed == 0:
+            break
+        more = worst_flights(campaign.columns, requirements, flights, exclude=scenario)
+        more = more[np.isin(more, np.asarray(campaign.columns["flight"], int)[campaign.failed])]
+        if more.size == 0:
+            break
+        scenario = np.r_[scenario, more]
+    relief, campaign = best
+    return relief, campaign, tuple(history)

@@ -1,0 +1,139 @@
+"""Load relief: the scenario flies a campaign's flights exactly, the relieved
+law is the tuned one where it does not act, the search never makes its
+scenario worse, its margins hold by the certified margin code, and the
+controller file it writes flies the same flights to the same figures."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import lvhinf
+from lvhinf.analysis.margins import margins_at
+from lvhinf.control.controller_file import write_controller
+from lvhinf.errors import InputError
+from lvhinf.studies.campaign import CampaignSpec, Scenario, run_campaign, summarize
+from lvhinf.studies.dispersions import dispersion_set
+from lvhinf.studies.laws import built_in_law
+from lvhinf.studies.load_relief import (
+    flight_excess, relief_knots, relief_law, relief_rounds, relieve, worst_flights,
+)
+from lvhinf.studies.requirements import DEFAULT_MARGIN_REQUIREMENTS
+from lvhinf.studies.tuning import ModelLoops, tuning_models
+
+SMALL = dispersion_set([
+    {"name": "Mv", "distribution": "normal", "sigma": 0.10, "truncate_sigma": 3.0},
+    {"name": "servo_time_constant", "distribution": "normal", "sigma": 0.10, "truncate_sigma": 3.0},
+], source="test set")
+
+
+@pytest.fixture(scope="module")
+def setting(tmp_path_factory):
+    table = lvhinf.reference_vehicle()
+    base = built_in_law("scheduled", table)[0]
+    models = tuning_models(SMALL)
+    result = SimpleNamespace(controller=base, loops=ModelLoops(table, None, models),
+                             check_times=np.arange(0.0, 150.01, 2.5), requirements=DEFAULT_MARGIN_REQUIREMENTS,
+                             models=models)
+    folder = tmp_path_factory.mktemp("relief") / "campaign_scheduled"
+    spec = CampaignSpec(controller="scheduled", n=24, seed=3, chunk=24)
+    run_campaign(spec, folder)
+    return SimpleNamespace(table=table, base=base, result=result, spec=spec, campaign=summarize(folder, spec),
+                           folder=folder.parent)
+
+
+def test_a_scenario_flies_its_flights_as_the_campaign_did(setting):
+    flights = np.array([17, 2, 9])
+    flown = Scenario(setting.spec, flights).fly(setting.base)
+    stored = setting.campaign.columns
+    where = [int(np.flatnonzero(stored["flight"] == k)[0]) for k in flights]
+    for name in ("peak_delta_deg", "peak_pitch_error_deg", "peak_delta_rate_deg_s", "time_at_rate_limit_s"):
+        assert np.array_equal(flown[name], np.asarray(stored[name])[where]), name
+    with pytest.raises(InputError, match="flight numbers"):
+        Scenario(setting.spec, [24])
+
+
+def test_the_relieved_law_is_the_tuned_one_where_it_does_not_act(setting):
+    knots = relief_knots(setting.table)
+    assert 20.0 < knots[0] < knots[-1] < 110.0  # the high-q̄ region of the reference ascent, before staging
+    zero = relief_law(setting.base, knots, np.zeros(2 * knots.size))
+    t = np.linspace(0.0, 150.0, 301)
+    K = setting.base.gains(t)
+    assert np.allclose(zero.gains(t), np.column_stack([K, np.zeros(t.size)]), rtol=1e-12, atol=1e-12)
+    x = np.r_[np.full(knots.size, -0.5), np.full(knots.size, 2.0)]
+    relieved = relief_law(setting.base, knots, x)
+    h = knots[1] - knots[0]
+    outside = (t <= knots[0] - h) | (t >= knots[-1] + h)
+    assert np.allclose(relieved.gains(t)[outside], zero.gains(t)[outside], rtol=1e-12, atol=1e-12)
+    at = relieved.gains(knots)
+    assert np.allclose(at[:, 0], np.exp(-0.5) * setting.base.gains(knots)[:, 0]) and np.allclose(at[:, 3], 0.02)
+    with pytest.raises(InputError, match="knobs"):
+        relief_law(setting.base, knots, np.zeros(3))
+    with pytest.raises(InputError, match="scheduled static gain"):
+        relief_law(relieved, knots, np.zeros(2 * knots.size))
+
+
+def test_relief_never_worsens_its_scenario_keeps_the_margins_and_its_file_flies_the_same(setting, tmp_path):
+    requirements = setting.spec.requirements
+    worst = worst_flights(setting.campaign.columns, requirements, 4)
+    excess = flight_excess(setting.campaign.columns, requirements)
+    order = np.argsort(-excess, kind="stable")
+    assert np.array_equal(worst, np.asarray(setting.campaign.columns["flight"])[order[:4]])
+    relief = relieve(setting.result, Scenario(setting.spec, worst), evals=40)
+    assert relief.evaluations >= 10
+    assert np.max(relief.excess_after) <= np.max(relief.excess_before) + 1e-12
+    # the certified margin code (not the screen), every model, where the relief acts: each margin
+    # meets its requirement where the tuned law's does, and is no worse than the tuned law's elsewhere
+    h = relief.knots_s[1] - relief.knots_s[0]
+    tol = 0.1
+    for t in np.arange(relief.knots_s[0] - h + 2.5, relief.knots_s[-1] + h, 10.0):
+        frozen = setting.result.loops.at(float(t))
+        for i, m in enumerate(setting.result.models):
+            new = margins_at(frozen.coeffs[i], relief.controller.at(float(t)), servo=m.servo, gyro=m.gyro)
+            old = margins_at(frozen.coeffs[i], setting.base.at(float(t)), servo=m.servo, gyro=m.gyro)
+            assert new.stable or not old.stable, (t, m.label)
+            if not old.stable:
+                continue
+            assert new.rigid_pm_deg >= min(30.0, old.rigid_pm_deg) - tol, (t, m.label, new.rigid_pm_deg)
+            assert new.delay_margin_s >= min(0.05, old.delay_margin_s) - 1e-3, (t, m.label)
+            if new.gm_reduction_db is not None and old.gm_reduction_db is not None:
+                assert -new.gm_reduction_db >= min(6.0, -old.gm_reduction_db) - tol, (t, m.label)
+    # written and read back, it flies the scenario to the same figures
+    path = write_controller(tmp_path / "relieved.json", relief.controller)
+    from dataclasses import replace
+
+    spec = replace(setting.spec, controller="relieved", controller_doc=path.read_text(encoding="utf-8"))
+    from lvhinf.studies.campaign import _law
+
+    flown = Scenario(spec, worst).fly(_law(spec)[0])
+    assert np.allclose(flight_excess(flown, requirements), relief.excess_after, rtol=1e-9, atol=1e-12)
+
+
+def test_rounds_keep_the_law_with_fewest_failures(setting, tmp_path):
+    def write(relief):
+        return write_controller(tmp_path / "controller_relieved.json", relief.controller).read_text(encoding="utf-8")
+
+    relief, campaign, rounds = relief_rounds(setting.result, setting.campaign, tmp_path, write=write, flights=3,
+                                             rounds=2, evals=20)
+    assert 1 <= len(rounds) <= 2
+    assert campaign.flights_failed == min(r.campaign_failures for r in rounds)
+    assert campaign.flights_completed == setting.spec.n
+    assert rounds[0].scenario_flights == 3
+
+
+def test_bad_relief_requests_are_named(setting):
+    from dataclasses import replace
+
+    with pytest.raises(InputError, match="linear plant"):
+        relieve(setting.result, SimpleNamespace(spec=replace(setting.spec, plant="nonlinear")))
+    with pytest.raises(InputError, match="evals"):
+        relieve(setting.result, Scenario(setting.spec, [0]), evals=3)
+    with pytest.raises(InputError, match="knots"):
+        relieve(setting.result, Scenario(setting.spec, [0]), knots=[50.0])
+    table = setting.table
+    still = lvhinf.vehicle.table.CoefficientTable(table.time, {**table.columns, "Mv": np.zeros(table.time.size)},
+                                                  table.units, table.interpolation, "no aerodynamics")
+    with pytest.raises(InputError, match="no aerodynamic load"):
+        relief_knots(still)
