@@ -57,6 +57,18 @@ def test_the_campaign_verdict(flown):
     assert d["flights_examined"] == 2 and len(d["per_flight"]) == 2
 
 
+def test_the_trade_figure_draws_other_laws_on_the_same_flights(flown, tmp_path):
+    import matplotlib.image
+
+    from lvhinf.report.bound_report import bound_figure
+
+    b = campaign_bound(flown, flights=2)
+    plain = bound_figure(b, tmp_path / "plain.png", "the LTV law")
+    both = bound_figure(b, tmp_path / "both.png", "the LTV law",
+                        also={"another law": (np.array([3.0, np.nan]), np.array([5.0, 7.0]))})
+    assert not np.array_equal(matplotlib.image.imread(plain), matplotlib.image.imread(both))
+
+
 def test_the_verdict_statistics():
     bounds = np.array([7.0, 6.5, 5.0, 4.0])
     v = any_law_verdict(bounds, n=1000, limit_deg=6.0, pitch_error_deg=6.0)

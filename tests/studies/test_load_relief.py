@@ -121,6 +121,19 @@ def test_rounds_keep_the_law_with_fewest_failures(setting, tmp_path):
     assert campaign.flights_failed == min(r.campaign_failures for r in rounds)
     assert campaign.flights_completed == setting.spec.n
     assert rounds[0].scenario_flights == 3
+    # what tune reports of it: the campaign's own figures, the certified margins' verdict, the knots
+    from lvhinf.report.tuning_report import _relief_section, relief_json, relief_words
+    from lvhinf.studies.tuning import LawOutcome, law_margins
+
+    outcome = LawOutcome("relieved", relief.controller, law_margins(setting.result, relief.controller, "relieved"),
+                         {}, campaign)
+    doc = relief_json(outcome, relief, rounds)
+    assert doc["campaign_failures"] == int(np.sum(campaign.failed)) and doc["campaign_flights"] == setting.spec.n
+    assert doc["campaign_success_lower_bound"] == campaign.success_lower_bound
+    assert doc["margins_met"] == outcome.margins.met and len(doc["rounds"]) == len(rounds)
+    assert f"{campaign.flights_failed} of {setting.spec.n} flights fail" in relief_words(outcome, relief, rounds)
+    text = "\n".join(_relief_section(outcome, relief, rounds, setting.campaign))
+    assert f"{relief.knots_s[0]:.4g}" in text and "| relieved |" in text and "| tuned |" in text
 
 
 def test_bad_relief_requests_are_named(setting):

@@ -7,6 +7,8 @@ import argparse
 import math
 import sys
 
+import numpy as np
+
 from lvhinf.cli._paths import GIMBAL_HELP, gimbal_limit, non_negative_int, number_in, output_dir
 from lvhinf.errors import InputError
 
@@ -37,8 +39,10 @@ def add_parser(sub) -> None:
         "where, by how much and which binds, and keeps the best compromise. The tuned law's own campaign decides the "
         "flight requirements: requirements_met in the JSON is true only when the margins and the campaign both pass "
         "(the exit status is 0 either way). When that campaign fails peak δ, the smallest peak δ any law needs on its "
-        "10 worst flights says whether the failure is the law's or the vehicle's (about 2 minutes more). Measured on "
-        "2 cores shared with a test run: 16 minutes (--quick: 7) before that bound.")
+        "10 worst flights says whether the failure is the law's or the vehicle's (about 2 minutes more), and load "
+        "relief is designed on its worst flights and verified by its own campaign (--load-relief). Above the "
+        "atmosphere (where vz moves no moment) the design has no vz gain. Measured on 2 cores shared with a test "
+        "run: 16 minutes (--quick: 7) before that bound.")
     p.add_argument("--vehicle", metavar="FILE", help="coefficient table (default: the reference vehicle)")
     p.add_argument("--requirements", metavar="FILE",
                    help="requirements file (TOML): its [margins] table (flight-time windows allowed); default "
@@ -173,6 +177,16 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
         comparison["relieved"] = relief[0]
         files["relieved_controller"] = str(out / "controller_relieved.json")
         files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
+        if bound is not None:  # the causal trade beside the any-law one, on the same flights
+            from lvhinf.report.bound_report import bound_figure
+
+            c = relief[0].campaign
+            where = [int(np.flatnonzero(np.asarray(c.columns["flight"]) == k)[0]) for k in bound.flights]
+            kept = ~np.asarray(c.lost, bool)[where]
+            flown = tuple(np.where(kept, np.asarray(c.columns[m], float)[where], np.nan)
+                          for m in ("peak_pitch_error_deg", "peak_delta_deg"))
+            files["any_law_bound_figure"] = str(bound_figure(bound, out / "any_law_bound.png", "the tuned law",
+                                                             also={"tuned + load relief": flown}))
     files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
     files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))
     payload = to_json(result, comparison, files, bound)

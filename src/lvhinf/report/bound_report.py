@@ -58,10 +58,12 @@ def bound_stop(bound) -> str:
     return "" if g is None else f" and no further than the ±{g:g} deg gimbal stop"
 
 
-def bound_figure(bound, path: Path, law: str) -> Path:
+def bound_figure(bound, path: Path, law: str, *, also: dict | None = None) -> Path:
     """The trade: the smallest peak δ any law needs against the pitch error
     allowed (the flight with the largest bound), the requirement lines, and
-    the examined flights as this law flew them and as the bound allows."""
+    the examined flights as this law flew them and as the bound allows;
+    ``also``: {label: (peak pitch error, peak δ)} of other laws on the same
+    flights (deg; NaN for a flight they lost)."""
     import matplotlib.pyplot as plt
 
     v = bound.verdict
@@ -73,6 +75,11 @@ def bound_figure(bound, path: Path, law: str) -> Path:
     if flown.any():
         ax.scatter(bound.flown_peak_pitch_error_deg[flown], bound.flown_peak_delta_deg[flown], color="C1",
                    marker="x", label=f"{law} as flown (the examined flights it kept)")
+    for k, (label, (pitch, delta)) in enumerate((also or {}).items()):
+        pitch, delta = np.asarray(pitch, float), np.asarray(delta, float)
+        keep = np.isfinite(pitch) & np.isfinite(delta)
+        ax.scatter(pitch[keep], delta[keep], color=f"C{k + 2}", marker="+", s=60,
+                   label=f"{label} as flown (the same flights)")
     finite = np.isfinite(bound.bound_deg)
     ax.scatter(np.full(int(finite.sum()), v.pitch_error_deg), bound.bound_deg[finite], color="C0", marker=".",
                label="any law, the same flights, at the pitch requirement")

@@ -126,7 +126,8 @@ def tracking_figure(comparison: dict, path):
     for ax in axes.flat:
         ax.grid(alpha=0.3)
     axes[0, -1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.suptitle("The tuned autopilot beside the paper's LTV law, the RDE law and the optimal-γ schedule "
+    relieved = " and its load-relieved form" if "relieved" in comparison else ""
+    fig.suptitle(f"The tuned autopilot{relieved} beside the paper's LTV law, the RDE law and the optimal-γ schedule "
                  "(nominal vehicle; a lost flight is drawn until its loss, marked x)", fontsize=10)
     return save(fig, path)
 

@@ -17,8 +17,8 @@ aerodynamic stiffness |Mv Zq| is at least :data:`ACTIVE_FRACTION` of its
 peak, linear in between and back to the tuned law (s = 1, k_a = 0) one knot
 spacing outside. Outside that window the law is the tuned one.
 
-Goals. The knobs (log s and k_a at each knot) are searched (Nelder-Mead,
-from the tuned law) for the smallest soft maximum over the scenario flights
+Goals. The knobs (log s and k_a at each knot) are searched (a coarse grid of
+one s and one k_a for every knot, then Nelder-Mead from its best) for the smallest soft maximum over the scenario flights
 of each flight's worst normalised flight requirement (peak δ / its limit,
 peak pitch error / its limit, and so on; a lost flight counts 5), with the
 frozen-loop margins screened on every model of the tuning at every check
@@ -38,6 +38,7 @@ is what wind biasing can still buy, and the relief result says so.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -64,6 +65,9 @@ LOST_EXCESS = 5.0
 ACCEL_UNIT = 1e-2
 #: Sharpness of the soft maximum over the flights (log-mean-exp).
 SHARPNESS = 12.0
+#: The coarse look's grid: log s and k_a / ACCEL_UNIT, the same at every knot.
+COARSE_LOG_SCALES = (0.0, -0.4, -0.8, -1.2, -1.6)
+COARSE_ACCEL = (-4.0, -2.0, 0.0, 2.0, 4.0)
 #: The search screens the margins at this many of the check times where the relief acts (then all).
 SEARCH_TIMES = 16
 #: Weight of the margin penalty (per unit of normalised slack short of SLACK).
@@ -205,9 +209,17 @@ def relieve(result, scenario, *, knots=None, evals: int = 300, start=None, progr
                 progress(min(count[0], evals), evals)
         return cache[key][0]
 
-    x0 = np.zeros(2 * n) if start is None else np.asarray(start, float)
     goal(np.zeros(2 * n))
     before = cache[tuple(np.round(np.zeros(2 * n), 9))][1]
+    if start is None:
+        # A coarse look first: one scale and one accelerometer gain for every knot, on a grid; the
+        # simplex then starts from the best of them (a local search from the tuned law alone stays
+        # near it: the trade needs the attitude gain well down at once).
+        for log_s, ka in itertools.product(COARSE_LOG_SCALES, COARSE_ACCEL):
+            goal(np.r_[np.full(n, log_s), np.full(n, ka)])
+        x0 = np.array(min(cache, key=lambda k: cache[k][0]))
+    else:
+        x0 = np.asarray(start, float)
     simplex = x0 + np.vstack([np.zeros(2 * n), np.diag([-0.5] * n + [3.0] * n)])
     optimize.minimize(goal, x0, method="Nelder-Mead",
                       options={"initial_simplex": simplex, "maxfev": evals, "xatol": 1e-3, "fatol": 1e-4})
@@ -261,7 +273,8 @@ def relief_rounds(result, base_campaign, folder, *, write, flights: int = 12, ro
     ``folder``/campaign_relieved_<round>); while it fails, up to ``flights`` of its
     failing flights (worst first) join the scenario and the relief is designed
     again from the last knobs, for at most ``rounds`` rounds or until a round
-    removes no failure. ``write(relief)`` writes the relieved law's controller
+    neither removes a failure nor eases the campaign's 99.73rd-percentile
+    normalised requirement. ``write(relief)`` writes the relieved law's controller
     file and returns its text (the campaign flies exactly that file; the
     caller writes the best round's law last). Returns (the best ReliefResult,
     its CampaignResult, the rounds)."""
@@ -290,10 +303,11 @@ def relief_rounds(result, base_campaign, folder, *, write, flights: int = 12, ro
         campaign = summarize(where, spec)
         history.append(ReliefRound(int(scenario.size), float(np.max(relief.excess_after)), campaign.flights_completed,
                                    campaign.flights_failed, where.name))
-        if best is None or campaign.flights_failed < best[1].flights_failed:
-            best = (relief, campaign)
+        score = (campaign.flights_failed, float(np.percentile(flight_excess(campaign.columns, requirements), 99.73)))
+        if best is None or score < best[2]:
+            best = (relief, campaign, score)
         else:
-            break  # this round removed no failure: the previous law stands
+            break  # this round removed no failure nor eased the worst: the previous law stands
         if campaign.flights_failed == 0:
             break
         more = worst_flights(campaign.columns, requirements, flights, exclude=scenario)
@@ -301,5 +315,5 @@ def relief_rounds(result, base_campaign, folder, *, write, flights: int = 12, ro
         if more.size == 0:
             break
         scenario = np.r_[scenario, more]
-    relief, campaign = best
+    relief, campaign, _ = best
     return relief, campaign, tuple(history)
