@@ -24,7 +24,8 @@ peak pitch error / its limit, and so on; a lost flight counts 5), with the
 frozen-loop margins screened on every model of the tuning at every check
 time where the relief acts: where the tuned law keeps its margins
 :data:`~lvhinf.studies.tuning.SLACK` above their requirements the relieved
-law must, and where it does not, the relieved law may be no worse (a
+law must, where it meets them with less the relieved law must still meet
+them, and where it fails one the relieved law may be no worse (a
 penalty beyond; the tuned law itself is always a candidate). The scenario is the worst flights of
 a campaign of the tuned law; :func:`relief_rounds` flies the relieved law's
 own campaign, adds the flights it fails, and designs again while that
@@ -189,9 +190,11 @@ def relieve(result, scenario, *, knots=None, evals: int = 300, start=None, progr
         return np.array([float(np.min(_slack(result.loops.at(t).family_for(RELIEF_MEASUREMENTS).screen(gains[k]),
                                              result.requirements.at(t)))) for k, t in enumerate(times)])
 
-    # Where the tuned law keeps the slack the relieved one must; where it does not, no worse than it.
+    # Where the tuned law keeps the slack the relieved one must; where it meets a requirement with less,
+    # the relieved law must still meet it; where it fails one, the relieved law may be no worse.
     tuned = relief_law(base, knots, np.zeros(2 * n))
-    floor_all = np.minimum(margins(tuned, check), SLACK)
+    tuned_slack = margins(tuned, check)
+    floor_all = np.where(tuned_slack >= SLACK, SLACK, np.where(tuned_slack >= 0.0, 0.0, tuned_slack))
     floor = floor_all[np.isin(check, coarse)]
     cache: dict = {}
     count = [0]
