@@ -27,6 +27,14 @@ def _span(text: str) -> tuple[float, float]:
     return a, b
 
 
+def _relief_flights(text: str) -> int:
+    """--load-relief: refused when parsed, not after the tuning's minutes."""
+    n = non_negative_int(text)
+    if n > 1000:
+        raise argparse.ArgumentTypeError(f"{text!r:.40}: at most 1000 scenario flights (0: no load relief)")
+    return n
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "tune", help="design a scheduled H∞ autopilot to margin requirements over the dispersed envelope",
@@ -67,7 +75,7 @@ def add_parser(sub) -> None:
                    help="a quicker, coarser run: check every 2 s, a smaller search, 200-flight campaigns")
     p.add_argument("--gimbal-limit-deg", type=gimbal_limit, metavar="DEG",
                    help=GIMBAL_HELP.replace("δ stops", "the campaigns' δ stops"))
-    p.add_argument("--load-relief", type=non_negative_int, default=None, metavar="N",
+    p.add_argument("--load-relief", type=_relief_flights, default=None, metavar="N",
                    help="when the tuned law's campaign fails peak δ, design load relief (accelerometer gain and a "
                    "softer attitude gain through high q̄) on its N worst flights, verify it by its own campaign and "
                    "add the flights it fails, written as controller_relieved.json (default 12; 6 with --quick; 0: "
