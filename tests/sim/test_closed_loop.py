@@ -100,7 +100,7 @@ def test_the_accelerometer_against_the_adaptive_reference(table):
     for name in FIGURES:
         assert got[name] == pytest.approx(ref[name], rel=2e-5), name
     assert abs(got["peak_delta_deg"] - without["peak_delta_deg"]) > 1e-3 * without["peak_delta_deg"]
-    # A gain array is still on the three state measurements; the nonlinear plant has no accelerometer.
+    # A gain array is still on the three state measurements.
     assert simulate(table, ltv.gains(np.array([62.0]))[0], config=cfg).summary.n_flights == 1
 
 

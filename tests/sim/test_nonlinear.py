@@ -112,11 +112,13 @@ def test_ballistic_flight_and_torque_free_rotation_keep_their_invariants(vehicle
                                atol=2e-3 * g * 200.0)
 
 
-def _adaptive_closed_loop(vehicle, controller, t_end, t_start=0.0):
+def _adaptive_closed_loop(vehicle, controller, t_end, t_start=0.0, accel_gain=0.0):
     """The nonlinear plant, the limited servo and a static gain on the true
     rate (ideal gyro), integrated by DOP853 from the nominal state at
     ``t_start``, restarted at the staging (the rows jump there): an
-    independent integration of what the kernel flies."""
+    independent integration of what the kernel flies. ``accel_gain``: δc
+    also takes -k a_n, the accelerometer written as what it senses, the
+    body-normal acceleration less gravity's share, ẇ - q u - g(h) cos θ."""
     step, atm = vehicle.atmosphere
     S, d, xg = vehicle.geometry
     program = vehicle.program
@@ -129,9 +131,12 @@ def _adaptive_closed_loop(vehicle, controller, t_end, t_start=0.0):
         rows = vehicle.rows(np.array([t]))[:, 0]
         _, _, _, Dk = controller.matrices(np.array([t]))
         e = qc - q
-        cmd = float(Dk[0, 0] @ np.array([int_e, e, w]))
+        cmd = float(Dk[0, 0, :3] @ np.array([int_e, e, w]))
         r = pitch_plane_rhs(*rows, S, d, xg, 0.0, 0.0, atm, step, vehicle.aero, MACH_STEP, t, q, theta, w, u, x, h,
                             delta, 0.0, 0.0, 0.0, 0.0, 0.0)
+        if accel_gain:
+            g = G0 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h)) ** 2
+            cmd -= accel_gain * (r[1] - q * u - g * math.cos(theta))
         return [r[0], r[1], r[2], q, r[3], r[4],
                 servo_rate(delta, cmd, servo.time_constant_s, servo.rate_limit, servo.position_limit), e]
 
@@ -171,6 +176,31 @@ def test_the_kernel_flies_the_nonlinear_loop_as_an_adaptive_integrator_does(vehi
     np.testing.assert_allclose(h["u"][:, 0], y[0], rtol=1e-7, atol=1e-6)
     np.testing.assert_allclose(h["altitude"][:, 0], y[5], rtol=1e-7, atol=1e-5)
     np.testing.assert_allclose(h["vz"][:, 0], y[1], rtol=0, atol=1e-6 * np.max(np.abs(y[1])))
+
+
+def test_the_accelerometer_senses_the_specific_force(vehicle):
+    """A load-relief gain on an_m beside the LTV law: the kernel's
+    accelerometer (F_z/m from the plant's forces) against the reference's
+    (the acceleration less gravity) through lift-off, pitch-over and max q̄;
+    the gain changes the flight."""
+    from lvhinf.control.controllers import Controller
+
+    ka = 0.01  # rad of δc per m/s²
+    ltv = built_in_law("ltv", vehicle.table)[0]
+    tg = np.arange(0.0, 45.0 + 1e-9, 0.05)
+    K = ltv.matrices(tg)[3][:, 0, :]  # (T, 3): δc = Dk y
+    both = Controller(("int_e_m", "e_m", "vz", "an_m"), np.zeros((tg.size, 0, 0)), np.zeros((tg.size, 0, 4)),
+                      np.zeros((tg.size, 1, 0)), np.concatenate([K, np.full((tg.size, 1), -ka)], axis=1)[:, None, :],
+                      times=tg)
+    config = SimulationConfig(t_end_s=45.0, gyro=False)
+    flown = lvhinf.simulate(vehicle, both, config=config)
+    y = _adaptive_closed_loop(vehicle, both, 45.0, accel_gain=ka).sol(flown.t)
+    h = flown.histories
+    assert np.max(np.abs(h["delta"][:, 0] - y[6])) < 1e-6 * np.max(np.abs(y[6]))
+    assert np.max(np.abs(h["theta"][:, 0] - y[3])) < 1e-7
+    np.testing.assert_allclose(h["vz"][:, 0], y[1], rtol=0, atol=1e-6 * np.max(np.abs(y[1])))
+    without = lvhinf.simulate(vehicle, ltv, config=config).histories["delta"][:, 0]
+    assert np.max(np.abs(without - h["delta"][:, 0])) > 0.01 * np.max(np.abs(without))
 
 
 def test_no_step_straddles_the_staging(vehicle):

@@ -461,7 +461,7 @@ def _register_built_in_plants() -> None:
     from lvhinf.vehicle.equations import BODY
 
     register_campaign_plant(CampaignPlant("linear", _linear_flights, BODY.all_measurements))
-    register_campaign_plant(CampaignPlant("nonlinear", _nonlinear_plant_flights, BODY.measurements))
+    register_campaign_plant(CampaignPlant("nonlinear", _nonlinear_plant_flights, BODY.all_measurements))
     register_campaign_plant(CampaignPlant("6dof", _six_dof_flights, BODY.measurements,
                                           pitch_error_history="pitch_error", delta_history="delta_pitch",
                                           delta_rate_history="delta_dot_pitch", metrics=tuple(SUMMARY_EXTRA),

@@ -1,8 +1,11 @@
 """The nonlinear pitch-plane vehicle as a kernel form.
 
 Loop states ``[∫e, e, vz = w, δ, q_m, q̇_m, ∫e_m, u, x, h]``: the body form's
-seven (its first three measurements, same servo and gyro, :func:`body_measure`) and the
-axial velocity, downrange and altitude. The plant is
+seven (its measurements, same servo and gyro, :func:`body_measure`) and the
+axial velocity, downrange and altitude. The accelerometer ``an_m`` is the
+plant's normal specific force at the centre of gravity, F_z/m + w1 (and the
+propellant flux's normal force with ``variable_mass``): what Eq. 11's
+Zv vz + Zδ δ + w1 linearises. The plant is
 :func:`lvhinf.vehicle.nonlinear.pitch_plane_rhs`; the wind is the jet-stream
 profile along the flight's altitude (per-flight scale, altitude shift and
 direction) plus its time part (a gust along the wind's direction and a
@@ -24,6 +27,7 @@ from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, Kern
 from lvhinf.sim.forms.body import STATES as BODY_STATES
 from lvhinf.sim.forms.body import body_actuate, body_command, body_measure, body_record, body_start, pitch_stage
 from lvhinf.vehicle.disturbances import jet_stream_speed
+from lvhinf.vehicle.atmosphere import G0
 from lvhinf.vehicle.equations import BODY
 from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS, pitch_plane_rhs
 
@@ -75,7 +79,6 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
     peak_speed, peak_altitude = p.wind_profile[0], p.wind_profile[1]
     for b in range(BLOCK):
         int_e, e, vz, delta, q_m, q_md, e_m = body_measure(G, L, b, rin, h, qc, g_on, g_off)
-        cmd = body_command(G, L, b)
         u = G[X + _U, b] + h * G[rin + _U, b]
         down = G[X + _U + 1, b] + h * G[rin + _U + 1, b]
         alt = G[X + _U + 2, b] + h * G[rin + _U + 2, b]
@@ -88,6 +91,11 @@ def _stage(p, inp, i, a, last, rin, h, rk, G, g_on, g_off):
                             thc - int_e, vz, u, down, alt, delta + G[R_DB, b],
                             G[R_W, b], G[R_W + 1, b], wind * G[AUX + A_WP + 2, b], wind * G[AUX + A_WP + 3, b],
                             G[AUX + A_GW + 1, b])
+        # The accelerometer at the centre of gravity: the normal specific force
+        # F_z/m (= -n_z g0) with the disturbance force w1 and the propellant flux's
+        # normal force (zero unless variable_mass), as Eq. 11's an_m.
+        G[L.M + 3, b] = -r[8] * G0 + G[R_W, b] + G[C + 12, b] * (x_gimbal - G[C + 4, b]) * (qc - e) / G[C + 2, b]
+        cmd = body_command(G, L, b)
         G[rk, b] = e
         G[rk + 1, b] = qcd - r[2]
         G[rk + 2, b] = r[1]
@@ -187,7 +195,8 @@ def _prepare(vehicle, *, program, disturbance, config, tg, stride, wind):
 
 
 NONLINEAR_FORM = register_form(KernelForm(
-    name="nonlinear", inputs=NonlinearInputs, states=STATES, coefficients=ROWS, measurements=BODY.measurements,
+    name="nonlinear", inputs=NonlinearInputs, states=STATES, coefficients=ROWS, measurements=BODY.all_measurements,
+    gain_measurements=BODY.measurements,
     histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, alpha_from_speed=False,
     aux_rows=12, per_flight_inputs={"wind_params": 1, "gust": 1}, start=_start, observe=_observe, bad=_bad,
     record=_record, finish=_finish,
