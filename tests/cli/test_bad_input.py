@@ -477,8 +477,8 @@ def test_wind_profile_options_need_a_profile(tmp_path, capsys):
 
 def test_a_controller_file_on_the_accelerometer_flies_and_is_analysed(tmp_path, capsys):
     """an_m beside the state measurements: simulate, campaign and margins
-    take it on the linear plant; the nonlinear plant, which has no
-    accelerometer yet, refuses it by name."""
+    take it on the linear plant and the nonlinear pitch plane; the 6-DOF
+    plant, which has no accelerometer yet, refuses it by name."""
     from lvhinf.control.controllers import static_gain
     from lvhinf.control.controller_file import write_controller
     from lvhinf.control.paper import PAPER_K_LTI
@@ -491,7 +491,10 @@ def test_a_controller_file_on_the_accelerometer_flies_and_is_analysed(tmp_path, 
     _fails(["margins", "--controller", str(path), "--time", "60"], capsys, "lvhinf margins --servo")
     assert main(["campaign", "--controller", str(path), "--n", "2", "--out", str(tmp_path / "c"), "--json"]) == 0
     capsys.readouterr()
-    _fails(["campaign", "--controller", str(path), "--n", "2", "--plant", "nonlinear", "--out", str(tmp_path / "n")],
+    assert main(["campaign", "--controller", str(path), "--n", "2", "--plant", "nonlinear", "--out",
+                 str(tmp_path / "n"), "--json"]) == 0
+    capsys.readouterr()
+    _fails(["campaign", "--controller", str(path), "--n", "2", "--plant", "6dof", "--out", str(tmp_path / "s")],
            capsys, "an_m")
 
 
@@ -530,3 +533,16 @@ def test_a_campaign_writes_the_program_it_flew_and_reads_it_back(tmp_path, capsy
                  str(tmp_path / "b"), "--json"]) == 0
     again = json.loads(capsys.readouterr().out)
     assert again["percentiles"] == first["percentiles"]
+
+
+def test_tune_on_the_nonlinear_plant_refuses_a_vehicle_file(tmp_path, capsys):
+    """--plant nonlinear flies the reference vehicle's physics: a coefficient
+    file has none to fly, said before any work, nothing written."""
+    from lvhinf.vehicle.io import write_csv
+    from lvhinf.vehicle.reference import reference_vehicle
+
+    path = write_csv(reference_vehicle(), tmp_path / "v.csv")
+    _fails(["tune", "--plant", "nonlinear", "--vehicle", str(path), "--out", str(tmp_path / "t")], capsys,
+           "--plant nonlinear flies the reference vehicle's physics")
+    _fails(["tune", "--plant", "6dof", "--out", str(tmp_path / "t")], capsys, "invalid choice")
+    assert not (tmp_path / "t").exists()

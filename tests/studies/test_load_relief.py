@@ -137,10 +137,8 @@ def test_rounds_keep_the_law_with_fewest_failures(setting, tmp_path):
 
 
 def test_bad_relief_requests_are_named(setting):
-    from dataclasses import replace
-
-    with pytest.raises(InputError, match="linear plant"):
-        relieve(setting.result, SimpleNamespace(spec=replace(setting.spec, plant="nonlinear")))
+    with pytest.raises(InputError, match="linear plant or the nonlinear pitch plane.*6dof plant"):
+        relieve(setting.result, SimpleNamespace(spec=SimpleNamespace(plant="6dof")))
     with pytest.raises(InputError, match="evals"):
         relieve(setting.result, Scenario(setting.spec, [0]), evals=3)
     with pytest.raises(InputError, match="knots"):

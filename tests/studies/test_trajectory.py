@@ -157,3 +157,85 @@ def _physical():
     from lvhinf.studies.dispersions import PHYSICAL_DISPERSIONS
 
     return PHYSICAL_DISPERSIONS
+
+
+@pytest.fixture(scope="module")
+def nonlinear_design():
+    return zero_alpha_program(plant="nonlinear", wind=WindProfile())
+
+
+def test_the_nonlinear_tracking_flight_balances_the_moment_and_integrates_the_plant():
+    """NonlinearVehicle.track in the jet stream, checked point by point with
+    NonlinearVehicle.derivative (the wind's components written out here): q̇
+    is q̇c at the δ it reports, α is the derivative's, and u̇, ẇ are the
+    tracked histories' own derivatives."""
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle, PlaneWind
+
+    vehicle = NonlinearVehicle()
+    t = np.arange(0.0, 150.0 + 1e-9, 0.05)
+    flown = vehicle.track([DEFAULT_PROGRAM], t, PlaneWind(gust=None))
+    jet = WindProfile()
+    du, dw = np.gradient(flown.u[0], t), np.gradient(flown.w[0], t)
+    for k in (300, 520, 800, 1400, 2100, 2900):  # pitch-over, max q̄, the upper atmosphere, the second stage
+        qc, qcd, _, theta = (float(v[0]) for v in DEFAULT_PROGRAM.profile(np.array([t[k]])))
+        h = float(flown.altitude[0, k])
+        d = vehicle.derivative(t[k], (flown.u[0, k], flown.w[0, k], qc, theta, h), flown.delta[0, k],
+                               wind=(float(jet(np.array([h]))[0]), 0.0, 0.0))
+        assert d["q_dot"] == pytest.approx(qcd, rel=1e-9, abs=1e-12)
+        assert d["alpha"] == pytest.approx(flown.alpha[0, k], rel=1e-12, abs=1e-15)
+        assert d["u_dot"] == pytest.approx(du[k], rel=1e-4, abs=1e-4)
+        assert d["w_dot"] == pytest.approx(dw[k], rel=1e-3, abs=1e-4)
+    # no wind, the same flight without the jet stream's share of α
+    calm = vehicle.track([DEFAULT_PROGRAM], t)
+    assert np.max(np.abs(calm.alpha - flown.alpha)) > math.radians(2.0)
+    with pytest.raises(InputError, match="straddles the jump at 112 s"):
+        vehicle.track([DEFAULT_PROGRAM], np.linspace(0.0, 150.0, 1001))
+
+
+def test_a_program_designed_on_the_nonlinear_plant_cuts_its_loads_and_is_a_local_optimum(nonlinear_design):
+    """Biased to the jet stream on the nonlinear plant: the air-relative q̄α
+    and δ under attitude tracking fall, the vertical rise and the end
+    attitude are kept, and no small change of the bump rates lowers the goal
+    it was designed to (the Gauss-Newton point is a minimum of the nonlinear
+    goal, not only of its linearisation)."""
+    from lvhinf.studies.trajectory import STEP_S, _bumps, _goal
+
+    d = nonlinear_design
+    b, a = d.before, d.after
+    assert d.plant == "nonlinear" and d.as_dict()["designed_on"] == "nonlinear"
+    assert a["peak_qbar_alpha_pa_deg"] < 0.5 * b["peak_qbar_alpha_pa_deg"]
+    assert a["peak_delta_deg"] < 0.3 * b["peak_delta_deg"]
+    t = np.arange(0.0, 150.0 + 1e-9, STEP_S)
+    assert np.array_equal(d.program.rate(t[t <= 8.0]), DEFAULT_PROGRAM.rate(t[t <= 8.0]))
+    assert abs(math.degrees(d.program.attitude(150.0) - DEFAULT_PROGRAM.attitude(150.0))) < 1.5
+    centres, basis = _bumps(DEFAULT_PROGRAM, t)
+    rates = np.array(d.program.rates_deg_s)
+
+    def goal(c):
+        p = ShapedProgram(centres_s=tuple(centres), width_s=d.program.width_s, rates_deg_s=tuple(c))
+        f = d.vehicle.track([p], t, d.wind)
+        return float(np.sum(_goal(f.qbar[0], np.zeros((t.size, c.size)), np.zeros((t.size, c.size)), basis,
+                                  f.alpha[0], f.delta[0], c)[1] ** 2))
+
+    best = goal(rates)
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        step = 0.02 * rng.standard_normal(rates.size)
+        assert goal(rates + step) > best and goal(rates - step) > best
+    # the table it is tuned on: the reference vehicle's coefficients along the new program
+    assert "altitude" in d.table.columns and "shaped pitch program" in d.table.source
+    (a0, d0, q0), (a1, d1, q1) = d.responses(t)
+    assert np.degrees(np.max(q1 * np.abs(a1))) == pytest.approx(a["peak_qbar_alpha_pa_deg"], rel=1e-12)
+
+
+def test_nonlinear_design_requests_are_checked():
+    with pytest.raises(InputError, match="WindProfile"):
+        zero_alpha_program(plant="nonlinear", wind=lambda h: 0.0 * h)
+    with pytest.raises(InputError, match="plant must be 'linear' or 'nonlinear'"):
+        zero_alpha_program(plant="6dof")
+    with pytest.raises(InputError, match="vehicle= is the nonlinear design's"):
+        zero_alpha_program(flight_table(DEFAULT_PROGRAM), vehicle=object())
+    with pytest.raises(InputError, match="NonlinearVehicle"):
+        zero_alpha_program(plant="nonlinear", vehicle="reference")
+    with pytest.raises(InputError, match="not a coefficient table"):
+        zero_alpha_program(flight_table(DEFAULT_PROGRAM), plant="nonlinear")

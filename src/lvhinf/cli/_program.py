@@ -12,7 +12,8 @@ PROGRAM_HELP = ("the pitch program (linear or nonlinear plant): 'paper' (the pap
                 "near-zero angle of attack through the high-q̄ region in no wind), 'mean-wind' (the same, biased to "
                 "the campaigns' undispersed jet stream), or a program file (.json, as campaign and tune write it); "
                 "designed on Eq. 11, the reference vehicle's coefficients re-derived along the shaped trajectory (about "
-                "20 s); the nonlinear plant flies it with its own physics")
+                "20 s); with --plant nonlinear designed on the nonlinear pitch plane instead (its own trajectory and "
+                "air-relative α; about 10 s)")
 
 
 def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", wind_profile=None):
@@ -34,8 +35,9 @@ def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", w
         from lvhinf.vehicle.disturbances import WindProfile
 
         design = zero_alpha_program(table, wind=WindProfile() if name == "mean-wind" else None, t_end_s=t_end_s,
-                                    note="zero α in no wind" if name == "zero-alpha" else
-                                    "zero α in the undispersed jet stream")
+                                    note=("zero α in no wind" if name == "zero-alpha" else
+                                          "zero α in the undispersed jet stream")
+                                    + (" (nonlinear plant)" if plant == "nonlinear" else ""), plant=plant)
         return design, design.program.as_dict(), program_words(design)
     path = Path(name)
     if path.suffix.lower() != ".json":
@@ -53,7 +55,8 @@ def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", w
 def program_words(design) -> str:
     """One line on a shaped program and what it buys (perfect tracking)."""
     b, a = design.before, design.after
-    return (f"program: {design.program.note} (perfect tracking on the nominal coefficients: peak q̄α "
+    on = "the nonlinear plant" if design.plant == "nonlinear" else "the nominal coefficients"
+    return (f"program: {design.program.note} (perfect tracking on {on}: peak q̄α "
             f"{b['peak_qbar_alpha_pa_deg']:.0f} -> {a['peak_qbar_alpha_pa_deg']:.0f} Pa deg, peak δ "
             f"{b['peak_delta_deg']:.2f} -> {a['peak_delta_deg']:.2f} deg; attitude within "
             f"{design.largest_attitude_change_deg:.1f} deg of the paper's"

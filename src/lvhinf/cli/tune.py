@@ -84,6 +84,10 @@ def add_parser(sub) -> None:
     p.add_argument("--program", metavar="NAME|FILE", default="paper",
                    help=PROGRAM_HELP + "; the law is tuned on that table and its campaigns fly that program, written "
                    "as program.json beside the controller")
+    p.add_argument("--plant", choices=("linear", "nonlinear"), default="linear",
+                   help="the plant the campaigns (and load relief's flights) fly and --program is designed on: "
+                   "linear (Eq. 11 on the table, the default) or nonlinear (the reference vehicle's pitch-plane "
+                   "physics, air-relative α); the law is tuned on the frozen linear models either way")
     p.add_argument("--out", default="tune", help="output folder (default: tune/)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
@@ -102,9 +106,12 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     # One file, both kinds: [margins] for the design, the rest for its campaigns' flight verdict.
     flight_requirements = read_requirements(args.requirements) if args.requirements is not None else DEFAULT_REQUIREMENTS
     dispersions = dispersions_from(args.dispersions)
+    if args.plant == "nonlinear" and args.vehicle:
+        raise InputError("--plant nonlinear flies the reference vehicle's physics; a vehicle file (--vehicle) has "
+                         "only coefficients: tune it on the linear plant")
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
     design, program, program_note = program_option(args.program, table=table if args.vehicle else None,
-                                                   t_end_s=min(150.0, table.span[1]))
+                                                   t_end_s=min(150.0, table.span[1]), plant=args.plant)
     if program is not None:
         if design is not None:
             table = design.table  # on the reference vehicle: re-derived along the shaped trajectory
@@ -185,7 +192,7 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
 
         from pathlib import Path
 
-        reference = _is_reference(table)
+        reference = _is_reference(table) or args.plant == "nonlinear"  # the nonlinear plant flies its own physics
         flyable = reference or "altitude" in table.columns  # the campaigns' jet stream blows along the altitude
         name = Path(args.vehicle).name if args.vehicle else table.source
         if not flyable and flights:
@@ -196,7 +203,8 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
                                        campaign_folder=out if flyable else None, progress=bar,
                                        vehicle=None if reference else {**table.as_dict(), "name": name},
                                        t_end_s=min(150.0, table.span[1]), flight_requirements=flight_requirements,
-                                       gimbal_limit_deg=args.gimbal_limit_deg, program=args.program_data)
+                                       gimbal_limit_deg=args.gimbal_limit_deg, program=args.program_data,
+                                       plant=args.plant)
         files["tracking_figure"] = str(tracking_figure(comparison, out / "tracking.png"))
     from lvhinf.studies.feasibility import bound_if_peak_delta_fails
 
@@ -228,6 +236,11 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
     files["margins_figure"] = str(margins_figure(result, out / "margins_along_flight.png"))
     files["knobs_figure"] = str(knobs_figure(result, out / "knobs.png"))
     payload = to_json(result, comparison, files, bound)
+    payload["plant"] = args.plant
+    if args.plant != "linear" and tuned_campaign is not None:
+        notes.append(f"The campaigns (and load relief's flights) fly the {args.plant} plant; the nominal flights "
+                     "and the margins are the linear model's, and the any-law bound is computed on the linear plant "
+                     "only. Reproduce a campaign with `lvhinf campaign --plant nonlinear ...`.")
     if args.program_data is not None:
         payload["program"] = {"note": args.program_data.get("note", ""), "data": args.program_data,
                               **({} if args.program_design is None else {

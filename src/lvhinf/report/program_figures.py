@@ -1,5 +1,6 @@
 """The shaped pitch program beside the paper's: attitude, angle of attack,
-q̄α and δ with the attitude tracked perfectly on the nominal coefficients."""
+q̄α and δ with the attitude tracked perfectly (on the nominal coefficients,
+or on the nonlinear plant for a program designed there)."""
 
 from __future__ import annotations
 
@@ -14,9 +15,7 @@ def program_figure(design, path):
 
     t0, t1 = design.table.span
     t = np.arange(0.0, t1 + 1e-9, 0.05)
-    (a0, d0), (a1, d1) = design.responses(t)
-    q0 = design.base_table.values_many(("qbar",), t)[0]
-    q1 = design.table.values_many(("qbar",), t)[0]
+    (a0, d0, q0), (a1, d1, q1) = design.responses(t)
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True, constrained_layout=True)
     rows = [("pitch attitude θc [deg]", np.degrees(design.base.attitude(t)), np.degrees(design.program.attitude(t))),
             ("angle of attack α [deg]", np.degrees(a0), np.degrees(a1)),
@@ -31,8 +30,10 @@ def program_figure(design, path):
     axes[-1].set_xlabel("flight time [s]")
     b, a = design.before, design.after
     fig.suptitle(wrap_title(
-        f"Pitch program shaped for near-zero α through high q̄ (attitude tracked perfectly, nominal coefficients"
-        f"{', re-derived along it' if design.rederived else ''}): peak q̄α {b['peak_qbar_alpha_pa_deg']:.0f} -> "
+        f"Pitch program shaped for near-zero α through high q̄ (attitude tracked perfectly, "
+        + ("the nonlinear plant's physics and air-relative α" if design.plant == "nonlinear" else
+           "nominal coefficients" + (", re-derived along it" if design.rederived else ""))
+        + f"): peak q̄α {b['peak_qbar_alpha_pa_deg']:.0f} -> "
         f"{a['peak_qbar_alpha_pa_deg']:.0f} Pa deg, peak δ {b['peak_delta_deg']:.2f} -> {a['peak_delta_deg']:.2f} deg"),
         fontsize=10)
     return save(fig, path)

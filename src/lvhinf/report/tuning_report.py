@@ -188,7 +188,7 @@ def relief_words(outcome, relief, rounds) -> str:
             f"{'met' if outcome.margins.met else 'NOT all met'}; {len(rounds)} round(s)")
 
 
-def _relief_section(outcome, relief, rounds, tuned) -> list[str]:
+def _relief_section(outcome, relief, rounds, tuned, bound_shown: bool = False) -> list[str]:
     c = outcome.campaign
     L = ["## Load relief", "",
          "The tuned law with an accelerometer gain k_a and its attitude gain scaled by s through the high-q̄ region "
@@ -213,10 +213,18 @@ def _relief_section(outcome, relief, rounds, tuned) -> list[str]:
                     f"{100 * camp.success_lower_bound:.2f} % | {d['p50']:.3g} / {d['max']:.3g} | "
                     f"{p['p50']:.3g} / {p['max']:.3g} | "
                     f"{', '.join(f'{o.name} {o.failures}' for o in camp.requirements if o.failures) or 'none'} |")
+    if c.spec.plant != "linear":
+        rows.append(f"\nThe campaigns fly the {c.spec.plant} plant (the relief's scenario flights too); the law and its "
+                    "margins are the linear model's.")
+    closing = ""
+    if bound_shown:
+        closing = (" A causal law sees the wind only as it blows; the any-law bound above knows the whole flight's "
+                   "wind: the gap between the two is what " + (
+                       "a better law (or a program biased closer to the day's wind) can still buy."
+                       if c.spec.program is not None else "a wind-biased pitch program (--program mean-wind) can "
+                       "still buy."))
     L += rows + ["", f"Margins of the relieved law: {'met' if outcome.margins.met else '**not all met**'} on every "
-                 "model at every check time (screened; the worst of each certified). A causal law sees the wind only "
-                 "as it blows; the any-law bound above knows the whole flight's wind, as a wind-biased trajectory "
-                 "would: the gap between the two is what biasing can still buy.", ""]
+                 "model at every check time (screened; the worst of each certified)." + closing, ""]
     return L
 
 
@@ -249,7 +257,7 @@ def report_markdown(result: TuningResult, comparison: dict | None, files: dict, 
         L += bound_markdown(bound, Path(files.get("any_law_bound_figure", "any_law_bound.png")).name, "the tuned law")
     if relief is not None:
         L += _relief_section(*relief, None if not comparison or "tuned" not in comparison
-                             else comparison["tuned"].campaign)
+                             else comparison["tuned"].campaign, bound_shown=bound is not None)
     L += ["## Design points", "", "| t [s] | w_rate | w_int | w_drift | γ | γ* | γ on all models | K_int | K_e | K_vz | "
           "worst slack | binds | model |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in result.points:

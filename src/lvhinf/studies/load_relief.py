@@ -168,14 +168,14 @@ def relieve(result, scenario, *, knots=None, evals: int = 300, start=None, progr
     """Load relief for the tuned law of ``result`` (a
     :class:`~lvhinf.studies.tuning.TuningResult`) on the flights of
     ``scenario`` (a :class:`~lvhinf.studies.campaign.Scenario` on the linear
-    plant), its margins screened on the tuning's models (module docstring).
+    plant or the nonlinear pitch plane), its margins screened on the tuning's models (module docstring).
     ``start``: knobs to start from (a previous round's); ``progress``: a
     callable(done, total)."""
     from lvhinf.studies.tuning import SLACK, _slack
 
-    if scenario.spec.plant != "linear":
-        raise InputError(f"load relief is designed on the linear plant (it measures an_m, which the "
-                         f"{scenario.spec.plant} plant does not give a controller yet)")
+    if scenario.spec.plant not in ("linear", "nonlinear"):
+        raise InputError(f"load relief is designed on the linear plant or the nonlinear pitch plane (it measures "
+                         f"an_m, which the {scenario.spec.plant} plant does not give a controller yet)")
     if isinstance(evals, bool) or not isinstance(evals, int) or not 10 <= evals <= 100_000:
         raise InputError(f"evals must be a whole number in [10, 100000]; got {evals!r:.40}")
     base = result.controller

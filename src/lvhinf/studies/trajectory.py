@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lvhinf.errors import InputError
-from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram, ShapedProgram
+from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, MAX_RATE_DEG_S, PitchProgram, ShapedProgram
 
 __all__ = ["ProgramDesign", "zero_alpha_program", "perfect_tracking", "flight_table", "STEP_S", "REDERIVE"]
 
@@ -62,6 +62,8 @@ WIDTH_S = 4.0
 W_FLOOR, W_ATTITUDE, W_DELTA, W_SMOOTH, W_RIDGE = 0.5, 0.1, 1.0, 10.0, 1e-3
 #: Design-and-re-derive passes on the reference vehicle.
 REDERIVE = 2
+#: The nonlinear design's probe of each bump rate, its step tolerance (deg/s) and its Gauss-Newton steps.
+NL_PROBE_DEG_S, NL_TOLERANCE_DEG_S, NL_ITERATIONS = 1e-3, 1e-4, 12
 
 
 def perfect_tracking(table, program: PitchProgram, t, normal_wind=None):
@@ -118,31 +120,38 @@ class ProgramDesign:
     largest_attitude_change_deg: float  # max |θc_shaped - θc_base|
     base: PitchProgram = DEFAULT_PROGRAM
     base_table: object = None  # the table the base program flies (the paper's trajectory on the reference vehicle)
-    wind: object = None  # the wind it is biased to (altitude -> speed), or None
+    wind: object = None  # the wind it is biased to (altitude -> speed; a PlaneWind on the nonlinear plant), or None
+    plant: str = "linear"  # what it was designed on: "linear" (Eq. 11) or "nonlinear" (the pitch-plane physics)
+    vehicle: object = None  # the NonlinearVehicle of a nonlinear design
 
     def responses(self, t):
-        """Perfect-tracking (α, δ) of the base and the shaped program on ``t`` (uniform): ((α, δ), (α, δ))."""
+        """Perfect-tracking (α, δ, q̄) of the base and the shaped program on ``t`` (uniform; from 0 on the
+        nonlinear plant): ((α, δ, q̄), (α, δ, q̄))."""
         t = np.asarray(t, float)
+        if self.plant == "nonlinear":
+            flown = self.vehicle.track([self.base, self.program], t, self.wind)
+            return tuple((flown.alpha[k], flown.delta[k], flown.qbar[k]) for k in (0, 1))
         before = perfect_tracking(self.base_table, self.base, t, _normal(self.wind, self.base_table, self.base, t))
         after = perfect_tracking(self.table, self.program, t, _normal(self.wind, self.table, self.program, t))
-        return before[:2], after[:2]
+        return ((*before[:2], self.base_table.values_many(("qbar",), t)[0]),
+                (*after[:2], self.table.values_many(("qbar",), t)[0]))
 
     def as_dict(self) -> dict:
         return {"program": self.program.as_dict(), "rederived": self.rederived, "before": self.before,
-                "after": self.after, "largest_attitude_change_deg": self.largest_attitude_change_deg}
+                "after": self.after, "largest_attitude_change_deg": self.largest_attitude_change_deg,
+                "designed_on": self.plant}
 
 
-def _peaks(table, alpha, delta, t) -> dict:
-    qbar = table.values_many(("qbar",), t)[0]
+def _peaks(table, alpha, delta, t, qbar=None) -> dict:
+    qbar = table.values_many(("qbar",), t)[0] if qbar is None else qbar
     return {"peak_alpha_deg": float(np.degrees(np.max(np.abs(alpha)))),
             "peak_alpha_time_s": float(t[int(np.argmax(np.abs(alpha)))]),
             "peak_qbar_alpha_pa_deg": float(np.max(qbar * np.degrees(np.abs(alpha)))),
             "peak_delta_deg": float(np.degrees(np.max(np.abs(delta))))}
 
 
-def _shape(table, base: PitchProgram, t, vw, note) -> ShapedProgram:
-    c = _coefficients(table, t)
-    h = t[1] - t[0]
+def _bumps(base: PitchProgram, t):
+    """The bump centres after the vertical rise and each unit bump's (Δqc, Δq̇c, Δθ) on ``t``, (T, n) each."""
     first = base.t_vertical_s + 2.0 * WIDTH_S
     centres = np.arange(first, t[-1] + 1e-9, WIDTH_S)
     if centres.size < 2:
@@ -153,23 +162,73 @@ def _shape(table, base: PitchProgram, t, vw, note) -> ShapedProgram:
         one = ShapedProgram(**_fields(base), centres_s=(float(tj),), width_s=WIDTH_S, rates_deg_s=(1.0,))
         for b, v in zip(basis, one.correction(t)):
             b[:, j] = v
-    a_bumps, d_bumps, _ = _response(c, *basis, np.zeros(t.size), h)
-    qc0, qcd0, change0, _ = base.profile(t)
-    a0, d0, _ = _response(c, qc0, qcd0, change0, vw, h)
-    share = c["qbar"] / np.max(c["qbar"])
+    return centres, basis
+
+
+def _goal(qbar, a_bumps, d_bumps, basis, a0, d0, coef):
+    """The least-squares rows and right-hand side of the module docstring's
+    goal for the step Δc from the bump rates ``coef`` (deg/s), where α and δ
+    are ``a0``, ``d0`` and their sensitivities to the rates ``a_bumps``,
+    ``d_bumps`` (T, n): the goal is exact for a linear response."""
+    share = qbar / np.max(qbar)
     w_alpha = np.maximum(share, W_FLOOR)
     w_att = math.sqrt(W_ATTITUDE) * (1.0 - share)
     ridge = math.sqrt(W_RIDGE) * math.radians(1.0)  # W_RIDGE weighs the rates in rad/s; the unknowns are in deg/s
     rows = np.vstack([w_alpha[:, None] * a_bumps, w_att[:, None] * basis[2], math.sqrt(W_DELTA) * d_bumps,
-                      math.sqrt(W_SMOOTH) * basis[1], ridge * np.eye(centres.size)])
-    rhs = np.concatenate([-w_alpha * a0, np.zeros(t.size), -math.sqrt(W_DELTA) * d0, np.zeros(t.size),
-                          np.zeros(centres.size)])
+                      math.sqrt(W_SMOOTH) * basis[1], ridge * np.eye(coef.size)])
+    rhs = np.concatenate([-w_alpha * a0, -w_att * (basis[2] @ coef), -math.sqrt(W_DELTA) * d0,
+                          -math.sqrt(W_SMOOTH) * (basis[1] @ coef), -ridge * coef])
+    return rows, rhs
+
+
+def _program(base, centres, coef, note) -> ShapedProgram:
+    return ShapedProgram(**_fields(base), centres_s=tuple(float(x) for x in centres), width_s=WIDTH_S,
+                         rates_deg_s=tuple(float(x) for x in coef), note=note)
+
+
+def _shape(table, base: PitchProgram, t, vw, note) -> ShapedProgram:
+    c = _coefficients(table, t)
+    h = t[1] - t[0]
+    centres, basis = _bumps(base, t)
+    a_bumps, d_bumps, _ = _response(c, *basis, np.zeros(t.size), h)
+    qc0, qcd0, change0, _ = base.profile(t)
+    a0, d0, _ = _response(c, qc0, qcd0, change0, vw, h)
+    rows, rhs = _goal(c["qbar"], a_bumps, d_bumps, basis, a0, d0, np.zeros(centres.size))
     coef, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
     if not np.all(np.isfinite(coef)):
         raise InputError(f"{table.name}: shaping the program gave no finite correction (check the table's "
                          "coefficients)")
-    return ShapedProgram(**_fields(base), centres_s=tuple(float(x) for x in centres), width_s=WIDTH_S,
-                         rates_deg_s=tuple(float(x) for x in coef), note=note)
+    return _program(base, centres, coef, note)
+
+
+def _shape_nonlinear(vehicle, base: PitchProgram, t, wind, note) -> ShapedProgram:
+    """The same goal on the nonlinear plant's attitude-tracking flights
+    (:meth:`~lvhinf.vehicle.nonlinear.NonlinearVehicle.track`, the air-
+    relative α): Gauss-Newton on the bump rates, the sensitivities by
+    forward differences of :data:`NL_PROBE_DEG_S`, to a step below
+    :data:`NL_TOLERANCE_DEG_S` (at most :data:`NL_ITERATIONS`)."""
+    centres, basis = _bumps(base, t)
+    n = centres.size
+    coef = np.zeros(n)
+    for _ in range(NL_ITERATIONS):
+        programs = [_program(base, centres, coef, note)] + [
+            _program(base, centres, coef + NL_PROBE_DEG_S * np.eye(n)[j], note) for j in range(n)]
+        flown = vehicle.track(programs, t, wind)
+        if not np.all(np.isfinite(flown.delta)):
+            raise InputError("shaping the program on the nonlinear plant: no nozzle deflection holds the attitude "
+                             "at some time (the program or the wind asks for more moment than the vehicle has)")
+        a_bumps = (flown.alpha[1:] - flown.alpha[0]).T / NL_PROBE_DEG_S
+        d_bumps = (flown.delta[1:] - flown.delta[0]).T / NL_PROBE_DEG_S
+        rows, rhs = _goal(flown.qbar[0], a_bumps, d_bumps, basis, flown.alpha[0], flown.delta[0], coef)
+        step, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
+        coef = coef + step
+        if not np.all(np.isfinite(coef)) or np.max(np.abs(coef)) > MAX_RATE_DEG_S:
+            raise InputError("shaping the program on the nonlinear plant did not converge (the bump rates ran "
+                             f"beyond {MAX_RATE_DEG_S:g} deg/s)")
+        if np.max(np.abs(step)) < NL_TOLERANCE_DEG_S:
+            return _program(base, centres, coef, note)
+    raise InputError(f"shaping the program on the nonlinear plant did not converge in {NL_ITERATIONS} Gauss-Newton "
+                     f"steps (last step {np.max(np.abs(step)):.3g} deg/s)")
 
 
 def _fields(p: PitchProgram) -> dict:
@@ -209,7 +268,7 @@ def _normal(wind, table, program, t):
 
 
 def zero_alpha_program(table=None, *, base: PitchProgram = DEFAULT_PROGRAM, wind=None, t_end_s: float = 150.0,
-                       note: str | None = None) -> ProgramDesign:
+                       note: str | None = None, plant: str = "linear", vehicle=None) -> ProgramDesign:
     """The program of ``base``'s family shaped for (near) zero α through the
     high-q̄ region (module docstring) on ``table`` (None: the reference
     vehicle, its coefficients re-derived along the shaped trajectory).
@@ -217,7 +276,14 @@ def zero_alpha_program(table=None, *, base: PitchProgram = DEFAULT_PROGRAM, wind
     altitude (m) -> speed (m/s) such as
     :class:`~lvhinf.vehicle.disturbances.WindProfile` (None: no wind), blown
     normal to the program's attitude along the table's altitude as a
-    campaign blows it."""
+    campaign blows it.
+
+    ``plant="nonlinear"``: designed on the nonlinear pitch plane instead
+    (``vehicle``, a :class:`~lvhinf.vehicle.nonlinear.NonlinearVehicle`;
+    default the reference vehicle), its own trajectory and air-relative α
+    under attitude tracking, the wind a WindProfile (or a PlaneWind: scale,
+    shift and direction) along the flight's own altitude; the table returned
+    is the reference vehicle's coefficients re-derived along the program."""
     if not isinstance(base, PitchProgram) or isinstance(base, ShapedProgram):
         raise InputError("base must be a plain PitchProgram (the family the shaped program corrects)")
     if isinstance(t_end_s, bool) or not isinstance(t_end_s, (int, float)) or not 10.0 <= t_end_s <= 1000.0:
@@ -225,6 +291,15 @@ def zero_alpha_program(table=None, *, base: PitchProgram = DEFAULT_PROGRAM, wind
     if wind is not None and not callable(wind):
         raise InputError(f"wind must be a callable of altitude (m) -> horizontal speed (m/s), e.g. WindProfile(); "
                          f"got {type(wind).__name__}")
+    if plant == "nonlinear":
+        if table is not None:
+            raise InputError("the nonlinear design flies the vehicle's own physics: give vehicle= (a "
+                             "NonlinearVehicle), not a coefficient table")
+        return _nonlinear_design(vehicle, base, wind, t_end_s, note)
+    if plant != "linear":
+        raise InputError(f"plant must be 'linear' or 'nonlinear'; got {plant!r:.40}")
+    if vehicle is not None:
+        raise InputError("vehicle= is the nonlinear design's (plant='nonlinear'); the linear design takes a table")
     rederive = table is None
     if rederive:
         if base != DEFAULT_PROGRAM:
@@ -254,3 +329,30 @@ def zero_alpha_program(table=None, *, base: PitchProgram = DEFAULT_PROGRAM, wind
     change = np.degrees(np.max(np.abs(program.attitude(t) - base.attitude(t))))
     return ProgramDesign(program, table, rederive, before, _peaks(table, a1, d1, t), float(change), base, table0,
                          wind)
+
+
+def _nonlinear_design(vehicle, base, wind, t_end_s, note) -> ProgramDesign:
+    from lvhinf.vehicle.disturbances import WindProfile
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle, PlaneWind
+
+    vehicle = NonlinearVehicle() if vehicle is None else vehicle
+    if not isinstance(vehicle, NonlinearVehicle):
+        raise InputError(f"vehicle must be a NonlinearVehicle; got {type(vehicle).__name__}")
+    if base != DEFAULT_PROGRAM or vehicle.program != DEFAULT_PROGRAM:
+        raise InputError("the reference vehicle is calibrated to the paper's program: shape that one (base, and the "
+                         "vehicle's program)")
+    if wind is not None and not isinstance(wind, PlaneWind):
+        if not isinstance(wind, WindProfile):
+            raise InputError(f"the nonlinear design blows a WindProfile (or a PlaneWind) along the flight's own "
+                             f"altitude; got {type(wind).__name__}")
+        wind = PlaneWind(profile=wind, gust=None)
+    t_end_s = min(t_end_s, vehicle.span[1])
+    n = int(round(t_end_s / STEP_S))
+    t = np.linspace(0.0, n * STEP_S, n + 1)
+    note = note if note is not None else ("zero α in no wind" if wind is None else "zero α in the given wind")
+    program = _shape_nonlinear(vehicle, base, t, wind, note)
+    flown = vehicle.track([base, program], t, wind)
+    before, after = (_peaks(None, flown.alpha[k], flown.delta[k], t, flown.qbar[k]) for k in (0, 1))
+    change = np.degrees(np.max(np.abs(program.attitude(t) - base.attitude(t))))
+    return ProgramDesign(program, flight_table(program, t_end_s), True, before, after, float(change), base,
+                         flight_table(base, t_end_s), wind, "nonlinear", vehicle)

@@ -912,7 +912,7 @@ def nominal_flights(table, controller, program: dict | None = None) -> dict:
 def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None, flights: int = 1000, seed: int = 0,
                       campaign_folder=None, laws=COMPARED, progress=None, vehicle: dict | None = None,
                       t_end_s: float = 150.0, flight_requirements=None, gimbal_limit_deg: float | None = None,
-                      program: dict | None = None) -> dict:
+                      program: dict | None = None, plant: str = "linear") -> dict:
     """The tuned law beside the paper's LTV law, the RDE law and the optimal-γ
     schedule: margins on the tuning's models, the nominal flights (paper-style
     disturbances; jet-stream wind and gust), and a default-dispersion campaign
@@ -920,7 +920,8 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
     table's ``as_dict()`` with an altitude column, to ``t_end_s``;
     ``campaign_folder`` holds one run folder per law, which resumes;
     ``gimbal_limit_deg``: the campaigns' TVC position limit; ``program``: a
-    shaped pitch program's data, flown by the nominal flights and campaigns)."""
+    shaped pitch program's data, flown by the nominal flights and campaigns;
+    ``plant``: the campaigns' plant, "linear" or "nonlinear")."""
     from pathlib import Path
 
     from lvhinf.studies.campaign import CampaignSpec, run_campaign, summarize
@@ -936,7 +937,7 @@ def tuning_comparison(result: TuningResult, table, *, controller_doc: str | None
         campaign = None
         if flights and campaign_folder is not None:
             where = dict(n=flights, seed=seed, vehicle=vehicle, t_end_s=t_end_s, gimbal_limit_deg=gimbal_limit_deg,
-                         program=program)
+                         program=program, plant=plant)
             if flight_requirements is not None:  # the tuning's own flight requirements (default: the campaign's)
                 where["requirements"] = flight_requirements
             spec = (CampaignSpec(controller="tuned", controller_doc=controller_doc, **where)

@@ -102,6 +102,7 @@ tests and :meth:`NonlinearVehicle.derivative`.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -110,12 +111,12 @@ import numpy as np
 from lvhinf._jit import compiled, inlined
 from lvhinf.errors import InputError
 from lvhinf.vehicle.atmosphere import CEILING_M, EARTH_RADIUS_M, G0, SCALE_HEIGHT_M, atmosphere_table
-from lvhinf.vehicle.disturbances import Gust, WindProfile
+from lvhinf.vehicle.disturbances import Gust, WindProfile, jet_stream_speed
 from lvhinf.vehicle.equations import BODY, PlantForm
 from lvhinf.vehicle.pitch_program import DEFAULT_PROGRAM, PitchProgram
 from lvhinf.vehicle.table import PITCH
 
-__all__ = ["NonlinearVehicle", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs",
+__all__ = ["NonlinearVehicle", "TrackedFlights", "PlaneWind", "PlaneWinds", "as_winds", "nonlinear_basis", "NONLINEAR", "pitch_plane_rhs",
            "TIME_ROWS", "TERM_ROWS", "RATE_ROWS", "ROWS", "EARTH_RATE_RAD_S", "EARTHS", "MACH_STEP", "MACH_MAX", "nonlinear_dispersion", "TERM_OF_COEFFICIENT",
            "check_nonlinear_dispersion"]
 
@@ -222,6 +223,71 @@ def pitch_plane_rhs(thrust_vac, exit_area, mass, inertia, x_cg, kappa, f_normal,
     q_dot = my / inertia - w2 + (mass_rate * lever * lever - inertia_rate) * q / inertia
     return (u_dot, w_dot, q_dot, (u * c + w * s) / (1.0 + h * curvature), u * s - w * c, alpha, qbar, va,
             -fz / (mass * G0), mach)
+
+
+#: The δ at which the moment's control slope is read (rad): q̇ is affine in sin δ.
+_PROBE_DELTA = 0.01
+
+
+@compiled
+def _balanced(rows, geometry, earth, atm, atm_step, aero, mach_step, wind_profile, wind_params, t, qc, qcd, theta,
+              u, w, x, h):
+    """One evaluation of the attitude-tracking flight: the δ at which the
+    moment gives q̇ = q̇c (q̇ is affine in sin δ: read at 0 and at a probe),
+    and (u̇, ẇ, ẋ, ḣ, α, q̄, δ) there (δ NaN where no deflection is enough)."""
+    area, diameter, x_gimbal = geometry[0], geometry[1], geometry[2]
+    speed = wind_params[0] * jet_stream_speed(h - wind_params[1], wind_profile[0], wind_profile[1])
+    wx, wh = speed * wind_params[2], speed * wind_params[3]
+    r0 = pitch_plane_rhs(rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], rows[8], rows[9],
+                         rows[10], rows[11], rows[12], rows[13], area, diameter, x_gimbal, earth[0], earth[2], atm,
+                         atm_step, aero, mach_step, t, qc, theta, w, u, x, h, 0.0, 0.0, 0.0, wx, wh, 0.0)
+    r1 = pitch_plane_rhs(rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], rows[8], rows[9],
+                         rows[10], rows[11], rows[12], rows[13], area, diameter, x_gimbal, earth[0], earth[2], atm,
+                         atm_step, aero, mach_step, t, qc, theta, w, u, x, h, _PROBE_DELTA, 0.0, 0.0, wx, wh, 0.0)
+    sd = (qcd - r0[2]) * math.sin(_PROBE_DELTA) / (r1[2] - r0[2])
+    delta = math.asin(sd) if abs(sd) <= 1.0 else np.nan
+    r = pitch_plane_rhs(rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], rows[8], rows[9],
+                        rows[10], rows[11], rows[12], rows[13], area, diameter, x_gimbal, earth[0], earth[2], atm,
+                        atm_step, aero, mach_step, t, qc, theta, w, u, x, h, delta, 0.0, 0.0, wx, wh, 0.0)
+    return r[0], r[1], r[3], r[4], r[5], r[6], delta
+
+
+@compiled
+def _track(rows, geometry, earth, atm, atm_step, aero, mach_step, wind_profile, wind_params, dt, ref, state0, out):
+    """RK4 of (u, w, x, h) with the attitude tracked exactly, for K programs
+    at once. rows (NR, 3, N): the rows at each step's start, middle and end;
+    ref (K, 3, 2N + 1): qc, q̇c, θc on the half-step grid; out (K, 6, N + 1):
+    α, δ, q̄, w, u, h at the steps."""
+    n = rows.shape[2]
+    for k in range(ref.shape[0]):
+        u, w, x, h = state0[0], state0[1], state0[2], state0[3]
+        for i in range(n + 1):
+            j = 2 * i
+            rs = rows[:, 0, i] if i < n else rows[:, 2, n - 1]
+            a = _balanced(rs, geometry, earth, atm, atm_step, aero, mach_step, wind_profile, wind_params, i * dt,
+                          ref[k, 0, j], ref[k, 1, j], ref[k, 2, j], u, w, x, h)
+            out[k, 0, i], out[k, 1, i], out[k, 2, i] = a[4], a[6], a[5]
+            out[k, 3, i], out[k, 4, i], out[k, 5, i] = w, u, h
+            if i == n:
+                break
+            t = i * dt
+            b = _balanced(rows[:, 1, i], geometry, earth, atm, atm_step, aero, mach_step, wind_profile, wind_params,
+                          t + 0.5 * dt, ref[k, 0, j + 1], ref[k, 1, j + 1], ref[k, 2, j + 1], u + 0.5 * dt * a[0],
+                          w + 0.5 * dt * a[1], x + 0.5 * dt * a[2], h + 0.5 * dt * a[3])
+            c = _balanced(rows[:, 1, i], geometry, earth, atm, atm_step, aero, mach_step, wind_profile, wind_params,
+                          t + 0.5 * dt, ref[k, 0, j + 1], ref[k, 1, j + 1], ref[k, 2, j + 1], u + 0.5 * dt * b[0],
+                          w + 0.5 * dt * b[1], x + 0.5 * dt * b[2], h + 0.5 * dt * b[3])
+            d = _balanced(rows[:, 2, i], geometry, earth, atm, atm_step, aero, mach_step, wind_profile, wind_params,
+                          t + dt, ref[k, 0, j + 2], ref[k, 1, j + 2], ref[k, 2, j + 2], u + dt * c[0], w + dt * c[1],
+                          x + dt * c[2], h + dt * c[3])
+            u += dt / 6.0 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+            w += dt / 6.0 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+            x += dt / 6.0 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+            h += dt / 6.0 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
+
+
+#: What :meth:`NonlinearVehicle.track` returns: (K, T) arrays (rad, rad, Pa, m/s, m/s, m).
+TrackedFlights = namedtuple("TrackedFlights", ["alpha", "delta", "qbar", "w", "u", "altitude"])
 
 
 @dataclass(frozen=True)
@@ -497,6 +563,46 @@ class NonlinearVehicle:
                               *(float(v) for v in wind))
         return dict(zip(("u_dot", "w_dot", "q_dot", "x_dot", "h_dot", "alpha", "qbar", "airspeed", "load_factor",
                          "mach"), (float(v) for v in out), strict=True))
+
+    def track(self, programs, t, wind: PlaneWind | None = None) -> TrackedFlights:
+        """The flights of ``programs`` (PitchPrograms) from lift-off with the
+        attitude tracked exactly (θ = θc, q = qc; δ from the moment balance
+        q̇ = q̇c, NaN where no deflection is enough) on the uniform grid ``t``
+        from 0 (RK4 of u, w, x, h; the staging a grid time), in ``wind``'s
+        profile (its scale, shift and direction; its time parts are not
+        flown). Each output (K, T)."""
+        t = np.asarray(t, float)
+        programs = list(programs)
+        if t.ndim != 1 or t.size < 2 or t[0] != 0.0:
+            raise InputError("track: t must be a grid from lift-off (0 s)")
+        dt = float(t[1] - t[0])
+        if not dt > 0.0 or np.max(np.abs(np.diff(t) - dt)) > 1e-9 * max(1.0, t[-1]):
+            raise InputError("track: t must be uniform and increasing")
+        for jump in self.jumps_s:
+            if t[0] < jump < t[-1] and abs(jump / dt - round(jump / dt)) > 1e-9:
+                raise InputError(f"track: the step {dt:g} s straddles the jump at {jump:g} s (staging); take one "
+                                 f"that divides it")
+        if not programs or not all(isinstance(p, PitchProgram) for p in programs):
+            raise InputError("track: programs must be one or more PitchPrograms")
+        if wind is not None and not isinstance(wind, PlaneWind):
+            raise InputError(f"track: wind must be a PlaneWind or None; got {type(wind).__name__}")
+        n = t.size - 1
+        start, end = np.nextafter(t[:-1], np.inf), np.nextafter(t[1:], -np.inf)  # each step's own side of a jump
+        rows = np.stack([self.rows(start), self.rows(t[:-1] + 0.5 * dt), self.rows(end)], axis=1)
+        half = np.linspace(0.0, t[-1], 2 * n + 1)
+        ref = np.empty((len(programs), 3, 2 * n + 1))
+        for k, p in enumerate(programs):
+            qc, qcd, _, theta = p.profile(half)
+            ref[k] = (qc, qcd, theta)
+        winds = as_winds(wind, t[:1])
+        step, atm = self.atmosphere
+        u0, w0, _, _, h0 = self.nominal_state(0.0)
+        out = np.empty((len(programs), 6, n + 1))
+        _track(np.ascontiguousarray(rows), np.ascontiguousarray(self.geometry, float),
+               np.ascontiguousarray(self.earth_parameters, float), np.ascontiguousarray(atm), float(step),
+               np.ascontiguousarray(self.aero), float(MACH_STEP), winds.profile_array,
+               np.ascontiguousarray(winds.parameters(1)[:, 0]), dt, ref, np.array([u0, w0, 0.0, h0]), out)
+        return TrackedFlights(*(out[:, j] for j in range(6)))
 
     def nominal_state(self, t: float) -> tuple[float, float, float, float, float]:
         """(u, w, q, θ, h) of the reference trajectory at ``t`` (α = 0)."""
