@@ -237,6 +237,32 @@ def test_angle_of_attack_uses_the_speed_of_the_table(table):
     assert r2.summary.flight()["peak_qbar_alpha_pa_deg"] is None
 
 
+def test_in_a_wind_the_angle_of_attack_is_the_air_relative_one(table):
+    """A normal wind (WindDisturbance, w1 = -Zv vw⊥): α = (vz - vw⊥)/V with
+    the wind written out here, not vz/V; the same w as a bare callable (a
+    force, as far as the kernel knows) keeps α = vz/V."""
+    from lvhinf.vehicle.disturbances import WindDisturbance
+
+    cfg = SimulationConfig(t_start_s=30.0, t_end_s=50.0)
+
+    def vw(t):
+        return 12.0 + 6.0 * np.sin(0.4 * np.asarray(t, float))
+
+    wind = WindDisturbance(table, vw)
+    law = paper_ltv(X_PAPER, table)
+    r = simulate(table, law, disturbance=wind, config=cfg)
+    speed = table.values("V", r.t)
+    alpha = (r.histories["vz"][:, 0] - vw(r.t)) / speed
+    np.testing.assert_allclose(r.histories["alpha"][:, 0], alpha, rtol=1e-10, atol=1e-15)
+    assert r.summary.flight()["peak_alpha_deg"] == pytest.approx(np.degrees(np.max(np.abs(alpha))), rel=1e-3)
+    qa = np.degrees(np.max(table.values("qbar", r.t) * np.abs(alpha)))
+    assert r.summary.flight()["peak_qbar_alpha_pa_deg"] == pytest.approx(qa, rel=1e-3)
+    force = simulate(table, law, disturbance=lambda t: wind(t), config=cfg)
+    assert np.array_equal(force.histories["vz"], r.histories["vz"])
+    np.testing.assert_allclose(force.histories["alpha"][:, 0], r.histories["vz"][:, 0] / speed, rtol=1e-12)
+    assert np.max(np.abs(alpha - force.histories["alpha"][:, 0])) > 0.5 * np.max(np.abs(alpha))
+
+
 def test_per_flight_actuators_equal_the_loop_with_those_values(table):
     """A per-flight servo time constant, rate limit and gyro flies exactly as a
     loop built with those values; a thrust misalignment m is trimmed by the

@@ -183,8 +183,9 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
             from lvhinf.report.program_figures import program_figure
 
             files["program_figure"] = str(program_figure(args.program_design, out / "program.png"))
+        plant = "" if args.plant == "linear" else f" --plant {args.plant}"
         notes.append(args.program_note[0].upper() + args.program_note[1:] + ". The pitch error is measured from "
-                     "this program; reproduce the campaigns with `lvhinf campaign --controller controller.json "
+                     f"this program; reproduce the campaigns with `lvhinf campaign{plant} --controller controller.json "
                      "--program program.json`.")
     comparison = None
     if not args.no_compare:
@@ -240,7 +241,7 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
     if args.plant != "linear" and tuned_campaign is not None:
         notes.append(f"The campaigns (and load relief's flights) fly the {args.plant} plant; the nominal flights "
                      "and the margins are the linear model's, and the any-law bound is computed on the linear plant "
-                     "only. Reproduce a campaign with `lvhinf campaign --plant nonlinear ...`.")
+                     f"only (reproduce a campaign with `lvhinf campaign --plant {args.plant} ...`).")
     if args.program_data is not None:
         payload["program"] = {"note": args.program_data.get("note", ""), "data": args.program_data,
                               **({} if args.program_design is None else {

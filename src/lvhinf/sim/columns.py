@@ -23,7 +23,8 @@ SUMMARY = (
     "diverged_at",  # flight time the states left the divergence limit (NaN: stayed bounded)
     "loss_of_control_at",  # first step time with |pitch error| above the loss limit (NaN: never)
     "peak_normal_velocity",
-    "peak_alpha",  # |vz| / V (body form with V in the table), air-relative α above 50 m/s (nonlinear), else NaN
+    "peak_alpha",  # body form with V in the table: |vz - vw⊥| / V in a wind (the disturbance's is_wind), |vz| / V
+    # under a force disturbance; the nonlinear plant: air-relative α above 50 m/s; else NaN
     "flown_s",  # span integrated before the end or the divergence
     "peak_qbar_alpha",  # q̄ |α|, Pa rad, body form with V and qbar in the table, or the nonlinear plant (NaN otherwise)
     "peak_load_factor",  # |normal load factor|, g: the nonlinear plant (NaN otherwise)

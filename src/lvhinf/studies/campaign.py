@@ -706,6 +706,7 @@ def _wind(table, flight, params: dict[str, np.ndarray], factors: np.ndarray, tur
                               turbulence=turbulence, profile=None if jet else WindProfile(peak_speed_m_s=0.0),
                               **extra)
 
+    w.is_wind = True  # w1 = -Zv vw⊥: the kernel reports the air-relative α
     return w
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import scipy.linalg as sla
@@ -256,10 +257,15 @@ def sampled(t_grid, values) -> Callable[[np.ndarray], np.ndarray]:
 
 @dataclass(frozen=True)
 class WindDisturbance:
-    """Eq. 11's w(t) from a normal wind vw⊥(t) (m/s) and the vehicle's Zv, Mv."""
+    """Eq. 11's w(t) from a normal wind vw⊥(t) (m/s) and the vehicle's Zv, Mv.
+
+    ``is_wind`` tells the flight kernel that w1 is a wind's force, -Zv vw⊥,
+    so that it reports the air-relative α = (vz - vw⊥)/V (any disturbance
+    callable may say so by the same attribute)."""
 
     table: object  # CoefficientTable
     normal_wind: Callable[[np.ndarray], np.ndarray]
+    is_wind: ClassVar[bool] = True
 
     def __call__(self, t) -> np.ndarray:
         t = np.asarray(t, float)

@@ -20,16 +20,18 @@ import numpy as np
 from lvhinf._jit import compiled, inlined
 from lvhinf.errors import InputError
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS
-from lvhinf.sim.forms import BLOCK, R_DB, R_PL, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, Prepared, command, \
-    layout, register_form
+from lvhinf.sim.forms import BLOCK, R_ALIVE, R_DB, R_PA, R_PL, R_PQA, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, \
+    Prepared, command, layout, register_form, sel_max
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import BODY, body_rhs
 
 __all__ = ["BODY_FORM", "BodyInputs", "body_measure", "body_command", "body_actuate", "body_start", "body_record", "STATES",
            "pitch_loop", "pitch_stage", "table_hooks"]
 
-#: The body form has no inputs of its own (Eq. 11 reads the common ones).
-BodyInputs = namedtuple("BodyInputs", ["placeholder"])  # numba's parallel loop takes no empty tuple
+#: The body form's one input of its own: 1.0 when the disturbance's w1 is a
+#: normal wind's force -Zv vw⊥ (its ``is_wind``), so that α is the
+#: air-relative (vz - vw⊥)/V = (vz + w1/Zv)/V; 0.0: w1 is a force, α = vz/V.
+BodyInputs = namedtuple("BodyInputs", ["wind_alpha"])
 
 STATES = ("int_e", "e", "vz", "delta", "q_m", "q_m_dot", "int_e_m")
 HISTORIES = {name: HISTORY_UNITS[name] for name in FORM_HISTORIES["body"]}
@@ -126,6 +128,35 @@ def body_record(p, inp, hist, n, r, i, G, b):
     hist[n, r, H_ALPHA] = G[X + 2, b] / V if V > 1.0 else (0.0 if not math.isnan(V) else np.nan)
 
 
+@inlined
+def _alpha(p, G, L, b, V):
+    """The angle of attack at the stage point in rows C, R_W (module constants above): (vz - vw⊥)/V with
+    vw⊥ = -w1/Zv when w1 is a wind's force, vz/V otherwise; 0 at rest."""
+    zv = G[L.C, b]
+    vw = -G[R_W, b] / zv if (p.wind_alpha != 0.0 and zv != 0.0) else 0.0
+    return (G[L.X + 2, b] - vw) / V if V > 1.0 else 0.0
+
+
+@inlined
+def _observe(p, inp, i, k, G):
+    """Peak |α| and q̄|α| at the step (the stage inputs of time t are in C and R_W)."""
+    L = layout(p)
+    V = inp.speed[i]
+    qbar = inp.qbar[i] if inp.qbar[i] > 0.0 else 0.0  # NaN (unknown) counts as 0; the summary says NaN
+    for b in range(BLOCK):
+        live = G[R_ALIVE, b]
+        a = abs(_alpha(p, G, L, b, V))
+        G[R_PA, b] = sel_max(G[R_PA, b], live * a)
+        G[R_PQA, b] = sel_max(G[R_PQA, b], live * a * qbar)
+
+
+@compiled
+def _record(p, inp, hist, n, r, i, G, b):
+    body_record(p, inp, hist, n, r, i, G, b)
+    V = inp.speed[i]
+    hist[n, r, H_ALPHA] = _alpha(p, G, layout(p), b, V) if not math.isnan(V) else np.nan
+
+
 def pitch_loop(vehicle, program, disturbance, config, wind, tables=None):
     """The PitchLoop of a table (or the loop given), refusing what a linear form does not take."""
     from lvhinf.vehicle.loop import PitchLoop
@@ -179,10 +210,19 @@ def table_hooks(kind: str, inputs):
     return accepts, prepare
 
 
-_accepts, _prepare = table_hooks("CoefficientTable", BodyInputs(0.0))
+_accepts, _table_prepare = table_hooks("CoefficientTable", BodyInputs(0.0))
+
+
+def _prepare(vehicle, **kw):
+    from dataclasses import replace
+
+    prepared = _table_prepare(vehicle, **kw)
+    wind = bool(getattr(prepared.loop.disturbance, "is_wind", False))
+    return replace(prepared, inputs=BodyInputs(1.0 if wind else 0.0))
+
 
 BODY_FORM = register_form(KernelForm(
     name="body", inputs=BodyInputs, states=STATES, coefficients=BODY.coefficients, measurements=BODY.all_measurements,
-    gain_measurements=BODY.measurements,
-    histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, start=body_start, record=body_record,
+    gain_measurements=BODY.measurements, alpha_from_speed=False, observe=_observe,
+    histories=HISTORIES, stage=_stage, prepare=_prepare, accepts=_accepts, start=body_start, record=_record,
 ))
