@@ -261,6 +261,13 @@ def test_in_a_wind_the_angle_of_attack_is_the_air_relative_one(table):
     assert np.array_equal(force.histories["vz"], r.histories["vz"])
     np.testing.assert_allclose(force.histories["alpha"][:, 0], r.histories["vz"][:, 0] / speed, rtol=1e-12)
     assert np.max(np.abs(alpha - force.histories["alpha"][:, 0])) > 0.5 * np.max(np.abs(alpha))
+    # From lift-off: the peak counts from 50 m/s of speed on (as the nonlinear plant's), q̄α throughout.
+    early = simulate(table, law, disturbance=WindDisturbance(table, lambda t: np.full(np.shape(t), 10.0)),
+                     config=SimulationConfig(t_start_s=0.0, t_end_s=25.0))
+    v = table.values("V", early.t)
+    a = np.abs(early.histories["alpha"][:, 0])
+    assert np.max(a[v > 1.0]) > np.radians(20.0)  # metres per second of wind over a few of speed
+    assert early.summary.flight()["peak_alpha_deg"] == pytest.approx(np.degrees(np.max(a[v >= 50.0])), rel=1e-2)
 
 
 def test_per_flight_actuators_equal_the_loop_with_those_values(table):

@@ -44,10 +44,16 @@ from numba.extending import overload
 from lvhinf._jit import inlined
 from lvhinf.errors import InputError
 
-__all__ = ["KernelForm", "register_form", "kernel_form", "registered_forms", "layout", "Layout", "command", "PackedController", "Prepared",
+__all__ = ["ALPHA_MIN_AIRSPEED_M_S", "KernelForm", "register_form", "kernel_form", "registered_forms", "layout", "Layout", "command", "PackedController", "Prepared",
            "sampled_into", "sel_max", "BLOCK", "R_W", "R_TAU", "R_RL", "R_PL", "R_WN2", "R_TZW", "R_DS", "R_ALIVE", "R_BAD",
            "R_SE2", "R_E2P", "R_PE", "R_PP", "R_PD", "R_PDD", "R_TL", "R_PVN", "R_PA", "R_LOST", "R_DIV", "R_DB",
            "R_PQA", "R_TP", "N_COMMON", "no_stage_hook", "no_block_hook", "no_record", "no_finish"]
+
+#: A peak angle of attack in a wind counts from this airspeed on (the
+#: nonlinear plants' air-relative α, Eq. 11's in a wind disturbance): at
+#: lift-off, metres per second of turbulence over a few of airspeed make any
+#: angle (at no dynamic pressure: q̄α counts throughout).
+ALPHA_MIN_AIRSPEED_M_S = 50.0
 
 #: Flights per block: a multiple of the SIMD width, small enough that a
 #: block's work array (about 100 rows of BLOCK doubles) stays in L1.

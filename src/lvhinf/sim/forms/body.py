@@ -20,8 +20,8 @@ import numpy as np
 from lvhinf._jit import compiled, inlined
 from lvhinf.errors import InputError
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS
-from lvhinf.sim.forms import BLOCK, R_ALIVE, R_DB, R_PA, R_PL, R_PQA, R_RL, R_TAU, R_TZW, R_W, R_WN2, KernelForm, \
-    Prepared, command, layout, register_form, sel_max
+from lvhinf.sim.forms import ALPHA_MIN_AIRSPEED_M_S, BLOCK, R_ALIVE, R_DB, R_PA, R_PL, R_PQA, R_RL, R_TAU, R_TZW, \
+    R_W, R_WN2, KernelForm, Prepared, command, layout, register_form, sel_max
 from lvhinf.vehicle.actuators import gyro_rhs, servo_rate
 from lvhinf.vehicle.equations import BODY, body_rhs
 
@@ -139,14 +139,16 @@ def _alpha(p, G, L, b, V):
 
 @inlined
 def _observe(p, inp, i, k, G):
-    """Peak |α| and q̄|α| at the step (the stage inputs of time t are in C and R_W)."""
+    """Peak |α| and q̄|α| at the step (the stage inputs of time t are in C and R_W); in a wind the peak α
+    counts from ALPHA_MIN_AIRSPEED_M_S on, as the nonlinear plant's (q̄α throughout)."""
     L = layout(p)
     V = inp.speed[i]
     qbar = inp.qbar[i] if inp.qbar[i] > 0.0 else 0.0  # NaN (unknown) counts as 0; the summary says NaN
+    counts = 1.0 if (p.wind_alpha == 0.0 or V >= ALPHA_MIN_AIRSPEED_M_S) else 0.0
     for b in range(BLOCK):
         live = G[R_ALIVE, b]
         a = abs(_alpha(p, G, L, b, V))
-        G[R_PA, b] = sel_max(G[R_PA, b], live * a)
+        G[R_PA, b] = sel_max(G[R_PA, b], live * counts * a)
         G[R_PQA, b] = sel_max(G[R_PQA, b], live * a * qbar)
 
 

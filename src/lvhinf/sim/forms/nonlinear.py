@@ -22,8 +22,8 @@ import numpy as np
 
 from lvhinf._jit import compiled, inlined
 from lvhinf.sim.columns import FORM_HISTORIES, HISTORY_UNITS, S_PEAK_ALPHA, S_PEAK_LOAD, S_PEAK_QA
-from lvhinf.sim.forms import BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, KernelForm, Prepared, layout, \
-    register_form, sampled_into, sel_max
+from lvhinf.sim.forms import ALPHA_MIN_AIRSPEED_M_S, BLOCK, R_ALIVE, R_BAD, R_DB, R_PA, R_PQA, R_W, KernelForm, \
+    Prepared, layout, register_form, sampled_into, sel_max
 from lvhinf.sim.forms.body import STATES as BODY_STATES
 from lvhinf.sim.forms.body import body_actuate, body_command, body_measure, body_record, body_start, pitch_stage
 from lvhinf.vehicle.disturbances import jet_stream_speed
@@ -33,10 +33,6 @@ from lvhinf.vehicle.nonlinear import MACH_STEP, ROWS, pitch_plane_rhs
 
 __all__ = ["NONLINEAR_FORM", "NonlinearInputs", "ALPHA_MIN_AIRSPEED_M_S"]
 
-#: The nonlinear plant's peak angle of attack counts from this airspeed on: at
-#: lift-off, metres per second of turbulence over a few of airspeed make any
-#: angle (at no dynamic pressure: q̄α counts throughout).
-ALPHA_MIN_AIRSPEED_M_S = 50.0
 
 NonlinearInputs = namedtuple("NonlinearInputs", [
     "plant0",  # (3,): u, x, h at t0
