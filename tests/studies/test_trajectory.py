@@ -190,6 +190,14 @@ def test_the_nonlinear_tracking_flight_balances_the_moment_and_integrates_the_pl
     assert np.max(np.abs(calm.alpha - flown.alpha)) > math.radians(2.0)
     with pytest.raises(InputError, match="straddles the jump at 112 s"):
         vehicle.track([DEFAULT_PROGRAM], np.linspace(0.0, 150.0, 1001))
+    # A float grid whose time at the staging is an ulp off (0.07 * 1600 = 112.00000000000001) flies the
+    # staging as the grid through 112 s exactly: the last first-stage step on first-stage rows.
+    off = np.arange(0.0, 120.0, 0.07)
+    assert off[1600] != 112.0
+    exact = off.copy()
+    exact[1600] = 112.0
+    a, b = vehicle.track([DEFAULT_PROGRAM], off), vehicle.track([DEFAULT_PROGRAM], exact)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
 def test_a_program_designed_on_the_nonlinear_plant_cuts_its_loads_and_is_a_local_optimum(nonlinear_design):
@@ -226,6 +234,16 @@ def test_a_program_designed_on_the_nonlinear_plant_cuts_its_loads_and_is_a_local
     assert "altitude" in d.table.columns and "shaped pitch program" in d.table.source
     (a0, d0, q0), (a1, d1, q1) = d.responses(t)
     assert np.degrees(np.max(q1 * np.abs(a1))) == pytest.approx(a["peak_qbar_alpha_pa_deg"], rel=1e-12)
+
+
+def test_a_nonlinear_design_takes_a_plane_wind():
+    """A PlaneWind (its scale, shift and direction) as the wind to bias to; the peak α counts from 50 m/s."""
+    from lvhinf.vehicle.nonlinear import PlaneWind
+
+    half = PlaneWind(gust=None, scale=0.5, altitude_shift_m=-2000.0)
+    d = zero_alpha_program(plant="nonlinear", wind=half)
+    assert d.wind is half and d.after["peak_qbar_alpha_pa_deg"] < 0.6 * d.before["peak_qbar_alpha_pa_deg"]
+    assert d.before["peak_alpha_deg"] < 45.0  # the wind at the pad over no speed is not an angle of attack
 
 
 def test_nonlinear_design_requests_are_checked():

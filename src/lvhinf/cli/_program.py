@@ -16,10 +16,11 @@ PROGRAM_HELP = ("the pitch program (linear or nonlinear plant): 'paper' (the pap
                 "air-relative α; about 10 s)")
 
 
-def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", wind_profile=None):
+def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", wind_profile=None, physics=None):
     """(ProgramDesign or None, the program as data or None, a line saying what
     it is) of ``--program name``; ``table``: the vehicle file's table (None:
-    the reference vehicle)."""
+    the reference vehicle); ``physics``: the nonlinear vehicle's options a
+    program is designed on there (None: the default physics)."""
     if name == "paper":
         return None, None, ""
     if plant not in ("linear", "nonlinear"):
@@ -37,7 +38,8 @@ def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", w
         design = zero_alpha_program(table, wind=WindProfile() if name == "mean-wind" else None, t_end_s=t_end_s,
                                     note=("zero α in no wind" if name == "zero-alpha" else
                                           "zero α in the undispersed jet stream")
-                                    + (" (nonlinear plant)" if plant == "nonlinear" else ""), plant=plant)
+                                    + (" (nonlinear plant)" if plant == "nonlinear" else ""), plant=plant,
+                                    vehicle=_physics_vehicle(physics) if plant == "nonlinear" else None)
         return design, design.program.as_dict(), program_words(design)
     path = Path(name)
     if path.suffix.lower() != ".json":
@@ -62,3 +64,10 @@ def program_words(design) -> str:
             f"{design.largest_attitude_change_deg:.1f} deg of the paper's"
             + ("; coefficients re-derived along it)" if design.rederived else
                "; the table's coefficients as they are)"))
+
+
+def _physics_vehicle(physics):
+    """The reference vehicle with the physics options ``physics`` (None: the default)."""
+    from lvhinf.vehicle.nonlinear import NonlinearVehicle
+
+    return NonlinearVehicle(**(physics or {}))

@@ -145,12 +145,13 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
                         "above": args.wind_above}
     elif args.wind_above is not None or args.launch_azimuth_deg != 90.0:
         raise InputError("--wind-above and --launch-azimuth-deg go with --wind-profile")
+    physics = physics_options(args)
     program, program_note = program_option(args.program, table=None if args.vehicle is None else table, t_end_s=t_end,
-                                           plant=args.plant, wind_profile=wind_profile)[1:]
+                                           plant=args.plant, wind_profile=wind_profile, physics=physics)[1:]
     spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,
                         plant=args.plant, dispersions=dispersions, requirements=requirements,
                         confidence=args.confidence, chunk=args.chunk, vehicle=vehicle, t_end_s=t_end,
-                        physics=physics_options(args), gimbal_limit_deg=args.gimbal_limit_deg,
+                        physics=physics, gimbal_limit_deg=args.gimbal_limit_deg,
                         wind_profile=wind_profile, program=program)
     if program_note and not args.json:
         print(program_note, file=sys.stderr)

@@ -240,8 +240,8 @@ def _finish(args, table, result, out, flights, bar, flight_requirements):
     payload["plant"] = args.plant
     if args.plant != "linear" and tuned_campaign is not None:
         notes.append(f"The campaigns (and load relief's flights) fly the {args.plant} plant; the nominal flights "
-                     "and the margins are the linear model's, and the any-law bound is computed on the linear plant "
-                     f"only (reproduce a campaign with `lvhinf campaign --plant {args.plant} ...`).")
+                     "and the margins are the linear model's; no any-law bound is computed (it exists on Eq. 11 "
+                     f"only). Reproduce a campaign with `lvhinf campaign --plant {args.plant} ...`.")
     if args.program_data is not None:
         payload["program"] = {"note": args.program_data.get("note", ""), "data": args.program_data,
                               **({} if args.program_design is None else {

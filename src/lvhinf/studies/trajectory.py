@@ -142,7 +142,10 @@ class ProgramDesign:
                 "designed_on": self.plant}
 
 
-def _peaks(table, alpha, delta, t, qbar=None) -> dict:
+def _peaks(table, alpha, delta, t, qbar=None, alpha_only: bool = False) -> dict:
+    if alpha_only:  # the peak α and its time alone
+        return {"peak_alpha_deg": float(np.degrees(np.max(np.abs(alpha)))),
+                "peak_alpha_time_s": float(t[int(np.argmax(np.abs(alpha)))])}
     qbar = table.values_many(("qbar",), t)[0] if qbar is None else qbar
     return {"peak_alpha_deg": float(np.degrees(np.max(np.abs(alpha)))),
             "peak_alpha_time_s": float(t[int(np.argmax(np.abs(alpha)))]),
@@ -204,9 +207,14 @@ def _shape(table, base: PitchProgram, t, vw, note) -> ShapedProgram:
 def _shape_nonlinear(vehicle, base: PitchProgram, t, wind, note) -> ShapedProgram:
     """The same goal on the nonlinear plant's attitude-tracking flights
     (:meth:`~lvhinf.vehicle.nonlinear.NonlinearVehicle.track`, the air-
-    relative α): Gauss-Newton on the bump rates, the sensitivities by
-    forward differences of :data:`NL_PROBE_DEG_S`, to a step below
-    :data:`NL_TOLERANCE_DEG_S` (at most :data:`NL_ITERATIONS`)."""
+    relative α, counted from ALPHA_MIN_AIRSPEED_M_S of speed on as the
+    campaigns count it): Gauss-Newton on the bump rates, the sensitivities
+    by forward differences of :data:`NL_PROBE_DEG_S`, the q̄ weights those
+    of the current iterate (held over each step: the fixed point is that of
+    the reweighted goal), to a step below :data:`NL_TOLERANCE_DEG_S` (at
+    most :data:`NL_ITERATIONS`)."""
+    from lvhinf.sim.forms import ALPHA_MIN_AIRSPEED_M_S
+
     centres, basis = _bumps(base, t)
     n = centres.size
     coef = np.zeros(n)
@@ -217,12 +225,14 @@ def _shape_nonlinear(vehicle, base: PitchProgram, t, wind, note) -> ShapedProgra
         if not np.all(np.isfinite(flown.delta)):
             raise InputError("shaping the program on the nonlinear plant: no nozzle deflection holds the attitude "
                              "at some time (the program or the wind asks for more moment than the vehicle has)")
-        a_bumps = (flown.alpha[1:] - flown.alpha[0]).T / NL_PROBE_DEG_S
+        moving = (flown.u[0] >= ALPHA_MIN_AIRSPEED_M_S).astype(float)  # at lift-off any wind is any angle
+        alpha = flown.alpha * moving
+        a_bumps = (alpha[1:] - alpha[0]).T / NL_PROBE_DEG_S
         d_bumps = (flown.delta[1:] - flown.delta[0]).T / NL_PROBE_DEG_S
-        rows, rhs = _goal(flown.qbar[0], a_bumps, d_bumps, basis, flown.alpha[0], flown.delta[0], coef)
+        rows, rhs = _goal(flown.qbar[0], a_bumps, d_bumps, basis, alpha[0], flown.delta[0], coef)
         step, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
         coef = coef + step
-        if not np.all(np.isfinite(coef)) or np.max(np.abs(coef)) > MAX_RATE_DEG_S:
+        if not np.all(np.isfinite(coef)) or np.max(np.abs(coef)) + NL_PROBE_DEG_S > MAX_RATE_DEG_S:
             raise InputError("shaping the program on the nonlinear plant did not converge (the bump rates ran "
                              f"beyond {MAX_RATE_DEG_S:g} deg/s)")
         if np.max(np.abs(step)) < NL_TOLERANCE_DEG_S:
@@ -288,9 +298,6 @@ def zero_alpha_program(table=None, *, base: PitchProgram = DEFAULT_PROGRAM, wind
         raise InputError("base must be a plain PitchProgram (the family the shaped program corrects)")
     if isinstance(t_end_s, bool) or not isinstance(t_end_s, (int, float)) or not 10.0 <= t_end_s <= 1000.0:
         raise InputError(f"t_end_s must be a flight time in [10, 1000] s; got {t_end_s!r:.40}")
-    if wind is not None and not callable(wind):
-        raise InputError(f"wind must be a callable of altitude (m) -> horizontal speed (m/s), e.g. WindProfile(); "
-                         f"got {type(wind).__name__}")
     if plant == "nonlinear":
         if table is not None:
             raise InputError("the nonlinear design flies the vehicle's own physics: give vehicle= (a "
@@ -300,6 +307,9 @@ def zero_alpha_program(table=None, *, base: PitchProgram = DEFAULT_PROGRAM, wind
         raise InputError(f"plant must be 'linear' or 'nonlinear'; got {plant!r:.40}")
     if vehicle is not None:
         raise InputError("vehicle= is the nonlinear design's (plant='nonlinear'); the linear design takes a table")
+    if wind is not None and not callable(wind):
+        raise InputError(f"wind must be a callable of altitude (m) -> horizontal speed (m/s), e.g. WindProfile(); "
+                         f"got {type(wind).__name__}")
     rederive = table is None
     if rederive:
         if base != DEFAULT_PROGRAM:
@@ -350,9 +360,29 @@ def _nonlinear_design(vehicle, base, wind, t_end_s, note) -> ProgramDesign:
     n = int(round(t_end_s / STEP_S))
     t = np.linspace(0.0, n * STEP_S, n + 1)
     note = note if note is not None else ("zero α in no wind" if wind is None else "zero α in the given wind")
+    from lvhinf.sim.forms import ALPHA_MIN_AIRSPEED_M_S
+
     program = _shape_nonlinear(vehicle, base, t, wind, note)
     flown = vehicle.track([base, program], t, wind)
-    before, after = (_peaks(None, flown.alpha[k], flown.delta[k], t, flown.qbar[k]) for k in (0, 1))
+    before, after = ({**_peaks(None, flown.alpha[k], flown.delta[k], t, flown.qbar[k]),  # q̄α throughout
+                      **_peaks(None, np.where(flown.u[k] >= ALPHA_MIN_AIRSPEED_M_S, flown.alpha[k], 0.0),
+                               flown.delta[k], t, flown.qbar[k], alpha_only=True)} for k in (0, 1))
     change = np.degrees(np.max(np.abs(program.attitude(t) - base.attitude(t))))
-    return ProgramDesign(program, flight_table(program, t_end_s), True, before, after, float(change), base,
-                         flight_table(base, t_end_s), wind, "nonlinear", vehicle)
+    return ProgramDesign(program, _vehicle_table(vehicle, program), True, before, after, float(change), base,
+                         _vehicle_table(vehicle, base), wind, "nonlinear", vehicle)
+
+
+def _vehicle_table(vehicle, program):
+    """The coefficient table of the nonlinear vehicle's own data flying ``program``, with its altitude column."""
+    from dataclasses import replace
+
+    from lvhinf.vehicle.table import CoefficientTable
+
+    flying = replace(vehicle, program=program)
+    table, flight = flying.table, flying.flight
+    if not np.array_equal(table.time, flight.t):
+        raise InputError("the vehicle's table and trajectory are on different grids")  # one reference_flight grid
+    return CoefficientTable(table.time, {**table.columns, "altitude": flight.altitude},
+                            {**table.units, "altitude": "m"}, table.interpolation,
+                            source="lvhinf reference vehicle flying a shaped pitch program"
+                            + (f" ({program.note})" if getattr(program, "note", "") else ""))

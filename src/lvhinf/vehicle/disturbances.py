@@ -260,8 +260,13 @@ class WindDisturbance:
     """Eq. 11's w(t) from a normal wind vw⊥(t) (m/s) and the vehicle's Zv, Mv.
 
     ``is_wind`` tells the flight kernel that w1 is a wind's force, -Zv vw⊥,
-    so that it reports the air-relative α = (vz - vw⊥)/V (any disturbance
-    callable may say so by the same attribute)."""
+    so that it reports the air-relative α = (vz - vw⊥)/V with vw⊥ = -w1/Zv
+    of the flight's own Zv (any disturbance callable may say so by the same
+    attribute; a wrapper that does not carry it is flown as a force, α =
+    vz/V). Its w1 is built on the table's nominal Zv: flown with a
+    dispersion factor f on Zv, the wind's force is not scaled and the α
+    reported sees vw⊥/f (the campaigns build each flight's w1 on its own
+    dispersed Zv, :func:`dispersed_wind`)."""
 
     table: object  # CoefficientTable
     normal_wind: Callable[[np.ndarray], np.ndarray]

@@ -587,8 +587,11 @@ class NonlinearVehicle:
         if wind is not None and not isinstance(wind, PlaneWind):
             raise InputError(f"track: wind must be a PlaneWind or None; got {type(wind).__name__}")
         n = t.size - 1
-        start, end = np.nextafter(t[:-1], np.inf), np.nextafter(t[1:], -np.inf)  # each step's own side of a jump
-        rows = np.stack([self.rows(start), self.rows(t[:-1] + 0.5 * dt), self.rows(end)], axis=1)
+        at = t.copy()
+        for jump in self.jumps_s:  # a grid time at a jump is the jump itself (a float grid may miss it by an ulp)
+            at[np.abs(at - jump) <= 1e-9 * dt] = jump
+        start, end = np.nextafter(at[:-1], np.inf), np.nextafter(at[1:], -np.inf)  # each step's own side of a jump
+        rows = np.stack([self.rows(start), self.rows(at[:-1] + 0.5 * dt), self.rows(end)], axis=1)
         half = np.linspace(0.0, t[-1], 2 * n + 1)
         ref = np.empty((len(programs), 3, 2 * n + 1))
         for k, p in enumerate(programs):
