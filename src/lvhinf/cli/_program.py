@@ -16,6 +16,10 @@ PROGRAM_HELP = ("the pitch program (linear or nonlinear plant): 'paper' (the pap
                 "air-relative α; about 10 s)")
 
 
+#: The --program names that design a program (the others are the paper's or a file).
+DESIGNED = ("zero-alpha", "mean-wind")
+
+
 def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", wind_profile=None, physics=None):
     """(ProgramDesign or None, the program as data or None, a line saying what
     it is) of ``--program name``; ``table``: the vehicle file's table (None:
@@ -29,7 +33,7 @@ def program_option(name: str, *, table, t_end_s: float, plant: str = "linear", w
     from lvhinf.studies.trajectory import zero_alpha_program
     from lvhinf.vehicle.pitch_program import ShapedProgram
 
-    if name in ("zero-alpha", "mean-wind"):
+    if name in DESIGNED:
         if name == "mean-wind" and wind_profile is not None:
             raise InputError("--program mean-wind biases the program to the built-in jet stream; with --wind-profile "
                              "give a program file instead")

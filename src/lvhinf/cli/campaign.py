@@ -9,7 +9,7 @@ import sys
 
 from lvhinf.cli._paths import GIMBAL_HELP, gimbal_limit, non_negative_int, number_in, output_dir, positive_int
 from lvhinf.cli._physics import add_physics_arguments, physics_options
-from lvhinf.cli._program import PROGRAM_HELP, program_option
+from lvhinf.cli._program import DESIGNED, PROGRAM_HELP, program_option
 from lvhinf.errors import InputError
 
 
@@ -146,6 +146,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     elif args.wind_above is not None or args.launch_azimuth_deg != 90.0:
         raise InputError("--wind-above and --launch-azimuth-deg go with --wind-profile")
     physics = physics_options(args)
+    if args.program in DESIGNED:
+        output_dir(args.out)  # checked writable before the program is designed (10-20 s of work)
     program, program_note = program_option(args.program, table=None if args.vehicle is None else table, t_end_s=t_end,
                                            plant=args.plant, wind_profile=wind_profile, physics=physics)[1:]
     spec = CampaignSpec(controller=label, controller_doc=doc, n=n, seed=args.seed, sampling=args.sampling,

@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 
-from lvhinf.cli._program import PROGRAM_HELP, program_option
+from lvhinf.cli._program import DESIGNED, PROGRAM_HELP, program_option
 from lvhinf.cli._paths import GIMBAL_HELP, gimbal_limit, non_negative_int, number_in, output_dir
 from lvhinf.errors import InputError
 
@@ -110,6 +110,8 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
         raise InputError("--plant nonlinear flies the reference vehicle's physics; a vehicle file (--vehicle) has "
                          "only coefficients: tune it on the linear plant")
     table = read_table(args.vehicle) if args.vehicle else reference_vehicle()
+    if args.program in DESIGNED:
+        output_dir(args.out)  # checked writable before the program is designed (10-20 s of work)
     design, program, program_note = program_option(args.program, table=table if args.vehicle else None,
                                                    t_end_s=min(150.0, table.span[1]), plant=args.plant)
     if program is not None:
