@@ -251,13 +251,19 @@ def flight_table(program: PitchProgram, t_end_s: float = 150.0):
     ``program``: its coefficient table re-derived along that trajectory, with
     the altitude (m) as a column (the campaigns' jet stream blows along it)."""
     from lvhinf.vehicle.reference import calibration, reference_flight, reference_table
-    from lvhinf.vehicle.table import CoefficientTable
 
     flight = reference_flight(program=program, calibration=calibration(), t_end_s=t_end_s)
-    table = reference_table(flight)
-    return CoefficientTable(table.time, {**table.columns, "altitude": flight.altitude},
+    return _with_altitude(reference_table(flight), flight.altitude, program)
+
+
+def _with_altitude(table, altitude, program):
+    """``table`` with the trajectory's altitude (m) as a column, named for the program it flies."""
+    from lvhinf.vehicle.table import CoefficientTable
+
+    return CoefficientTable(table.time, {**table.columns, "altitude": altitude},
                             {**table.units, "altitude": "m"}, table.interpolation,
-                            source="lvhinf reference vehicle flying a shaped pitch program" + (f" ({program.note})" if getattr(program, "note", "") else ""))
+                            source="lvhinf reference vehicle flying a shaped pitch program"
+                            + (f" ({program.note})" if getattr(program, "note", "") else ""))
 
 
 def _normal(wind, table, program, t):
@@ -376,13 +382,8 @@ def _vehicle_table(vehicle, program):
     """The coefficient table of the nonlinear vehicle's own data flying ``program``, with its altitude column."""
     from dataclasses import replace
 
-    from lvhinf.vehicle.table import CoefficientTable
-
     flying = replace(vehicle, program=program)
     table, flight = flying.table, flying.flight
     if not np.array_equal(table.time, flight.t):
         raise InputError("the vehicle's table and trajectory are on different grids")  # one reference_flight grid
-    return CoefficientTable(table.time, {**table.columns, "altitude": flight.altitude},
-                            {**table.units, "altitude": "m"}, table.interpolation,
-                            source="lvhinf reference vehicle flying a shaped pitch program"
-                            + (f" ({program.note})" if getattr(program, "note", "") else ""))
+    return _with_altitude(table, flight.altitude, program)
